@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(rlc VERSION 0.1.0 LANGUAGES CXX)
+
+# Robust limit cycles for legged locomotion on unknown terrain (Dai & Tedrake, CDC 2012).
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Debug, Release or RelWithDebInfo" FORCE)
+endif()
+
+option(RLC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RLC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(RLC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# Warnings apply to the project's own code only; system headers (Eigen, Ipopt) are included as SYSTEM.
+add_library(rlc_warnings INTERFACE)
+target_compile_options(rlc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(RLC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(common)
+add_subdirectory(models)
+add_subdirectory(solver)
+add_subdirectory(server)
+
+if(RLC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RLC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

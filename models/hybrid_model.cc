@@ -1,0 +1,31 @@
+#include "models/hybrid_model.h"
+
+#include <cassert>
+
+namespace rlc {
+
+HybridModel::HybridModel(std::string name, int num_states, int num_inputs,
+                         std::vector<ParameterSpec> specs, std::map<std::string, double> parameters,
+                         Eigen::VectorXd input_lower, Eigen::VectorXd input_upper)
+    : name_(std::move(name)),
+      num_states_(num_states),
+      num_inputs_(num_inputs),
+      specs_(std::move(specs)),
+      parameters_(std::move(parameters)),
+      input_lower_(std::move(input_lower)),
+      input_upper_(std::move(input_upper)) {
+  assert(input_lower_.size() == num_inputs_ && input_upper_.size() == num_inputs_);
+}
+
+Eigen::VectorXd HybridModel::ClipInput(const Eigen::VectorXd& u) const {
+  return u.cwiseMax(input_lower_).cwiseMin(input_upper_);
+}
+
+void HybridModel::Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::MatrixXd* A,
+                            Eigen::MatrixXd* B) const {
+  const Derivatives d = FlowDerivatives(x, u, 1);
+  *A = d.jacobian.leftCols(num_states_);
+  *B = d.jacobian.rightCols(num_inputs_);
+}
+
+}  // namespace rlc

@@ -1,0 +1,41 @@
+#pragma once
+// Models by name. A problem's "model" object names one and overrides its parameters and input
+// limits: {"name": "compass_gait", "parameters": {...}, "input_limits": [lo, hi]}.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/hybrid_model.h"
+
+namespace rlc {
+
+struct ModelEntry {
+  std::string name;
+  std::string description;
+  std::vector<ParameterSpec> parameters;
+  std::vector<std::string> state_names;
+  std::vector<std::string> input_names;
+  Eigen::VectorXd default_input_lower;
+  Eigen::VectorXd default_input_upper;
+  TerrainSpec terrain;
+  std::function<std::unique_ptr<HybridModel>(const std::map<std::string, double>&,
+                                             const Eigen::VectorXd&, const Eigen::VectorXd&)>
+      make;
+};
+
+// Every registered model, in a fixed order.
+const std::vector<ModelEntry>& ModelRegistry();
+// The entry named `name`, or nullptr.
+const ModelEntry* FindModel(const std::string& name);
+
+// Builds a model from its JSON object at `pointer` (errors name the field below it).
+std::unique_ptr<HybridModel> MakeModel(const nlohmann::json& model, const std::string& pointer);
+
+// The registry as JSON (for `GET /api/v1/models` and the viewer's forms).
+nlohmann::json ModelRegistryJson();
+
+}  // namespace rlc

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package rlc needs to build, test and serve.
+# Idempotent: packages already present are skipped, so a warm machine spends no time here.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config ninja-build
+  coinor-libipopt-dev libeigen3-dev
+  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present" >&2
+  exit 0
+fi
+
+echo "install-deps: installing ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${missing[@]}"

@@ -1,0 +1,113 @@
+#include "solver/ode.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rlc {
+namespace {
+// Dormand & Prince (1980) coefficients; the 5th-order solution is propagated (FSAL).
+constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+constexpr double a21 = 1.0 / 5;
+constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
+constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
+constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729;
+constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                 a65 = -5103.0 / 18656;
+constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784,
+                 b6 = 11.0 / 84;
+constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+                 e6 = 22.0 / 525, e7 = -1.0 / 40;
+}  // namespace
+
+Eigen::VectorXd Dopri5Step(const OdeRhs& rhs, double t, const Eigen::VectorXd& x,
+                           const Eigen::VectorXd& f0, double h, Eigen::VectorXd* error,
+                           Eigen::VectorXd* f1) {
+  const Eigen::VectorXd& k1 = f0;
+  const Eigen::VectorXd k2 = rhs(t + c2 * h, x + h * a21 * k1);
+  const Eigen::VectorXd k3 = rhs(t + c3 * h, x + h * (a31 * k1 + a32 * k2));
+  const Eigen::VectorXd k4 = rhs(t + c4 * h, x + h * (a41 * k1 + a42 * k2 + a43 * k3));
+  const Eigen::VectorXd k5 = rhs(t + c5 * h, x + h * (a51 * k1 + a52 * k2 + a53 * k3 + a54 * k4));
+  const Eigen::VectorXd k6 =
+      rhs(t + h, x + h * (a61 * k1 + a62 * k2 + a63 * k3 + a64 * k4 + a65 * k5));
+  Eigen::VectorXd x1 = x + h * (b1 * k1 + b3 * k3 + b4 * k4 + b5 * k5 + b6 * k6);
+  if (error || f1) {
+    const Eigen::VectorXd k7 = rhs(t + h, x1);
+    if (error) *error = h * (e1 * k1 + e3 * k3 + e4 * k4 + e5 * k5 + e6 * k6 + e7 * k7);
+    if (f1) *f1 = k7;
+  }
+  return x1;
+}
+
+Eigen::VectorXd OdeStep::Interpolate(double t) const {
+  const double h = t1 - t0;
+  if (h == 0.0) return x0;
+  const double s = (t - t0) / h;
+  const double h00 = (1 + 2 * s) * (1 - s) * (1 - s);
+  const double h10 = s * (1 - s) * (1 - s);
+  const double h01 = s * s * (3 - 2 * s);
+  const double h11 = s * s * (s - 1);
+  return h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1;
+}
+
+Dopri5Integrator::Dopri5Integrator(OdeRhs rhs, OdeOptions options)
+    : rhs_(std::move(rhs)), options_(options) {}
+
+void Dopri5Integrator::Reset(double t, const Eigen::VectorXd& x) {
+  t_ = t;
+  x_ = x;
+  f_ = rhs_(t, x);
+  h_ = options_.initial_step;
+  steps_ = 0;
+}
+
+const OdeStep& Dopri5Integrator::Advance(double t_end) {
+  const double direction = t_end >= t_ ? 1.0 : -1.0;
+  Eigen::VectorXd error, f1;
+  for (int attempt = 0;; ++attempt) {
+    const double remaining = std::fabs(t_end - t_);
+    double h = std::min({std::fabs(h_), options_.max_step, remaining});
+    if (h <= 1e-14 * std::max(1.0, std::fabs(t_))) {
+      if (remaining <= 1e-14 * std::max(1.0, std::fabs(t_))) {
+        last_ = OdeStep{t_, t_, x_, x_, f_, f_};
+        return last_;
+      }
+      throw std::runtime_error("ODE step size underflow at t = " + std::to_string(t_));
+    }
+    const Eigen::VectorXd x1 = Dopri5Step(rhs_, t_, x_, f_, direction * h, &error, &f1);
+    double norm = 0.0;
+    for (Eigen::Index i = 0; i < x_.size(); ++i) {
+      const double scale = options_.absolute_tolerance +
+                           options_.relative_tolerance * std::max(std::fabs(x_[i]), std::fabs(x1[i]));
+      norm += (error[i] / scale) * (error[i] / scale);
+    }
+    norm = std::sqrt(norm / static_cast<double>(x_.size()));
+    if (!std::isfinite(norm)) {
+      if (attempt > 60) throw std::runtime_error("ODE state is not finite at t = " + std::to_string(t_));
+      h_ = h * 0.2;
+      continue;
+    }
+    const double factor = norm == 0.0 ? 5.0 : std::clamp(0.9 * std::pow(norm, -0.2), 0.2, 5.0);
+    if (norm <= 1.0) {
+      const bool reached_end = h == remaining;
+      last_ = OdeStep{t_, reached_end ? t_end : t_ + direction * h, x_, x1, f_, f1};
+      t_ = last_.t1;
+      x_ = x1;
+      f_ = f1;
+      // Do not let the final, shortened step shrink the controller's step size.
+      if (!reached_end || factor > 1.0) h_ = h * factor;
+      if (++steps_ > options_.max_steps) {
+        throw std::runtime_error("ODE exceeded " + std::to_string(options_.max_steps) + " steps");
+      }
+      return last_;
+    }
+    h_ = h * factor;
+  }
+}
+
+Eigen::VectorXd Dopri5Integrator::IntegrateTo(double t_end) {
+  while (t_ != t_end) Advance(t_end);
+  return x_;
+}
+
+}  // namespace rlc

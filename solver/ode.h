@@ -1,0 +1,63 @@
+#pragma once
+// Dormand-Prince 5(4) with adaptive steps: the accurate integrator behind the passive-gait search,
+// the Riccati sweeps, the rough-terrain simulator and the re-integration checks of solutions.
+
+#include <functional>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace rlc {
+
+using OdeRhs = std::function<Eigen::VectorXd(double t, const Eigen::VectorXd& x)>;
+
+struct OdeOptions {
+  double relative_tolerance = 1e-10;
+  double absolute_tolerance = 1e-10;
+  double initial_step = 1e-3;
+  double max_step = 0.02;
+  long max_steps = 200000;
+};
+
+// One explicit DOPRI5 step of size h from (t, x) with f0 = rhs(t, x); returns x(t + h) and, when
+// asked, the embedded error estimate and f(t + h, x(t + h)).
+Eigen::VectorXd Dopri5Step(const OdeRhs& rhs, double t, const Eigen::VectorXd& x,
+                           const Eigen::VectorXd& f0, double h, Eigen::VectorXd* error = nullptr,
+                           Eigen::VectorXd* f1 = nullptr);
+
+// An accepted step, enough for cubic Hermite interpolation inside it.
+struct OdeStep {
+  double t0, t1;
+  Eigen::VectorXd x0, x1, f0, f1;
+  Eigen::VectorXd Interpolate(double t) const;
+};
+
+// Adaptive integration that the caller drives one accepted step at a time (so that it can look for
+// events, falls or controller switches between steps). `h` works backward too (t_end < t).
+class Dopri5Integrator {
+ public:
+  Dopri5Integrator(OdeRhs rhs, OdeOptions options);
+
+  void Reset(double t, const Eigen::VectorXd& x);
+  // Takes one accepted step, never past t_end. Throws std::runtime_error if the step size
+  // underflows or the state stops being finite.
+  const OdeStep& Advance(double t_end);
+  double t() const { return t_; }
+  const Eigen::VectorXd& x() const { return x_; }
+  const OdeRhs& rhs() const { return rhs_; }
+  long steps_taken() const { return steps_; }
+
+  // Integrates to t_end and returns the state there.
+  Eigen::VectorXd IntegrateTo(double t_end);
+
+ private:
+  OdeRhs rhs_;
+  OdeOptions options_;
+  double t_ = 0.0;
+  double h_ = 0.0;
+  Eigen::VectorXd x_, f_;
+  OdeStep last_;
+  long steps_ = 0;
+};
+
+}  // namespace rlc

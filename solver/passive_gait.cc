@@ -1,0 +1,163 @@
+#include "solver/passive_gait.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rlc {
+namespace {
+
+InputLaw ZeroInput(int num_inputs) {
+  return [num_inputs](double, const Eigen::VectorXd&) { return Eigen::VectorXd::Zero(num_inputs); };
+}
+
+}  // namespace
+
+Eigen::VectorXd ReturnMap(const HybridModel& model, const Eigen::VectorXd& post_impact,
+                          double terrain, const StepOptions& options, double* period) {
+  const InputLaw input = ZeroInput(model.num_inputs());
+  const StepOutcome step = IntegrateStep(model, input, 0.0, post_impact, terrain, options);
+  if (step.kind != StepOutcome::Kind::kImpact) {
+    throw std::runtime_error("the passive step did not reach the guard: " + step.fall_reason);
+  }
+  if (period) *period = step.t_end;
+  return model.Reset(step.x_end, step.u_end);
+}
+
+Eigen::VectorXd PassiveGaitGuess(const HybridModel& model, double terrain) {
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(model.num_states());
+  if (model.name() == "compass_gait") {
+    x << terrain - 0.3, terrain + 0.3, 1.2, 1.0;
+  }
+  return x;
+}
+
+PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eigen::VectorXd& guess,
+                            const PassiveGaitOptions& options) {
+  const int n = model.num_states();
+  PassiveGait gait;
+  gait.terrain = terrain;
+  Eigen::VectorXd x = guess;
+  const auto residual_of = [&](const Eigen::VectorXd& state) {
+    return Eigen::VectorXd(ReturnMap(model, state, terrain, options.step) - state);
+  };
+  const auto jacobian_of = [&](const Eigen::VectorXd& state) {
+    Eigen::MatrixXd J(n, n);
+    for (int j = 0; j < n; ++j) {
+      Eigen::VectorXd plus = state, minus = state;
+      const double h = options.finite_difference_step * std::max(1.0, std::fabs(state[j]));
+      plus[j] += h;
+      minus[j] -= h;
+      J.col(j) = (ReturnMap(model, plus, terrain, options.step) -
+                  ReturnMap(model, minus, terrain, options.step)) / (2 * h);
+    }
+    return J;
+  };
+  Eigen::VectorXd r = residual_of(x);
+  for (gait.iterations = 0; gait.iterations < options.max_iterations; ++gait.iterations) {
+    if (r.norm() < options.tolerance) break;
+    const Eigen::MatrixXd J = jacobian_of(x);
+    const Eigen::VectorXd dx =
+        (J - Eigen::MatrixXd::Identity(n, n)).colPivHouseholderQr().solve(-r);
+    // Backtracking: accept the first step length that reduces the residual.
+    double alpha = 1.0;
+    bool improved = false;
+    for (int k = 0; k < 12 && !improved; ++k, alpha *= 0.5) {
+      try {
+        const Eigen::VectorXd candidate = x + alpha * dx;
+        const Eigen::VectorXd r_candidate = residual_of(candidate);
+        if (r_candidate.norm() < r.norm()) {
+          x = candidate;
+          r = r_candidate;
+          improved = true;
+        }
+      } catch (const std::runtime_error&) {
+        // The trial step fell; try a shorter one.
+      }
+    }
+    if (!improved) break;
+  }
+  gait.residual = r.norm();
+  if (!(gait.residual < options.tolerance)) {
+    throw std::runtime_error("no passive gait found on terrain " + std::to_string(terrain) +
+                             ": Newton stopped after " + std::to_string(gait.iterations) +
+                             " iterations with |P(x) - x| = " + std::to_string(gait.residual));
+  }
+  gait.post_impact_state = x;
+  ReturnMap(model, x, terrain, options.step, &gait.period);
+  gait.return_map_jacobian = jacobian_of(x);
+  const Eigen::EigenSolver<Eigen::MatrixXd> eig(gait.return_map_jacobian);
+  for (Eigen::Index i = 0; i < eig.eigenvalues().size(); ++i) {
+    gait.return_map_eigenvalues.push_back(eig.eigenvalues()[i]);
+  }
+  std::sort(gait.return_map_eigenvalues.begin(), gait.return_map_eigenvalues.end(),
+            [](const auto& a, const auto& b) { return std::abs(a) > std::abs(b); });
+  gait.stable = std::abs(gait.return_map_eigenvalues.front()) < 1.0;
+  return gait;
+}
+
+Tape PassiveTape(const HybridModel& model, const PassiveGait& gait, double margin_before,
+                 double margin_after) {
+  const int nu = model.num_inputs();
+  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu);
+  const OdeRhs rhs = [&](double, const Eigen::VectorXd& x) { return model.Flow(x, zero_u); };
+  OdeOptions ode{1e-11, 1e-11, 1e-3, 0.01, 200000};
+
+  // The cycle itself, recorded.
+  StepOptions step_options{ode, 5.0, true, 1e-13};
+  const StepOutcome cycle =
+      IntegrateStep(model, [&](double, const Eigen::VectorXd&) { return zero_u; }, 0.0,
+                    gait.post_impact_state, gait.terrain, step_options);
+  if (cycle.kind != StepOutcome::Kind::kImpact) {
+    throw std::runtime_error("the passive cycle did not reach its impact: " + cycle.fall_reason);
+  }
+
+  std::vector<double> times;
+  std::vector<Eigen::VectorXd> states;
+  // Before p0: integrate backward and store in reverse.
+  {
+    Dopri5Integrator back(rhs, ode);
+    back.Reset(0.0, gait.post_impact_state);
+    std::vector<std::pair<double, Eigen::VectorXd>> before;
+    while (back.t() > -margin_before) {
+      const OdeStep& s = back.Advance(-margin_before);
+      before.emplace_back(s.t1, s.x1);
+    }
+    for (auto it = before.rbegin(); it != before.rend(); ++it) {
+      times.push_back(it->first);
+      states.push_back(it->second);
+    }
+  }
+  Tape tape;
+  tape.post_impact_knot = static_cast<int>(times.size());
+  times.push_back(0.0);
+  states.push_back(gait.post_impact_state);
+  for (const OdeStep& s : cycle.trajectory) {
+    if (s.t1 <= times.back()) continue;
+    times.push_back(s.t1);
+    states.push_back(s.x1);
+  }
+  tape.pre_impact_knot = static_cast<int>(times.size()) - 1;
+  // After c0: continue the flow through the guard.
+  {
+    Dopri5Integrator forward(rhs, ode);
+    forward.Reset(cycle.t_end, cycle.x_end);
+    const double stop = cycle.t_end + margin_after;
+    while (forward.t() < stop) {
+      const OdeStep& s = forward.Advance(stop);
+      times.push_back(s.t1);
+      states.push_back(s.x1);
+    }
+  }
+  const double t0 = times.front();
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    tape.t.push_back(times[i] - t0);
+    tape.x.push_back(states[i]);
+    tape.xdot.push_back(model.Flow(states[i], zero_u));
+    tape.u.push_back(zero_u);
+  }
+  tape.ComputePhases(model);
+  return tape;
+}
+
+}  // namespace rlc

@@ -1,0 +1,75 @@
+#pragma once
+// Rough-terrain walking: each walker starts on the nominal post-impact state and takes steps on a
+// terrain value drawn afresh for every step, tracked by the paper's controller
+//   u = clip(u*(tau) - R^-1 B(tau)' S(tau) (x - x*(tau)))
+// with tau reset at every impact to the tape time of equal phase and then advancing with time
+// (TrackingIndex::kTime), or tau chosen by phase at every instant (kPhase). Walkers run in
+// parallel threads, each with its own generator stream, so a seed gives the same answer whatever
+// the thread count.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/hybrid_model.h"
+#include "solver/hybrid_step.h"
+#include "solver/problem.h"
+#include "solver/tape.h"
+
+namespace rlc {
+
+struct SimulationOptions {
+  int walkers = 20;
+  int steps = 100;
+  std::uint64_t seed = 1;
+  TrackingIndex index = TrackingIndex::kTime;
+  int threads = 0;              // 0: one per core
+  double max_step_duration = 0; // 0: three nominal periods
+  OdeOptions ode{1e-8, 1e-8, 1e-3, 0.02, 200000};
+};
+
+struct WalkerOutcome {
+  int steps = 0;
+  bool survived = false;
+  std::string fall_reason;           // empty when it survived
+  std::vector<double> last_terrain;  // the last (up to) 5 terrain values, SI units, oldest first
+  Eigen::VectorXd final_state;
+  double max_abs_input = 0.0;        // largest |u| the controller applied (after clipping)
+};
+
+struct SimulationReport {
+  std::vector<WalkerOutcome> walkers;
+  int steps = 0;
+  double mean_steps = 0.0;
+  double median_steps = 0.0;
+  int survivors = 0;
+};
+
+// The controller's input at time t of a step whose tape time started at tau0.
+class TrackingController {
+ public:
+  TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
+                     TrackingIndex index);
+  Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
+  // Tape time to track at step time t, for a step that began at tape time tau0.
+  double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
+  const Tape& tape() const { return tape_; }
+
+ private:
+  const HybridModel& model_;
+  const Tape& tape_;
+  Eigen::MatrixXd R_inverse_;
+  TrackingIndex index_;
+};
+
+SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
+                                 const Eigen::MatrixXd& R, const TerrainDistribution& terrain,
+                                 const SimulationOptions& options);
+
+// JSON for the CLI and the API; terrain values in the problem's unit.
+nlohmann::json SimulationReportJson(const SimulationReport& report, const Problem& problem,
+                                    const SimulationOptions& options);
+
+}  // namespace rlc

@@ -1,0 +1,106 @@
+#include "solver/tape.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace rlc {
+namespace {
+
+struct HermiteWeights {
+  double h00, h10, h01, h11;        // value weights (h10, h11 multiply h * derivative)
+  double d00, d10, d01, d11;        // d/dt weights
+};
+
+HermiteWeights Weights(double s, double h) {
+  HermiteWeights w;
+  w.h00 = (1 + 2 * s) * (1 - s) * (1 - s);
+  w.h10 = s * (1 - s) * (1 - s) * h;
+  w.h01 = s * s * (3 - 2 * s);
+  w.h11 = s * s * (s - 1) * h;
+  w.d00 = 6 * s * (s - 1) / h;
+  w.d10 = (1 - s) * (1 - 3 * s);
+  w.d01 = -6 * s * (s - 1) / h;
+  w.d11 = s * (3 * s - 2);
+  return w;
+}
+
+}  // namespace
+
+int Tape::Interval(double time) const {
+  if (size() < 2) return 0;
+  const auto it = std::upper_bound(t.begin(), t.end(), time);
+  int i = static_cast<int>(it - t.begin()) - 1;
+  return std::clamp(i, 0, size() - 2);
+}
+
+Eigen::VectorXd Tape::State(double time) const {
+  if (size() == 1 || time <= t.front()) return x.front();
+  if (time >= t.back()) return x.back();
+  const int i = Interval(time);
+  const double h = t[i + 1] - t[i];
+  const HermiteWeights w = Weights((time - t[i]) / h, h);
+  return w.h00 * x[i] + w.h10 * xdot[i] + w.h01 * x[i + 1] + w.h11 * xdot[i + 1];
+}
+
+Eigen::VectorXd Tape::StateRate(double time) const {
+  if (size() == 1 || time <= t.front()) return xdot.front();
+  if (time >= t.back()) return xdot.back();
+  const int i = Interval(time);
+  const double h = t[i + 1] - t[i];
+  const HermiteWeights w = Weights((time - t[i]) / h, h);
+  return w.d00 * x[i] + w.d10 * xdot[i] + w.d01 * x[i + 1] + w.d11 * xdot[i + 1];
+}
+
+Eigen::VectorXd Tape::Input(double time) const {
+  if (size() == 1 || time <= t.front()) return u.front();
+  if (time >= t.back()) return u.back();
+  const int i = Interval(time);
+  const double s = (time - t[i]) / (t[i + 1] - t[i]);
+  return (1 - s) * u[i] + s * u[i + 1];
+}
+
+Eigen::MatrixXd Tape::CostToGo(double time) const {
+  if (size() == 1 || time <= t.front()) return S.front();
+  if (time >= t.back()) return S.back();
+  const int i = Interval(time);
+  const double h = t[i + 1] - t[i];
+  const HermiteWeights w = Weights((time - t[i]) / h, h);
+  return w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
+}
+
+void Tape::ComputePhases(const HybridModel& model) {
+  phase_.resize(t.size());
+  for (int i = 0; i < size(); ++i) {
+    phase_[i] = model.Phase(x[i]);
+    if (i > 0 && !(phase_[i] > phase_[i - 1])) {
+      throw std::runtime_error("the tape's phase coordinate is not increasing at knot " +
+                               std::to_string(i));
+    }
+  }
+}
+
+double Tape::TimeOfPhase(const HybridModel& model, double phase) const {
+  if (phase <= phase_.front()) return t.front();
+  if (phase >= phase_.back()) return t.back();
+  const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
+  const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
+  // Regula falsi inside the interval on the interpolated state's phase (monotone in practice).
+  double lo = t[i], hi = t[i + 1];
+  double p_lo = phase_[i] - phase, p_hi = phase_[i + 1] - phase;
+  for (int iteration = 0; iteration < 60 && hi - lo > 1e-13; ++iteration) {
+    double mid = lo - p_lo * (hi - lo) / (p_hi - p_lo);
+    if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+    const double p_mid = model.Phase(State(mid)) - phase;
+    if (std::fabs(p_mid) < 1e-14) return mid;
+    if (p_mid < 0) {
+      lo = mid;
+      p_lo = p_mid;
+    } else {
+      hi = mid;
+      p_hi = p_mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace rlc

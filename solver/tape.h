@@ -1,0 +1,47 @@
+#pragma once
+// A nominal trajectory at knots: states with their time derivatives (cubic Hermite between knots,
+// as in the collocation), inputs (linear), and the cost-to-go matrices S with their derivatives
+// (cubic Hermite). Beyond either end everything is held at the end value. The nominal cycle runs
+// from the post-impact knot p0 to the pre-impact knot c0; knots before p0 and after c0 are the
+// margins that off-nominal steps need.
+
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "models/hybrid_model.h"
+
+namespace rlc {
+
+class Tape {
+ public:
+  std::vector<double> t;
+  std::vector<Eigen::VectorXd> x, xdot, u;
+  std::vector<Eigen::MatrixXd> S, Sdot;  // empty until a cost-to-go is attached
+  int post_impact_knot = 0;  // p0
+  int pre_impact_knot = 0;   // c0
+
+  int size() const { return static_cast<int>(t.size()); }
+  bool has_cost_to_go() const { return !S.empty(); }
+  double start() const { return t.front(); }
+  double end() const { return t.back(); }
+
+  Eigen::VectorXd State(double time) const;
+  Eigen::VectorXd StateRate(double time) const;
+  Eigen::VectorXd Input(double time) const;
+  Eigen::MatrixXd CostToGo(double time) const;
+
+  // Caches Phase(x) at every knot; throws std::runtime_error unless it strictly increases.
+  void ComputePhases(const HybridModel& model);
+  // The time at which the tape's phase equals `phase` (clamped to the tape's ends).
+  double TimeOfPhase(const HybridModel& model, double phase) const;
+  const std::vector<double>& phases() const { return phase_; }
+
+  // Index i of the interval [t_i, t_i+1] holding `time` (clamped).
+  int Interval(double time) const;
+
+ private:
+  std::vector<double> phase_;
+};
+
+}  // namespace rlc
