@@ -33,7 +33,6 @@ class CompassGait final : public AutoDiffModel<CompassGait> {
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override { return {"hip_torque"}; }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
-  bool GuardActive(const Eigen::VectorXd& x) const override { return x[1] < x[0]; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;
 
@@ -55,6 +54,11 @@ class CompassGait final : public AutoDiffModel<CompassGait> {
   template <typename T>
   T DoPhase(const VectorX<T>& x) const {
     return x[0];
+  }
+  // The swing foot is ahead once the legs have crossed.
+  template <typename T>
+  T DoGuardActivation(const VectorX<T>& x) const {
+    return x[0] - x[1];
   }
 
  private:

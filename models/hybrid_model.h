@@ -84,9 +84,12 @@ class HybridModel {
                                        int order) const = 0;
   virtual Derivatives PhaseDerivatives(const Eigen::VectorXd& x, int order) const = 0;
 
-  // Whether a zero crossing of the guard at x is an impact (the compass gait's swing foot must be
-  // ahead of the stance foot; mid-swing scuffing is ignored, as in Drake).
-  virtual bool GuardActive(const Eigen::VectorXd& x) const = 0;
+  // Where the guard is armed: a zero crossing of the guard counts as an impact only where the
+  // activation is positive (the compass gait's swing foot must be ahead of the stance foot, so
+  // early-swing scuffing is ignored, as in Drake). The program places a knot where it crosses zero.
+  virtual double GuardActivation(const Eigen::VectorXd& x) const = 0;
+  virtual Derivatives GuardActivationDerivatives(const Eigen::VectorXd& x, int order) const = 0;
+  bool GuardActive(const Eigen::VectorXd& x) const { return GuardActivation(x) > 0.0; }
   // Why the robot has fallen at x during a step on terrain h, or nullopt while it is upright.
   virtual std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const = 0;
   // Total mechanical energy (for invariant tests and diagnostics).
@@ -111,6 +114,7 @@ class HybridModel {
 //   template <typename T> T DoGuard(const VectorX<T>& x, const VectorX<T>& u, double h) const;
 //   template <typename T> VectorX<T> DoReset(const VectorX<T>& x, const VectorX<T>& u) const;
 //   template <typename T> T DoPhase(const VectorX<T>& x) const;
+//   template <typename T> T DoGuardActivation(const VectorX<T>& x) const;
 template <class Derived>
 class AutoDiffModel : public HybridModel {
  public:
@@ -148,6 +152,18 @@ class AutoDiffModel : public HybridModel {
                                int order) const override {
     return Differentiate(x, u, order, [this](const auto& xs, const auto& us) {
       return self().DoReset(xs, us);
+    });
+  }
+  double GuardActivation(const Eigen::VectorXd& x) const override {
+    return self().template DoGuardActivation<double>(x);
+  }
+  Derivatives GuardActivationDerivatives(const Eigen::VectorXd& x, int order) const override {
+    const Eigen::VectorXd u = Eigen::VectorXd::Zero(num_inputs());
+    return Differentiate(x, u, order, [this](const auto& xs, const auto& /*us*/) {
+      using T = typename std::decay_t<decltype(xs)>::Scalar;
+      VectorX<T> y(1);
+      y[0] = self().DoGuardActivation(xs);
+      return y;
     });
   }
   Derivatives PhaseDerivatives(const Eigen::VectorXd& x, int order) const override {

@@ -1,6 +1,8 @@
 #include "server/cli.h"
 
+#include <cstdio>
 #include <fstream>
+#include <optional>
 #include <iostream>
 #include <map>
 #include <numbers>
@@ -12,6 +14,9 @@
 #include "common/json_reader.h"
 #include "solver/gait_reference.h"
 #include "solver/problem.h"
+#include "solver/result.h"
+#include "solver/robust_cycle.h"
+#include "solver/verification.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -20,7 +25,9 @@ namespace {
 constexpr const char* kUsage =
     "usage:\n"
     "  rlc passive PROBLEM.json\n"
-    "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n";
+    "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
+    "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
+    "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -42,8 +49,8 @@ class Flags {
         const std::vector<std::string>& known) {
     for (std::size_t i = first; i < args.size(); ++i) {
       const std::string& a = args[i];
-      if (a.rfind("--", 0) != 0) throw UsageError("unexpected argument " + a);
-      const std::string name = a.substr(2);
+      if (a.rfind("--", 0) != 0 && a != "-o") throw UsageError("unexpected argument " + a);
+      const std::string name = a == "-o" ? "output" : a.substr(2);
       if (std::find(known.begin(), known.end(), name) == known.end()) {
         throw UsageError("unknown flag --" + name);
       }
@@ -104,10 +111,67 @@ int Passive(const std::vector<std::string>& args, std::ostream& out) {
   return 0;
 }
 
+int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  if (args.size() < 2 || args[1].rfind("-", 0) == 0) throw UsageError("solve needs a PROBLEM.json");
+  const Flags flags(args, 2, {"output", "warm-start"});
+  nlohmann::json document = ReadJsonFile(args[1]);
+  if (const std::string warm = flags.String("warm-start", ""); !warm.empty()) {
+    if (!document.is_object()) throw InputError("", "must be an object");
+    document["initial_guess"] = {{"type", "result"}, {"result", ReadJsonFile(warm)}};
+  }
+  const Problem problem = ParseProblem(document);
+  const ProgressCallback progress = [&err](const IterationProgress& p) {
+    char line[160];
+    std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
+                  p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
+    err << line << std::flush;
+    return true;
+  };
+  const SolveReport report = SolveRobustCycle(problem, progress);
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  std::optional<Verification> verification;
+  std::string verification_error;
+  try {
+    verification = VerifySolution(problem, report.layout, tape);
+  } catch (const std::exception& e) {
+    verification_error = e.what();
+  }
+  nlohmann::json result = ResultJson(problem, report, tape, verification);
+  if (!verification_error.empty()) result["verification_error"] = verification_error;
+  const std::string output = flags.String("output", "");
+  if (!output.empty()) {
+    std::ofstream file(output);
+    if (!file) throw UsageError("cannot write " + output);
+    file << result.dump(1) << "\n";
+    nlohmann::json summary = {{"status", result["status"]},
+                              {"objective", result["objective"]},
+                              {"objective_value", result["objective_value"]},
+                              {"initial_objective_value", result["initial_objective_value"]},
+                              {"integrated_objective_value", result["integrated_objective_value"]},
+                              {"solver", result["solver"]},
+                              {"result_file", output}};
+    if (result.contains("verification")) summary["verification"] = result["verification"];
+    out << summary.dump(2) << "\n";
+  } else {
+    out << result.dump(1) << "\n";
+  }
+  if (!report.success) {
+    err << "rlc: the solve failed: Ipopt status " << report.ipopt.status_name
+        << "; largest constraint violation " << report.largest_violation.amount << " ("
+        << report.largest_violation.description << ")\n";
+    return 1;
+  }
+  return 0;
+}
+
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
   const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads"});
-  const Problem problem = ParseProblem(ReadJsonFile(args[1]));
+  const nlohmann::json document = ReadJsonFile(args[1]);
+  const bool is_result = LooksLikeResult(document);
+  std::optional<LoadedResult> loaded;
+  if (is_result) loaded = LoadResult(document);
+  const Problem problem = is_result ? loaded->problem : ParseProblem(document);
   SimulationOptions options;
   options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   options.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
@@ -118,15 +182,27 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
     options.index = ParseTrackingIndex(index, "--index");
   }
-  const PassiveReference ref = MakePassiveReference(problem);
-  err << "rlc simulate: passive cycle on " << problem.TerrainFromSi(problem.terrain_nominal) << " "
-      << problem.terrain_unit << ", period " << ref.gait.period << " s, periodic LQR in "
-      << ref.lqr.sweeps << " sweeps; " << options.walkers << " walkers x " << options.steps
-      << " steps\n";
+  Tape tape;
+  if (is_result) {
+    tape = loaded->tape;
+    // A tracking controller with other weights than the design's needs its own cost-to-go.
+    if (!problem.tracking.Q.isApprox(problem.lqr.Q) || !problem.tracking.R.isApprox(problem.lqr.R)) {
+      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking.Q, problem.tracking.R, &tape);
+    }
+    err << "rlc simulate: optimised tape of " << tape.size() << " knots; " << options.walkers
+        << " walkers x " << options.steps << " steps\n";
+  } else {
+    PassiveReference ref = MakePassiveReference(problem);
+    err << "rlc simulate: passive cycle on " << problem.TerrainFromSi(problem.terrain_nominal) << " "
+        << problem.terrain_unit << ", period " << ref.gait.period << " s, periodic LQR in "
+        << ref.lqr.sweeps << " sweeps; " << options.walkers << " walkers x " << options.steps
+        << " steps\n";
+    tape = std::move(ref.tape);
+  }
   const SimulationReport report =
-      SimulateWalkers(*problem.model, ref.tape, problem.tracking.R, problem.terrain, options);
+      SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
   nlohmann::json result = SimulationReportJson(report, problem, options);
-  result["reference"] = "passive";
+  result["reference"] = is_result ? "result" : "passive";
   out << result.dump(2) << "\n";
   return 0;
 }
@@ -140,6 +216,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       return args.empty() ? 2 : 0;
     }
     if (args[0] == "passive") return Passive(args, out);
+    if (args[0] == "solve") return Solve(args, out, err);
     if (args[0] == "simulate") return Simulate(args, out, err);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {

@@ -69,7 +69,9 @@ const OdeStep& Dopri5Integrator::Advance(double t_end) {
     double h = std::min({std::fabs(h_), options_.max_step, remaining});
     if (h <= 1e-14 * std::max(1.0, std::fabs(t_))) {
       if (remaining <= 1e-14 * std::max(1.0, std::fabs(t_))) {
-        last_ = OdeStep{t_, t_, x_, x_, f_, f_};
+        // Within rounding of the end: arrive there without a step.
+        last_ = OdeStep{t_, t_end, x_, x_, f_, f_};
+        t_ = t_end;
         return last_;
       }
       throw std::runtime_error("ODE step size underflow at t = " + std::to_string(t_));

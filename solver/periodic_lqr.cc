@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/json_reader.h"
+
 namespace rlc {
 namespace {
 
@@ -59,6 +61,16 @@ Eigen::MatrixXd RiccatiRate(const HybridModel& model, const Eigen::VectorXd& x,
   return -(A.transpose() * S + S * A - SB * R_inverse * SB.transpose() + Q);
 }
 
+void AttachRiccatiRates(const HybridModel& model, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
+                        Tape* tape) {
+  const int nx = model.num_states();
+  const Eigen::MatrixXd R_inverse = R.inverse();
+  tape->Sdot.assign(tape->size(), Eigen::MatrixXd::Zero(nx, nx));
+  for (int k = 0; k <= tape->pre_impact_knot; ++k) {
+    tape->Sdot[k] = RiccatiRate(model, tape->x[k], tape->u[k], tape->S[k], Q, R_inverse);
+  }
+}
+
 Eigen::MatrixXd NominalImpactLinearization(const HybridModel& model, double nominal_terrain,
                                            const Tape& tape) {
   const int c0 = tape.pre_impact_knot;
@@ -97,7 +109,7 @@ PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terr
   if (!(report.relative_change < options.tolerance) || !S_p0.allFinite()) {
     throw std::runtime_error("periodic LQR did not converge in " +
                              std::to_string(std::min(report.sweeps, options.max_sweeps)) +
-                             " sweeps (relative change " + std::to_string(report.relative_change) + ")");
+                             " sweeps (relative change " + FormatNumber(report.relative_change) + ")");
   }
 
   // Record the converged sweep at every knot, continuing backward past p0 to the tape's start.

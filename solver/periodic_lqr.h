@@ -33,7 +33,7 @@ Eigen::MatrixXd RiccatiRate(const HybridModel& model, const Eigen::VectorXd& x,
 
 struct PeriodicLqrOptions {
   int max_sweeps = 400;
-  double tolerance = 1e-9;  // relative change of S(p0) between sweeps
+  double tolerance = 1e-7;  // relative change of S(p0) between sweeps (integration noise is ~1e-8)
   OdeOptions ode{1e-10, 1e-10, 1e-3, 0.02, 200000};
 };
 
@@ -48,6 +48,11 @@ struct PeriodicLqrReport {
 PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terrain,
                                    const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, Tape* tape,
                                    const PeriodicLqrOptions& options = {});
+
+// Sets tape->Sdot from the Riccati equation at the knots up to c0 and to zero after it (where S is
+// held), so that S interpolates as a cubic Hermite between knots.
+void AttachRiccatiRates(const HybridModel& model, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R,
+                        Tape* tape);
 
 // The impact linearisation of the tape's nominal impact (c0 -> p0).
 Eigen::MatrixXd NominalImpactLinearization(const HybridModel& model, double nominal_terrain,

@@ -1,6 +1,8 @@
 #include "solver/problem.h"
 
 #include <algorithm>
+#include <cmath>
+#include <set>
 #include <numbers>
 
 #include "common/json_reader.h"
@@ -95,6 +97,15 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
 
 }  // namespace
 
+std::string ObjectiveName(Objective objective) {
+  switch (objective) {
+    case Objective::kExpectedCostToGo: return "expected_cost_to_go";
+    case Objective::kEffort: return "effort";
+    case Objective::kWorstCaseCostToGo: return "worst_case_cost_to_go";
+  }
+  return "expected_cost_to_go";
+}
+
 std::string TrackingIndexName(TrackingIndex index) {
   return index == TrackingIndex::kTime ? "time" : "phase";
 }
@@ -132,6 +143,22 @@ Problem ParseProblem(const nlohmann::json& document) {
     const double scale = UnitScale(problem.terrain_unit);
     problem.terrain = ParseDistribution(terrain.RequiredChild("distribution"),
                                         terrain.PointerTo("distribution"), scale, spec);
+    if (const nlohmann::json* samples_json = terrain.Child("samples")) {
+      JsonObjectReader samples(*samples_json, terrain.PointerTo("samples"));
+      const long long count = samples.Integer("count", problem.samples.count);
+      if (count < 1 || count > kMaxSamples) {
+        throw InputError(samples.PointerTo("count"), "must be an integer in [1, " +
+                                                         std::to_string(kMaxSamples) + "] (got " +
+                                                         std::to_string(count) + ")");
+      }
+      problem.samples.count = static_cast<int>(count);
+      problem.samples.rule = samples.String("rule", problem.samples.rule);
+      if (problem.samples.rule != "equally_spaced" && problem.samples.rule != "gauss_legendre") {
+        throw InputError(samples.PointerTo("rule"), "must be \"equally_spaced\" or \"gauss_legendre\" (got \"" +
+                                                        problem.samples.rule + "\")");
+      }
+      samples.Finish();
+    }
     problem.terrain_nominal = terrain.Number("nominal") * scale;
     if (problem.terrain_nominal < problem.terrain.low() - 1e-12 ||
         problem.terrain_nominal > problem.terrain.high() + 1e-12) {
@@ -154,6 +181,84 @@ Problem ParseProblem(const nlohmann::json& document) {
     problem.tracking_index = ParseTrackingIndex(tracking.String("index", "time"), tracking.PointerTo("index"));
     if (tracking.Has("Q") || tracking.Has("R")) problem.tracking = ParseWeights(tracking, model);
     tracking.Finish();
+  }
+  if (root.Has("objective")) {
+    const std::string name = root.String("objective");
+    if (name == "expected_cost_to_go") {
+      problem.objective = Objective::kExpectedCostToGo;
+    } else if (name == "effort") {
+      problem.objective = Objective::kEffort;
+    } else if (name == "worst_case_cost_to_go") {
+      problem.objective = Objective::kWorstCaseCostToGo;
+    } else {
+      throw InputError("/objective", "must be one of expected_cost_to_go, effort, worst_case_cost_to_go (got \"" + name + "\")");
+    }
+  }
+  if (const nlohmann::json* value = root.Child("transcription")) {
+    JsonObjectReader t(*value, "/transcription");
+    TranscriptionOptions& o = problem.transcription;
+    const long long knots = t.Integer("knots", o.knots);
+    if (knots < 4 || knots > kMaxKnots) {
+      throw InputError(t.PointerTo("knots"), "must be an integer in [4, " + std::to_string(kMaxKnots) +
+                                                 "] (got " + std::to_string(knots) + ")");
+    }
+    o.knots = static_cast<int>(knots);
+    o.clearance = t.Bool("clearance", o.clearance);
+    o.clearance_margin = t.Number("clearance_margin", o.clearance_margin);
+    RequireAtLeast(o.clearance_margin, 0.0, t.PointerTo("clearance_margin"));
+    RequireAtMost(o.clearance_margin, 1.0, t.PointerTo("clearance_margin"));
+    o.max_duration_ratio = t.Number("max_duration_ratio", o.max_duration_ratio);
+    RequireAtLeast(o.max_duration_ratio, 1.0, t.PointerTo("max_duration_ratio"));
+    RequireAtMost(o.max_duration_ratio, 1e3, t.PointerTo("max_duration_ratio"));
+    o.min_duration = t.Number("min_duration", o.min_duration);
+    RequireAbove(o.min_duration, 0.0, t.PointerTo("min_duration"));
+    o.max_duration = t.Number("max_duration", o.max_duration);
+    RequireAbove(o.max_duration, o.min_duration, t.PointerTo("max_duration"));
+    RequireAtMost(o.max_duration, 10.0, t.PointerTo("max_duration"));
+    o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
+    RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
+    t.Finish();
+  }
+  if (const nlohmann::json* value = root.Child("solver")) {
+    JsonObjectReader s(*value, "/solver");
+    SolverSettings& o = problem.solver;
+    const long long iterations = s.Integer("max_iterations", o.max_iterations);
+    if (iterations < 1 || iterations > 100000) {
+      throw InputError(s.PointerTo("max_iterations"), "must be an integer in [1, 100000] (got " + std::to_string(iterations) + ")");
+    }
+    o.max_iterations = static_cast<int>(iterations);
+    o.tolerance = s.Number("tolerance", o.tolerance);
+    RequireAbove(o.tolerance, 0.0, s.PointerTo("tolerance"));
+    RequireAtMost(o.tolerance, 1.0, s.PointerTo("tolerance"));
+    o.max_cpu_seconds = s.Number("max_cpu_seconds", o.max_cpu_seconds);
+    RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
+    RequireAtMost(o.max_cpu_seconds, 86400.0, s.PointerTo("max_cpu_seconds"));
+    if (const nlohmann::json* ipopt = s.Child("ipopt")) {
+      if (!ipopt->is_object()) throw InputError(s.PointerTo("ipopt"), "must be an object of Ipopt options");
+      for (const auto& [name, option] : ipopt->items()) {
+        const std::string pointer = s.PointerTo("ipopt") + "/" + EscapePointerToken(name);
+        if (!(option.is_string() || option.is_number()) || (option.is_number() && !std::isfinite(option.get<double>()))) {
+          throw InputError(pointer, "must be a string or a finite number");
+        }
+        static const std::set<std::string> reserved = {"max_iter", "tol", "max_cpu_time", "print_level",
+                                                       "hessian_approximation", "linear_solver", "sb"};
+        if (reserved.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
+      }
+      o.ipopt = *ipopt;
+    }
+    s.Finish();
+  }
+  if (const nlohmann::json* value = root.Child("initial_guess")) {
+    JsonObjectReader g(*value, "/initial_guess");
+    problem.initial_guess.type = g.String("type", "passive");
+    if (problem.initial_guess.type == "result") {
+      const nlohmann::json& result = g.RequiredChild("result");
+      if (!result.is_object()) throw InputError(g.PointerTo("result"), "must be a result object");
+      problem.initial_guess.result = result;
+    } else if (problem.initial_guess.type != "passive") {
+      throw InputError(g.PointerTo("type"), "must be \"passive\" or \"result\" (got \"" + problem.initial_guess.type + "\")");
+    }
+    g.Finish();
   }
   root.Finish();
   return problem;

@@ -7,7 +7,12 @@
 //    "terrain": {"parameter": "slope", "unit": "deg", "nominal": 5.0,
 //                "distribution": {"type": "uniform", "low": 2.0, "high": 8.0}},
 //    "lqr": {"Q": [10, 10, 1, 1], "R": [1]},
-//    "tracking": {"index": "time"}}
+//    "tracking": {"index": "time"},
+//    "objective": "expected_cost_to_go",
+//    "transcription": {"knots": 34, "clearance_margin": 0.0, "max_duration_ratio": 1.2},
+//    "initial_guess": {"type": "passive"},
+//    "solver": {"max_iterations": 3000, "tolerance": 1e-6, "max_cpu_seconds": 600}}
+// with "terrain" also holding "samples": {"count": 5, "rule": "equally_spaced"}.
 
 #include <memory>
 #include <string>
@@ -31,6 +36,38 @@ struct LqrWeights {
   Eigen::MatrixXd R;
 };
 
+enum class Objective { kExpectedCostToGo, kEffort, kWorstCaseCostToGo };
+std::string ObjectiveName(Objective objective);
+
+struct TranscriptionOptions {
+  int knots = 34;                   // N intervals, knots 0..N
+  bool clearance = true;            // enforce eq. (6): no sample's guard reached before its impact
+  double clearance_margin = 0.0;    // in guard (terrain) units, in mid-swing (DESIGN section 3)
+  double max_duration_ratio = 1.2;  // neighbouring intervals (looser lets the optimiser exploit the Riccati defects' error)
+  double min_duration = 1e-3;       // s
+  double max_duration = 0.06;       // s (long intervals let the optimiser exploit the Riccati defects' error)
+  double min_phase_advance = 1e-4;  // per interval, keeps the phase coordinate monotonic
+};
+
+struct SolverSettings {
+  int max_iterations = 3000;
+  double tolerance = 1e-6;
+  double max_cpu_seconds = 600.0;
+  // Expert pass-through of Ipopt options by name ("mu_strategy": "adaptive"); numbers that are
+  // integers are set as integer options.
+  nlohmann::json ipopt = nlohmann::json::object();
+};
+
+struct SampleSettings {
+  int count = 5;
+  std::string rule = "equally_spaced";  // or "gauss_legendre"
+};
+
+struct InitialGuessSettings {
+  std::string type = "passive";  // or "result" (warm start from a previous result)
+  nlohmann::json result;         // the previous result, for "result"
+};
+
 struct Problem {
   nlohmann::json source;  // the problem as given, echoed into results
   std::shared_ptr<const HybridModel> model;
@@ -42,10 +79,20 @@ struct Problem {
   TrackingIndex tracking_index = TrackingIndex::kTime;
   LqrWeights tracking;  // defaults to `lqr`
 
+  Objective objective = Objective::kExpectedCostToGo;
+  TranscriptionOptions transcription;
+  SampleSettings samples;
+  SolverSettings solver;
+  InitialGuessSettings initial_guess;
+
   // Converts a value in the user's terrain unit to SI and back.
   double TerrainToSi(double value) const;
   double TerrainFromSi(double value) const;
 };
+
+// Limits that keep one solve within a worker's means (the HTTP layer may lower them further).
+constexpr int kMaxKnots = 400;
+constexpr int kMaxSamples = 25;
 
 Problem ParseProblem(const nlohmann::json& document);
 

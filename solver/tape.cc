@@ -103,4 +103,23 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase) const {
   return 0.5 * (lo + hi);
 }
 
+double FirstGuardCrossing(const HybridModel& model, const Tape& tape, int from_knot, double h) {
+  const auto guard = [&](double time) { return model.Guard(tape.State(time), tape.Input(time), h); };
+  for (int k = from_knot; k + 1 < tape.size(); ++k) {
+    if (!model.GuardActive(tape.x[k + 1]) || model.Guard(tape.x[k + 1], tape.u[k + 1], h) > 0.0) continue;
+    double lo = tape.t[k], hi = tape.t[k + 1];
+    if (!model.GuardActive(tape.x[k]) || guard(lo) <= 0.0) {
+      throw std::runtime_error("the tape's swing foot is below the terrain " + std::to_string(h) +
+                               " when its guard becomes active (knot " + std::to_string(k + 1) + ")");
+    }
+    for (int i = 0; i < 100 && hi - lo > 1e-14; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (guard(mid) > 0.0 ? lo : hi) = mid;
+    }
+    return hi;
+  }
+  throw std::runtime_error("the tape never reaches the guard of terrain " + std::to_string(h) +
+                           "; narrow the terrain range");
+}
+
 }  // namespace rlc

@@ -44,4 +44,10 @@ class Tape {
   std::vector<double> phase_;
 };
 
+// The first time after knot `from_knot` at which the tape (state and input) reaches the guard of
+// terrain h from its positive side while the guard is active, by bisection on the interpolant.
+// Throws std::runtime_error when the foot is already below the terrain as the guard becomes active,
+// or when the tape never reaches that guard.
+double FirstGuardCrossing(const HybridModel& model, const Tape& tape, int from_knot, double h);
+
 }  // namespace rlc

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Configures and builds one flavour of rlc into build/<flavour>.
+#   scripts/build.sh [release|debug|sanitize]   (default: release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+flavour="${1:-release}"
+case "$flavour" in
+  release)  args=(-DCMAKE_BUILD_TYPE=Release) ;;
+  debug)    args=(-DCMAKE_BUILD_TYPE=Debug) ;;
+  sanitize) args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DRLC_SANITIZE=ON -DRLC_BUILD_BENCHMARKS=OFF) ;;
+  *) echo "build.sh: unknown flavour '$flavour' (release, debug, sanitize)" >&2; exit 2 ;;
+esac
+generator=()
+if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
+if [ ! -f "build/$flavour/CMakeCache.txt" ]; then
+  cmake -S . -B "build/$flavour" "${generator[@]}" "${args[@]}"
+fi
+cmake --build "build/$flavour" --parallel "$(nproc)"

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The test command: installs what is missing, builds, and runs every test.
+#   scripts/test.sh              release build, all tests
+#   scripts/test.sh --sanitize   also the whole suite under AddressSanitizer + UBSan
+set -euo pipefail
+cd "$(dirname "$0")/.."
+sanitize=0
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize) sanitize=1 ;;
+    *) echo "test.sh: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
+
+scripts/install-deps.sh
+scripts/build.sh release
+ctest --test-dir build/release --output-on-failure --timeout 900
+
+if [ "$sanitize" -eq 1 ]; then
+  scripts/build.sh sanitize
+  # Slow integration tests are labelled "slow" and skipped under the sanitizers.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build/sanitize --output-on-failure --timeout 1800 --label-exclude slow
+fi

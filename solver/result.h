@@ -1,0 +1,29 @@
+#pragma once
+// The result JSON of a solve (DESIGN section 5): everything a third party needs to re-check it
+// without our code, and what `rlc simulate` and a warm start read back.
+
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/problem.h"
+#include "solver/robust_cycle.h"
+#include "solver/tape.h"
+#include "solver/verification.h"
+
+namespace rlc {
+
+nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, const Tape& tape,
+                          const std::optional<Verification>& verification);
+
+// A stored result, read back: its problem (re-validated), layout and tape with S.
+struct LoadedResult {
+  Problem problem;
+  CycleLayout layout;
+  Tape tape;
+};
+// Throws InputError naming the field when the document is not a result.
+LoadedResult LoadResult(const nlohmann::json& result);
+bool LooksLikeResult(const nlohmann::json& document);
+
+}  // namespace rlc

@@ -1,0 +1,104 @@
+#pragma once
+// The robust limit cycle program of the paper (section II-C, eqs. 7-21), transcribed for any
+// registered model and solved with Ipopt.
+//
+// Tape layout (DESIGN section 3): knots 0..N hold, in order, the projected knots p_n of the K
+// samples (ordered by the phase of their post-impact states; the nominal's p0 among them), the body
+// of the cycle, and the pre-impact knots c_n (ordered by impact time; c0 among them), each group on
+// consecutive knots. The nominal terrain is always one of the samples (with probability 0 when the
+// sample rule does not produce it), because its impact closes the cycle.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/ipopt_solver.h"
+#include "solver/nlp.h"
+#include "solver/problem.h"
+#include "solver/tape.h"
+
+namespace rlc {
+
+struct CycleSample {
+  double value = 0.0;        // terrain, SI
+  double probability = 0.0;
+  bool nominal = false;
+  int pre_impact_knot = 0;   // c_n
+  int projected_knot = 0;    // p_n
+};
+
+// A point of the program: everything the decision variables hold, in plain numbers.
+struct CycleIterate {
+  std::vector<Eigen::VectorXd> x, u;  // knots 0..N
+  std::vector<double> dt;             // intervals 0..N-1
+  std::vector<Eigen::MatrixXd> S;     // knots 0..N, full symmetric
+  std::vector<Eigen::VectorXd> post_impact;  // per sample
+};
+
+struct CycleLayout {
+  int knots = 0;  // N
+  std::vector<CycleSample> samples;
+  int nominal_sample = 0;
+  int post_impact_knot() const { return samples[nominal_sample].projected_knot; }
+  int pre_impact_knot() const { return samples[nominal_sample].pre_impact_knot; }
+  int first_pre_impact_knot() const;
+  // The knot where the guard's activation crosses zero (the compass gait's legs cross), or -1 when
+  // the cycle needs none; the clearance constraints start there.
+  int activation_knot = -1;
+  int clearance_start = 0;
+};
+
+// The samples of the problem's terrain, with the nominal added when missing; unordered knots.
+std::vector<CycleSample> MakeSamples(const Problem& problem);
+
+// The initial guess from the passive cycle, extended on both sides to cover every sample (this
+// also fixes the layout's knot indices). Throws std::runtime_error when the passive cycle does not
+// reach some sample's guard.
+CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
+// A warm start from a previous result with the same number of knots and samples.
+CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout);
+
+// The transcribed program over a fixed layout.
+class RobustCycleProgram {
+ public:
+  RobustCycleProgram(const Problem& problem, const CycleLayout& layout, const CycleIterate& initial);
+
+  NlpProblem& nlp() { return nlp_; }
+  const NlpProblem& nlp() const { return nlp_; }
+  const CycleLayout& layout() const { return layout_; }
+  Eigen::VectorXd Pack(const CycleIterate& iterate) const;
+  CycleIterate Unpack(const Eigen::VectorXd& z) const;
+  // Per-sample costs (x+ - x_p)' S_p (x+ - x_p) at an iterate.
+  std::vector<double> SampleCosts(const CycleIterate& iterate) const;
+  // The objective at an iterate, in the problem's own terms.
+  double Objective(const CycleIterate& iterate) const;
+
+ private:
+  const Problem& problem_;
+  CycleLayout layout_;
+  NlpProblem nlp_;
+  VariableSet x_, u_, dt_, S_, post_, epigraph_;
+};
+
+// The solution as a tape (t from 0 at knot 0, xdot = f at the knots, S as solved, its rate from
+// the Riccati equation up to c0 and zero after).
+Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& layout,
+            const CycleIterate& iterate);
+
+struct SolveReport {
+  IpoptOutcome ipopt;
+  CycleLayout layout;
+  CycleIterate initial, solution;
+  double initial_objective = 0.0;
+  double objective = 0.0;
+  std::vector<double> sample_costs;
+  NlpProblem::Violation largest_violation;
+  bool success = false;
+};
+
+// Builds the program from the problem's initial guess and solves it. `progress` sees every Ipopt
+// iteration and may stop the solve.
+SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress);
+
+}  // namespace rlc

@@ -1,0 +1,127 @@
+#include "solver/verification.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "solver/hybrid_step.h"
+#include "solver/periodic_lqr.h"
+
+namespace rlc {
+namespace {
+
+const OdeOptions kAccurate{1e-11, 1e-11, 1e-4, 0.005, 400000};
+// Sweeps of the periodic LQR: 1e-10 integration leaves ~1e-8 noise, ample for a 1 % comparison.
+const PeriodicLqrOptions kSweeps{400, 1e-7, OdeOptions{1e-10, 1e-10, 1e-3, 0.02, 200000}};
+
+InputLaw OpenLoop(const Tape& tape) {
+  return [&tape](double t, const Eigen::VectorXd&) { return tape.Input(t); };
+}
+
+}  // namespace
+
+Tape ReintegratedTape(const Problem& problem, const Tape& tape) {
+  const HybridModel& model = *problem.model;
+  const InputLaw input = OpenLoop(tape);
+  const OdeRhs rhs = [&](double t, const Eigen::VectorXd& x) { return model.Flow(x, input(t, x)); };
+  const double t_p0 = tape.t[tape.post_impact_knot];
+  const Eigen::VectorXd& x_p0 = tape.x[tape.post_impact_knot];
+
+  std::vector<std::pair<double, Eigen::VectorXd>> points;
+  {
+    Dopri5Integrator back(rhs, kAccurate);
+    back.Reset(t_p0, x_p0);
+    while (back.t() > tape.start()) {
+      const OdeStep& s = back.Advance(tape.start());
+      points.emplace_back(s.t1, s.x1);
+    }
+    std::reverse(points.begin(), points.end());
+  }
+  Tape out;
+  out.post_impact_knot = static_cast<int>(points.size());
+  points.emplace_back(t_p0, x_p0);
+  StepOptions step_options{kAccurate, 3.0 * (tape.end() - tape.start()), true, 1e-13};
+  const StepOutcome cycle = IntegrateStep(model, input, t_p0, x_p0, problem.terrain_nominal, step_options);
+  if (cycle.kind != StepOutcome::Kind::kImpact) {
+    throw std::runtime_error("re-integrating the tape's controls, the nominal step did not reach its impact: " +
+                             cycle.fall_reason);
+  }
+  for (const OdeStep& s : cycle.trajectory) {
+    if (s.t1 > points.back().first) points.emplace_back(s.t1, s.x1);
+  }
+  out.pre_impact_knot = static_cast<int>(points.size()) - 1;
+  // Past the impact, to a little beyond the tape's end (its last input held) so that the latest
+  // sample's impact, which the collocated tape puts on its last knot, is reached.
+  const double stop = tape.end() + 0.25 * (cycle.t_end - t_p0);
+  Dopri5Integrator forward(rhs, kAccurate);
+  forward.Reset(cycle.t_end, cycle.x_end);
+  while (forward.t() < stop) {
+    const OdeStep& s = forward.Advance(stop);
+    points.emplace_back(s.t1, s.x1);
+  }
+  // Past the impact the continued flow may turn back; keep the part whose phase still advances.
+  std::size_t keep = out.pre_impact_knot + 1;
+  while (keep < points.size() && model.Phase(points[keep].second) > model.Phase(points[keep - 1].second)) ++keep;
+  points.resize(keep);
+  for (const auto& [t, x] : points) {
+    out.t.push_back(t);
+    out.x.push_back(x);
+    out.u.push_back(tape.Input(t));
+    out.xdot.push_back(model.Flow(x, tape.Input(t)));
+  }
+  out.ComputePhases(model);
+  SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr.Q, problem.lqr.R, &out, kSweeps);
+  return out;
+}
+
+Verification VerifySolution(const Problem& problem, const CycleLayout& layout, const Tape& tape) {
+  const HybridModel& model = *problem.model;
+  Verification v;
+
+  // Closure across the nominal impact.
+  const Tape integrated = ReintegratedTape(problem, tape);
+  const int c0 = integrated.pre_impact_knot;
+  const Eigen::VectorXd x_post = model.Reset(integrated.x[c0], integrated.u[c0]);
+  v.closure_error = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().maxCoeff();
+  v.integrated_period = integrated.t[c0] - integrated.t[integrated.post_impact_knot];
+
+  // S against an independent sweep along the same Hermite tape.
+  Tape swept = tape;
+  v.riccati_sweeps =
+      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr.Q, problem.lqr.R, &swept, kSweeps).sweeps;
+  for (int k = 0; k <= tape.pre_impact_knot; ++k) {
+    const double d = (tape.S[k] - swept.S[k]).norm() / std::max(1e-12, swept.S[k].norm());
+    v.riccati_sweep_difference = std::max(v.riccati_sweep_difference, d);
+  }
+
+  // Each sample on the re-integrated tape.
+  for (const CycleSample& s : layout.samples) {
+    const double t_c = FirstGuardCrossing(model, integrated, integrated.post_impact_knot + 1, s.value);
+    const Eigen::VectorXd x_minus = integrated.State(t_c);
+    const Eigen::VectorXd post = model.Reset(x_minus, integrated.Input(t_c));
+    const double tau = integrated.TimeOfPhase(model, model.Phase(post));
+    const Eigen::VectorXd e = post - integrated.State(tau);
+    const double cost = e.dot(integrated.CostToGo(tau) * e);
+    v.integrated_costs.push_back(cost);
+    v.integrated_expected_cost += s.probability * cost;
+    if (s.probability > 0.0) v.integrated_worst_cost = std::max(v.integrated_worst_cost, cost);
+  }
+  switch (problem.objective) {
+    case Objective::kExpectedCostToGo: v.integrated_objective = v.integrated_expected_cost; break;
+    case Objective::kWorstCaseCostToGo: v.integrated_objective = v.integrated_worst_cost; break;
+    case Objective::kEffort: {
+      // Linear controls: the integral is exact on the knots; recompute it on the integrated times.
+      double sum = 0.0;
+      for (int k = integrated.post_impact_knot; k < c0; ++k) {
+        const double dt = integrated.t[k + 1] - integrated.t[k];
+        const Eigen::VectorXd& a = integrated.u[k];
+        const Eigen::VectorXd& b = integrated.u[k + 1];
+        sum += dt * (a.squaredNorm() + a.dot(b) + b.squaredNorm()) / 3.0;
+      }
+      v.integrated_objective = sum;
+      break;
+    }
+  }
+  return v;
+}
+
+}  // namespace rlc
