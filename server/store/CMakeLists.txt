@@ -1,0 +1,1 @@
+# The job store (filled in by the store implementation).
