@@ -13,8 +13,8 @@ using Ipopt::Number;
 
 class NlpAdapter : public Ipopt::TNLP {
  public:
-  NlpAdapter(NlpProblem& problem, const ProgressCallback& progress)
-      : problem_(problem), progress_(progress), start_(std::chrono::steady_clock::now()) {}
+  NlpAdapter(NlpProblem& problem, const ProgressCallback& progress, const Multipliers& warm)
+      : problem_(problem), progress_(progress), warm_(warm), start_(std::chrono::steady_clock::now()) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
@@ -34,10 +34,15 @@ class NlpAdapter : public Ipopt::TNLP {
     return true;
   }
 
-  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number*, Number*, Index,
-                          bool init_lambda, Number*) override {
-    if (init_z || init_lambda || !init_x) return false;
-    Eigen::Map<Eigen::VectorXd>(x, n) = problem_.initial();
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U,
+                          Index m, bool init_lambda, Number* lambda) override {
+    if ((init_z || init_lambda) && warm_.empty()) return false;
+    if (init_x) Eigen::Map<Eigen::VectorXd>(x, n) = problem_.initial();
+    if (init_z) {
+      Eigen::Map<Eigen::VectorXd>(z_L, n) = warm_.lower_bounds;
+      Eigen::Map<Eigen::VectorXd>(z_U, n) = warm_.upper_bounds;
+    }
+    if (init_lambda) Eigen::Map<Eigen::VectorXd>(lambda, m) = warm_.constraints;
     return true;
   }
 
@@ -73,10 +78,14 @@ class NlpAdapter : public Ipopt::TNLP {
     return problem_.jacobian_values().allFinite();
   }
 
-  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number*, const Number*,
-                         Index, const Number*, const Number*, Number obj_value,
-                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L,
+                         const Number* z_U, Index m, const Number*, const Number* lambda,
+                         Number obj_value, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
     solution_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+    multipliers_.lower_bounds = Eigen::Map<const Eigen::VectorXd>(z_L, n);
+    multipliers_.upper_bounds = Eigen::Map<const Eigen::VectorXd>(z_U, n);
+    multipliers_.constraints = Eigen::Map<const Eigen::VectorXd>(lambda, m);
     objective_ = obj_value;
   }
 
@@ -96,12 +105,15 @@ class NlpAdapter : public Ipopt::TNLP {
   }
 
   const Eigen::VectorXd& solution() const { return solution_; }
+  const Multipliers& multipliers() const { return multipliers_; }
   double objective() const { return objective_; }
   int iterations() const { return iterations_; }
 
  private:
   NlpProblem& problem_;
   const ProgressCallback& progress_;
+  const Multipliers& warm_;
+  Multipliers multipliers_;
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd solution_;
   double objective_ = 0.0;
@@ -132,8 +144,12 @@ std::string IpoptStatusName(int status) {
 }
 
 IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
-                      const ProgressCallback& progress) {
-  Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(problem, progress);
+                      const ProgressCallback& progress, const Multipliers& warm) {
+  const bool use_warm = warm.constraints.size() == problem.num_constraints() &&
+                        warm.lower_bounds.size() == problem.num_variables() &&
+                        warm.upper_bounds.size() == problem.num_variables();
+  const Multipliers none;
+  Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(problem, progress, use_warm ? warm : none);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
@@ -143,7 +159,17 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   app->Options()->SetIntegerValue("print_level", options.print_level);
   app->Options()->SetStringValue("hessian_approximation", options.hessian_approximation);
   app->Options()->SetStringValue("linear_solver", options.linear_solver);
+  app->Options()->SetIntegerValue("limited_memory_max_history", options.limited_memory_history);
   app->Options()->SetStringValue("sb", "yes");  // no banner
+  if (use_warm) {
+    app->Options()->SetStringValue("warm_start_init_point", "yes");
+    app->Options()->SetNumericValue("mu_init", 1e-6);
+    app->Options()->SetNumericValue("warm_start_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_bound_frac", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_push", 1e-9);
+    app->Options()->SetNumericValue("warm_start_slack_bound_frac", 1e-9);
+    app->Options()->SetNumericValue("warm_start_mult_bound_push", 1e-9);
+  }
   for (const auto& [name, value] : options.extra.items()) {
     bool ok = false;
     if (value.is_string()) {
@@ -166,6 +192,7 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   outcome.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   outcome.x = adapter->solution().size() ? adapter->solution() : problem.initial();
   outcome.objective = adapter->objective();
+  outcome.multipliers = adapter->multipliers();
   return outcome;
 }
 

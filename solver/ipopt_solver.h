@@ -19,7 +19,16 @@ struct IpoptOptions {
   int print_level = 0;  // Ipopt's own output (to stdout); our progress goes through the callback
   std::string hessian_approximation = "limited-memory";
   std::string linear_solver = "mumps";
+  // Ipopt's default of 6 L-BFGS pairs stalls on the Riccati constraints' curvature (the paper's
+  // example did not converge in 3,000 iterations); 30 converges it in a few hundred.
+  int limited_memory_history = 30;
   nlohmann::json extra = nlohmann::json::object();  // further Ipopt options by name
+};
+
+// Multipliers of a previous solve of the same program, for a warm start.
+struct Multipliers {
+  Eigen::VectorXd constraints, lower_bounds, upper_bounds;
+  bool empty() const { return constraints.size() == 0; }
 };
 
 struct IterationProgress {
@@ -40,11 +49,13 @@ struct IpoptOutcome {
   double seconds = 0.0;
   double objective = 0.0;
   Eigen::VectorXd x;
+  Multipliers multipliers;
 };
 
 std::string IpoptStatusName(int status);
 
+// With `warm` multipliers of matching sizes, Ipopt starts from them (warm_start_init_point).
 IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
-                      const ProgressCallback& progress);
+                      const ProgressCallback& progress, const Multipliers& warm = {});
 
 }  // namespace rlc

@@ -87,7 +87,12 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
         {"seconds", report.ipopt.seconds},
         {"largest_violation",
          {{"constraint", report.largest_violation.description},
-          {"amount", report.largest_violation.amount}}}}},
+          {"amount", report.largest_violation.amount}}},
+        // For warm starts of a program of the same size.
+        {"multipliers",
+         {{"constraints", Vec(report.ipopt.multipliers.constraints)},
+          {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
+          {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}}}},
   };
   if (verification) {
     out["integrated_objective_value"] = verification->integrated_objective;

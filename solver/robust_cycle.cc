@@ -159,7 +159,7 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
 }
 
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result,
-                                CycleLayout* layout) {
+                                CycleLayout* layout, Multipliers* multipliers) {
   const std::string where = "/initial_guess/result";
   const HybridModel& model = *problem.model;
   const int nx = model.num_states(), nu = model.num_inputs();
@@ -215,6 +215,16 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
       const std::vector<double> xp = old[n]->at("post_impact_state").get<std::vector<double>>();
       if (static_cast<int>(xp.size()) != nx) throw InputError(where + "/samples", "has a post-impact state of the wrong size");
       guess.post_impact.push_back(Eigen::Map<const Eigen::VectorXd>(xp.data(), nx));
+    }
+    if (result.contains("solver") && result["solver"].contains("multipliers")) {
+      const nlohmann::json& m = result["solver"]["multipliers"];
+      const auto read = [&](const char* key) {
+        const std::vector<double> v = m.at(key).get<std::vector<double>>();
+        return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), v.size()));
+      };
+      multipliers->constraints = read("constraints");
+      multipliers->lower_bounds = read("lower_bounds");
+      multipliers->upper_bounds = read("upper_bounds");
     }
     const nlohmann::json& nominal = result.at("nominal");
     layout->activation_knot = nominal.value("activation_knot", -1);
@@ -448,8 +458,9 @@ Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& 
 
 SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress) {
   SolveReport report;
+  Multipliers warm;
   report.initial = problem.initial_guess.type == "result"
-                       ? ResultInitialGuess(problem, problem.initial_guess.result, &report.layout)
+                       ? ResultInitialGuess(problem, problem.initial_guess.result, &report.layout, &warm)
                        : PassiveInitialGuess(problem, &report.layout);
   RobustCycleProgram program(problem, report.layout, report.initial);
   report.initial_objective = program.Objective(report.initial);
@@ -458,7 +469,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   options.tolerance = problem.solver.tolerance;
   options.max_cpu_seconds = problem.solver.max_cpu_seconds;
   options.extra = problem.solver.ipopt;
-  report.ipopt = SolveNlp(program.nlp(), options, progress);
+  report.ipopt = SolveNlp(program.nlp(), options, progress, warm);
   report.solution = program.Unpack(report.ipopt.x);
   program.nlp().Evaluate(report.ipopt.x.data());
   report.largest_violation = program.nlp().LargestViolation();

@@ -56,8 +56,10 @@ std::vector<CycleSample> MakeSamples(const Problem& problem);
 // also fixes the layout's knot indices). Throws std::runtime_error when the passive cycle does not
 // reach some sample's guard.
 CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
-// A warm start from a previous result with the same number of knots and samples.
-CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout);
+// A warm start from a previous result with the same number of knots and samples; its multipliers,
+// when it carries them for a program of the same size, go to `multipliers`.
+CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result,
+                                CycleLayout* layout, Multipliers* multipliers);
 
 // The transcribed program over a fixed layout.
 class RobustCycleProgram {
