@@ -28,13 +28,16 @@ if(RLC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(RLC_BUILD_TESTS)
+  enable_testing()  # before the subdirectories, some of which register their own tests
+endif()
+
 add_subdirectory(common)
 add_subdirectory(models)
 add_subdirectory(solver)
 add_subdirectory(server)
 
 if(RLC_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(RLC_BUILD_BENCHMARKS)

@@ -1,6 +1,11 @@
 #include "server/cli.h"
 
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <optional>
 #include <iostream>
@@ -17,6 +22,9 @@
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
 #include "solver/verification.h"
+#include "server/job_runner.h"
+#include "server/serve.h"
+#include "server/worker.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -27,7 +35,12 @@ constexpr const char* kUsage =
     "  rlc passive PROBLEM.json\n"
     "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
-    "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n";
+    "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
+    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
+    "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N]\n"
+    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
+    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
+    "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -73,6 +86,20 @@ class Flags {
                        std::to_string(hi) + "] (got " + it->second + ")");
     }
     return v;
+  }
+  // A flag, else the environment variable, else the fallback.
+  std::string StringOrEnv(const std::string& name, const char* env, const std::string& fallback) const {
+    const auto it = values_.find(name);
+    if (it != values_.end()) return it->second;
+    const char* value = std::getenv(env);
+    return value && *value ? std::string(value) : fallback;
+  }
+  long long IntegerOrEnv(const std::string& name, const char* env, long long fallback, long long lo, long long hi) {
+    if (!values_.count(name)) {
+      const char* value = std::getenv(env);
+      if (value && *value) values_[name] = value;
+    }
+    return Integer(name, fallback, lo, hi);
   }
   std::string String(const std::string& name, const std::string& fallback) const {
     const auto it = values_.find(name);
@@ -127,17 +154,8 @@ int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream&
     err << line << std::flush;
     return true;
   };
-  const SolveReport report = SolveRobustCycle(problem, progress);
-  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
-  std::optional<Verification> verification;
-  std::string verification_error;
-  try {
-    verification = VerifySolution(problem, report.layout, tape);
-  } catch (const std::exception& e) {
-    verification_error = e.what();
-  }
-  nlohmann::json result = ResultJson(problem, report, tape, verification);
-  if (!verification_error.empty()) result["verification_error"] = verification_error;
+  const SolveJobOutcome outcome = RunSolveJob(problem, progress);
+  const nlohmann::json& result = outcome.result;
   const std::string output = flags.String("output", "");
   if (!output.empty()) {
     std::ofstream file(output);
@@ -155,54 +173,69 @@ int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream&
   } else {
     out << result.dump(1) << "\n";
   }
-  if (!report.success) {
-    err << "rlc: the solve failed: Ipopt status " << report.ipopt.status_name
-        << "; largest constraint violation " << report.largest_violation.amount << " ("
-        << report.largest_violation.description << ")\n";
+  if (!outcome.success) {
+    err << "rlc: " << outcome.message << "\n";
     return 1;
   }
   return 0;
 }
 
+std::atomic<bool> g_worker_stop{false};
+void StopWorker(int) { g_worker_stop = true; }
+
+std::string SelfExecutable() {
+  char buffer[4096];
+  const ssize_t n = readlink("/proc/self/exe", buffer, sizeof buffer - 1);
+  if (n <= 0) throw std::runtime_error("cannot find the rlc executable");
+  return std::string(buffer, static_cast<std::size_t>(n));
+}
+
+int Worker(const std::vector<std::string>& args) {
+  Flags flags(args, 1, {"db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
+  WorkerOptions options;
+  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
+  options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
+  options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.exit_when_idle = flags.Integer("exit-when-idle", 0, 0, 1) == 1;
+  struct sigaction action {};
+  action.sa_handler = StopWorker;
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+  return RunWorker(options, g_worker_stop);
+}
+
+int Serve(const std::vector<std::string>& args) {
+  Flags flags(args, 1, {"bind", "port", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
+  ServeOptions options;
+  options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
+  options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
+  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.workers = static_cast<int>(flags.IntegerOrEnv("workers", "RLC_WORKERS", 0, 0, 256));
+  options.static_dir = flags.StringOrEnv("static", "RLC_STATIC_DIR", "static");
+  options.token = flags.StringOrEnv("token", "RLC_TOKEN", "");
+  options.worker.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
+  options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
+  options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
+  options.limits.max_cpu_seconds = options.worker.cpu_seconds_per_job;
+  options.self_executable = SelfExecutable();
+  return RunServe(options);
+}
+
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
   const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads"});
-  const nlohmann::json document = ReadJsonFile(args[1]);
-  const bool is_result = LooksLikeResult(document);
-  std::optional<LoadedResult> loaded;
-  if (is_result) loaded = LoadResult(document);
-  const Problem problem = is_result ? loaded->problem : ParseProblem(document);
-  SimulationOptions options;
-  options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
-  options.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
-  options.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
-  options.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
-  options.index = problem.tracking_index;
+  SimulationRequest request;
+  request.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
+  request.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
+  request.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
+  request.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
   if (const std::string index = flags.String("index", ""); !index.empty()) {
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
-    options.index = ParseTrackingIndex(index, "--index");
+    request.index = ParseTrackingIndex(index, "--index");
   }
-  Tape tape;
-  if (is_result) {
-    tape = loaded->tape;
-    // A tracking controller with other weights than the design's needs its own cost-to-go.
-    if (!problem.tracking.Q.isApprox(problem.lqr.Q) || !problem.tracking.R.isApprox(problem.lqr.R)) {
-      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking.Q, problem.tracking.R, &tape);
-    }
-    err << "rlc simulate: optimised tape of " << tape.size() << " knots; " << options.walkers
-        << " walkers x " << options.steps << " steps\n";
-  } else {
-    PassiveReference ref = MakePassiveReference(problem);
-    err << "rlc simulate: passive cycle on " << problem.TerrainFromSi(problem.terrain_nominal) << " "
-        << problem.terrain_unit << ", period " << ref.gait.period << " s, periodic LQR in "
-        << ref.lqr.sweeps << " sweeps; " << options.walkers << " walkers x " << options.steps
-        << " steps\n";
-    tape = std::move(ref.tape);
-  }
-  const SimulationReport report =
-      SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
-  nlohmann::json result = SimulationReportJson(report, problem, options);
-  result["reference"] = is_result ? "result" : "passive";
+  const nlohmann::json result = RunSimulation(ReadJsonFile(args[1]), request, &err);
   out << result.dump(2) << "\n";
   return 0;
 }
@@ -217,13 +250,15 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     }
     if (args[0] == "passive") return Passive(args, out);
     if (args[0] == "solve") return Solve(args, out, err);
+    if (args[0] == "serve") return Serve(args);
+    if (args[0] == "worker") return Worker(args);
     if (args[0] == "simulate") return Simulate(args, out, err);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";
     return 2;
   } catch (const UsageError& e) {
-    err << "rlc: " << e.what() << "\n" << kUsage;
+    err << "rlc: " << e.what() << " (see rlc --help)\n";
     return 2;
   } catch (const std::exception& e) {
     err << "rlc: " << e.what() << "\n";

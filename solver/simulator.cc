@@ -28,7 +28,7 @@ namespace {
 
 WalkerOutcome Walk(const HybridModel& model, const TrackingController& controller,
                    const TerrainDistribution& terrain, const SimulationOptions& options,
-                   double max_duration, Rng rng) {
+                   double max_duration, Rng rng, bool record) {
   const Tape& tape = controller.tape();
   WalkerOutcome out;
   Eigen::VectorXd x = tape.x[tape.post_impact_knot];
@@ -44,8 +44,20 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
       return u;
     };
     StepOutcome outcome;
+    step_options.record = record && step < options.record_steps;
     try {
       outcome = IntegrateStep(model, law, 0.0, x, h, step_options);
+      if (step_options.record) {
+        RecordedStep r;
+        r.terrain = h;
+        r.t.push_back(0.0);
+        r.x.push_back(x);
+        for (const OdeStep& s : outcome.trajectory) {
+          r.t.push_back(s.t1);
+          r.x.push_back(s.x1);
+        }
+        out.recorded.push_back(std::move(r));
+      }
     } catch (const std::runtime_error& e) {
       outcome.kind = StepOutcome::Kind::kFall;
       outcome.fall_reason = std::string("integration failed: ") + e.what();
@@ -84,7 +96,8 @@ SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
   const auto worker = [&] {
     for (int i = next++; i < options.walkers; i = next++) {
       report.walkers[i] = Walk(model, controller, terrain, options, max_duration,
-                               Rng::ForStream(options.seed, static_cast<std::uint64_t>(i)));
+                               Rng::ForStream(options.seed, static_cast<std::uint64_t>(i)),
+                               i < options.record_walkers);
     }
   };
   std::vector<std::thread> pool;
@@ -114,7 +127,14 @@ nlohmann::json SimulationReportJson(const SimulationReport& report, const Proble
     std::vector<double> terrain;
     for (double h : w.last_terrain) terrain.push_back(problem.TerrainFromSi(h));
     std::vector<double> state(w.final_state.data(), w.final_state.data() + w.final_state.size());
+    nlohmann::json recorded = nlohmann::json::array();
+    for (const RecordedStep& r : w.recorded) {
+      nlohmann::json xs = nlohmann::json::array();
+      for (const Eigen::VectorXd& x : r.x) xs.push_back(std::vector<double>(x.data(), x.data() + x.size()));
+      recorded.push_back({{"terrain", problem.TerrainFromSi(r.terrain)}, {"t", r.t}, {"x", xs}});
+    }
     walkers.push_back({{"steps", w.steps},
+                       {"trajectory", recorded},
                        {"survived", w.survived},
                        {"fall_reason", w.survived ? nlohmann::json(nullptr) : nlohmann::json(w.fall_reason)},
                        {"last_terrain", terrain},

@@ -28,6 +28,16 @@ struct SimulationOptions {
   int threads = 0;              // 0: one per core
   double max_step_duration = 0; // 0: three nominal periods
   OdeOptions ode{1e-8, 1e-8, 1e-3, 0.02, 200000};
+  // The first `record_walkers` walkers keep the states of their first `record_steps` steps (at
+  // the integrator's accepted steps), for phase plots and animations.
+  int record_walkers = 0;
+  int record_steps = 0;
+};
+
+struct RecordedStep {
+  double terrain = 0.0;  // SI
+  std::vector<double> t;  // from the step's start
+  std::vector<Eigen::VectorXd> x;
 };
 
 struct WalkerOutcome {
@@ -37,6 +47,7 @@ struct WalkerOutcome {
   std::vector<double> last_terrain;  // the last (up to) 5 terrain values, SI units, oldest first
   Eigen::VectorXd final_state;
   double max_abs_input = 0.0;        // largest |u| the controller applied (after clipping)
+  std::vector<RecordedStep> recorded;
 };
 
 struct SimulationReport {

@@ -1,1 +1,40 @@
+# GoogleTest suites, one executable per area. Included from the top level under
+# if(RLC_BUILD_TESTS) enable_testing().
+#
+# Tests whose GoogleTest suite name ends in "SlowTest" (more than about 20 s in Release) get the
+# ctest label "slow"; the sanitizer run excludes that label (ctest --label-exclude slow).
 
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# rlc_add_test(NAME LIBS lib...): tests/NAME.cc linked with the given libraries.
+function(rlc_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main rlc_warnings)
+  target_compile_definitions(${name} PRIVATE RLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Discovery runs at ctest time, so that a build (also the sanitizer build) never runs tests.
+  gtest_discover_tests(${name}
+    TEST_FILTER "-*SlowTest.*"
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name}
+    TEST_FILTER "*SlowTest.*"
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS slow)
+endfunction()
+
+rlc_add_test(model_derivatives_test LIBS rlc_solver)
+rlc_add_test(compass_gait_test LIBS rlc_solver)
+rlc_add_test(json_input_test LIBS rlc_solver)
+rlc_add_test(terrain_test LIBS rlc_solver)
+rlc_add_test(passive_gait_test LIBS rlc_solver)
+rlc_add_test(periodic_lqr_test LIBS rlc_solver)
+rlc_add_test(simulator_test LIBS rlc_solver)
+rlc_add_test(cli_test LIBS rlc_cli)
+
+# cli_test also runs the real binary once.
+add_dependencies(cli_test rlc)
+target_compile_definitions(cli_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+rlc_add_test(robust_cycle_test LIBS rlc_solver)

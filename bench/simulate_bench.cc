@@ -1,0 +1,166 @@
+// Foundation benchmarks: simulated walking steps per second (the passive 5-degree reference
+// tracked by LQR, on slopes uniform in [2, 8] degrees and on the constant 5-degree slope), the
+// one-off cost of building that reference, and the compass gait's model evaluations.
+//
+//   build/release/bench/rlc_bench --benchmark_min_time=0.5
+
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include <nlohmann/json.hpp>
+
+#include "common/json_reader.h"
+#include "models/compass_gait.h"
+#include "solver/gait_reference.h"
+#include "solver/problem.h"
+#include "solver/simulator.h"
+
+namespace rlc {
+namespace {
+
+nlohmann::json RoughJson() {
+  const std::string path = std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_rough.json";
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return ParseJsonText(buffer.str());
+}
+
+struct Scenario {
+  Problem problem;
+  PassiveReference reference;
+};
+
+Scenario MakeScenario(bool constant_slope) {
+  nlohmann::json doc = RoughJson();
+  if (constant_slope) doc["terrain"]["distribution"] = {{"type", "discrete"}, {"values", {5.0}}};
+  Scenario s{ParseProblem(doc), {}};
+  s.reference = MakePassiveReference(s.problem);
+  return s;
+}
+
+const Scenario& Rough() {
+  static const Scenario s = MakeScenario(false);
+  return s;
+}
+
+const Scenario& Constant() {
+  static const Scenario s = MakeScenario(true);
+  return s;
+}
+
+// One walker per thread slot, single-threaded, so that the figure is per core. Items are the
+// steps actually walked (a walker that falls contributes the steps it took before the fall).
+void RunWalkers(benchmark::State& state, const Scenario& s, int walkers, int steps) {
+  SimulationOptions options;
+  options.walkers = walkers;
+  options.steps = steps;
+  options.threads = 1;
+  std::uint64_t seed = 1;
+  std::int64_t walked = 0, falls = 0;
+  for (auto _ : state) {
+    options.seed = seed++;
+    const SimulationReport report = SimulateWalkers(*s.problem.model, s.reference.tape,
+                                                    s.problem.tracking.R, s.problem.terrain, options);
+    for (const WalkerOutcome& w : report.walkers) {
+      walked += w.steps;
+      falls += w.survived ? 0 : 1;
+    }
+    benchmark::DoNotOptimize(report.mean_steps);
+  }
+  state.SetItemsProcessed(walked);
+  state.counters["mean_steps"] =
+      benchmark::Counter(static_cast<double>(walked) / (static_cast<double>(state.iterations()) * walkers));
+  state.counters["falls_per_s"] = benchmark::Counter(static_cast<double>(falls), benchmark::Counter::kIsRate);
+}
+
+// Slopes uniform in [2, 8] deg: walkers fall after about 3 steps, so this includes the cost of
+// starting walkers and of the falls.
+void BM_SimulateRoughTerrain(benchmark::State& state) { RunWalkers(state, Rough(), 20, 100); }
+BENCHMARK(BM_SimulateRoughTerrain)->Unit(benchmark::kMillisecond);
+
+// The constant 5-deg slope: every walker walks all its steps.
+void BM_SimulateConstantSlope(benchmark::State& state) { RunWalkers(state, Constant(), 1, 200); }
+BENCHMARK(BM_SimulateConstantSlope)->Unit(benchmark::kMillisecond);
+
+// Newton on the return map, the tape with margins and the periodic LQR sweeps.
+void BM_MakePassiveReference(benchmark::State& state) {
+  const Problem problem = ParseProblem(RoughJson());
+  for (auto _ : state) {
+    const PassiveReference ref = MakePassiveReference(problem);
+    benchmark::DoNotOptimize(ref.gait.period);
+  }
+}
+BENCHMARK(BM_MakePassiveReference)->Unit(benchmark::kMillisecond);
+
+// ----- model evaluations -----
+
+const CompassGait& Model() {
+  static const CompassGait model({}, Eigen::VectorXd::Constant(1, -30.0),
+                                 Eigen::VectorXd::Constant(1, 30.0));
+  return model;
+}
+
+Eigen::VectorXd BenchState() {
+  Eigen::VectorXd x(4);
+  x << 0.15, -0.2, 1.1, -0.4;
+  return x;
+}
+
+void BM_CompassGaitFlow(benchmark::State& state) {
+  const Eigen::VectorXd x = BenchState();
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 1.5);
+  for (auto _ : state) {
+    Eigen::VectorXd f = Model().Flow(x, u);
+    benchmark::DoNotOptimize(f.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CompassGaitFlow);
+
+void BM_CompassGaitFlowDerivatives(benchmark::State& state) {
+  const int order = static_cast<int>(state.range(0));
+  const Eigen::VectorXd x = BenchState();
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 1.5);
+  for (auto _ : state) {
+    Derivatives d = Model().FlowDerivatives(x, u, order);
+    benchmark::DoNotOptimize(d.jacobian.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CompassGaitFlowDerivatives)->ArgName("order")->Arg(1)->Arg(2);
+
+void BM_CompassGaitReset(benchmark::State& state) {
+  const Eigen::VectorXd x = BenchState();
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(1);
+  for (auto _ : state) {
+    Eigen::VectorXd r = Model().Reset(x, u);
+    benchmark::DoNotOptimize(r.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CompassGaitReset);
+
+void BM_CompassGaitResetDerivatives(benchmark::State& state) {
+  const int order = static_cast<int>(state.range(0));
+  const Eigen::VectorXd x = BenchState();
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(1);
+  for (auto _ : state) {
+    Derivatives d = Model().ResetDerivatives(x, u, order);
+    benchmark::DoNotOptimize(d.jacobian.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CompassGaitResetDerivatives)->ArgName("order")->Arg(1)->Arg(2);
+
+}  // namespace
+}  // namespace rlc

@@ -1,0 +1,540 @@
+#include "server/api.h"
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "common/input_error.h"
+#include "common/json_reader.h"
+#include "models/registry.h"
+#include "server/phase_data.h"
+#include "solver/problem.h"
+
+namespace rlc {
+namespace {
+
+// Errors raised by handlers, mapped to statuses by Handle().
+struct HttpError : std::runtime_error {
+  HttpError(int status_code, std::string title_text, std::string detail, std::string field = "")
+      : std::runtime_error(detail), status(status_code), title(std::move(title_text)), pointer(std::move(field)) {}
+  int status;
+  std::string title;
+  std::string pointer;
+};
+
+HttpResponse Json(int status, const nlohmann::json& body) {
+  HttpResponse r;
+  r.status = status;
+  r.body = body.dump();
+  return r;
+}
+
+HttpResponse ProblemResponse(int status, const std::string& title, const std::string& detail,
+                     const std::string& instance, const std::string& pointer = "") {
+  nlohmann::json body = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail},
+                         {"instance", instance}};
+  if (!pointer.empty() || title == "Invalid input") {
+    body["errors"] = {{{"pointer", pointer}, {"detail", detail}}};
+  }
+  HttpResponse r = Json(status, body);
+  r.content_type = "application/problem+json";
+  return r;
+}
+
+nlohmann::json ParseBody(const HttpRequest& request) {
+  if (request.body.empty()) throw InputError("", "is empty; send a JSON object");
+  return ParseJsonText(request.body);
+}
+
+int QueryInt(const HttpRequest& request, const std::string& name, int fallback, int lo, int hi) {
+  const auto it = request.query.find(name);
+  if (it == request.query.end()) return fallback;
+  std::size_t used = 0;
+  long long v = 0;
+  try {
+    v = std::stoll(it->second, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != it->second.size() || it->second.empty() || v < lo || v > hi) {
+    throw HttpError(400, "Invalid query parameter",
+                    "query parameter " + name + " must be an integer in [" + std::to_string(lo) + ", " +
+                        std::to_string(hi) + "] (got \"" + it->second + "\")",
+                    "?" + name);
+  }
+  return static_cast<int>(v);
+}
+
+std::string ContentTypeOf(const std::filesystem::path& path) {
+  const std::string ext = path.extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js" || ext == ".mjs") return "text/javascript; charset=utf-8";
+  if (ext == ".css") return "text/css; charset=utf-8";
+  if (ext == ".json") return "application/json";
+  if (ext == ".png") return "image/png";
+  if (ext == ".svg") return "image/svg+xml";
+  if (ext == ".txt" || ext == ".md") return "text/plain; charset=utf-8";
+  return "application/octet-stream";
+}
+
+// "/api/v1/solves/{id}" against "/api/v1/solves/abc": the captured parameters, or nullopt.
+std::optional<std::vector<std::string>> MatchRoute(const std::string& pattern, const std::string& path) {
+  std::vector<std::string> params;
+  std::size_t p = 0, q = 0;
+  while (p < pattern.size() && q <= path.size()) {
+    if (pattern[p] == '{') {
+      const std::size_t close = pattern.find('}', p);
+      const std::size_t end = path.find('/', q);
+      const std::string value = path.substr(q, end == std::string::npos ? std::string::npos : end - q);
+      if (value.empty()) return std::nullopt;
+      params.push_back(value);
+      p = close + 1;
+      q = end == std::string::npos ? path.size() : end;
+    } else {
+      if (q >= path.size() || pattern[p] != path[q]) return std::nullopt;
+      ++p;
+      ++q;
+    }
+  }
+  if (p != pattern.size() || q != path.size()) return std::nullopt;
+  return params;
+}
+
+}  // namespace
+
+std::string CanonicalHash(const nlohmann::json& value) {
+  const std::string text = value.dump();  // object keys are sorted: a canonical form
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
+  return buffer;
+}
+
+nlohmann::json JobJson(const JobRecord& job) {
+  const std::string base = job.kind == JobKind::kSolve ? "/api/v1/solves/" : "/api/v1/simulations/";
+  nlohmann::json j = {{"id", job.id},
+                      {"kind", ToString(job.kind)},
+                      {"state", ToString(job.state)},
+                      {"model", job.model},
+                      {"attempts", job.attempts},
+                      {"max_attempts", job.max_attempts},
+                      {"created_at", job.created_at},
+                      {"started_at", job.started_at > 0 ? nlohmann::json(job.started_at) : nlohmann::json(nullptr)},
+                      {"finished_at", job.finished_at > 0 ? nlohmann::json(job.finished_at) : nlohmann::json(nullptr)},
+                      {"cancel_requested", job.cancel_requested},
+                      {"error", job.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.error)},
+                      {"objective_value", job.objective_value ? nlohmann::json(*job.objective_value) : nlohmann::json(nullptr)},
+                      {"solver_status", job.solver_status.empty() ? nlohmann::json(nullptr) : nlohmann::json(job.solver_status)},
+                      {"links", {{"self", base + job.id}, {"result", base + job.id + "/result"}}}};
+  if (job.kind == JobKind::kSolve) {
+    j["links"]["log"] = base + job.id + "/log";
+    j["links"]["progress"] = base + job.id + "/progress";
+    j["links"]["phase"] = base + job.id + "/phase";
+    if (job.request.is_object() && job.request.contains("objective")) j["objective"] = job.request["objective"];
+    else j["objective"] = "expected_cost_to_go";
+  } else {
+    j["solve_id"] = job.parent_id;
+  }
+  if (job.progress_iteration) {
+    j["progress"] = {{"iteration", *job.progress_iteration},
+                     {"objective", job.progress_objective.value_or(0.0)},
+                     {"constraint_violation", job.progress_violation.value_or(0.0)},
+                     {"elapsed_seconds", job.progress_elapsed.value_or(0.0)}};
+  } else {
+    j["progress"] = nullptr;
+  }
+  return j;
+}
+
+Api::Api(JobStore& store, ApiLimits limits, std::string static_dir)
+    : store_(store), limits_(limits), static_dir_(std::move(static_dir)) {}
+
+const std::vector<Api::Route>& Api::Routes() {
+  static const std::vector<Route> routes = {
+      {"POST", "/api/v1/solves", "Submit a solve (202, Location)", &Api::SubmitSolve},
+      {"GET", "/api/v1/solves", "List solves (cursor pagination; filter by state, model)", &Api::ListSolves},
+      {"GET", "/api/v1/solves/{id}", "A solve's status with live progress", &Api::GetSolve},
+      {"GET", "/api/v1/solves/{id}/result", "A finished solve's result", &Api::GetSolveResult},
+      {"GET", "/api/v1/solves/{id}/log", "A solve's log (text)", &Api::GetSolveLog},
+      {"GET", "/api/v1/solves/{id}/progress", "Every Ipopt iteration of the current attempt", &Api::GetSolveProgress},
+      {"GET", "/api/v1/solves/{id}/phase", "Plot-ready phase-portrait data (Fig. 9)", &Api::GetSolvePhase},
+      {"POST", "/api/v1/solves/{id}/cancel", "Cancel a queued or running solve", &Api::CancelSolve},
+      {"DELETE", "/api/v1/solves/{id}", "Delete a finished or queued solve", &Api::DeleteSolve},
+      {"POST", "/api/v1/simulations", "Run rough-terrain walkers on a stored result (a job)", &Api::SubmitSimulation},
+      {"GET", "/api/v1/simulations", "List simulations (filter by solve_id, state)", &Api::ListSimulations},
+      {"GET", "/api/v1/simulations/{id}", "A simulation's status", &Api::GetSimulation},
+      {"GET", "/api/v1/simulations/{id}/result", "A finished simulation's result", &Api::GetSimulationResult},
+      {"POST", "/api/v1/simulations/{id}/cancel", "Cancel a simulation", &Api::CancelSimulation},
+      {"DELETE", "/api/v1/simulations/{id}", "Delete a simulation", &Api::DeleteSimulation},
+      {"GET", "/api/v1/models", "The model registry with parameter defaults and bounds", &Api::GetModels},
+      {"GET", "/api/v1/openapi.json", "This document", &Api::GetOpenApi},
+      {"GET", "/healthz", "Liveness", &Api::Healthz},
+      {"GET", "/readyz", "Readiness: the store can read and write", &Api::Readyz},
+  };
+  return routes;
+}
+
+nlohmann::json Api::OpenApiDocument() {
+  nlohmann::json paths = nlohmann::json::object();
+  const nlohmann::json problem_ref = {{"$ref", "#/components/schemas/Problem"}};
+  for (const Route& r : Routes()) {
+    std::string method = r.method;
+    std::transform(method.begin(), method.end(), method.begin(), ::tolower);
+    nlohmann::json op = {{"summary", r.summary},
+                         {"responses",
+                          {{"default", {{"description", "RFC 9457 problem details",
+                                         {"content", {{"application/problem+json", {{"schema", problem_ref}}}}}}}},
+                           {r.method == "POST" && r.pattern.find("{id}") == std::string::npos ? "202" : "200",
+                            {{"description", "OK"}}}}}};
+    if (r.pattern.find("{id}") != std::string::npos) {
+      op["parameters"] = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
+    }
+    if (r.method == "POST" && r.pattern == "/api/v1/solves") {
+      op["parameters"] = {{{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false}, {"schema", {{"type", "string"}}}}};
+      op["requestBody"] = {{"required", true}, {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}};
+    }
+    paths[r.pattern][method] = op;
+  }
+  return {{"openapi", "3.1.0"},
+          {"info", {{"title", "rlc: robust limit cycles for legged locomotion"}, {"version", "0.1.0"}}},
+          {"paths", paths},
+          {"components",
+           {{"schemas",
+             {{"Problem",
+               {{"type", "object"},
+                {"properties",
+                 {{"type", {{"type", "string"}}}, {"title", {{"type", "string"}}}, {"status", {{"type", "integer"}}},
+                  {"detail", {{"type", "string"}}}, {"instance", {{"type", "string"}}},
+                  {"errors", {{"type", "array"}}}}}}}}}}}};
+}
+
+HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
+  try {
+    try {
+      return Dispatch(request);
+    } catch (const InputError& e) {
+      const bool malformed = e.pointer().empty() && e.detail().rfind("is not valid JSON", 0) == 0;
+      return ProblemResponse(malformed ? 400 : 422, "Invalid input", e.what(), request.path, e.pointer());
+    } catch (const HttpError& e) {
+      HttpResponse r = ProblemResponse(e.status, e.title, e.what(), request.path, e.pointer);
+      if (e.status == 405) r.headers.emplace_back("Allow", e.pointer);
+      return r;
+    } catch (const StoreConflict& e) {
+      return ProblemResponse(409, "Conflict", e.what(), request.path);
+    } catch (const StoreFull& e) {
+      HttpResponse r = ProblemResponse(429, "Too many queued jobs", e.what(), request.path);
+      r.headers.emplace_back("Retry-After", "30");
+      return r;
+    } catch (const StoreUnavailable& e) {
+      HttpResponse r = ProblemResponse(503, "Store unavailable", "the job store cannot be used now", request.path);
+      r.headers.emplace_back("Retry-After", "10");
+      return r;
+    } catch (const std::invalid_argument& e) {
+      return ProblemResponse(400, "Bad request", e.what(), request.path);
+    } catch (const std::exception&) {
+      // No internals (messages, paths, traces) leave the server.
+      return ProblemResponse(500, "Internal error", "the server could not handle this request", request.path);
+    }
+  } catch (...) {
+    HttpResponse r;
+    r.status = 500;
+    r.content_type = "application/problem+json";
+    r.body = R"({"type":"about:blank","title":"Internal error","status":500})";
+    return r;
+  }
+}
+
+HttpResponse Api::Dispatch(const HttpRequest& request) const {
+  if (request.body.size() > limits_.max_body_bytes) {
+    throw HttpError(413, "Payload too large",
+                    "the request body exceeds " + std::to_string(limits_.max_body_bytes) + " bytes");
+  }
+  std::string allowed;
+  for (const Route& r : Routes()) {
+    const auto params = MatchRoute(r.pattern, request.path);
+    if (!params) continue;
+    if (r.method == request.method) return (this->*r.handler)(request, *params);
+    allowed += (allowed.empty() ? "" : ", ") + r.method;
+  }
+  if (!allowed.empty()) {
+    throw HttpError(405, "Method not allowed", request.method + " is not allowed on " + request.path, allowed);
+  }
+  if (request.path.rfind("/api/", 0) == 0) {
+    throw HttpError(404, "No such route", "there is no route " + request.method + " " + request.path);
+  }
+  if (request.method != "GET" && request.method != "HEAD") {
+    throw HttpError(405, "Method not allowed", "static files are read with GET", "GET");
+  }
+  return StaticFile(request);
+}
+
+HttpResponse Api::StaticFile(const HttpRequest& request) const {
+  namespace fs = std::filesystem;
+  std::string relative = request.path == "/" ? "index.html" : request.path.substr(1);
+  // Refuse anything that could leave static/: parent segments, absolute parts, NULs, backslashes.
+  if (relative.find("..") != std::string::npos || relative.find('\\') != std::string::npos ||
+      relative.find('\0') != std::string::npos || relative.empty() || relative[0] == '/') {
+    throw HttpError(404, "Not found", "no such file");
+  }
+  std::error_code ec;
+  const fs::path root = fs::weakly_canonical(fs::path(static_dir_), ec);
+  const fs::path file = fs::weakly_canonical(root / relative, ec);
+  const std::string root_text = root.string() + "/";
+  if (ec || file.string().rfind(root_text, 0) != 0 || !fs::is_regular_file(file)) {
+    throw HttpError(404, "Not found", "no such file");
+  }
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  HttpResponse r;
+  r.content_type = ContentTypeOf(file);
+  r.body = buffer.str();
+  r.headers.emplace_back("Cache-Control", "no-cache");
+  return r;
+}
+
+JobRecord Api::RequireJob(const std::string& id, JobKind kind) const {
+  const std::optional<JobRecord> job = store_.Get(id);
+  if (!job || job->kind != kind) {
+    throw HttpError(404, "Not found", "no " + ToString(kind) + " with id " + id, "/id");
+  }
+  return *job;
+}
+
+HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std::string>&) const {
+  const nlohmann::json body = ParseBody(request);
+  const rlc::Problem problem = ParseProblem(body);
+  if (problem.transcription.knots > limits_.max_knots) {
+    throw InputError("/transcription/knots", "must be <= " + std::to_string(limits_.max_knots) +
+                                                 " on this server (got " + std::to_string(problem.transcription.knots) + ")");
+  }
+  if (problem.samples.count > limits_.max_samples) {
+    throw InputError("/terrain/samples/count", "must be <= " + std::to_string(limits_.max_samples) +
+                                                   " on this server (got " + std::to_string(problem.samples.count) + ")");
+  }
+  if (problem.solver.max_cpu_seconds > limits_.max_cpu_seconds) {
+    throw InputError("/solver/max_cpu_seconds", "must be <= " + FormatNumber(limits_.max_cpu_seconds) +
+                                                    " on this server (got " + FormatNumber(problem.solver.max_cpu_seconds) + ")");
+  }
+  SubmitRequest submit;
+  submit.kind = JobKind::kSolve;
+  submit.model = problem.model->name();
+  submit.request = body;
+  submit.idempotency_key = request.Header("idempotency-key");
+  if (submit.idempotency_key.size() > 200) {
+    throw HttpError(400, "Invalid header", "Idempotency-Key must be at most 200 characters", "Idempotency-Key");
+  }
+  submit.request_hash = CanonicalHash(body);
+  submit.max_attempts = limits_.max_attempts;
+  const SubmitResult stored = store_.Submit(submit, limits_.max_queued);
+  HttpResponse r = Json(stored.created ? 202 : 200, JobJson(stored.job));
+  r.headers.emplace_back("Location", "/api/v1/solves/" + stored.job.id);
+  return r;
+}
+
+HttpResponse Api::List(const HttpRequest& request, JobKind kind) const {
+  ListFilter filter;
+  filter.kind = kind;
+  for (const auto& [name, value] : request.query) {
+    if (name == "state") {
+      filter.state = ParseJobState(value);
+      if (!filter.state) {
+        throw HttpError(400, "Invalid query parameter",
+                        "query parameter state must be one of queued, running, succeeded, failed, cancelled (got \"" + value + "\")",
+                        "?state");
+      }
+    } else if (name == "model") {
+      filter.model = value;
+    } else if (name == "cursor") {
+      filter.cursor = value;
+    } else if (name == "limit") {
+      filter.limit = QueryInt(request, "limit", 50, 1, kMaxListLimit);
+    } else if (name == "solve_id" && kind == JobKind::kSimulation) {
+      // Filtered below: the store lists by kind and state.
+    } else {
+      throw HttpError(400, "Invalid query parameter", "unknown query parameter " + name, "?" + name);
+    }
+  }
+  const ListPage page = store_.List(filter);
+  nlohmann::json items = nlohmann::json::array();
+  const auto solve_id = request.query.find("solve_id");
+  for (const JobRecord& job : page.jobs) {
+    if (solve_id != request.query.end() && job.parent_id != solve_id->second) continue;
+    items.push_back(JobJson(job));
+  }
+  return Json(200, {{"items", items}, {"next_cursor", page.next_cursor.empty() ? nlohmann::json(nullptr) : nlohmann::json(page.next_cursor)}});
+}
+
+HttpResponse Api::ListSolves(const HttpRequest& request, const std::vector<std::string>&) const {
+  return List(request, JobKind::kSolve);
+}
+
+HttpResponse Api::GetSolve(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Json(200, JobJson(RequireJob(p[0], JobKind::kSolve)));
+}
+
+HttpResponse Api::Result(const std::string& id, JobKind kind) const {
+  const JobRecord job = RequireJob(id, kind);
+  if (job.state != JobState::kSucceeded) {
+    // A failed solve still has its result (the failed iterate and the violation by name).
+    if (job.state == JobState::kFailed) {
+      if (auto result = store_.Result(id)) return Json(200, *result);
+    }
+    throw HttpError(409, "Not finished", ToString(kind) + " " + id + " is " + ToString(job.state) +
+                                             (job.error.empty() ? "" : ": " + job.error));
+  }
+  const std::optional<nlohmann::json> result = store_.Result(id);
+  if (!result) throw HttpError(404, "Not found", "no result stored for " + id);
+  return Json(200, *result);
+}
+
+HttpResponse Api::GetSolveResult(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Result(p[0], JobKind::kSolve);
+}
+
+HttpResponse Api::GetSolveLog(const HttpRequest&, const std::vector<std::string>& p) const {
+  RequireJob(p[0], JobKind::kSolve);
+  HttpResponse r;
+  r.content_type = "text/plain; charset=utf-8";
+  r.body = store_.Log(p[0]);
+  return r;
+}
+
+HttpResponse Api::GetSolveProgress(const HttpRequest&, const std::vector<std::string>& p) const {
+  const JobRecord job = RequireJob(p[0], JobKind::kSolve);
+  nlohmann::json points = nlohmann::json::array();
+  for (const ProgressPoint& q : store_.Progress(p[0])) {
+    points.push_back({{"iteration", q.iteration}, {"objective", q.objective},
+                      {"constraint_violation", q.violation}, {"elapsed_seconds", q.elapsed_seconds}});
+  }
+  return Json(200, {{"id", job.id}, {"state", ToString(job.state)}, {"iterations", points}});
+}
+
+HttpResponse Api::GetSolvePhase(const HttpRequest&, const std::vector<std::string>& p) const {
+  const JobRecord job = RequireJob(p[0], JobKind::kSolve);
+  if (job.state != JobState::kSucceeded) {
+    throw HttpError(409, "Not finished", "solve " + job.id + " is " + ToString(job.state));
+  }
+  const std::optional<nlohmann::json> result = store_.Result(job.id);
+  if (!result) throw HttpError(404, "Not found", "no result stored for " + job.id);
+  return Json(200, PhaseData(*result));
+}
+
+HttpResponse Api::Cancel(const std::string& id, JobKind kind) const {
+  const JobRecord job = RequireJob(id, kind);
+  if (!store_.RequestCancel(id)) {
+    throw HttpError(409, "Already finished", ToString(kind) + " " + id + " is " + ToString(job.state));
+  }
+  return Json(202, JobJson(*store_.Get(id)));
+}
+
+HttpResponse Api::Delete(const std::string& id, JobKind kind) const {
+  const JobRecord job = RequireJob(id, kind);
+  if (!store_.Delete(id)) {
+    throw HttpError(409, "Running", ToString(kind) + " " + id + " is running; cancel it first");
+  }
+  HttpResponse r;
+  r.status = 204;
+  r.content_type = "";
+  return r;
+}
+
+HttpResponse Api::CancelSolve(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Cancel(p[0], JobKind::kSolve);
+}
+HttpResponse Api::DeleteSolve(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Delete(p[0], JobKind::kSolve);
+}
+
+HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector<std::string>&) const {
+  const nlohmann::json body = ParseBody(request);
+  JsonObjectReader reader(body, "");
+  const std::string solve_id = reader.String("solve_id");
+  const long long walkers = reader.Integer("walkers", 20);
+  const long long steps = reader.Integer("steps", 100);
+  const long long seed = reader.Integer("seed", 1);
+  if (walkers < 1 || walkers > limits_.max_walkers) {
+    throw InputError("/walkers", "must be an integer in [1, " + std::to_string(limits_.max_walkers) + "]");
+  }
+  if (steps < 1 || walkers * steps > limits_.max_simulated_steps) {
+    throw InputError("/steps", "must be >= 1 with walkers x steps <= " + std::to_string(limits_.max_simulated_steps));
+  }
+  if (seed < 0) throw InputError("/seed", "must be a non-negative integer");
+  if (reader.Has("index")) ParseTrackingIndex(reader.String("index"), "/index");
+  if (const nlohmann::json* terrain = reader.Child("terrain")) {
+    JsonObjectReader t(*terrain, "/terrain");
+    const double low = t.Number("low"), high = t.Number("high");
+    if (!(low < high)) throw InputError("/terrain/low", "must be < high");
+    t.Finish();
+  }
+  if (const nlohmann::json* record = reader.Child("record")) {
+    JsonObjectReader rec(*record, "/record");
+    const long long rw = rec.Integer("walkers", 1), rs = rec.Integer("steps", 10);
+    if (rw < 0 || rw > 20) throw InputError("/record/walkers", "must be an integer in [0, 20]");
+    if (rs < 0 || rs > 200) throw InputError("/record/steps", "must be an integer in [0, 200]");
+    rec.Finish();
+  }
+  reader.Finish();
+  const std::optional<JobRecord> solve = store_.Get(solve_id);
+  if (!solve || solve->kind != JobKind::kSolve) {
+    throw HttpError(404, "Not found", "no solve with id " + solve_id, "/solve_id");
+  }
+  if (solve->state != JobState::kSucceeded) {
+    throw HttpError(409, "Not finished", "solve " + solve_id + " is " + ToString(solve->state), "/solve_id");
+  }
+  SubmitRequest submit;
+  submit.kind = JobKind::kSimulation;
+  submit.model = solve->model;
+  submit.parent_id = solve_id;
+  submit.request = body;
+  submit.idempotency_key = request.Header("idempotency-key");
+  submit.request_hash = CanonicalHash(body);
+  submit.max_attempts = limits_.max_attempts;
+  const SubmitResult stored = store_.Submit(submit, limits_.max_queued);
+  HttpResponse r = Json(stored.created ? 202 : 200, JobJson(stored.job));
+  r.headers.emplace_back("Location", "/api/v1/simulations/" + stored.job.id);
+  return r;
+}
+
+HttpResponse Api::ListSimulations(const HttpRequest& request, const std::vector<std::string>&) const {
+  return List(request, JobKind::kSimulation);
+}
+HttpResponse Api::GetSimulation(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Json(200, JobJson(RequireJob(p[0], JobKind::kSimulation)));
+}
+HttpResponse Api::GetSimulationResult(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Result(p[0], JobKind::kSimulation);
+}
+HttpResponse Api::CancelSimulation(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Cancel(p[0], JobKind::kSimulation);
+}
+HttpResponse Api::DeleteSimulation(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Delete(p[0], JobKind::kSimulation);
+}
+
+HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
+  return Json(200, {{"models", ModelRegistryJson()}});
+}
+
+HttpResponse Api::GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const {
+  return Json(200, OpenApiDocument());
+}
+
+HttpResponse Api::Healthz(const HttpRequest&, const std::vector<std::string>&) const {
+  return Json(200, {{"status", "ok"}});
+}
+
+HttpResponse Api::Readyz(const HttpRequest&, const std::vector<std::string>&) const {
+  std::string reason;
+  if (!store_.Healthy(&reason)) {
+    return ProblemResponse(503, "Not ready", "the job store cannot be used: " + reason, "/readyz");
+  }
+  return Json(200, {{"status", "ready"}, {"queued", store_.CountQueued()}});
+}
+
+}  // namespace rlc

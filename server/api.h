@@ -1,0 +1,83 @@
+#pragma once
+// The HTTP API (DESIGN section 5) over a JobStore: thin handlers that validate, store and read.
+// Handle() never throws: one wrapper maps exception types to RFC 9457 problem+json responses that
+// name the offending field.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "server/http_types.h"
+#include "server/store/job_store.h"
+
+namespace rlc {
+
+struct ApiLimits {
+  std::size_t max_body_bytes = 4u << 20;  // warm starts embed a whole result
+  int max_knots = 200;
+  int max_samples = 15;
+  double max_cpu_seconds = 900.0;
+  int max_queued = 200;
+  int max_walkers = 500;
+  long long max_simulated_steps = 5000000;  // walkers x steps per simulation
+  int max_attempts = 3;
+};
+
+class Api {
+ public:
+  Api(JobStore& store, ApiLimits limits, std::string static_dir);
+
+  HttpResponse Handle(const HttpRequest& request) const noexcept;
+
+  // The route table: the dispatcher and the OpenAPI document are both made from it.
+  struct Route {
+    std::string method;
+    std::string pattern;  // "/api/v1/solves/{id}"
+    std::string summary;
+    HttpResponse (Api::*handler)(const HttpRequest&, const std::vector<std::string>&) const;
+  };
+  static const std::vector<Route>& Routes();
+  static nlohmann::json OpenApiDocument();
+
+ private:
+  HttpResponse Dispatch(const HttpRequest& request) const;
+  HttpResponse SubmitSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ListSolves(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSolveResult(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSolveLog(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSolveProgress(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSolvePhase(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse CancelSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse DeleteSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse SubmitSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ListSimulations(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSimulationResult(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse CancelSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse DeleteSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse Readyz(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse StaticFile(const HttpRequest& request) const;
+
+  JobRecord RequireJob(const std::string& id, JobKind kind) const;
+  HttpResponse List(const HttpRequest& request, JobKind kind) const;
+  HttpResponse Cancel(const std::string& id, JobKind kind) const;
+  HttpResponse Delete(const std::string& id, JobKind kind) const;
+  HttpResponse Result(const std::string& id, JobKind kind) const;
+
+  JobStore& store_;
+  ApiLimits limits_;
+  std::string static_dir_;
+};
+
+// The status document of a job (also what workers and the viewer read).
+nlohmann::json JobJson(const JobRecord& job);
+// A stable 64-bit FNV-1a hash of the canonical JSON text, in hex (idempotency keys).
+std::string CanonicalHash(const nlohmann::json& value);
+
+}  // namespace rlc

@@ -1,0 +1,95 @@
+#include "server/job_runner.h"
+
+#include <ostream>
+
+#include "common/input_error.h"
+#include "common/json_reader.h"
+#include "solver/gait_reference.h"
+#include "solver/periodic_lqr.h"
+#include "solver/result.h"
+#include "solver/robust_cycle.h"
+#include "solver/verification.h"
+
+namespace rlc {
+
+SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& progress) {
+  const SolveReport report = SolveRobustCycle(problem, progress);
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  std::optional<Verification> verification;
+  std::string verification_error;
+  try {
+    verification = VerifySolution(problem, report.layout, tape);
+  } catch (const std::exception& e) {
+    verification_error = e.what();
+  }
+  SolveJobOutcome out;
+  out.result = ResultJson(problem, report, tape, verification);
+  if (!verification_error.empty()) out.result["verification_error"] = verification_error;
+  out.success = report.success;
+  out.objective_value = report.objective;
+  out.solver_status = report.ipopt.status_name;
+  if (!report.success) {
+    out.message = "the solve failed: Ipopt status " + report.ipopt.status_name +
+                  "; largest constraint violation " + FormatNumber(report.largest_violation.amount) +
+                  " (" + report.largest_violation.description + ")";
+  }
+  return out;
+}
+
+nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationRequest& request,
+                             std::ostream* log) {
+  const bool is_result = LooksLikeResult(document);
+  std::optional<LoadedResult> loaded;
+  if (is_result) loaded = LoadResult(document);
+  Problem problem = is_result ? loaded->problem : ParseProblem(document);
+  if (request.terrain_low || request.terrain_high) {
+    const double low = problem.TerrainToSi(request.terrain_low.value_or(problem.TerrainFromSi(problem.terrain.low())));
+    const double high = problem.TerrainToSi(request.terrain_high.value_or(problem.TerrainFromSi(problem.terrain.high())));
+    if (!(low < high)) throw InputError("/terrain/low", "must be < high");
+    const TerrainSpec spec = problem.model->Terrain();
+    if (low < spec.lower || high > spec.upper) {
+      throw InputError("/terrain", "must lie in the model's " + spec.parameter + " range");
+    }
+    problem.terrain = TerrainDistribution::Uniform(low, high);
+  }
+  SimulationOptions options;
+  options.walkers = request.walkers;
+  options.steps = request.steps;
+  options.seed = request.seed;
+  options.threads = request.threads;
+  options.index = request.index.value_or(problem.tracking_index);
+  options.record_walkers = request.record_walkers;
+  options.record_steps = request.record_steps;
+  Tape tape;
+  if (is_result) {
+    tape = loaded->tape;
+    // A tracking controller with other weights than the design's needs its own cost-to-go.
+    if (!problem.tracking.Q.isApprox(problem.lqr.Q) || !problem.tracking.R.isApprox(problem.lqr.R)) {
+      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking.Q, problem.tracking.R, &tape);
+    }
+    if (log) {
+      *log << "rlc simulate: optimised tape of " << tape.size() << " knots; " << options.walkers
+           << " walkers x " << options.steps << " steps\n";
+    }
+  } else {
+    PassiveReference ref = MakePassiveReference(problem);
+    if (log) {
+      *log << "rlc simulate: passive cycle on " << problem.TerrainFromSi(problem.terrain_nominal) << " "
+           << problem.terrain_unit << ", period " << ref.gait.period << " s, periodic LQR in "
+           << ref.lqr.sweeps << " sweeps; " << options.walkers << " walkers x " << options.steps
+           << " steps\n";
+    }
+    tape = std::move(ref.tape);
+  }
+  const SimulationReport report =
+      SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
+  nlohmann::json result = SimulationReportJson(report, problem, options);
+  result["reference"] = is_result ? "result" : "passive";
+  result["terrain"] = {{"distribution", problem.terrain.TypeName()},
+                       {"low", problem.TerrainFromSi(problem.terrain.low())},
+                       {"high", problem.TerrainFromSi(problem.terrain.high())},
+                       {"unit", problem.terrain_unit}};
+  return result;
+}
+
+}  // namespace rlc

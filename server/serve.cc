@@ -1,0 +1,160 @@
+#include "server/serve.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <thread>
+#include <vector>
+
+#include <httplib.h>
+
+#include "server/store/sqlite_job_store.h"
+
+namespace rlc {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+bool IsLoopback(const std::string& address) {
+  return address == "127.0.0.1" || address == "localhost" || address == "::1" || address.rfind("127.", 0) == 0;
+}
+
+// Constant-time comparison: the time taken does not depend on where the strings differ.
+bool SameToken(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  const std::size_t n = std::max(a.size(), b.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? a[i] : 0;
+    const unsigned char y = i < b.size() ? b[i] : 0;
+    diff |= x ^ y;
+  }
+  return diff == 0;
+}
+
+HttpRequest FromHttplib(const httplib::Request& req) {
+  HttpRequest r;
+  r.method = req.method;
+  r.path = req.path;
+  for (const auto& [k, v] : req.params) r.query[k] = v;
+  for (const auto& [k, v] : req.headers) {
+    std::string name = k;
+    std::transform(name.begin(), name.end(), name.begin(), ::tolower);
+    r.headers[name] = v;
+  }
+  r.body = req.body;
+  return r;
+}
+
+pid_t StartWorker(const ServeOptions& options) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const std::vector<std::string> args = {
+      options.self_executable, "worker", "--db", options.db_path,
+      "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
+      "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
+      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  execv(options.self_executable.c_str(), argv.data());
+  _exit(127);
+}
+
+}  // namespace
+
+int RunServe(const ServeOptions& options) {
+  if (!IsLoopback(options.bind) && options.token.empty()) {
+    std::cerr << "rlc serve: refusing to bind to " << options.bind
+              << " without a token (set --token or RLC_TOKEN, or bind to 127.0.0.1)\n";
+    return 2;
+  }
+  const std::filesystem::path db(options.db_path);
+  if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
+  SqliteJobStore store(options.db_path);
+  const Api api(store, options.limits, options.static_dir);
+
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  const int worker_count = options.workers > 0 ? options.workers
+                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::map<pid_t, std::chrono::steady_clock::time_point> workers;  // pid -> started
+  for (int i = 0; i < worker_count; ++i) workers[StartWorker(options)] = std::chrono::steady_clock::now();
+
+  httplib::Server server;
+  server.set_payload_max_length(options.limits.max_body_bytes + 1);
+  server.set_read_timeout(10, 0);
+  server.set_write_timeout(30, 0);
+  server.set_keep_alive_max_count(100);
+  const std::string token = options.token;
+  const auto handler = [&api, token](const httplib::Request& req, httplib::Response& res) {
+    HttpResponse out;
+    if (!token.empty() && req.path != "/healthz") {
+      const std::string given = req.get_header_value("Authorization");
+      if (!SameToken(given, "Bearer " + token)) {
+        out.status = 401;
+        out.content_type = "application/problem+json";
+        out.body = R"({"type":"about:blank","title":"Unauthorized","status":401,"detail":"this server needs Authorization: Bearer <token>"})";
+        out.headers.emplace_back("WWW-Authenticate", "Bearer");
+      } else {
+        out = api.Handle(FromHttplib(req));
+      }
+    } else {
+      out = api.Handle(FromHttplib(req));
+    }
+    res.status = out.status;
+    for (const auto& [k, v] : out.headers) res.set_header(k, v);
+    if (!out.content_type.empty()) res.set_content(out.body, out.content_type.c_str());
+  };
+  for (const char* pattern : {".*"}) {
+    server.Get(pattern, handler);
+    server.Post(pattern, handler);
+    server.Delete(pattern, handler);
+    server.Put(pattern, handler);
+    server.Patch(pattern, handler);
+  }
+  server.set_payload_max_length(options.limits.max_body_bytes + 1);
+  if (!server.bind_to_port(options.bind, options.port)) {
+    std::cerr << "rlc serve: cannot bind " << options.bind << ":" << options.port << "\n";
+    g_stop = true;
+    for (const auto& [pid, started] : workers) kill(pid, SIGTERM);
+    for (const auto& [pid, started] : workers) waitpid(pid, nullptr, 0);
+    return 1;
+  }
+  std::cerr << "rlc serve: http://" << options.bind << ":" << options.port << " with " << worker_count
+            << " workers, database " << options.db_path << "\n";
+  std::thread http([&server] { server.listen_after_bind(); });
+
+  // Supervise: restart workers that die, until asked to stop.
+  while (!g_stop) {
+    int status = 0;
+    const pid_t dead = waitpid(-1, &status, WNOHANG);
+    if (dead > 0 && workers.count(dead)) {
+      const double lived = std::chrono::duration<double>(std::chrono::steady_clock::now() - workers[dead]).count();
+      workers.erase(dead);
+      std::cerr << "rlc serve: worker " << dead << " exited (status " << status << "); starting another\n";
+      // A worker that dies at once (bad database, bad flags) must not spin the supervisor.
+      if (lived < 2.0) std::this_thread::sleep_for(std::chrono::seconds(2));
+      if (!g_stop) workers[StartWorker(options)] = std::chrono::steady_clock::now();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::cerr << "rlc serve: shutting down\n";
+  server.stop();
+  http.join();
+  for (const auto& [pid, started] : workers) kill(pid, SIGTERM);
+  for (const auto& [pid, started] : workers) waitpid(pid, nullptr, 0);
+  return 0;
+}
+
+}  // namespace rlc

@@ -1,0 +1,27 @@
+#pragma once
+// `rlc serve`: the HTTP server (cpp-httplib threads) over the SQLite store, and a supervisor that
+// keeps W worker processes (`rlc worker`) alive. SIGTERM/SIGINT: stop accepting, let workers
+// finish or re-queue their jobs, exit 0.
+
+#include <string>
+
+#include "server/api.h"
+#include "server/worker.h"
+
+namespace rlc {
+
+struct ServeOptions {
+  std::string bind = "127.0.0.1";
+  int port = 8080;
+  std::string db_path = "data/rlc.db";
+  int workers = 0;  // 0: one per core
+  std::string static_dir = "static";
+  std::string self_executable;  // to start workers with
+  ApiLimits limits;
+  WorkerOptions worker;
+  std::string token;  // when set, every route but /healthz needs "Authorization: Bearer <token>"
+};
+
+int RunServe(const ServeOptions& options);
+
+}  // namespace rlc

@@ -1,0 +1,182 @@
+#include "server/worker.h"
+
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "common/input_error.h"
+#include "server/job_runner.h"
+#include "server/store/sqlite_job_store.h"
+#include "solver/problem.h"
+
+namespace rlc {
+namespace {
+
+std::string UniqueWorkerName() {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::random_device rd;
+  char suffix[9];
+  std::snprintf(suffix, sizeof suffix, "%08x", rd());
+  return std::string(host) + ":" + std::to_string(getpid()) + ":" + suffix;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
+  SimulationRequest r;
+  r.walkers = body.value("walkers", 20);
+  r.steps = body.value("steps", 100);
+  r.seed = body.value("seed", 1ULL);
+  r.threads = 1;  // one core per job: the supervisor runs one worker per core
+  if (body.contains("index")) r.index = ParseTrackingIndex(body["index"].get<std::string>(), "/index");
+  if (body.contains("terrain")) {
+    r.terrain_low = body["terrain"]["low"].get<double>();
+    r.terrain_high = body["terrain"]["high"].get<double>();
+  }
+  if (body.contains("record")) {
+    r.record_walkers = body["record"].value("walkers", 1);
+    r.record_steps = body["record"].value("steps", 10);
+  }
+  return r;
+}
+
+// The child: runs the job against its own store connection and records the outcome.
+[[noreturn]] void RunJobInChild(const WorkerOptions& options, const JobRecord& job, const std::string& worker) {
+  prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the worker that holds the lease
+  if (getppid() == 1) _exit(3);
+  rlimit cpu{static_cast<rlim_t>(options.cpu_seconds_per_job), static_cast<rlim_t>(options.cpu_seconds_per_job + 5)};
+  setrlimit(RLIMIT_CPU, &cpu);
+  rlimit memory{static_cast<rlim_t>(options.memory_bytes_per_job), static_cast<rlim_t>(options.memory_bytes_per_job)};
+  setrlimit(RLIMIT_AS, &memory);
+  int code = 0;
+  try {
+    SqliteJobStore store(options.db_path);
+    if (job.kind == JobKind::kSolve) {
+      nlohmann::json request = job.request;
+      Problem problem = ParseProblem(request);
+      problem.solver.max_cpu_seconds = std::min(problem.solver.max_cpu_seconds, options.cpu_seconds_per_job);
+      bool lost = false;
+      const ProgressCallback progress = [&](const IterationProgress& p) {
+        char line[160];
+        std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
+                      p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
+        store.AppendLog(job.id, line);
+        lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
+        return !lost;
+      };
+      const SolveJobOutcome outcome = RunSolveJob(problem, progress);
+      if (lost) _exit(4);
+      if (outcome.success) {
+        store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");
+        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) code = 4;
+      } else {
+        store.AppendLog(job.id, outcome.message + "\n");
+        if (!store.Fail(job.id, worker, outcome.message)) code = 4;
+      }
+    } else {
+      const std::optional<nlohmann::json> solve = store.Result(job.parent_id);
+      if (!solve) {
+        store.Fail(job.id, worker, "the simulated solve " + job.parent_id + " has no result (deleted?)");
+      } else {
+        std::ostringstream log;
+        const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
+        store.AppendLog(job.id, log.str());
+        if (!store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated")) code = 4;
+      }
+    }
+  } catch (const std::bad_alloc&) {
+    try {
+      SqliteJobStore(options.db_path).Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
+    } catch (...) {
+    }
+    code = 5;
+  } catch (const std::exception& e) {
+    try {
+      SqliteJobStore(options.db_path).Fail(job.id, worker, std::string("the job failed: ") + e.what());
+    } catch (...) {
+    }
+    code = 6;
+  }
+  _exit(code);
+}
+
+}  // namespace
+
+int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
+  SqliteJobStore store(options.db_path);
+  const std::string name = UniqueWorkerName();
+  std::cerr << "rlc worker " << name << ": serving " << options.db_path << "\n";
+  while (!stop) {
+    store.RecoverExpiredLeases();
+    std::optional<JobRecord> job = store.Claim(name, options.lease_seconds);
+    if (!job) {
+      if (options.exit_when_idle) return 0;
+      std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_seconds));
+      continue;
+    }
+    std::cerr << "rlc worker " << name << ": running " << ToString(job->kind) << " " << job->id << "\n";
+    std::cout.flush();
+    std::cerr.flush();
+    const pid_t child = fork();
+    if (child < 0) {
+      store.Release(job->id, name);
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+      continue;
+    }
+    if (child == 0) RunJobInChild(options, *job, name);
+
+    auto last_extension = std::chrono::steady_clock::now();
+    std::optional<std::chrono::steady_clock::time_point> stopping_since;
+    bool cancelled = false, released = false;
+    int status = 0;
+    while (true) {
+      const pid_t done = waitpid(child, &status, WNOHANG);
+      if (done == child) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (Seconds(last_extension) > options.lease_seconds / 3) {
+        last_extension = std::chrono::steady_clock::now();
+        if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
+          kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+        }
+      }
+      const std::optional<JobRecord> now = store.Get(job->id);
+      if (!cancelled && now && now->cancel_requested) {
+        cancelled = true;
+        kill(child, SIGKILL);
+      }
+      if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
+      if (stopping_since && !released && Seconds(*stopping_since) > options.grace_seconds) {
+        released = true;
+        kill(child, SIGKILL);
+      }
+    }
+    if (cancelled) {
+      store.MarkCancelled(job->id, name);
+    } else if (released) {
+      store.Release(job->id, name);
+    } else if (WIFSIGNALED(status)) {
+      const int signal = WTERMSIG(status);
+      const std::string reason = signal == SIGXCPU || signal == SIGKILL
+                                     ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
+                                           " s exceeded (or the job's process was killed)"
+                                     : "the job's process died with signal " + std::to_string(signal);
+      store.AppendLog(job->id, reason + "\n");
+      store.Fail(job->id, name, reason);
+    }
+  }
+  return 0;
+}
+
+}  // namespace rlc

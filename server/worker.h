@@ -1,0 +1,27 @@
+#pragma once
+// Worker processes (DESIGN section 4). A worker claims jobs from the store and runs each in a
+// child process of its own, with CPU-time and address-space limits: Ipopt 3.11 with MUMPS must not
+// run in several threads of one process, and a MUMPS abort or a runaway solve then kills only that
+// child. While the child runs, the worker extends the job's lease, watches for a cancel request
+// (and kills the child on one), and records a crash or a limit as the job's failure.
+
+#include <atomic>
+#include <string>
+
+namespace rlc {
+
+struct WorkerOptions {
+  std::string db_path;
+  double lease_seconds = 10.0;
+  double poll_seconds = 0.25;
+  double cpu_seconds_per_job = 900.0;
+  double memory_bytes_per_job = 4.0e9;
+  double grace_seconds = 20.0;  // on shutdown, how long a running job may take to finish
+  bool exit_when_idle = false;  // for scripts and tests: stop when the queue is empty
+};
+
+// Runs until `stop` is set (then lets a running job finish within the grace period, or puts it
+// back in the queue). Returns the process exit code.
+int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace rlc

@@ -1,0 +1,242 @@
+// The `rlc` command line, in process (rlc::RunCli with string streams) and once as the real
+// binary: JSON on stdout, exit code 2 with a one-line message for bad input, 1 for a failed
+// computation.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server/cli.h"
+#include "test_support.h"
+
+namespace rlc {
+namespace {
+
+using nlohmann::json;
+using test_support::SourcePath;
+
+struct CliResult {
+  int code;
+  std::string out;
+  std::string err;
+};
+
+CliResult RunInProcess(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  const int code = RunCli(args, out, err);
+  return {code, out.str(), err.str()};
+}
+
+// Temporary files carry the process id, so that concurrent runs (ctest -j, a release and a
+// sanitizer build at once) never share one.
+std::string TempPath(const std::string& name) {
+  return ::testing::TempDir() + "/rlc_cli_test_" + std::to_string(::getpid()) + "_" + name;
+}
+
+// A file that exists for the lifetime of the object.
+class TempFile {
+ public:
+  TempFile(const std::string& name, const std::string& text) : path_(TempPath(name)) {
+    std::ofstream(path_) << text;
+  }
+  ~TempFile() { std::remove(path_.c_str()); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+std::string FirstLine(const std::string& text) { return text.substr(0, text.find('\n')); }
+
+// Exit code 2, nothing on stdout, and on stderr one line "rlc: ..." that contains `mentions`;
+// a usage error may follow that line with the usage text, nothing else.
+void ExpectBadInput(const CliResult& r, const std::string& mentions) {
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  const std::string first = FirstLine(r.err);
+  EXPECT_EQ(first.rfind("rlc: ", 0), 0u) << r.err;
+  EXPECT_NE(first.find(mentions), std::string::npos) << "'" << first << "' should mention " << mentions;
+  ASSERT_GT(r.err.size(), first.size());
+  const std::string rest = r.err.substr(first.size() + 1);
+  EXPECT_TRUE(rest.empty() || rest.rfind("usage:\n", 0) == 0) << "after the message: " << rest;
+}
+
+TEST(CliTest, PassivePrintsTheGaitAsJson) {
+  const CliResult r = RunInProcess({"passive", SourcePath("examples/compass_gait_passive.json")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  ASSERT_EQ(out.at("post_impact_state").size(), 4u);
+  for (const json& v : out.at("post_impact_state")) EXPECT_TRUE(v.is_number());
+  const double period = out.at("period");
+  EXPECT_GT(period, 0.72);
+  EXPECT_LT(period, 0.75);
+  EXPECT_EQ(out.at("slope"), 0.0525);
+  EXPECT_EQ(out.at("terrain_unit"), "rad");
+  EXPECT_TRUE(out.at("stable").get<bool>());
+  ASSERT_EQ(out.at("return_map_eigenvalues").size(), 4u);
+  for (const json& e : out.at("return_map_eigenvalues")) {
+    const double re = e.at("re"), im = e.at("im"), abs = e.at("abs");
+    EXPECT_NEAR(abs, std::hypot(re, im), 1e-12);
+    EXPECT_LT(abs, 1.0);
+  }
+  EXPECT_EQ(out.at("state_names").size(), 4u);
+  EXPECT_LT(out.at("residual").get<double>(), 1e-9);
+}
+
+TEST(CliTest, PassiveOnFiveDegreesReportsTheUnitAndInstability) {
+  const CliResult r = RunInProcess({"passive", SourcePath("examples/compass_gait_rough.json")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_EQ(out.at("terrain_unit"), "deg");
+  EXPECT_NEAR(out.at("terrain").get<double>(), 5.0, 1e-12);
+  EXPECT_NEAR(out.at("slope").get<double>(), 5.0 * std::numbers::pi / 180.0, 1e-15);
+  EXPECT_FALSE(out.at("stable").get<bool>());
+  EXPECT_GT(out.at("return_map_eigenvalues")[0].at("abs").get<double>(), 1.0);
+}
+
+TEST(CliTest, SimulatePrintsTheWalkersAsJson) {
+  const CliResult r = RunInProcess({"simulate", SourcePath("examples/compass_gait_rough.json"), "--walkers",
+                           "2", "--steps", "5", "--seed", "3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  ASSERT_EQ(out.at("walkers").size(), 2u);
+  EXPECT_EQ(out.at("walker_count"), 2);
+  EXPECT_EQ(out.at("steps"), 5);
+  EXPECT_EQ(out.at("seed"), 3);
+  EXPECT_EQ(out.at("reference"), "passive");
+  const double mean = out.at("mean_steps");
+  const int survivors = out.at("survivors");
+  EXPECT_GE(mean, 0.0);
+  EXPECT_LE(mean, 5.0);
+  EXPECT_GE(survivors, 0);
+  EXPECT_LE(survivors, 2);
+  double sum = 0;
+  for (const json& w : out.at("walkers")) sum += w.at("steps").get<double>();
+  EXPECT_DOUBLE_EQ(mean, sum / 2);
+  // Progress goes to stderr, never into the JSON.
+  EXPECT_NE(r.err.find("rlc simulate:"), std::string::npos) << r.err;
+  // The same command gives the same answer.
+  const CliResult again = RunInProcess({"simulate", SourcePath("examples/compass_gait_rough.json"),
+                               "--walkers", "2", "--steps", "5", "--seed", "3", "--threads", "1"});
+  EXPECT_EQ(json::parse(again.out), out);
+}
+
+TEST(CliTest, BadFlagsAreUsageErrors) {
+  const std::string file = SourcePath("examples/compass_gait_rough.json");
+  ExpectBadInput(RunInProcess({"simulate", file, "--walkers", "0"}), "--walkers");
+  ExpectBadInput(RunInProcess({"simulate", file, "--walkers", "-3"}), "--walkers");
+  ExpectBadInput(RunInProcess({"simulate", file, "--steps", "abc"}), "--steps");
+  ExpectBadInput(RunInProcess({"simulate", file, "--steps", "5x"}), "--steps");
+  ExpectBadInput(RunInProcess({"simulate", file, "--steps", "99999999999999999999"}), "--steps");
+  ExpectBadInput(RunInProcess({"simulate", file, "--speed", "3"}), "--speed");
+  ExpectBadInput(RunInProcess({"simulate", file, "--seed"}), "--seed");
+  ExpectBadInput(RunInProcess({"simulate", file, "--seed", "1", "--seed", "2"}), "--seed");
+  ExpectBadInput(RunInProcess({"simulate", file, "--index", "space"}), "--index");
+  ExpectBadInput(RunInProcess({"simulate", file, "extra"}), "extra");
+  ExpectBadInput(RunInProcess({"simulate", "--walkers", "2"}), "FILE");
+  ExpectBadInput(RunInProcess({"passive"}), "passive");
+  ExpectBadInput(RunInProcess({"fly"}), "fly");
+}
+
+TEST(CliTest, NoArgumentsPrintsUsageAndHelpSucceeds) {
+  const CliResult none = RunInProcess({});
+  EXPECT_EQ(none.code, 2);
+  EXPECT_TRUE(none.out.empty());
+  EXPECT_EQ(none.err.rfind("usage:", 0), 0u);
+  const CliResult help = RunInProcess({"--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_EQ(help.out.rfind("usage:", 0), 0u);
+}
+
+TEST(CliTest, MissingAndMalformedFilesAreBadInput) {
+  const std::string missing = TempPath("does_not_exist.json");
+  ExpectBadInput(RunInProcess({"passive", missing}), "cannot open");
+  ExpectBadInput(RunInProcess({"simulate", missing, "--steps", "3"}), "cannot open");
+
+  const TempFile malformed("malformed.json", "{\"model\": {\"name\": \n");
+  const CliResult r = RunInProcess({"passive", malformed.path()});
+  ExpectBadInput(r, "not valid JSON");
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "exactly one line: " << r.err;
+
+  const TempFile duplicate("duplicate.json", "{\"model\": 1, \"model\": 2}");
+  ExpectBadInput(RunInProcess({"simulate", duplicate.path()}), "duplicate key");
+}
+
+TEST(CliTest, InvalidProblemNamesTheField) {
+  std::string text = test_support::ReadSourceFile("examples/compass_gait_rough.json");
+  text.replace(text.find("\"high\": 8.0"), std::string("\"high\": 8.0").size(), "\"high\": 1.0");
+  const TempFile file("low_above_high.json", text);
+  const CliResult r = RunInProcess({"simulate", file.path(), "--steps", "3"});
+  ExpectBadInput(r, "/terrain/distribution/low");
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "exactly one line: " << r.err;
+}
+
+TEST(CliTest, AFailedComputationExitsWithOne) {
+  // A valid problem with no passive gait (level ground, the walker falls): exit 1, not 2.
+  const TempFile file(
+      "level.json",
+      R"({"model": {"name": "compass_gait"},
+          "terrain": {"unit": "rad", "nominal": 0.0,
+                      "distribution": {"type": "discrete", "values": [0.0]}},
+          "lqr": {"Q": [10, 10, 1, 1], "R": [1]}})");
+  const CliResult r = RunInProcess({"passive", file.path()});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_EQ(r.err.rfind("rlc: ", 0), 0u);
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "exactly one line: " << r.err;
+}
+
+// ----- the real binary -----
+
+std::string ReadWhole(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+int RunBinary(const std::string& arguments, std::string* out, std::string* err) {
+  const std::string out_path = TempPath("binary.out");
+  const std::string err_path = TempPath("binary.err");
+  // Appended piecewise: GCC 12 warns (-Wrestrict, a false positive) on "'" + std::string(...).
+  std::string command = "'";
+  command.append(RLC_BINARY).append("' ").append(arguments);
+  command.append(" > '").append(out_path).append("' 2> '").append(err_path).append("'");
+  const int status = std::system(command.c_str());
+  *out = ReadWhole(out_path);
+  *err = ReadWhole(err_path);
+  std::remove(out_path.c_str());
+  std::remove(err_path.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(CliBinaryTest, PassiveAndABadFlag) {
+  std::string out, err;
+  ASSERT_EQ(RunBinary("passive '" + SourcePath("examples/compass_gait_passive.json") + "'", &out, &err), 0)
+      << err;
+  const json gait = json::parse(out);
+  EXPECT_EQ(gait.at("post_impact_state").size(), 4u);
+  EXPECT_NEAR(gait.at("period").get<double>(), 0.7345, 5e-4);
+
+  EXPECT_EQ(RunBinary("simulate '" + SourcePath("examples/compass_gait_rough.json") + "' --walkers 0",
+                      &out, &err),
+            2);
+  EXPECT_TRUE(out.empty());
+  EXPECT_NE(FirstLine(err).find("--walkers"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace rlc

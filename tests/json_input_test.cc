@@ -1,0 +1,341 @@
+// Strict JSON input: the text parser (malformed text, duplicate keys) and the problem parser,
+// whose every rejection names the offending field by its JSON pointer.
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/input_error.h"
+#include "common/json_reader.h"
+#include "solver/problem.h"
+
+namespace rlc {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::string ReadFile(const std::string& relative) {
+  const std::string path = std::string(RLC_SOURCE_DIR) + "/" + relative;
+  std::ifstream in(path);
+  EXPECT_TRUE(in.good()) << "cannot open " << path;
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+json RoughProblem() { return ParseJsonText(ReadFile("examples/compass_gait_rough.json")); }
+
+// The pointer of the InputError that `fn` throws, or "<accepted>".
+std::string RejectedAt(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e.pointer();
+  }
+  return "<accepted>";
+}
+
+// ----- ParseJsonText -----
+
+TEST(ParseJsonTextTest, RejectsMalformedText) {
+  for (const std::string text :
+       {"", "{", "{\"a\": 1,}", "[1 2]", "{'a': 1}", "{\"a\": nan}", "{\"a\": 01}", "1 2",
+        "{\"a\": \"unterminated}", "// comment\n{}"}) {
+    SCOPED_TRACE(text);
+    try {
+      ParseJsonText(text);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.pointer(), "");
+      EXPECT_NE(std::string(e.what()).find("is not valid JSON"), std::string::npos) << e.what();
+      // One line, fit for the CLI's one-line messages.
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ParseJsonTextTest, RejectsNumbersThatOverflowADouble) {
+  EXPECT_EQ(RejectedAt([] { ParseJsonText("{\"nominal\": 1e999}"); }), "");
+  EXPECT_EQ(RejectedAt([] { ParseJsonText("[-1e999]"); }), "");
+}
+
+TEST(ParseJsonTextTest, RejectsDuplicateKeysAtAnyDepth) {
+  for (const std::string text : {"{\"a\": 1, \"a\": 2}", "{\"x\": {\"b\": 1, \"b\": 1}}",
+                                 "[{\"k\": 1}, {\"k\": 2, \"j\": {}, \"k\": 3}]"}) {
+    SCOPED_TRACE(text);
+    try {
+      ParseJsonText(text);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.pointer(), "");
+      EXPECT_NE(e.detail().find("duplicate key"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(ParseJsonTextTest, AcceptsEqualKeysInDifferentObjects) {
+  const json doc = ParseJsonText(
+      "{\"a\": {\"k\": 1, \"n\": {\"k\": 2}}, \"b\": {\"k\": 3}, \"c\": [{\"k\": 4}, {\"k\": 5}], "
+      "\"k\": 6}");
+  EXPECT_EQ(doc["a"]["k"], 1);
+  EXPECT_EQ(doc["a"]["n"]["k"], 2);
+  EXPECT_EQ(doc["b"]["k"], 3);
+  EXPECT_EQ(doc["c"][1]["k"], 5);
+  EXPECT_EQ(doc["k"], 6);
+}
+
+// ----- JsonObjectReader details -----
+
+TEST(JsonObjectReaderTest, EscapesPointerTokensAndRejectsUnreadKeys) {
+  const json doc = {{"a/b", 1}, {"c~d", 2}, {"n", 3}};
+  JsonObjectReader reader(doc, "/root");
+  EXPECT_EQ(reader.Number("n"), 3.0);
+  EXPECT_EQ(reader.PointerTo("a/b"), "/root/a~1b");
+  EXPECT_EQ(reader.PointerTo("c~d"), "/root/c~0d");
+  EXPECT_EQ(RejectedAt([&] { reader.Finish(); }), "/root/a~1b");
+}
+
+TEST(JsonObjectReaderTest, RejectsNonFiniteAndMistypedValues) {
+  const json doc = {{"inf", std::numeric_limits<double>::infinity()},
+                    {"nan", std::numeric_limits<double>::quiet_NaN()},
+                    {"text", "5"},
+                    {"fraction", 2.5},
+                    {"big", 1e300},
+                    {"list", {1, "x"}}};
+  JsonObjectReader reader(doc, "");
+  EXPECT_EQ(RejectedAt([&] { reader.Number("inf"); }), "/inf");
+  EXPECT_EQ(RejectedAt([&] { reader.Number("nan"); }), "/nan");
+  EXPECT_EQ(RejectedAt([&] { reader.Number("text"); }), "/text");
+  EXPECT_EQ(RejectedAt([&] { reader.Integer("fraction"); }), "/fraction");
+  EXPECT_EQ(RejectedAt([&] { reader.Integer("big"); }), "/big");
+  EXPECT_EQ(RejectedAt([&] { reader.NumberArray("list"); }), "/list/1");
+  EXPECT_EQ(RejectedAt([&] { reader.Number("missing"); }), "/missing");
+  EXPECT_EQ(reader.Number("missing", 4.0), 4.0);
+}
+
+// ----- ParseProblem -----
+
+TEST(ParseProblemTest, AcceptsTheRoughTerrainExample) {
+  const Problem problem = ParseProblem(RoughProblem());
+  ASSERT_NE(problem.model, nullptr);
+  EXPECT_EQ(problem.model->name(), "compass_gait");
+  EXPECT_EQ(problem.model->input_lower()[0], -30.0);
+  EXPECT_EQ(problem.model->input_upper()[0], 30.0);
+  EXPECT_EQ(problem.terrain_unit, "deg");
+  // Degrees are converted to radians.
+  EXPECT_DOUBLE_EQ(problem.terrain_nominal, 5.0 * kDeg);
+  EXPECT_EQ(problem.terrain.type(), TerrainDistribution::Type::kUniform);
+  EXPECT_DOUBLE_EQ(problem.terrain.low(), 2.0 * kDeg);
+  EXPECT_DOUBLE_EQ(problem.terrain.high(), 8.0 * kDeg);
+  EXPECT_DOUBLE_EQ(problem.TerrainToSi(5.0), 5.0 * kDeg);
+  EXPECT_DOUBLE_EQ(problem.TerrainFromSi(problem.terrain_nominal), 5.0);
+  Eigen::MatrixXd Q = Eigen::Vector4d(10, 10, 1, 1).asDiagonal();
+  EXPECT_EQ(problem.lqr.Q, Q);
+  EXPECT_EQ(problem.lqr.R, Eigen::MatrixXd::Identity(1, 1));
+  EXPECT_EQ(problem.tracking_index, TrackingIndex::kTime);
+  EXPECT_EQ(problem.tracking.Q, problem.lqr.Q);
+  EXPECT_EQ(problem.tracking.R, problem.lqr.R);
+  EXPECT_EQ(problem.source, RoughProblem());
+}
+
+TEST(ParseProblemTest, AcceptsThePassiveExampleInRadians) {
+  const Problem problem =
+      ParseProblem(ParseJsonText(ReadFile("examples/compass_gait_passive.json")));
+  EXPECT_EQ(problem.terrain_unit, "rad");
+  EXPECT_EQ(problem.terrain_nominal, 0.0525);
+  EXPECT_EQ(problem.TerrainFromSi(0.0525), 0.0525);
+}
+
+TEST(ParseProblemTest, ConvertsDiscreteValuesAndOptionalFields) {
+  json doc = RoughProblem();
+  doc["terrain"]["distribution"] = {{"type", "discrete"},
+                                    {"values", {3.0, 6.0}},
+                                    {"probabilities", {0.25, 0.75}}};
+  doc["terrain"]["nominal"] = 6.0;
+  doc["tracking"] = {{"index", "phase"}, {"Q", {1, 2, 3, 4}}, {"R", {0.5}}};
+  const Problem problem = ParseProblem(doc);
+  ASSERT_EQ(problem.terrain.values().size(), 2u);
+  EXPECT_DOUBLE_EQ(problem.terrain.values()[0], 3.0 * kDeg);
+  EXPECT_DOUBLE_EQ(problem.terrain.values()[1], 6.0 * kDeg);
+  EXPECT_DOUBLE_EQ(problem.terrain.probabilities()[1], 0.75);
+  EXPECT_DOUBLE_EQ(problem.terrain_nominal, 6.0 * kDeg);
+  EXPECT_EQ(problem.tracking_index, TrackingIndex::kPhase);
+  EXPECT_EQ(problem.tracking.Q(3, 3), 4.0);
+  EXPECT_EQ(problem.tracking.R(0, 0), 0.5);
+  EXPECT_EQ(problem.lqr.R(0, 0), 1.0);  // unchanged
+
+  // Without probabilities a discrete distribution is uniform over its values.
+  doc["terrain"]["distribution"].erase("probabilities");
+  const Problem equal = ParseProblem(doc);
+  EXPECT_DOUBLE_EQ(equal.terrain.probabilities()[0], 0.5);
+
+  // A truncated normal, in radians.
+  doc["terrain"] = {{"unit", "rad"},
+                    {"nominal", 0.08},
+                    {"distribution",
+                     {{"type", "normal"}, {"mean", 0.08}, {"stddev", 0.01}, {"low", 0.05}, {"high", 0.11}}}};
+  const Problem normal = ParseProblem(doc);
+  EXPECT_EQ(normal.terrain.type(), TerrainDistribution::Type::kNormal);
+  EXPECT_EQ(normal.terrain.mean(), 0.08);
+  EXPECT_EQ(normal.terrain.stddev(), 0.01);
+}
+
+struct Rejection {
+  std::string what;
+  std::function<void(json&)> edit;
+  std::string pointer;
+};
+
+TEST(ParseProblemTest, RejectsBadInputNamingTheField) {
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<Rejection> cases = {
+      {"unknown top-level field", [](json& d) { d["colour"] = "red"; }, "/colour"},
+      {"unknown field with a slash", [](json& d) { d["a/b"] = 1; }, "/a~1b"},
+      {"unknown field inside terrain", [](json& d) { d["terrain"]["roughness"] = 1; },
+       "/terrain/roughness"},
+      {"unknown field inside the distribution",
+       [](json& d) { d["terrain"]["distribution"]["mode"] = 5; }, "/terrain/distribution/mode"},
+      {"wrong terrain parameter", [](json& d) { d["terrain"]["parameter"] = "height"; },
+       "/terrain/parameter"},
+      {"unknown unit", [](json& d) { d["terrain"]["unit"] = "grad"; }, "/terrain/unit"},
+      {"metres for a slope", [](json& d) { d["terrain"]["unit"] = "m"; }, "/terrain/unit"},
+      {"low > high",
+       [](json& d) {
+         d["terrain"]["distribution"]["low"] = 9.0;
+       },
+       "/terrain/distribution/low"},
+      {"low == high", [](json& d) { d["terrain"]["distribution"]["low"] = 8.0; },
+       "/terrain/distribution/low"},
+      {"high beyond the model's range", [](json& d) { d["terrain"]["distribution"]["high"] = 45.0; },
+       "/terrain/distribution/high"},
+      {"nominal above the range", [](json& d) { d["terrain"]["nominal"] = 8.5; },
+       "/terrain/nominal"},
+      {"nominal below the range", [](json& d) { d["terrain"]["nominal"] = 1.0; },
+       "/terrain/nominal"},
+      {"nominal missing", [](json& d) { d["terrain"].erase("nominal"); }, "/terrain/nominal"},
+      {"distribution missing", [](json& d) { d["terrain"].erase("distribution"); },
+       "/terrain/distribution"},
+      {"terrain missing", [](json& d) { d.erase("terrain"); }, "/terrain"},
+      {"lqr missing", [](json& d) { d.erase("lqr"); }, "/lqr"},
+      {"model missing", [](json& d) { d.erase("model"); }, "/model"},
+      {"Q too short", [](json& d) { d["lqr"]["Q"] = {10, 10, 1}; }, "/lqr/Q"},
+      {"Q too long", [](json& d) { d["lqr"]["Q"] = {10, 10, 1, 1, 1}; }, "/lqr/Q"},
+      {"Q not an array", [](json& d) { d["lqr"]["Q"] = 10; }, "/lqr/Q"},
+      {"negative Q entry", [](json& d) { d["lqr"]["Q"] = {10, -1, 1, 1}; }, "/lqr/Q/1"},
+      {"R = 0", [](json& d) { d["lqr"]["R"] = {0}; }, "/lqr/R/0"},
+      {"negative R", [](json& d) { d["lqr"]["R"] = {-2}; }, "/lqr/R/0"},
+      {"R of the wrong length", [](json& d) { d["lqr"]["R"] = {1, 1}; }, "/lqr/R"},
+      {"unknown field in lqr", [](json& d) { d["lqr"]["N"] = {0}; }, "/lqr/N"},
+      {"unknown distribution type", [](json& d) { d["terrain"]["distribution"]["type"] = "cauchy"; },
+       "/terrain/distribution/type"},
+      {"probabilities not summing to 1",
+       [](json& d) {
+         d["terrain"]["distribution"] = {{"type", "discrete"},
+                                         {"values", {4.0, 5.0}},
+                                         {"probabilities", {0.5, 0.6}}};
+       },
+       "/terrain/distribution/probabilities"},
+      {"negative probability",
+       [](json& d) {
+         d["terrain"]["distribution"] = {{"type", "discrete"},
+                                         {"values", {4.0, 5.0}},
+                                         {"probabilities", {1.5, -0.5}}};
+       },
+       "/terrain/distribution/probabilities/1"},
+      {"probabilities of the wrong length",
+       [](json& d) {
+         d["terrain"]["distribution"] = {{"type", "discrete"},
+                                         {"values", {4.0, 5.0}},
+                                         {"probabilities", {1.0}}};
+       },
+       "/terrain/distribution/probabilities"},
+      {"discrete value outside the model's range",
+       [](json& d) {
+         d["terrain"]["distribution"] = {{"type", "discrete"}, {"values", {5.0, 40.0}}};
+       },
+       "/terrain/distribution/values/1"},
+      {"no discrete values",
+       [](json& d) {
+         d["terrain"]["distribution"] = {{"type", "discrete"}, {"values", json::array()}};
+       },
+       "/terrain/distribution/values"},
+      {"normal with zero stddev",
+       [](json& d) {
+         d["terrain"]["distribution"] = {
+             {"type", "normal"}, {"mean", 5.0}, {"stddev", 0.0}, {"low", 2.0}, {"high", 8.0}};
+       },
+       "/terrain/distribution/stddev"},
+      {"normal with its mean far outside the range",
+       [](json& d) {
+         d["terrain"]["distribution"] = {
+             {"type", "normal"}, {"mean", 25.0}, {"stddev", 0.5}, {"low", 2.0}, {"high", 8.0}};
+       },
+       "/terrain/distribution/mean"},
+      {"string where a number belongs", [](json& d) { d["terrain"]["nominal"] = "5"; },
+       "/terrain/nominal"},
+      {"string in Q", [](json& d) { d["lqr"]["Q"][0] = "10"; }, "/lqr/Q/0"},
+      {"null low", [](json& d) { d["terrain"]["distribution"]["low"] = nullptr; },
+       "/terrain/distribution/low"},
+      {"infinite nominal", [inf](json& d) { d["terrain"]["nominal"] = inf; }, "/terrain/nominal"},
+      {"infinite high", [inf](json& d) { d["terrain"]["distribution"]["high"] = inf; },
+       "/terrain/distribution/high"},
+      {"NaN Q entry",
+       [](json& d) { d["lqr"]["Q"][2] = std::numeric_limits<double>::quiet_NaN(); }, "/lqr/Q/2"},
+      {"huge Q entry", [](json& d) { d["lqr"]["Q"][3] = 1e300; }, "/lqr/Q/3"},
+      {"unit not a string", [](json& d) { d["terrain"]["unit"] = 1; }, "/terrain/unit"},
+      {"terrain not an object", [](json& d) { d["terrain"] = {1, 2}; }, "/terrain"},
+      {"bad model parameter", [](json& d) { d["model"]["parameters"] = {{"mass_leg", -5}}; },
+       "/model/parameters/mass_leg"},
+      {"bad tracking index", [](json& d) { d["tracking"] = {{"index", "space"}}; },
+       "/tracking/index"},
+      {"unknown tracking field", [](json& d) { d["tracking"] = {{"gain", 2}}; }, "/tracking/gain"},
+      {"tracking Q without R", [](json& d) { d["tracking"] = {{"Q", {1, 1, 1, 1}}}; },
+       "/tracking/R"},
+  };
+  for (const Rejection& c : cases) {
+    json doc = RoughProblem();
+    c.edit(doc);
+    SCOPED_TRACE(c.what + ": " + doc.dump());
+    EXPECT_EQ(RejectedAt([&] { ParseProblem(doc); }), c.pointer);
+  }
+}
+
+TEST(ParseProblemTest, HugeNumbersInTextAreRejectedBeforeTheyBecomeInfinite) {
+  std::string text = ReadFile("examples/compass_gait_rough.json");
+  const std::string nominal = "\"nominal\": 5.0";
+  const std::size_t at = text.find(nominal);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, nominal.size(), "\"nominal\": 1e999");
+  try {
+    ParseProblem(ParseJsonText(text));
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "");
+    EXPECT_NE(std::string(e.what()).find("1e999"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ParseProblemTest, ErrorMessagesReadOnFromThePointer) {
+  json doc = RoughProblem();
+  doc["terrain"]["distribution"]["low"] = 9.0;
+  try {
+    ParseProblem(doc);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "/terrain/distribution/low " + e.detail());
+    EXPECT_NE(e.detail().find("must be < high"), std::string::npos) << e.detail();
+  }
+}
+
+}  // namespace
+}  // namespace rlc

@@ -1,0 +1,237 @@
+// One finite-difference test run over every registered model (crocoddyl style): the AD Jacobians
+// of flow, guard, reset and phase (order 1 and order 2) against central differences of the value
+// functions, and the AD Hessians (order 2) against central differences of the AD Jacobians.
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "models/registry.h"
+#include "solver/terrain.h"
+
+namespace rlc {
+namespace {
+
+constexpr double kRelativeTolerance = 1e-6;
+constexpr double kAbsoluteTolerance = 1e-6;
+constexpr double kStep = 1e-5;  // central differences: truncation ~1e-10, round-off ~1e-11
+constexpr int kStatesPerModel = 12;
+
+// Where a state of each model may be sampled: [lo, hi] per state coordinate, then per input.
+// A newly registered model fails the test until it says which states are valid for it.
+struct SamplingBox {
+  std::vector<std::pair<double, double>> state;
+  std::vector<std::pair<double, double>> input;
+};
+
+const std::map<std::string, SamplingBox>& SamplingBoxes() {
+  static const std::map<std::string, SamplingBox> boxes = {
+      {"compass_gait",
+       {{{-0.4, 0.4}, {-0.5, 0.5}, {-2.0, 2.0}, {-2.0, 2.0}}, {{-5.0, 5.0}}}},
+  };
+  return boxes;
+}
+
+double Draw(Rng& rng, const std::pair<double, double>& range) {
+  return range.first + (range.second - range.first) * rng.Uniform01();
+}
+
+// y(z) for z = [x; u], one of the model's value functions.
+using ValueFn = std::function<Eigen::VectorXd(const Eigen::VectorXd& z)>;
+// The AD Jacobian of the same function (order 1), for differencing into Hessians.
+using JacobianFn = std::function<Eigen::MatrixXd(const Eigen::VectorXd& z)>;
+
+double StepFor(double z) { return kStep * std::max(1.0, std::fabs(z)); }
+
+Eigen::MatrixXd CentralDifferenceJacobian(const ValueFn& f, const Eigen::VectorXd& z) {
+  const Eigen::VectorXd y0 = f(z);
+  Eigen::MatrixXd jac(y0.size(), z.size());
+  for (Eigen::Index j = 0; j < z.size(); ++j) {
+    Eigen::VectorXd plus = z, minus = z;
+    const double h = StepFor(z[j]);
+    plus[j] += h;
+    minus[j] -= h;
+    jac.col(j) = (f(plus) - f(minus)) / (2.0 * h);
+  }
+  return jac;
+}
+
+// hessian[i](j, k) = d^2 y_i / dz_j dz_k, from differences of the AD Jacobian's rows.
+std::vector<Eigen::MatrixXd> CentralDifferenceHessians(const JacobianFn& jac,
+                                                       const Eigen::VectorXd& z) {
+  const Eigen::MatrixXd j0 = jac(z);
+  std::vector<Eigen::MatrixXd> hessians(j0.rows(), Eigen::MatrixXd(z.size(), z.size()));
+  for (Eigen::Index k = 0; k < z.size(); ++k) {
+    Eigen::VectorXd plus = z, minus = z;
+    const double h = StepFor(z[k]);
+    plus[k] += h;
+    minus[k] -= h;
+    const Eigen::MatrixXd column = (jac(plus) - jac(minus)) / (2.0 * h);  // d J / d z_k
+    for (Eigen::Index i = 0; i < j0.rows(); ++i) hessians[i].col(k) = column.row(i).transpose();
+  }
+  return hessians;
+}
+
+// Every entry within atol + rtol * |expected|; reports the worst entry.
+::testing::AssertionResult MatricesClose(const Eigen::MatrixXd& actual,
+                                         const Eigen::MatrixXd& expected, const std::string& what) {
+  if (actual.rows() != expected.rows() || actual.cols() != expected.cols()) {
+    return ::testing::AssertionFailure()
+           << what << ": shape " << actual.rows() << "x" << actual.cols() << ", expected "
+           << expected.rows() << "x" << expected.cols();
+  }
+  double worst_excess = 0.0;
+  Eigen::Index wi = 0, wj = 0;
+  for (Eigen::Index i = 0; i < actual.rows(); ++i) {
+    for (Eigen::Index j = 0; j < actual.cols(); ++j) {
+      const double error = std::fabs(actual(i, j) - expected(i, j));
+      const double allowed = kAbsoluteTolerance + kRelativeTolerance * std::fabs(expected(i, j));
+      if (!(error <= allowed) && error - allowed >= worst_excess) {
+        worst_excess = error - allowed;
+        wi = i;
+        wj = j;
+      }
+    }
+  }
+  if (worst_excess > 0.0 || !actual.allFinite()) {
+    return ::testing::AssertionFailure()
+           << what << ": entry (" << wi << ", " << wj << ") is " << actual(wi, wj)
+           << ", finite differences give " << expected(wi, wj) << "\nAD:\n"
+           << actual << "\nfinite differences:\n"
+           << expected;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+struct Checked {
+  std::string name;
+  ValueFn value;
+  // order 1 or 2 derivatives at z.
+  std::function<Derivatives(const Eigen::VectorXd& z, int order)> derivatives;
+};
+
+class ModelDerivativesTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
+  const ModelEntry* entry = FindModel(GetParam());
+  ASSERT_NE(entry, nullptr);
+  const auto box_it = SamplingBoxes().find(entry->name);
+  ASSERT_NE(box_it, SamplingBoxes().end())
+      << "add a sampling box of valid states for model " << entry->name;
+  const SamplingBox& box = box_it->second;
+  const std::unique_ptr<HybridModel> model =
+      entry->make({}, entry->default_input_lower, entry->default_input_upper);
+  const int nx = model->num_states();
+  const int nu = model->num_inputs();
+  const int nz = nx + nu;
+  ASSERT_EQ(static_cast<int>(box.state.size()), nx);
+  ASSERT_EQ(static_cast<int>(box.input.size()), nu);
+
+  Rng rng(20120101);
+  for (int sample = 0; sample < kStatesPerModel; ++sample) {
+    Eigen::VectorXd z(nz);
+    for (int i = 0; i < nx; ++i) z[i] = Draw(rng, box.state[i]);
+    for (int i = 0; i < nu; ++i) z[nx + i] = Draw(rng, box.input[i]);
+    // The terrain parameter within the middle third of the model's meaningful range.
+    const TerrainSpec terrain = model->Terrain();
+    const double h = terrain.lower / 3.0 + (terrain.upper - terrain.lower) / 3.0 * rng.Uniform01();
+    SCOPED_TRACE(::testing::Message() << entry->name << " at z = [" << z.transpose()
+                                      << "], terrain " << h);
+
+    const auto x_of = [nx](const Eigen::VectorXd& zz) -> Eigen::VectorXd { return zz.head(nx); };
+    const auto u_of = [nu](const Eigen::VectorXd& zz) -> Eigen::VectorXd { return zz.tail(nu); };
+    const HybridModel& m = *model;
+    const std::vector<Checked> functions = {
+        {"flow", [&](const Eigen::VectorXd& zz) { return m.Flow(x_of(zz), u_of(zz)); },
+         [&](const Eigen::VectorXd& zz, int order) {
+           return m.FlowDerivatives(x_of(zz), u_of(zz), order);
+         }},
+        {"guard",
+         [&](const Eigen::VectorXd& zz) {
+           return Eigen::VectorXd::Constant(1, m.Guard(x_of(zz), u_of(zz), h));
+         },
+         [&](const Eigen::VectorXd& zz, int order) {
+           return m.GuardDerivatives(x_of(zz), u_of(zz), h, order);
+         }},
+        {"reset", [&](const Eigen::VectorXd& zz) { return m.Reset(x_of(zz), u_of(zz)); },
+         [&](const Eigen::VectorXd& zz, int order) {
+           return m.ResetDerivatives(x_of(zz), u_of(zz), order);
+         }},
+        // The phase depends on x only; its derivative columns for u must come out zero.
+        {"phase", [&](const Eigen::VectorXd& zz) { return Eigen::VectorXd::Constant(1, m.Phase(x_of(zz))); },
+         [&](const Eigen::VectorXd& zz, int order) { return m.PhaseDerivatives(x_of(zz), order); }},
+    };
+
+    for (const Checked& fn : functions) {
+      SCOPED_TRACE(fn.name);
+      const Eigen::VectorXd value = fn.value(z);
+      ASSERT_TRUE(value.allFinite());
+      const Eigen::MatrixXd fd_jacobian = CentralDifferenceJacobian(fn.value, z);
+      for (int order : {1, 2}) {
+        SCOPED_TRACE(::testing::Message() << "order " << order);
+        const Derivatives d = fn.derivatives(z, order);
+        ASSERT_EQ(d.value.size(), value.size());
+        EXPECT_LE((d.value - value).lpNorm<Eigen::Infinity>(), 1e-12 * (1.0 + value.norm()));
+        EXPECT_TRUE(MatricesClose(d.jacobian, fd_jacobian, fn.name + " jacobian"));
+        if (order == 1) {
+          EXPECT_TRUE(d.hessian.empty());
+          continue;
+        }
+        ASSERT_EQ(d.hessian.size(), static_cast<std::size_t>(value.size()));
+        const std::vector<Eigen::MatrixXd> fd_hessians = CentralDifferenceHessians(
+            [&](const Eigen::VectorXd& zz) { return fn.derivatives(zz, 1).jacobian; }, z);
+        for (Eigen::Index i = 0; i < value.size(); ++i) {
+          EXPECT_TRUE(MatricesClose(d.hessian[i], fd_hessians[i],
+                                    fn.name + " hessian of output " + std::to_string(i)));
+          EXPECT_LE((d.hessian[i] - d.hessian[i].transpose()).lpNorm<Eigen::Infinity>(),
+                    1e-9 * (1.0 + d.hessian[i].lpNorm<Eigen::Infinity>()))
+              << fn.name << " hessian of output " << i << " is not symmetric";
+        }
+      }
+    }
+
+    // Linearize is the flow Jacobian split into A and B.
+    Eigen::MatrixXd A, B;
+    m.Linearize(x_of(z), u_of(z), &A, &B);
+    const Eigen::MatrixXd flow_jacobian = m.FlowDerivatives(x_of(z), u_of(z), 1).jacobian;
+    EXPECT_EQ(A, flow_jacobian.leftCols(nx));
+    EXPECT_EQ(B, flow_jacobian.rightCols(nu));
+  }
+}
+
+std::vector<std::string> RegisteredModelNames() {
+  std::vector<std::string> names;
+  for (const ModelEntry& e : ModelRegistry()) names.push_back(e.name);
+  return names;
+}
+
+INSTANTIATE_TEST_SUITE_P(EveryRegisteredModel, ModelDerivativesTest,
+                         ::testing::ValuesIn(RegisteredModelNames()),
+                         [](const ::testing::TestParamInfo<std::string>& param_info) { return param_info.param; });
+
+// The checker itself must be able to fail: a deliberately wrong Jacobian is caught.
+TEST(FiniteDifferenceCheckerTest, RejectsAWrongJacobian) {
+  const ModelEntry* entry = FindModel("compass_gait");
+  ASSERT_NE(entry, nullptr);
+  const auto model = entry->make({}, entry->default_input_lower, entry->default_input_upper);
+  Eigen::VectorXd x(4), u(1);
+  x << 0.1, -0.2, 0.7, -1.1;
+  u << 2.0;
+  Eigen::VectorXd z(5);
+  z << x, u;
+  const Eigen::MatrixXd fd = CentralDifferenceJacobian(
+      [&](const Eigen::VectorXd& zz) { return model->Flow(zz.head(4), zz.tail(1)); }, z);
+  Eigen::MatrixXd wrong = model->FlowDerivatives(x, u, 1).jacobian;
+  EXPECT_TRUE(MatricesClose(wrong, fd, "flow"));
+  wrong(2, 1) *= 1.0 + 1e-4;
+  EXPECT_FALSE(MatricesClose(wrong, fd, "flow"));
+}
+
+}  // namespace
+}  // namespace rlc

@@ -1,0 +1,264 @@
+// The collocation program of the paper (eqs. 7-21): its Jacobian against finite differences, and
+// the paper's compass gait result as an integration test checked by independent re-integration.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/json_reader.h"
+#include "solver/periodic_lqr.h"
+#include "solver/problem.h"
+#include "solver/result.h"
+#include "solver/robust_cycle.h"
+#include "solver/verification.h"
+#include "test_support.h"
+
+namespace rlc {
+namespace {
+
+nlohmann::json PaperProblem() {
+  return ParseJsonText(test_support::ReadSourceFile("examples/compass_gait_robust.json"));
+}
+
+// A small instance: 12 intervals, 3 samples on [4, 6] degrees.
+nlohmann::json SmallProblem() {
+  nlohmann::json p = PaperProblem();
+  p["transcription"]["knots"] = 12;
+  p["terrain"]["distribution"] = {{"type", "uniform"}, {"low", 4.0}, {"high", 6.0}};
+  p["terrain"]["samples"] = {{"count", 3}, {"rule", "equally_spaced"}};
+  return p;
+}
+
+// Dense Jacobian of the program's constraints at z by central differences.
+Eigen::MatrixXd FiniteDifferenceJacobian(NlpProblem& nlp, const Eigen::VectorXd& z, Eigen::VectorXd* grad) {
+  const int n = nlp.num_variables();
+  Eigen::MatrixXd J(nlp.num_constraints(), n);
+  grad->resize(n);
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::fabs(z[j]));
+    Eigen::VectorXd plus = z, minus = z;
+    plus[j] += h;
+    minus[j] -= h;
+    nlp.Evaluate(plus.data());
+    const Eigen::VectorXd g_plus = nlp.constraints();
+    const double f_plus = nlp.objective();
+    nlp.Evaluate(minus.data());
+    J.col(j) = (g_plus - nlp.constraints()) / (2 * h);
+    (*grad)[j] = (f_plus - nlp.objective()) / (2 * h);
+  }
+  return J;
+}
+
+Eigen::MatrixXd DenseJacobian(NlpProblem& nlp, const Eigen::VectorXd& z) {
+  nlp.Evaluate(z.data());
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(nlp.num_constraints(), nlp.num_variables());
+  for (int k = 0; k < nlp.num_jacobian_entries(); ++k) {
+    J(nlp.jacobian_rows()[k], nlp.jacobian_cols()[k]) += nlp.jacobian_values()[k];
+  }
+  return J;
+}
+
+void ExpectJacobianMatches(NlpProblem& nlp, const Eigen::VectorXd& z) {
+  Eigen::VectorXd fd_grad;
+  const Eigen::MatrixXd fd = FiniteDifferenceJacobian(nlp, z, &fd_grad);
+  const Eigen::MatrixXd ad = DenseJacobian(nlp, z);
+  const Eigen::VectorXd ad_grad = nlp.gradient();
+  // The declared structure: every nonzero of the finite-difference Jacobian lies inside it.
+  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(ad.rows(), ad.cols());
+  for (int k = 0; k < nlp.num_jacobian_entries(); ++k) in_pattern(nlp.jacobian_rows()[k], nlp.jacobian_cols()[k]) = 1;
+  int checked = 0;
+  for (int r = 0; r < ad.rows(); ++r) {
+    for (int c = 0; c < ad.cols(); ++c) {
+      const double scale = 1.0 + std::fabs(fd(r, c));
+      if (!in_pattern(r, c)) {
+        ASSERT_LT(std::fabs(fd(r, c)), 1e-6) << nlp.DescribeRow(r) << " depends on " << nlp.DescribeVariable(c)
+                                             << " outside the declared sparsity";
+        continue;
+      }
+      ++checked;
+      ASSERT_NEAR(ad(r, c), fd(r, c), 2e-5 * scale)
+          << nlp.DescribeRow(r) << " / " << nlp.DescribeVariable(c);
+    }
+  }
+  EXPECT_GT(checked, 1000);
+  for (int c = 0; c < ad_grad.size(); ++c) {
+    ASSERT_NEAR(ad_grad[c], fd_grad[c], 2e-5 * (1.0 + std::fabs(fd_grad[c]))) << nlp.DescribeVariable(c);
+  }
+}
+
+TEST(RobustCycleTest, JacobianMatchesFiniteDifferencesAtTwoPoints) {
+  for (const std::string objective : {"expected_cost_to_go", "worst_case_cost_to_go", "effort"}) {
+    SCOPED_TRACE(objective);
+    nlohmann::json doc = SmallProblem();
+    doc["objective"] = objective;
+    doc["transcription"]["clearance_margin"] = 0.02;
+    const Problem problem = ParseProblem(doc);
+    CycleLayout layout;
+    const CycleIterate guess = PassiveInitialGuess(problem, &layout);
+    RobustCycleProgram program(problem, layout, guess);
+    NlpProblem& nlp = program.nlp();
+    const std::vector<int> rows = nlp.jacobian_rows(), cols = nlp.jacobian_cols();
+    const Eigen::VectorXd z0 = nlp.initial();
+    ExpectJacobianMatches(nlp, z0);
+    // A second, perturbed point (inputs nonzero, states moved): the same structure holds it.
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    Eigen::VectorXd z1 = z0;
+    for (int i = 0; i < z1.size(); ++i) z1[i] += 1e-2 * noise(rng) * (1.0 + std::fabs(z0[i])) * 0.1;
+    ExpectJacobianMatches(nlp, z1);
+    EXPECT_EQ(rows, nlp.jacobian_rows());
+    EXPECT_EQ(cols, nlp.jacobian_cols());
+  }
+}
+
+TEST(RobustCycleTest, InitialGuessIsNearlyFeasibleAndOrdersTheSamples) {
+  const Problem problem = ParseProblem(PaperProblem());
+  CycleLayout layout;
+  const CycleIterate guess = PassiveInitialGuess(problem, &layout);
+  ASSERT_EQ(layout.samples.size(), 5u);
+  // The paper's samples, 2 to 8 degrees, equal weights; steeper slopes strike and project later.
+  for (int n = 0; n < 5; ++n) {
+    EXPECT_NEAR(problem.TerrainFromSi(layout.samples[n].value), 2.0 + 1.5 * n, 1e-9);
+    EXPECT_NEAR(layout.samples[n].probability, 0.2, 1e-12);
+    EXPECT_EQ(layout.samples[n].projected_knot, n);
+    EXPECT_EQ(layout.samples[n].pre_impact_knot, 30 + n);
+  }
+  EXPECT_TRUE(layout.samples[2].nominal);
+  RobustCycleProgram program(problem, layout, guess);
+  program.nlp().Evaluate(program.nlp().initial().data());
+  // Only the Hermite-Simpson error of the passive tape on 34 intervals remains.
+  EXPECT_LT(program.nlp().LargestViolation().amount, 0.05);
+  // The paper's starting cost with Q = diag(10, 10, 1, 1), R = 1: about 5.2.
+  EXPECT_NEAR(program.Objective(guess), 5.19, 0.05);
+}
+
+TEST(RobustCycleTest, GaussLegendreAddsTheNominalWithZeroWeight) {
+  nlohmann::json doc = SmallProblem();
+  doc["terrain"]["samples"] = {{"count", 4}, {"rule", "gauss_legendre"}};
+  const Problem problem = ParseProblem(doc);
+  const std::vector<CycleSample> samples = MakeSamples(problem);
+  ASSERT_EQ(samples.size(), 5u);
+  double total = 0.0;
+  int nominal = 0;
+  for (const CycleSample& s : samples) {
+    total += s.probability;
+    if (s.nominal) {
+      ++nominal;
+      EXPECT_EQ(s.probability, 0.0);
+      EXPECT_NEAR(s.value, problem.terrain_nominal, 1e-15);
+    }
+  }
+  EXPECT_EQ(nominal, 1);
+  EXPECT_NEAR(total, 1.0, 1e-12);
+}
+
+TEST(RobustCycleTest, AFailedSolveNamesItsLargestViolation) {
+  nlohmann::json doc = SmallProblem();
+  doc["solver"]["max_iterations"] = 2;
+  const Problem problem = ParseProblem(doc);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  EXPECT_FALSE(report.success);
+  EXPECT_EQ(report.ipopt.status_name, "maximum_iterations_exceeded");
+  EXPECT_GT(report.largest_violation.amount, 0.0);
+  EXPECT_FALSE(report.largest_violation.description.empty());
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const nlohmann::json result = ResultJson(problem, report, tape, std::nullopt);
+  EXPECT_EQ(result["status"], "failed");
+  EXPECT_EQ(result["solver"]["largest_violation"]["constraint"], report.largest_violation.description);
+}
+
+TEST(RobustCycleTest, NominalAloneGivesAPeriodicOrbitWhoseSEqualsTheSweep) {
+  nlohmann::json doc = SmallProblem();
+  doc["terrain"]["samples"] = {{"count", 1}, {"rule", "equally_spaced"}};
+  doc["objective"] = "effort";
+  doc["transcription"]["knots"] = 20;
+  const Problem problem = ParseProblem(doc);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  ASSERT_TRUE(report.success) << report.ipopt.status_name << " " << report.largest_violation.description;
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const Verification v = VerifySolution(problem, report.layout, tape);
+  EXPECT_LT(v.riccati_sweep_difference, 0.01);
+  EXPECT_LT(v.closure_error, 1e-3);
+}
+
+// The paper's example (section III-B), from the passive guess.
+class RobustCycleSlowTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    problem_ = new Problem(ParseProblem(PaperProblem()));
+    report_ = new SolveReport(SolveRobustCycle(*problem_, nullptr));
+    tape_ = new Tape(TapeOf(*problem_->model, problem_->lqr, report_->layout, report_->solution));
+    verification_ = new Verification(VerifySolution(*problem_, report_->layout, *tape_));
+  }
+  static void TearDownTestSuite() {
+    delete verification_;
+    delete tape_;
+    delete report_;
+    delete problem_;
+  }
+  static Problem* problem_;
+  static SolveReport* report_;
+  static Tape* tape_;
+  static Verification* verification_;
+};
+Problem* RobustCycleSlowTest::problem_ = nullptr;
+SolveReport* RobustCycleSlowTest::report_ = nullptr;
+Tape* RobustCycleSlowTest::tape_ = nullptr;
+Verification* RobustCycleSlowTest::verification_ = nullptr;
+
+TEST_F(RobustCycleSlowTest, ConvergesFromThePassiveGuess) {
+  EXPECT_TRUE(report_->success) << report_->ipopt.status_name << " " << report_->largest_violation.description;
+  EXPECT_LT(report_->largest_violation.amount, 1e-5);
+}
+
+TEST_F(RobustCycleSlowTest, CostToGoTapeAgreesWithAnIndependentSweep) {
+  EXPECT_LT(verification_->riccati_sweep_difference, 0.01);
+}
+
+TEST_F(RobustCycleSlowTest, ReintegratedTapeClosesAcrossTheNominalImpact) {
+  EXPECT_LT(verification_->closure_error, 1e-3);
+}
+
+TEST_F(RobustCycleSlowTest, ExpectedCostFallsTwentyFoldCollocatedAndIntegrated) {
+  EXPECT_GT(report_->initial_objective / report_->objective, 20.0);
+  EXPECT_GT(report_->initial_objective / verification_->integrated_objective, 20.0);
+  EXPECT_NEAR(verification_->integrated_objective / report_->objective, 1.0, 0.05);
+}
+
+TEST_F(RobustCycleSlowTest, PostImpactStatesLieOnTheirProjections) {
+  const HybridModel& model = *problem_->model;
+  for (std::size_t n = 0; n < report_->layout.samples.size(); ++n) {
+    const CycleSample& s = report_->layout.samples[n];
+    const Eigen::VectorXd& x_pre = report_->solution.x[s.pre_impact_knot];
+    EXPECT_NEAR(model.Guard(x_pre, report_->solution.u[s.pre_impact_knot], s.value), 0.0, 1e-6);
+    EXPECT_NEAR(model.Phase(report_->solution.post_impact[n]),
+                model.Phase(report_->solution.x[s.projected_knot]), 1e-6);
+  }
+}
+
+TEST_F(RobustCycleSlowTest, WarmStartFromTheResultConvergesAtOnce) {
+  const nlohmann::json result = ResultJson(*problem_, *report_, *tape_, *verification_);
+  nlohmann::json doc = PaperProblem();
+  doc["initial_guess"] = {{"type", "result"}, {"result", result}};
+  const Problem warm = ParseProblem(doc);
+  const SolveReport again = SolveRobustCycle(warm, nullptr);
+  ASSERT_TRUE(again.success);
+  EXPECT_LT(again.ipopt.iterations, report_->ipopt.iterations / 4 + 5);
+  EXPECT_NEAR(again.objective, report_->objective, 1e-4 * report_->objective);
+}
+
+TEST_F(RobustCycleSlowTest, WorstCaseObjectiveLowersTheWorstSample) {
+  nlohmann::json doc = PaperProblem();
+  doc["objective"] = "worst_case_cost_to_go";
+  const Problem worst = ParseProblem(doc);
+  const SolveReport w = SolveRobustCycle(worst, nullptr);
+  ASSERT_TRUE(w.success) << w.ipopt.status_name;
+  const double expected_solution_worst =
+      *std::max_element(report_->sample_costs.begin(), report_->sample_costs.end());
+  const double worst_solution_worst = *std::max_element(w.sample_costs.begin(), w.sample_costs.end());
+  EXPECT_LT(worst_solution_worst, expected_solution_worst);
+  EXPECT_NEAR(w.objective, worst_solution_worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace rlc
