@@ -8,6 +8,7 @@ packages=(
   coinor-libipopt-dev libeigen3-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-yaml curl
 )
 
 missing=()

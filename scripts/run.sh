@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and runs the rough-terrain walking demo (the
-# passive compass gait cycle, tracked by periodic LQR, on slopes drawn from [2, 8] degrees).
+# The main job: installs what is missing, builds, and starts the service at
+# http://127.0.0.1:8080 (API under /api/v1, the viewer at /) with its SQLite database in ./data/.
+# Flags pass through to `rlc serve` (e.g. --port 9090 --workers 4); so do RLC_* variables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh release
-exec build/release/server/rlc simulate examples/compass_gait_rough.json --walkers 20 --steps 100 --seed 1 "$@"
+mkdir -p data
+exec build/release/server/rlc serve --static static "$@"

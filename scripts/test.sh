@@ -13,6 +13,7 @@ for arg in "$@"; do
 done
 
 scripts/install-deps.sh
+python3 scripts/check-deploy.py
 scripts/build.sh release
 ctest --test-dir build/release --output-on-failure --timeout 900
 

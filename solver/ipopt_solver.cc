@@ -175,7 +175,9 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
     if (value.is_string()) {
       ok = app->Options()->SetStringValue(name, value.get<std::string>());
     } else if (value.is_number_integer()) {
-      ok = app->Options()->SetIntegerValue(name, value.get<int>());
+      // An integer in JSON may name a numeric option ("obj_scaling_factor": 100) as well.
+      ok = app->Options()->SetIntegerValue(name, value.get<int>()) ||
+           app->Options()->SetNumericValue(name, value.get<double>());
     } else if (value.is_number()) {
       ok = app->Options()->SetNumericValue(name, value.get<double>());
     }

@@ -215,6 +215,10 @@ Problem ParseProblem(const nlohmann::json& document) {
     o.max_duration = t.Number("max_duration", o.max_duration);
     RequireAbove(o.max_duration, o.min_duration, t.PointerTo("max_duration"));
     RequireAtMost(o.max_duration, 10.0, t.PointerTo("max_duration"));
+    o.durations = t.String("durations", o.durations);
+    if (o.durations != "free" && o.durations != "uniform_body") {
+      throw InputError(t.PointerTo("durations"), "must be \"free\" or \"uniform_body\" (got \"" + o.durations + "\")");
+    }
     o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
     RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
     t.Finish();

@@ -47,6 +47,10 @@ struct TranscriptionOptions {
   double min_duration = 1e-3;       // s
   double max_duration = 0.06;       // s (long intervals let the optimiser exploit the Riccati defects' error)
   double min_phase_advance = 1e-4;  // per interval, keeps the phase coordinate monotonic
+  // "free": every interval has its own duration; "uniform_body": the intervals between the last
+  // projected knot and the first pre-impact knot share one (no freedom to move knots along the
+  // cycle, which leaves objectives that do not care, like effort, without flat directions).
+  std::string durations = "free";
 };
 
 struct SolverSettings {

@@ -256,7 +256,17 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
   const int n_x = nx * (N + 1), n_u = nu * (N + 1), n_s = ns * (N + 1), n_p = nx * K;
   x_ = nlp_.AddVariables("x", n_x, constant(n_x, -kInfinity), constant(n_x, kInfinity), constant(n_x, 0));
   u_ = nlp_.AddVariables("u", n_u, u_lo, u_hi, constant(n_u, 0));
-  dt_ = nlp_.AddVariables("dt", N, constant(N, opt.min_duration), constant(N, opt.max_duration), constant(N, opt.min_duration));
+  // Interval -> duration variable: the body's intervals share one with uniform_body.
+  const int body_start = K - 1, body_end = layout.first_pre_impact_knot();
+  int n_dt = 0;
+  // (two shared durations when the activation knot splits the body, so that it can sit exactly
+  // where the legs cross).
+  const int split = layout.activation_knot > body_start && layout.activation_knot < body_end ? layout.activation_knot : -1;
+  for (int i = 0; i < N; ++i) {
+    const bool shared = opt.durations == "uniform_body" && i > body_start && i < body_end && i != split;
+    duration_of_interval_.push_back(shared ? duration_of_interval_[i - 1] : n_dt++);
+  }
+  dt_ = nlp_.AddVariables("dt", n_dt, constant(n_dt, opt.min_duration), constant(n_dt, opt.max_duration), constant(n_dt, opt.min_duration));
   // The periodic Riccati equation has indefinite periodic solutions besides the stabilising one,
   // and the objective rewards them (a negative cost-to-go); diagonal entries >= 0 (necessary for
   // S >= 0) keep the program on the stabilising branch the backward sweep finds.
@@ -278,7 +288,7 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
 
   const auto X = [&](int i) { return Range(x_.offset + nx * i, nx); };
   const auto U = [&](int i) { return Range(u_.offset + nu * i, nu); };
-  const auto DT = [&](int i) { return std::vector<int>{dt_.offset + i}; };
+  const auto DT = [&](int i) { return std::vector<int>{DurationIndex(i)}; };
   const auto Sv = [&](int i) { return Range(S_.offset + ns * i, ns); };
   const auto P = [&](int n) { return Range(post_.offset + nx * n, nx); };
   const auto segment = [&](int i) { return Cat({X(i), U(i), X(i + 1), U(i + 1), DT(i)}); };
@@ -293,7 +303,7 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
       nlp_.AddConstraint(HoldCostToGo(nx, i, Cat({Sv(i), Sv(i + 1)})));
     }
     nlp_.AddConstraint(PhaseAdvance(model, opt.min_phase_advance, i, Cat({X(i), X(i + 1)})));
-    if (i + 1 < N && opt.max_duration_ratio < 1e3) {
+    if (i + 1 < N && opt.max_duration_ratio < 1e3 && DurationIndex(i) != DurationIndex(i + 1)) {
       nlp_.AddConstraint(DurationRatio(opt.max_duration_ratio, i, Cat({DT(i), DT(i + 1)})));
     }
   }
@@ -355,8 +365,18 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
       for (int i = p0; i < c0; ++i) nlp_.AddCost(Effort(nu, i, Cat({U(i), U(i + 1), DT(i)})), 1.0);
       break;
   }
-  // The starting point, clipped into the variable bounds.
+  // The starting point, clipped into the variable bounds (shared durations start at their mean).
   CycleIterate start = initial;
+  if (opt.durations == "uniform_body") {
+    for (int first = 0; first < N;) {
+      int last = first;
+      while (last + 1 < N && DurationIndex(last + 1) == DurationIndex(first)) ++last;
+      double sum = 0.0;
+      for (int i = first; i <= last; ++i) sum += start.dt[i];
+      for (int i = first; i <= last; ++i) start.dt[i] = sum / (last - first + 1);
+      first = last + 1;
+    }
+  }
   for (auto& u : start.u) u = model.ClipInput(u);
   for (double& d : start.dt) d = std::clamp(d, opt.min_duration, opt.max_duration);
   const Eigen::VectorXd z = Pack(start);
@@ -372,7 +392,7 @@ Eigen::VectorXd RobustCycleProgram::Pack(const CycleIterate& it) const {
     z.segment(x_.offset + nx * k, nx) = it.x[k];
     z.segment(u_.offset + nu * k, nu) = it.u[k];
     z.segment(S_.offset + ns * k, ns) = PackUpper(it.S[k]);
-    if (k < layout_.knots) z[dt_.offset + k] = it.dt[k];
+    if (k < layout_.knots) z[DurationIndex(k)] = it.dt[k];
   }
   for (std::size_t n = 0; n < it.post_impact.size(); ++n) {
     z.segment(post_.offset + nx * n, nx) = it.post_impact[n];
@@ -392,7 +412,7 @@ CycleIterate RobustCycleProgram::Unpack(const Eigen::VectorXd& z) const {
     it.x.push_back(z.segment(x_.offset + nx * k, nx));
     it.u.push_back(z.segment(u_.offset + nu * k, nu));
     it.S.push_back(UnpackSymmetric<double>(z.segment(S_.offset + ns * k, ns), nx));
-    if (k < layout_.knots) it.dt.push_back(z[dt_.offset + k]);
+    if (k < layout_.knots) it.dt.push_back(z[DurationIndex(k)]);
   }
   for (std::size_t n = 0; n < layout_.samples.size(); ++n) {
     it.post_impact.push_back(z.segment(post_.offset + nx * n, nx));

@@ -77,8 +77,12 @@ class RobustCycleProgram {
   double Objective(const CycleIterate& iterate) const;
 
  private:
+  // The duration variable of interval i (several intervals share one with uniform_body).
+  int DurationIndex(int interval) const { return dt_.offset + duration_of_interval_[interval]; }
+
   const Problem& problem_;
   CycleLayout layout_;
+  std::vector<int> duration_of_interval_;
   NlpProblem nlp_;
   VariableSet x_, u_, dt_, S_, post_, epigraph_;
 };
