@@ -1,6 +1,7 @@
 #include "solver/nlp.h"
 
 #include <cassert>
+#include <chrono>
 #include <cmath>
 #include <set>
 
@@ -80,6 +81,7 @@ void NlpProblem::Evaluate(const double* x) {
   const int n = num_variables();
   if (last_x_.size() == n && std::equal(x, x + n, last_x_.data())) return;
   last_x_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+  const auto start = std::chrono::steady_clock::now();
   g_.resize(num_rows_);
   jacobian_values_.resize(num_jacobian_entries());
   VectorX<AD1> out;
@@ -108,6 +110,8 @@ void NlpProblem::Evaluate(const double* x) {
       for (std::size_t k = 0; k < vars.size(); ++k) gradient_[vars[k]] += p.weight * d[k];
     }
   }
+  evaluation_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ++evaluations_;
 }
 
 std::vector<double> NlpProblem::CostValues() const { return cost_values_; }

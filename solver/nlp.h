@@ -78,6 +78,10 @@ class NlpProblem {
   const Eigen::VectorXd& constraints() const { return g_; }
   const Eigen::VectorXd& jacobian_values() const { return jacobian_values_; }
 
+  // Time spent in Evaluate (constraints, Jacobian, objective, gradient) and how often it ran.
+  double evaluation_seconds() const { return evaluation_seconds_; }
+  int evaluations() const { return evaluations_; }
+
   // Each cost block's value at the last evaluation.
   std::vector<double> CostValues() const;
 
@@ -111,6 +115,8 @@ class NlpProblem {
   double objective_ = 0.0;
   Eigen::VectorXd gradient_, g_, jacobian_values_;
   std::vector<double> cost_values_;
+  double evaluation_seconds_ = 0.0;
+  int evaluations_ = 0;
 };
 
 }  // namespace rlc

@@ -490,6 +490,11 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   options.max_cpu_seconds = problem.solver.max_cpu_seconds;
   options.extra = problem.solver.ipopt;
   report.ipopt = SolveNlp(program.nlp(), options, progress, warm);
+  report.evaluation_seconds = program.nlp().evaluation_seconds();
+  report.evaluations = program.nlp().evaluations();
+  report.num_variables = program.nlp().num_variables();
+  report.num_constraints = program.nlp().num_constraints();
+  report.num_jacobian_entries = program.nlp().num_jacobian_entries();
   report.solution = program.Unpack(report.ipopt.x);
   program.nlp().Evaluate(report.ipopt.x.data());
   report.largest_violation = program.nlp().LargestViolation();

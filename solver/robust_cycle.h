@@ -101,6 +101,9 @@ struct SolveReport {
   std::vector<double> sample_costs;
   NlpProblem::Violation largest_violation;
   bool success = false;
+  double evaluation_seconds = 0.0;  // inside the program's own evaluations
+  int evaluations = 0;
+  int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0;
 };
 
 // Builds the program from the problem's initial guess and solves it. `progress` sees every Ipopt
