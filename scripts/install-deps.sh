@@ -9,7 +9,11 @@ packages=(
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-yaml curl
+  chromium  # the viewer's end-to-end test (driven by playwright-core from npm)
 )
+# Node.js for that test: Debian's nodejs and npm unless a node is already installed (another
+# distribution's nodejs package, e.g. NodeSource's, bundles npm and conflicts with Debian's).
+if ! command -v node >/dev/null 2>&1; then packages+=(nodejs npm); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -16,6 +16,8 @@ scripts/install-deps.sh
 python3 scripts/check-deploy.py
 scripts/build.sh release
 ctest --test-dir build/release --output-on-failure --timeout 900
+# The viewer in headless Chromium against the real server.
+scripts/test-browser.sh
 
 if [ "$sanitize" -eq 1 ]; then
   scripts/build.sh sanitize

@@ -1,0 +1,111 @@
+// Several solves on the same axes (for example the passive, effort and robust cycles): their
+// nominal tapes and post-impact states per joint, and their controls against the time since the
+// nominal post-impact knot.
+
+import { api, listAll } from './api.js';
+import { axis, chartCard, lineDataset, makeChart, pointDataset, SERIES, withAlpha, xy } from './charts.js';
+import { el, formatNumber, formatTime } from './dom.js';
+import { stateUnit } from './figures.js';
+import { terrainText } from './solve.js';
+
+const MAX_COMPARED = SERIES.length;
+
+export async function mountCompare(view, ctx, ids) {
+  const succeeded = await listAll(api.listSolves, { state: 'succeeded', limit: 100 }, 5);
+  const chosen = new Set(ids);
+
+  const picker = el('div', { class: 'picker', id: 'compare-picker', role: 'group', 'aria-label': 'Solves to compare' });
+  for (const job of succeeded) {
+    const box = el('input', { type: 'checkbox', id: `cmp-${job.id}`, value: job.id, dataset: { solveId: job.id } });
+    box.checked = chosen.has(job.id);
+    picker.append(el('label', { for: box.id, class: 'pick' }, box,
+      el('span', { class: 'mono', text: job.id }), ` ${job.objective} · ${formatNumber(job.objective_value, 4)} · ${formatTime(job.created_at)}`));
+  }
+  if (succeeded.length === 0) picker.append(el('p', { class: 'hint', text: 'No succeeded solves yet.' }));
+  const showButton = el('button', { type: 'button', id: 'compare-show', text: 'Show on the same axes' });
+  showButton.addEventListener('click', () => {
+    const picked = [...picker.querySelectorAll('input:checked')].map((b) => b.value).slice(0, MAX_COMPARED);
+    ctx.navigate(`#/compare?ids=${picked.join(',')}`);
+  });
+  const output = el('div', { id: 'compare-output' });
+  view.append(
+    el('section', { class: 'card' },
+      el('div', { class: 'card-head' }, el('h2', { text: 'Compare solves' }), showButton),
+      el('p', { class: 'hint', text: `Tick up to ${MAX_COMPARED} succeeded solves of the same model.` }),
+      picker),
+    output);
+
+  if (ids.length === 0) return () => {};
+  const loaded = await Promise.all(ids.slice(0, MAX_COMPARED).map(async (id) => {
+    const [result, phase] = await Promise.all([api.result(id), api.phase(id)]);
+    return { id, result, phase };
+  }));
+  const models = new Set(loaded.map((s) => s.result.model.name));
+  if (models.size > 1) {
+    output.append(el('div', { class: 'error-box', role: 'alert', text: `These solves are of different models (${[...models].join(', ')}); pick solves of one model.` }));
+    return () => {};
+  }
+
+  output.append(el('section', { class: 'card' }, el('div', { class: 'table-wrap' }, el('table', { class: 'jobs', id: 'compare-table' },
+    el('thead', {}, el('tr', {}, ['', 'solve', 'objective', 'value', 'integrated', 'period (s)', 'K', 'knots', 'terrain']
+      .map((h) => el('th', { scope: 'col', text: h })))),
+    el('tbody', {}, loaded.map((s, i) => el('tr', {},
+      el('td', {}, el('span', { class: 'swatch', style: `background:${SERIES[i]}` })),
+      el('td', {}, el('a', { href: `#/solves/${s.id}`, class: 'mono', text: s.id })),
+      el('td', { text: s.result.objective }),
+      el('td', { class: 'num', text: formatNumber(s.result.objective_value, 5) }),
+      el('td', { class: 'num', text: formatNumber(s.result.integrated_objective_value, 5) }),
+      el('td', { class: 'num', text: formatNumber(s.result.nominal.period, 5) }),
+      el('td', { class: 'num', text: s.result.samples.length }),
+      el('td', { class: 'num', text: s.result.tape.t.length - 1 }),
+      el('td', { text: terrainText(s.result) }))))))));
+
+  const grid = el('div', { class: 'chart-grid' });
+  output.append(grid);
+  const model = loaded[0].result.model.name;
+  loaded[0].phase.pairs.forEach((pair, p) => {
+    const id = `compare-${pair.name}`;
+    const { card, canvas } = chartCard(`Phase portraits: ${pair.name}`, id, {
+      description: 'Each solve\'s nominal tape (line) and post-impact states (circles).', height: 400,
+    });
+    card.dataset.figure = id;
+    grid.append(card);
+    const datasets = [];
+    loaded.forEach((s, i) => {
+      const q = s.phase.pairs[p];
+      datasets.push(lineDataset(`nominal-${s.id}`, `${s.id} ${s.result.objective}`, xy(q.nominal.x, q.nominal.y), SERIES[i]));
+      datasets.push(pointDataset(`post-${s.id}`, `${s.id} post-impact`, q.post_impact.map((v) => ({ ...v })), SERIES[i], 'circle', { pointRadius: 5 }));
+    });
+    makeChart(id, canvas, {
+      type: 'scatter',
+      data: { datasets },
+      options: {
+        scales: { x: axis(withUnit(model, pair.x_label)), y: axis(withUnit(model, pair.y_label)) },
+        plugins: { legend: { position: 'bottom', labels: { filter: (item) => !item.text.endsWith('post-impact') } } },
+      },
+    });
+  });
+  const { card, canvas } = chartCard('Controls', 'compare-control', {
+    description: 'Each solve\'s control against the time since its nominal post-impact knot.', height: 360,
+  });
+  card.dataset.figure = 'compare-control';
+  grid.append(card);
+  makeChart('compare-control', canvas, {
+    type: 'scatter',
+    data: {
+      datasets: loaded.map((s, i) => lineDataset(`control-${s.id}`, `${s.id} ${s.result.objective}`,
+        xy(s.phase.control.t.map((t) => t - s.phase.nominal_cycle.start), s.phase.control.u), SERIES[i],
+        { pointRadius: 2, pointStyle: 'circle', backgroundColor: withAlpha(SERIES[i], 0.6) })),
+    },
+    options: {
+      scales: { x: axis('t − t(post-impact knot) (s)'), y: axis(loaded[0].result.model.input_names[0] || 'u') },
+      plugins: { legend: { position: 'bottom' } },
+    },
+  });
+  return () => {};
+}
+
+function withUnit(model, name) {
+  const unit = stateUnit(model, name);
+  return unit ? `${name} (${unit})` : name;
+}

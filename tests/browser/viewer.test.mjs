@@ -1,0 +1,626 @@
+// End-to-end test of the browser viewer (static/) against the real rlc server, in Debian's
+// headless Chromium driven by playwright-core (no browser download).
+//
+//   node --test tests/browser/viewer.test.mjs        (or scripts/test-browser.sh)
+//
+// Environment:
+//   RLC_BINARY          the rlc binary (default build/release/server/rlc)
+//   RLC_CHROMIUM        the browser (default /usr/bin/chromium)
+//   RLC_SCREENSHOT_DIR  where the screenshots of each view go (default artifacts/screenshots)
+//
+// It submits a small version of the paper's example through the form, waits for it, opens each
+// figure, runs a small simulation, and checks that every plot holds exactly the data the API
+// returns (read from the Chart.js instances the page exposes as window.rlcCharts), that the page
+// asks nothing of any host but the server, and that the console shows no errors.
+
+import { after, before, describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const repo = path.resolve(here, '..', '..');
+const binary = process.env.RLC_BINARY ? path.resolve(process.env.RLC_BINARY) : path.join(repo, 'build/release/server/rlc');
+const browserPath = process.env.RLC_CHROMIUM || '/usr/bin/chromium';
+const shotDir = process.env.RLC_SCREENSHOT_DIR ? path.resolve(process.env.RLC_SCREENSHOT_DIR) : path.join(repo, 'artifacts/screenshots');
+
+const LAPTOP = { width: 1440, height: 900 };
+
+let tmp, server, serverLog = '', base, context, page;
+const consoleErrors = [];
+const foreignRequests = [];
+let expectedRejections = 0;  // 4xx responses the test provokes on purpose (Chromium logs them)
+const state = {};
+
+async function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.unref();
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+async function getJson(urlPath) {
+  const response = await fetch(base + urlPath);
+  assert.ok(response.ok, `GET ${urlPath}: HTTP ${response.status}`);
+  return response.json();
+}
+
+async function postJson(urlPath, body) {
+  const response = await fetch(base + urlPath, {
+    method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body),
+  });
+  assert.ok(response.ok, `POST ${urlPath}: HTTP ${response.status} ${await response.clone().text()}`);
+  return response.json();
+}
+
+async function shot(name) {
+  await page.screenshot({ path: path.join(shotDir, `${name}.png`), fullPage: true });
+}
+
+// A chart's data as plain JSON: datasets by key with their points.
+async function chartData(id) {
+  await page.waitForFunction((chartId) => window.rlcCharts && window.rlcCharts[chartId], id, { timeout: 15000 });
+  return page.evaluate((chartId) => {
+    const chart = window.rlcCharts[chartId];
+    const point = (p) => {
+      if (p === null || typeof p !== 'object') return p;
+      const out = { x: p.x, y: p.y };
+      if (p.terrain !== undefined) out.terrain = p.terrain;
+      return out;
+    };
+    return {
+      type: chart.config.type,
+      labels: chart.data.labels,
+      datasets: chart.data.datasets.map((d) => ({ key: d.rlcKey, label: d.label, data: d.data.map(point), steps: d.rlcSteps, bins: d.rlcBins })),
+      drawn: chart.getDatasetMeta(0).data.length,
+      width: chart.width,
+      height: chart.height,
+    };
+  }, id);
+}
+
+function dataset(chart, key) {
+  const d = chart.datasets.find((s) => s.key === key);
+  assert.ok(d, `chart has a dataset "${key}" (has ${chart.datasets.map((s) => s.key).join(', ')})`);
+  return d.data;
+}
+
+const xy = (xs, ys) => xs.map((x, i) => ({ x, y: ys[i] }));
+
+async function openTab(name) {
+  await page.click(`#tab-${name}`);
+  await page.waitForFunction((tab) => document.body.dataset.tab === tab, name);
+}
+
+async function download(trigger) {
+  const [file] = await Promise.all([page.waitForEvent('download', { timeout: 15000 }), trigger()]);
+  const filePath = await file.path();
+  return { name: file.suggestedFilename(), bytes: fs.readFileSync(filePath) };
+}
+
+function assertPng(bytes, what) {
+  assert.deepEqual([...bytes.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a], `${what} is a PNG`);
+  const width = bytes.readUInt32BE(16), height = bytes.readUInt32BE(20);
+  assert.ok(width > 100 && height > 100, `${what} is ${width}x${height}`);
+}
+
+async function waitForSolveState(id, wanted, timeout = 90000) {
+  await page.waitForFunction(([solveId, s]) => location.hash.startsWith(`#/solves/${solveId}`) && document.body.dataset.solveState === s,
+    [id, wanted], { timeout });
+}
+
+// The paper's example (examples/compass_gait_robust.json) made small enough for a test.
+function smallExample() {
+  const example = JSON.parse(fs.readFileSync(path.join(repo, 'examples/compass_gait_robust.json'), 'utf8'));
+  example.transcription.knots = 20;
+  example.terrain.samples.count = 3;
+  return example;
+}
+
+describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
+  before(async () => {
+    assert.ok(fs.existsSync(binary), `the rlc binary ${binary} exists (build it, or set RLC_BINARY)`);
+    assert.ok(fs.existsSync(browserPath), `${browserPath} exists (apt-get install chromium, or set RLC_CHROMIUM)`);
+    fs.mkdirSync(shotDir, { recursive: true });
+    tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'rlc-browser-'));
+    const port = await freePort();
+    base = `http://127.0.0.1:${port}`;
+    server = spawn(binary, ['serve', '--bind', '127.0.0.1', '--port', String(port), '--db', path.join(tmp, 'rlc.db'),
+      '--workers', '2', '--static', path.join(repo, 'static')], { stdio: ['ignore', 'pipe', 'pipe'] });
+    server.stdout.on('data', (d) => { serverLog += d; });
+    server.stderr.on('data', (d) => { serverLog += d; });
+    const deadline = Date.now() + 20000;
+    for (;;) {
+      try {
+        if ((await fetch(`${base}/healthz`)).ok) break;
+      } catch { /* not up yet */ }
+      if (server.exitCode !== null || Date.now() > deadline) throw new Error(`rlc serve did not start:\n${serverLog}`);
+      await new Promise((r) => setTimeout(r, 100));
+    }
+    context = await chromium.launchPersistentContext(path.join(tmp, 'chromium-profile'), {
+      executablePath: browserPath,
+      headless: true,
+      args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+      viewport: LAPTOP,
+      acceptDownloads: true,
+    });
+    // The page must need nothing but the server: refuse (and record) any other host.
+    await context.route('**/*', (route) => {
+      const url = route.request().url();
+      if (url.startsWith(base) || url.startsWith('data:') || url.startsWith('blob:')) return route.continue();
+      foreignRequests.push(url);
+      return route.abort();
+    });
+    page = context.pages()[0] || await context.newPage();
+    page.on('console', (message) => {
+      if (message.type() !== 'error') return;
+      const text = message.text();
+      if (expectedRejections > 0 && /status of 422/.test(text)) {
+        expectedRejections -= 1;
+        return;
+      }
+      consoleErrors.push(`${text} (${message.location().url || '?'})`);
+    });
+    page.on('pageerror', (error) => consoleErrors.push(`uncaught: ${error.message}`));
+  });
+
+  after(async () => {
+    if (context) await context.close();
+    if (server && server.exitCode === null) {
+      server.kill('SIGTERM');
+      await new Promise((resolve) => {
+        const timer = setTimeout(() => { server.kill('SIGKILL'); resolve(); }, 8000);
+        server.on('exit', () => { clearTimeout(timer); resolve(); });
+      });
+    }
+    if (tmp) fs.rmSync(tmp, { recursive: true, force: true });
+  });
+
+  it('checks problems on the client as the server does (static/js/validate.js)', async () => {
+    const { validateProblem } = await import(pathToFileURL(path.join(repo, 'static/js/validate.js')).href);
+    const { models } = await getJson('/api/v1/models');
+    assert.deepEqual(validateProblem(smallExample(), models), [], 'the example passes');
+    const cases = {
+      'model.name = "nope"': (p) => { p.model.name = 'nope'; },
+      'model.parameters.mass_hip = 0': (p) => { p.model.parameters = { mass_hip: 0 }; },
+      'model.parameters.gravity = 100': (p) => { p.model.parameters = { gravity: 100 }; },
+      'model.parameters.center_of_mass_leg = 1.5': (p) => { p.model.parameters = { center_of_mass_leg: 1.5 }; },
+      'model.parameters.foo = 1': (p) => { p.model.parameters = { foo: 1 }; },
+      'model.input_limits = [30, -30]': (p) => { p.model.input_limits = [30, -30]; },
+      'terrain.unit = "grad"': (p) => { p.terrain.unit = 'grad'; },
+      'terrain.parameter = "height"': (p) => { p.terrain.parameter = 'height'; },
+      'distribution.type = "poisson"': (p) => { p.terrain.distribution.type = 'poisson'; },
+      'distribution.low = 9': (p) => { p.terrain.distribution.low = 9; },
+      'distribution.high = 40': (p) => { p.terrain.distribution.high = 40; },
+      'normal without stddev': (p) => { p.terrain.distribution = { type: 'normal', low: 2, high: 8, mean: 5 }; },
+      'normal far mean': (p) => { p.terrain.distribution = { type: 'normal', low: 2, high: 8, mean: 25, stddev: 1 }; },
+      'discrete probabilities sum 0.9': (p) => { p.terrain.distribution = { type: 'discrete', values: [2, 5, 8], probabilities: [0.3, 0.3, 0.3] }; },
+      'discrete value 45': (p) => { p.terrain.distribution = { type: 'discrete', values: [2, 5, 45] }; },
+      'samples.count = 0': (p) => { p.terrain.samples.count = 0; },
+      'samples.rule = "random"': (p) => { p.terrain.samples.rule = 'random'; },
+      'terrain.nominal = 50': (p) => { p.terrain.nominal = 50; },
+      'terrain.nominal = "5"': (p) => { p.terrain.nominal = '5'; },
+      'lqr.Q of 3': (p) => { p.lqr.Q = [1, 1, 1]; },
+      'lqr.Q[1] = -1': (p) => { p.lqr.Q[1] = -1; },
+      'lqr.R = [0]': (p) => { p.lqr.R = [0]; },
+      'no lqr': (p) => { delete p.lqr; },
+      'tracking.index = "space"': (p) => { p.tracking.index = 'space'; },
+      'objective = "speed"': (p) => { p.objective = 'speed'; },
+      'knots = 2': (p) => { p.transcription.knots = 2; },
+      'knots = 20.5': (p) => { p.transcription.knots = 20.5; },
+      'clearance = "yes"': (p) => { p.transcription.clearance = 'yes'; },
+      'clearance_margin = 2': (p) => { p.transcription.clearance_margin = 2; },
+      'max_duration = 20': (p) => { p.transcription.max_duration = 20; },
+      'max_duration_ratio = 0.5': (p) => { p.transcription.max_duration_ratio = 0.5; },
+      'solver.tolerance = 0': (p) => { p.solver.tolerance = 0; },
+      'solver.max_iterations = 0': (p) => { p.solver.max_iterations = 0; },
+      'solver.ipopt.max_iter': (p) => { p.solver.ipopt = { max_iter: 5 }; },
+      'initial_guess.type = "warm"': (p) => { p.initial_guess.type = 'warm'; },
+      'unknown root field': (p) => { p.colour = 'red'; },
+    };
+    for (const [name, mutate] of Object.entries(cases)) {
+      const problem = smallExample();
+      mutate(problem);
+      const response = await fetch(`${base}/api/v1/solves`, {
+        method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
+      });
+      assert.equal(response.status, 422, `${name}: the server rejects it`);
+      const serverPointer = (await response.json()).errors[0].pointer;
+      const client = validateProblem(problem, models);
+      assert.ok(client.length > 0, `${name}: the client rejects it too`);
+      assert.equal(client[0].pointer, serverPointer, `${name}: both name the same field`);
+    }
+    assert.deepEqual((await getJson('/api/v1/solves')).items, [], 'nothing was stored');
+  });
+
+  it('starts on the empty list of solves', async () => {
+    await page.goto(`${base}/`);
+    await page.waitForSelector('#solves-table td.empty');
+    assert.equal(await page.locator('#solves-table tbody tr[data-solve-id]').count(), 0);
+  });
+
+  it('fills the form from the registry and checks input on the client', async () => {
+    await page.click('nav a[data-nav="new"]');
+    await page.waitForSelector('#problem-form');
+    const { models } = await getJson('/api/v1/models');
+    const model = models.find((m) => m.name === 'compass_gait');
+    for (const p of model.parameters) {
+      assert.equal(Number(await page.inputValue(`[data-pointer="/model/parameters/${p.name}"] input`)), p.default, `${p.name} default`);
+    }
+    assert.equal(Number(await page.inputValue('[data-pointer="/model/input_limits/0"] input')), model.input_limits[0]);
+    assert.equal(Number(await page.inputValue('[data-pointer="/model/input_limits/1"] input')), model.input_limits[1]);
+
+    // A nominal slope outside the distribution: caught before anything is sent.
+    let posts = 0;
+    const countPosts = (request) => { if (request.method() === 'POST') posts += 1; };
+    page.on('request', countPosts);
+    await page.fill('[data-pointer="/terrain/nominal"] input', '50');
+    await page.click('#submit-solve');
+    const error = page.locator('[data-pointer="/terrain/nominal"] .field-error');
+    await error.waitFor({ state: 'visible' });
+    assert.match(await error.textContent(), /must lie in the distribution's range \[2, 8\]/);
+    assert.equal(await error.getAttribute('data-origin'), 'client');
+    assert.equal(await page.getAttribute('[data-pointer="/terrain/nominal"] input', 'aria-invalid'), 'true');
+    assert.equal(posts, 0, 'nothing was sent');
+    page.off('request', countPosts);
+    await shot('02-form-client-error');
+  });
+
+  it('shows the server\'s problem+json error next to the field it names', async () => {
+    await page.fill('[data-pointer="/terrain/nominal"] input', '5');
+    await page.fill('[data-pointer="/transcription/knots"] input', '300');  // the client allows 400, this server 200
+    expectedRejections = 1;
+    const [response] = await Promise.all([
+      page.waitForResponse((r) => r.url().endsWith('/api/v1/solves') && r.request().method() === 'POST'),
+      page.click('#submit-solve'),
+    ]);
+    assert.equal(response.status(), 422);
+    const problem = await response.json();
+    assert.equal(problem.errors[0].pointer, '/transcription/knots');
+    const error = page.locator('[data-pointer="/transcription/knots"] .field-error');
+    await error.waitFor({ state: 'visible' });
+    assert.equal(await error.getAttribute('data-origin'), 'server');
+    assert.match(await error.textContent(), /must be <= 200 on this server/);
+    await shot('03-form-server-error');
+  });
+
+  it('submits the paper\'s example (small) through the form and watches it finish', async () => {
+    await page.fill('[data-pointer="/transcription/knots"] input', '20');
+    await page.fill('[data-pointer="/terrain/samples/count"] input', '3');
+    await shot('01-form');
+    await page.click('#submit-solve');
+    await page.waitForFunction(() => /^#\/solves\/[0-9a-f]+/.test(location.hash));
+    state.solve = (await page.evaluate(() => location.hash)).split('/')[2];
+    await waitForSolveState(state.solve, 'succeeded');
+    const job = await getJson(`/api/v1/solves/${state.solve}`);
+    assert.equal(job.state, 'succeeded');
+    state.result = await getJson(`/api/v1/solves/${state.solve}/result`);
+    state.phase = await getJson(`/api/v1/solves/${state.solve}/phase`);
+
+    // The form sent exactly the example (plus the registry's parameter defaults).
+    const { models } = await getJson('/api/v1/models');
+    const sent = structuredClone(state.result.problem);
+    assert.deepEqual(sent.model.parameters, Object.fromEntries(models[0].parameters.map((p) => [p.name, p.default])));
+    delete sent.model.parameters;
+    assert.deepEqual(sent, smallExample());
+
+    // The summary shows the job's numbers.
+    const summary = await page.textContent('#solve-summary');
+    assert.match(summary, /compass_gait/);
+    assert.match(summary, /solve_succeeded/);
+    assert.ok(summary.includes(String(job.progress.iteration)));
+  });
+
+  it('plots Ipopt\'s progress per iteration on log scales', async () => {
+    const progress = await getJson(`/api/v1/solves/${state.solve}/progress`);
+    assert.ok(progress.iterations.length > 5);
+    const chart = await chartData('progress');
+    const positive = (v) => (v > 0 ? v : null);
+    assert.deepEqual(dataset(chart, 'objective'), progress.iterations.map((p) => ({ x: p.iteration, y: positive(p.objective) })));
+    assert.deepEqual(dataset(chart, 'constraint_violation'), progress.iterations.map((p) => ({ x: p.iteration, y: positive(p.constraint_violation) })));
+    const scales = await page.evaluate(() => Object.fromEntries(Object.entries(window.rlcCharts.progress.scales).map(([k, s]) => [k, s.type])));
+    assert.equal(scales.y, 'logarithmic');
+    assert.equal(scales.y2, 'logarithmic');
+    await shot('04-solve-progress');
+  });
+
+  it('draws the phase portraits of each joint (Fig. 9)', async () => {
+    await openTab('phase');
+    const { phase, result } = state;
+    assert.equal(phase.pairs.length, 2);
+    for (const pair of phase.pairs) {
+      const chart = await chartData(`phase-${pair.name}`);
+      assert.equal(chart.type, 'scatter');
+      assert.ok(chart.width > 200 && chart.height > 200, `phase-${pair.name} is drawn (${chart.width}x${chart.height})`);
+      assert.deepEqual(dataset(chart, 'nominal'), xy(pair.nominal.x, pair.nominal.y));
+      assert.deepEqual(dataset(chart, 'may_hit_ground'), xy(pair.may_hit_ground.x, pair.may_hit_ground.y));
+      assert.deepEqual(dataset(chart, 'pre_impact'), pair.pre_impact);
+      assert.deepEqual(dataset(chart, 'post_impact'), pair.post_impact);
+      assert.deepEqual(dataset(chart, 'projected'), pair.projected);
+      // The same points, straight from the result: samples and the tape's projected knots.
+      const i = result.model.state_names.indexOf(pair.x_label), j = result.model.state_names.indexOf(pair.y_label);
+      assert.deepEqual(dataset(chart, 'pre_impact').map((p) => [p.x, p.y]), result.samples.map((s) => [s.pre_impact_state[i], s.pre_impact_state[j]]));
+      assert.deepEqual(dataset(chart, 'post_impact').map((p) => [p.x, p.y]), result.samples.map((s) => [s.post_impact_state[i], s.post_impact_state[j]]));
+      assert.deepEqual(dataset(chart, 'projected').map((p) => [p.x, p.y]), result.samples.map((s) => [result.tape.x[s.projected_knot][i], result.tape.x[s.projected_knot][j]]));
+    }
+    assert.equal(await page.locator('#samples-table tbody tr').count(), result.samples.length);
+    await shot('05-phase-portraits');
+  });
+
+  it('draws the control against time', async () => {
+    await openTab('control');
+    const chart = await chartData('control');
+    assert.deepEqual(dataset(chart, 'u'), xy(state.phase.control.t, state.phase.control.u));
+    assert.deepEqual(dataset(chart, 'u'), xy(state.result.tape.t, state.result.tape.u.map((u) => u[0])));
+    assert.deepEqual(dataset(chart, 'cycle_start').map((p) => p.x), [state.phase.nominal_cycle.start, state.phase.nominal_cycle.start]);
+    assert.deepEqual(dataset(chart, 'cycle_end').map((p) => p.x), [state.phase.nominal_cycle.end, state.phase.nominal_cycle.end]);
+    await shot('06-control');
+  });
+
+  it('exports the result as JSON, the tape as CSV and plots as PNG', async () => {
+    const json = await download(() => page.click('#export-json'));
+    assert.match(json.name, /\.json$/);
+    assert.deepEqual(JSON.parse(json.bytes.toString('utf8')), state.result);
+
+    const csv = await download(() => page.click('#export-csv'));
+    const rows = csv.bytes.toString('utf8').trim().split('\n').map((r) => r.split(','));
+    const { tape, model } = state.result;
+    assert.equal(rows.length, tape.t.length + 1);
+    assert.deepEqual(rows[0].slice(0, 2 + model.state_names.length + 1), ['knot', 't', ...model.state_names, ...model.input_names]);
+    assert.equal(rows[0].length, 2 + 4 + 1 + 10);
+    rows.slice(1).forEach((r, k) => {
+      assert.equal(Number(r[1]), tape.t[k]);
+      assert.deepEqual(r.slice(2, 6).map(Number), tape.x[k]);
+      assert.equal(Number(r[6]), tape.u[k][0]);
+      assert.equal(Number(r[7]), tape.S[k][0][0]);
+      assert.equal(Number(r[16]), tape.S[k][3][3]);
+    });
+
+    const png = await download(() => page.click('[data-export-chart="control"]'));
+    assertPng(png.bytes, 'the control plot');
+    await openTab('phase');
+    const phasePng = await download(() => page.click('[data-export-chart="phase-stance"]'));
+    assertPng(phasePng.bytes, 'the stance phase portrait');
+  });
+
+  it('runs a rough-terrain simulation from the page and draws its rollouts (Figs. 10, 11)', async () => {
+    await openTab('rollouts');
+    await page.fill('#sim-walkers', '12');
+    await page.fill('#sim-steps', '30');
+    await page.fill('#sim-seed', '7');
+    await page.fill('#sim-low', '3');
+    await page.fill('#sim-high', '7');
+    await page.fill('#sim-record-walkers', '2');
+    await page.fill('#sim-record-steps', '15');
+    const [response] = await Promise.all([
+      page.waitForResponse((r) => r.url().endsWith('/api/v1/simulations') && r.request().method() === 'POST'),
+      page.click('#run-simulation'),
+    ]);
+    const body = response.request().postDataJSON();
+    assert.deepEqual(body, { solve_id: state.solve, walkers: 12, steps: 30, seed: 7, terrain: { low: 3, high: 7 }, index: 'time', record: { walkers: 2, steps: 15 } });
+    state.simulation = (await response.json()).id;
+    await page.waitForSelector(`#rollout-summary[data-simulation-id="${state.simulation}"]`, { timeout: 60000 });
+    const sim = await getJson(`/api/v1/simulations/${state.simulation}/result`);
+    state.sim = sim;
+    assert.equal(sim.walker_count, 12);
+    assert.equal(sim.steps, 30);
+    assert.equal(sim.seed, 7);
+    assert.deepEqual([sim.terrain.low, sim.terrain.high], [3, 7]);
+
+    const recorded = sim.walkers.map((w, i) => [w, i]).filter(([w]) => w.trajectory.length > 0);
+    assert.equal(recorded.length, 2);
+    const nx = state.result.model.state_names.length;
+    for (const [p, pair] of state.phase.pairs.entries()) {
+      const chart = await chartData(`rollout-${pair.name}`);
+      assert.deepEqual(dataset(chart, 'nominal'), xy(pair.nominal.x, pair.nominal.y));
+      for (const [walker, index] of recorded) {
+        // Each recorded step's states in order, with a gap (y null) at each impact.
+        const expected = [];
+        walker.trajectory.forEach((step, s) => {
+          if (s > 0) expected.push({ x: expected[expected.length - 1].x, y: null });
+          for (const x of step.x) expected.push({ x: x[p], y: x[p + nx / 2] });
+        });
+        assert.deepEqual(dataset(chart, `walker-${index}`), expected);
+      }
+    }
+    const histogram = await chartData('histogram');
+    const h = histogram.datasets[0];
+    assert.deepEqual(h.steps, sim.walkers.map((w) => w.steps));
+    assert.equal(h.data.reduce((a, b) => a + b, 0), sim.walker_count);
+    assert.equal(h.data[h.data.length - 1], sim.survivors);
+    h.bins.forEach((bin, b) => {
+      const count = sim.walkers.filter((w) => (bin.survived ? w.survived : !w.survived && w.steps >= bin.lo && w.steps <= bin.hi)).length;
+      assert.equal(h.data[b], count, `histogram bin ${histogram.labels[b]}`);
+    });
+    const text = await page.textContent('#rollout-summary');
+    assert.ok(text.includes(`${sim.survivors} of ${sim.walker_count} walkers survived`));
+    await shot('07-rollouts');
+  });
+
+  it('animates the walker over the rollout\'s terrain with play/pause and speed', async () => {
+    await openTab('animation');
+    await page.waitForFunction((id) => window.rlcAnimation && window.rlcAnimation.simulationId === id, state.simulation);
+    const walker = state.sim.walkers.find((w) => w.trajectory.length > 0);
+    const { length_leg: l } = state.result.model.parameters;
+    const anim = await page.evaluate(() => ({ steps: window.rlcAnimation.steps, walker: window.rlcAnimation.walker, pose: window.rlcAnimation.pose }));
+    assert.equal(anim.walker, state.sim.walkers.indexOf(walker));
+    assert.deepEqual(anim.steps.map((s) => s.terrain), walker.trajectory.map((s) => s.terrain));
+    // Footholds: each impact puts the new stance foot where the swing foot touched down.
+    let foot = [0, 0];
+    walker.trajectory.forEach((step, k) => {
+      const shown = anim.steps[k].foot;
+      assert.ok(Math.hypot(shown[0] - foot[0], shown[1] - foot[1]) < 1e-12, `foothold ${k}`);
+      const x = step.x[step.x.length - 1];
+      if (k < walker.steps) {
+        // The touchdown lies on the step's slope, descending in +x.
+        const dx = l * (Math.sin(x[0]) - Math.sin(x[1])), dy = l * (Math.cos(x[0]) - Math.cos(x[1]));
+        const gamma = step.terrain * (state.sim.terrain_unit === 'deg' ? Math.PI / 180 : 1);
+        assert.ok(Math.abs(Math.atan2(-dy, dx) - gamma) < 1e-3, `step ${k} lands on its ${step.terrain} slope`);
+        foot = [foot[0] + dx, foot[1] + dy];
+      }
+    });
+    // The pose at t = 0 is the first recorded state.
+    const x0 = walker.trajectory[0].x[0];
+    assert.deepEqual(anim.pose.state, x0);
+    assert.ok(Math.abs(anim.pose.hip[0] - l * Math.sin(x0[0])) < 1e-12 && Math.abs(anim.pose.hip[1] - l * Math.cos(x0[0])) < 1e-12);
+
+    await page.selectOption('#anim-speed', '2');
+    await page.click('#anim-play');
+    await page.waitForFunction(() => window.rlcAnimation.time > 0.2);
+    assert.equal(await page.getAttribute('#anim-play', 'aria-pressed'), 'true');
+    await page.click('#anim-play');  // pause
+    const paused = await page.evaluate(() => window.rlcAnimation.time);
+    await page.waitForTimeout(300);
+    assert.equal(await page.evaluate(() => window.rlcAnimation.time), paused);
+    assert.equal(await page.evaluate(() => window.rlcAnimation.playing), false);
+    assert.equal(await page.evaluate(() => window.rlcAnimation.speed), 2);
+    // Scrub to the middle: legs keep their length, the stance foot is the step's foothold.
+    await page.$eval('#anim-time', (input) => { input.value = '500'; input.dispatchEvent(new Event('input')); });
+    const pose = await page.evaluate(() => window.rlcAnimation.pose);
+    const steps = await page.evaluate(() => window.rlcAnimation.steps);
+    assert.ok(pose.step > 0, 'the middle is past the first step');
+    assert.deepEqual(pose.stance, steps[pose.step].foot);
+    assert.ok(Math.abs(Math.hypot(pose.hip[0] - pose.stance[0], pose.hip[1] - pose.stance[1]) - l) < 1e-9);
+    assert.ok(Math.abs(Math.hypot(pose.hip[0] - pose.swing[0], pose.hip[1] - pose.swing[1]) - l) < 1e-9);
+    await shot('08-animation');
+    const png = await download(() => page.click('#anim-png'));
+    assertPng(png.bytes, 'the animation frame');
+  });
+
+  it('submits a second problem through the JSON editor', async () => {
+    await page.click('nav a[data-nav="new"]');
+    await page.waitForSelector('#problem-form');
+    await page.click('#tab-json');
+    const text = await page.inputValue('#problem-json-text');
+    const problem = JSON.parse(text);
+    // The JSON view holds the same problem as the form.
+    const { models } = await getJson('/api/v1/models');
+    const expected = { ...structuredClone(JSON.parse(fs.readFileSync(path.join(repo, 'examples/compass_gait_robust.json'), 'utf8'))) };
+    expected.model.parameters = Object.fromEntries(models[0].parameters.map((p) => [p.name, p.default]));
+    assert.deepEqual(problem, expected);
+    // An unknown field is named before sending.
+    await page.fill('#problem-json-text', JSON.stringify({ ...problem, colour: 'red' }, null, 2));
+    await page.click('#submit-solve');
+    await page.waitForSelector('#json-errors:not([hidden])');
+    assert.match(await page.textContent('#json-errors'), /\/colour.*is not a known field/);
+    problem.objective = 'effort';
+    problem.transcription.knots = 20;
+    problem.terrain.samples.count = 3;
+    await page.fill('#problem-json-text', JSON.stringify(problem, null, 2));
+    await shot('09-json-editor');
+    // Back to the form and again to JSON: nothing is lost on the way.
+    await page.click('#tab-form');
+    assert.equal(await page.inputValue('[data-pointer="/objective"] select'), 'effort');
+    assert.equal(await page.inputValue('[data-pointer="/transcription/knots"] input'), '20');
+    await page.click('#tab-json');
+    assert.deepEqual(JSON.parse(await page.inputValue('#problem-json-text')), problem);
+    await page.click('#submit-solve');
+    await page.waitForFunction((first) => /^#\/solves\/[0-9a-f]+/.test(location.hash) && !location.hash.includes(first), state.solve);
+    state.effort = (await page.evaluate(() => location.hash)).split('/')[2];
+    await waitForSolveState(state.effort, 'succeeded');
+    assert.deepEqual((await getJson(`/api/v1/solves/${state.effort}/result`)).problem, problem);
+  });
+
+  it('lists the solves live and puts two side by side on the same axes', async () => {
+    await page.click('nav a[data-nav="list"]');
+    await page.waitForSelector(`#solves-table tr[data-solve-id="${state.effort}"]`);
+    const { items } = await getJson('/api/v1/solves');
+    for (const job of items) {
+      const row = page.locator(`#solves-table tr[data-solve-id="${job.id}"]`);
+      assert.equal(await row.getAttribute('data-state'), job.state);
+      const cells = await row.locator('td').allTextContents();
+      assert.equal(cells[3], job.model);
+      assert.equal(cells[4], job.objective);
+      if (job.objective_value === null) assert.equal(cells[5], '—');
+      else assert.ok(Math.abs(Number(cells[5]) - Number(job.objective_value.toPrecision(5))) <= 1e-9 * Math.abs(job.objective_value), `value of ${job.id}: ${cells[5]}`);
+    }
+    // A solve submitted behind the page's back shows up by polling.
+    const queued = await postJson('/api/v1/solves', { ...smallExample(), objective: 'worst_case_cost_to_go' });
+    state.third = queued.id;
+    await page.waitForSelector(`#solves-table tr[data-solve-id="${queued.id}"]`, { timeout: 10000 });
+    await shot('10-list');
+
+    await page.check(`#solves-table input[data-solve-id="${state.solve}"]`);
+    await page.check(`#solves-table input[data-solve-id="${state.effort}"]`);
+    await page.click('#compare-selected');
+    await page.waitForFunction(() => location.hash.startsWith('#/compare?ids='));
+    const ids = [state.solve, state.effort];
+    const phases = await Promise.all(ids.map((id) => getJson(`/api/v1/solves/${id}/phase`)));
+    for (const [p, pair] of phases[0].pairs.entries()) {
+      const chart = await chartData(`compare-${pair.name}`);
+      ids.forEach((id, s) => {
+        const q = phases[s].pairs[p];
+        assert.deepEqual(dataset(chart, `nominal-${id}`), xy(q.nominal.x, q.nominal.y));
+        assert.deepEqual(dataset(chart, `post-${id}`), q.post_impact);
+      });
+    }
+    const control = await chartData('compare-control');
+    ids.forEach((id, s) => {
+      const ph = phases[s];
+      assert.deepEqual(dataset(control, `control-${id}`), xy(ph.control.t.map((t) => t - ph.nominal_cycle.start), ph.control.u));
+    });
+    await shot('11-compare');
+  });
+
+  it('plots progress while a solve runs and cancels it', async () => {
+    const big = smallExample();
+    big.transcription.knots = 80;
+    big.terrain.samples.count = 7;
+    const job = await postJson('/api/v1/solves', big);
+    await page.goto(`${base}/#/solves/${job.id}`);
+    await page.waitForFunction(() => window.rlcCharts.progress && window.rlcCharts.progress.data.datasets[0].data.length > 3, null, { timeout: 60000 });
+    const shown = await chartData('progress');
+    const progress = await getJson(`/api/v1/solves/${job.id}/progress`);
+    const drawn = dataset(shown, 'objective');
+    assert.ok(progress.iterations.length >= drawn.length);
+    assert.deepEqual(drawn, progress.iterations.slice(0, drawn.length).map((p) => ({ x: p.iteration, y: p.objective > 0 ? p.objective : null })));
+    assert.equal(await page.isVisible('#cancel-solve'), true);
+    await shot('12-running');
+    await page.click('#cancel-solve');
+    await waitForSolveState(job.id, 'cancelled', 30000);
+    assert.equal((await getJson(`/api/v1/solves/${job.id}`)).state, 'cancelled');
+    assert.equal(await page.isVisible('#cancel-solve'), false);
+  });
+
+  it('is usable by keyboard and on a laptop and a wide screen', async () => {
+    await page.goto(`${base}/#/solves/${state.solve}`);
+    await waitForSolveState(state.solve, 'succeeded');
+    await page.focus('#tab-progress');
+    await page.keyboard.press('ArrowRight');
+    await page.waitForFunction(() => document.body.dataset.tab === 'phase');
+    assert.equal(await page.evaluate(() => document.activeElement.id), 'tab-phase');
+    await page.setViewportSize({ width: 2560, height: 1440 });
+    await page.waitForTimeout(300);
+    const wide = await chartData('phase-stance');
+    const boxes = await page.$$eval('[data-figure^="phase-"]', (cards) => cards.map((c) => c.getBoundingClientRect().toJSON()));
+    assert.equal(boxes.length, 2);
+    assert.ok(Math.abs(boxes[0].top - boxes[1].top) < 1 && boxes[1].left > boxes[0].right, 'on a wide screen the portraits sit side by side');
+    assert.ok(wide.width > 700, `and are wide (${wide.width} px)`);
+    await shot('13-wide-phase-portraits');
+    await page.setViewportSize({ width: 1280, height: 720 });
+    await page.waitForTimeout(300);
+    await openTab('rollouts');
+    await page.waitForSelector(`#rollout-summary[data-simulation-id="${state.simulation}"]`);
+    const narrow = await chartData('rollout-stance');
+    assert.ok(narrow.width > 300 && narrow.width < 1280);
+    await shot('14-laptop-rollouts');
+    await page.setViewportSize(LAPTOP);
+  });
+
+  it('asked nothing of other hosts and logged no console errors', async () => {
+    assert.deepEqual(foreignRequests, []);
+    assert.equal(expectedRejections, 0, 'the provoked 422 was logged');
+    assert.deepEqual(consoleErrors, []);
+  });
+});
