@@ -48,6 +48,14 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
     u.push_back(Vec(tape.u[k]));
     S.push_back(Mat(tape.S[k]));
   }
+  // A warm start embeds a whole previous result; echoing it would nest results without end, so
+  // the echoed problem drops it and the result says where it started instead.
+  nlohmann::json echoed = problem.source;
+  nlohmann::json started_from = {{"type", problem.initial_guess.type}};
+  if (problem.initial_guess.type == "result" && echoed.is_object()) {
+    echoed.erase("initial_guess");
+    started_from["objective_value"] = problem.initial_guess.result.value("objective_value", nlohmann::json(nullptr));
+  }
   nlohmann::json parameters = nlohmann::json::object();
   for (const auto& [name, value] : model.parameters()) parameters[name] = value;
   nlohmann::json out = {
@@ -55,7 +63,8 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
       {"objective", ObjectiveName(problem.objective)},
       {"objective_value", report.objective},
       {"initial_objective_value", report.initial_objective},
-      {"problem", problem.source},
+      {"problem", echoed},
+      {"initial_guess", started_from},
       {"model",
        {{"name", model.name()},
         {"parameters", parameters},
