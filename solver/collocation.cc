@@ -284,7 +284,9 @@ std::unique_ptr<NlpBlock> DurationRatio(double ratio, int segment, std::vector<i
 
 namespace {
 AD1 QuadraticCost(const VectorX<AD1>& local, int nx) {
-  const int n = static_cast<int>(local.size());
+  // `local` may be a tail of the block's variables (the epigraph bound): size the constant by the
+  // derivatives it will meet, not by the vector's length.
+  const int n = static_cast<int>(local[0].derivatives().size());
   const MatrixX<AD1> S = UnpackSymmetric<AD1>(local.segment(2 * nx, SymmetricSize(nx)), nx);
   VectorX<AD1> e(nx);
   for (int k = 0; k < nx; ++k) e[k] = local[k] - local[nx + k];
