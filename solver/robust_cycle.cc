@@ -472,7 +472,11 @@ Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& 
   tape.post_impact_knot = layout.post_impact_knot();
   tape.pre_impact_knot = layout.pre_impact_knot();
   AttachRiccatiRates(model, lqr.Q, lqr.R, &tape);
-  tape.ComputePhases(model);
+  // Phases only where they advance: a failed solve's iterate may not, and must still be reported.
+  try {
+    tape.ComputePhases(model);
+  } catch (const std::runtime_error&) {
+  }
   return tape;
 }
 

@@ -69,17 +69,19 @@ Eigen::MatrixXd Tape::CostToGo(double time) const {
 }
 
 void Tape::ComputePhases(const HybridModel& model) {
-  phase_.resize(t.size());
+  std::vector<double> phase(t.size());
   for (int i = 0; i < size(); ++i) {
-    phase_[i] = model.Phase(x[i]);
-    if (i > 0 && !(phase_[i] > phase_[i - 1])) {
+    phase[i] = model.Phase(x[i]);
+    if (i > 0 && !(phase[i] > phase[i - 1])) {
       throw std::runtime_error("the tape's phase coordinate is not increasing at knot " +
                                std::to_string(i));
     }
   }
+  phase_ = std::move(phase);
 }
 
 double Tape::TimeOfPhase(const HybridModel& model, double phase) const {
+  if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhase before ComputePhases");
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
