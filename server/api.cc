@@ -10,6 +10,7 @@
 #include "models/registry.h"
 #include "server/phase_data.h"
 #include "solver/problem.h"
+#include "solver/robust_cycle.h"
 
 namespace rlc {
 namespace {
@@ -26,7 +27,9 @@ struct HttpError : std::runtime_error {
 HttpResponse Json(int status, const nlohmann::json& body) {
   HttpResponse r;
   r.status = status;
-  r.body = body.dump();
+  // Paths and parser messages echo bytes from the network, which need not be UTF-8: replace what
+  // is not (dump() would throw, and the problem become a bare 500).
+  r.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   return r;
 }
 
@@ -221,7 +224,8 @@ HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
       const bool malformed = e.pointer().empty() && e.detail().rfind("is not valid JSON", 0) == 0;
       return ProblemResponse(malformed ? 400 : 422, "Invalid input", e.what(), request.path, e.pointer());
     } catch (const HttpError& e) {
-      HttpResponse r = ProblemResponse(e.status, e.title, e.what(), request.path, e.pointer);
+      // A 405 carries the allowed methods in `pointer`: they go to Allow, not to errors[].
+      HttpResponse r = ProblemResponse(e.status, e.title, e.what(), request.path, e.status == 405 ? "" : e.pointer);
       if (e.status == 405) r.headers.emplace_back("Allow", e.pointer);
       return r;
     } catch (const StoreConflict& e) {
@@ -258,7 +262,10 @@ HttpResponse Api::Dispatch(const HttpRequest& request) const {
   for (const Route& r : Routes()) {
     const auto params = MatchRoute(r.pattern, request.path);
     if (!params) continue;
-    if (r.method == request.method) return (this->*r.handler)(request, *params);
+    // HEAD is GET without the body (RFC 9110 9.3.2); the HTTP layer drops the body.
+    if (r.method == request.method || (request.method == "HEAD" && r.method == "GET")) {
+      return (this->*r.handler)(request, *params);
+    }
     allowed += (allowed.empty() ? "" : ", ") + r.method;
   }
   if (!allowed.empty()) {
@@ -321,6 +328,12 @@ HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std:
     throw InputError("/solver/max_cpu_seconds", "must be <= " + FormatNumber(limits_.max_cpu_seconds) +
                                                     " on this server (got " + FormatNumber(problem.solver.max_cpu_seconds) + ")");
   }
+  if (problem.initial_guess.type == "result") {
+    // A warm start that does not fit the problem would only fail in the worker: refuse it now.
+    CycleLayout layout;
+    Multipliers multipliers;
+    ResultInitialGuess(problem, problem.initial_guess.result, &layout, &multipliers);
+  }
   SubmitRequest submit;
   submit.kind = JobKind::kSolve;
   submit.model = problem.model->name();
@@ -355,18 +368,15 @@ HttpResponse Api::List(const HttpRequest& request, JobKind kind) const {
     } else if (name == "limit") {
       filter.limit = QueryInt(request, "limit", 50, 1, kMaxListLimit);
     } else if (name == "solve_id" && kind == JobKind::kSimulation) {
-      // Filtered below: the store lists by kind and state.
+      if (value.empty()) throw HttpError(400, "Invalid query parameter", "query parameter solve_id must not be empty", "?solve_id");
+      filter.parent_id = value;  // in the store's query, so that pages hold `limit` matches
     } else {
       throw HttpError(400, "Invalid query parameter", "unknown query parameter " + name, "?" + name);
     }
   }
   const ListPage page = store_.List(filter);
   nlohmann::json items = nlohmann::json::array();
-  const auto solve_id = request.query.find("solve_id");
-  for (const JobRecord& job : page.jobs) {
-    if (solve_id != request.query.end() && job.parent_id != solve_id->second) continue;
-    items.push_back(JobJson(job));
-  }
+  for (const JobRecord& job : page.jobs) items.push_back(JobJson(job));
   return Json(200, {{"items", items}, {"next_cursor", page.next_cursor.empty() ? nlohmann::json(nullptr) : nlohmann::json(page.next_cursor)}});
 }
 
@@ -466,11 +476,13 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   }
   if (seed < 0) throw InputError("/seed", "must be a non-negative integer");
   if (reader.Has("index")) ParseTrackingIndex(reader.String("index"), "/index");
+  std::optional<std::pair<double, double>> terrain_range;  // in the solve's unit
   if (const nlohmann::json* terrain = reader.Child("terrain")) {
     JsonObjectReader t(*terrain, "/terrain");
     const double low = t.Number("low"), high = t.Number("high");
     if (!(low < high)) throw InputError("/terrain/low", "must be < high");
     t.Finish();
+    terrain_range.emplace(low, high);
   }
   if (const nlohmann::json* record = reader.Child("record")) {
     JsonObjectReader rec(*record, "/record");
@@ -486,6 +498,16 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   }
   if (solve->state != JobState::kSucceeded) {
     throw HttpError(409, "Not finished", "solve " + solve_id + " is " + ToString(solve->state), "/solve_id");
+  }
+  if (terrain_range) {
+    // The worker would refuse a range outside the model's; refuse it before it is queued.
+    const Problem solved = ParseProblem(solve->request);
+    const TerrainSpec spec = solved.model->Terrain();
+    if (solved.TerrainToSi(terrain_range->first) < spec.lower || solved.TerrainToSi(terrain_range->second) > spec.upper) {
+      throw InputError("/terrain", "must lie in the model's " + spec.parameter + " range [" +
+                                       FormatNumber(solved.TerrainFromSi(spec.lower)) + ", " +
+                                       FormatNumber(solved.TerrainFromSi(spec.upper)) + "] " + solved.terrain_unit);
+    }
   }
   SubmitRequest submit;
   submit.kind = JobKind::kSimulation;

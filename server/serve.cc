@@ -1,6 +1,7 @@
 #include "server/serve.h"
 
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -53,8 +54,13 @@ HttpRequest FromHttplib(const httplib::Request& req) {
 }
 
 pid_t StartWorker(const ServeOptions& options) {
+  const pid_t supervisor = getpid();
   const pid_t pid = fork();
   if (pid != 0) return pid;
+  // A worker never outlives its supervisor (kill -9, OOM): it gets SIGTERM, finishes or re-queues
+  // its job, and exits, instead of serving on as an orphan beside a restarted server's workers.
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() != supervisor) _exit(0);
   const std::vector<std::string> args = {
       options.self_executable, "worker", "--db", options.db_path,
       "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
@@ -96,6 +102,9 @@ int RunServe(const ServeOptions& options) {
   server.set_read_timeout(10, 0);
   server.set_write_timeout(30, 0);
   server.set_keep_alive_max_count(100);
+  // Without TCP_NODELAY, the body written after the headers waits for the client's delayed ACK:
+  // about 40 ms per request on a kept-alive connection.
+  server.set_tcp_nodelay(true);
   const std::string token = options.token;
   const auto handler = [&api, token](const httplib::Request& req, httplib::Response& res) {
     HttpResponse out;
@@ -116,6 +125,17 @@ int RunServe(const ServeOptions& options) {
     for (const auto& [k, v] : out.headers) res.set_header(k, v);
     if (!out.content_type.empty()) res.set_content(out.body, out.content_type.c_str());
   };
+  // A POST without Content-Length or Transfer-Encoding (`curl -X POST .../cancel`) has no body
+  // (RFC 9112 section 6.3), but httplib 0.11 would read it until the read timeout and then answer
+  // 400. Such requests are handled here, before httplib reads a body, with an empty one.
+  server.set_pre_routing_handler([handler](const httplib::Request& req, httplib::Response& res) {
+    const bool may_have_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
+    if (!may_have_body || req.has_header("Content-Length") || req.has_header("Transfer-Encoding")) {
+      return httplib::Server::HandlerResponse::Unhandled;
+    }
+    handler(req, res);
+    return httplib::Server::HandlerResponse::Handled;
+  });
   for (const char* pattern : {".*"}) {
     server.Get(pattern, handler);
     server.Post(pattern, handler);
@@ -124,6 +144,25 @@ int RunServe(const ServeOptions& options) {
     server.Patch(pattern, handler);
   }
   server.set_payload_max_length(options.limits.max_body_bytes + 1);
+  // Errors that httplib answers itself, before any handler runs (a body above the payload limit:
+  // 413; a malformed request line: 400; ...), come without a body: give them the same RFC 9457
+  // problem+json as every other error. Responses that already have a body are left alone.
+  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    static const std::map<int, std::string> titles = {
+        {400, "Bad request"}, {404, "Not found"}, {405, "Method not allowed"}, {408, "Request timeout"},
+        {413, "Payload too large"}, {414, "URI too long"}, {416, "Range not satisfiable"},
+        {431, "Request header fields too large"}, {500, "Internal error"}, {503, "Service unavailable"}};
+    const auto title = titles.find(res.status);
+    const nlohmann::json body = {{"type", "about:blank"},
+                                 {"title", title == titles.end() ? "Error" : title->second},
+                                 {"status", res.status},
+                                 {"detail", res.status == 413 ? "the request body is too large"
+                                                              : "the HTTP layer refused the request"},
+                                 {"instance", req.path}};
+    res.set_content(body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), "application/problem+json");
+    return httplib::Server::HandlerResponse::Handled;
+  }));
   if (!server.bind_to_port(options.bind, options.port)) {
     std::cerr << "rlc serve: cannot bind " << options.bind << ":" << options.port << "\n";
     g_stop = true;

@@ -58,8 +58,13 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
   if (getppid() == 1) _exit(3);
   rlimit cpu{static_cast<rlim_t>(options.cpu_seconds_per_job), static_cast<rlim_t>(options.cpu_seconds_per_job + 5)};
   setrlimit(RLIMIT_CPU, &cpu);
+#if !defined(__SANITIZE_ADDRESS__)
   rlimit memory{static_cast<rlim_t>(options.memory_bytes_per_job), static_cast<rlim_t>(options.memory_bytes_per_job)};
   setrlimit(RLIMIT_AS, &memory);
+#else
+  // AddressSanitizer has reserved terabytes of shadow address space already: under an address-space
+  // limit every allocation of the job would fail. The sanitizer build runs jobs without one.
+#endif
   int code = 0;
   try {
     SqliteJobStore store(options.db_path);

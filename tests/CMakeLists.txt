@@ -38,3 +38,13 @@ rlc_add_test(cli_test LIBS rlc_cli)
 add_dependencies(cli_test rlc)
 target_compile_definitions(cli_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
 rlc_add_test(robust_cycle_test LIBS rlc_solver)
+
+# The HTTP API in process, over a real SQLite file (the test also reads the file directly).
+find_package(SQLite3 REQUIRED)
+rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
+
+# The service end to end: the real binary (serve, worker, solve, simulate) on a free loopback port.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+add_dependencies(service_test rlc)
+target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")

@@ -89,6 +89,7 @@ struct ListFilter {
   std::optional<JobState> state;
   std::string model;  // "" = any model
   std::optional<JobKind> kind;
+  std::string parent_id;  // "" = any; else only the simulations of this solve
   std::string cursor;  // "" = first page; otherwise ListPage::next_cursor of the previous page
   int limit = 50;      // clamped to [1, kMaxListLimit]
 };

@@ -508,6 +508,7 @@ ListPage SqliteJobStore::List(const ListFilter& filter) {
   if (filter.state) where += " AND state = ?1";
   if (!filter.model.empty()) where += " AND model = ?2";
   if (filter.kind) where += " AND kind = ?3";
+  if (!filter.parent_id.empty()) where += " AND parent_id = ?7";
   if (after) where += " AND (created_at, id) < (?4, ?5)";
   where += " ORDER BY created_at DESC, id DESC LIMIT ?6";
 
@@ -517,6 +518,7 @@ ListPage SqliteJobStore::List(const ListFilter& filter) {
   if (!filter.model.empty()) select.BindText(2, filter.model);
   if (filter.kind) select.BindText(3, ToString(*filter.kind));
   if (after) select.BindDouble(4, after->first).BindText(5, after->second);
+  if (!filter.parent_id.empty()) select.BindText(7, filter.parent_id);
   select.BindInt(6, limit + 1);  // one more tells whether another page follows
 
   ListPage page;

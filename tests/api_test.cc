@@ -1,0 +1,1034 @@
+// The HTTP API in process (rlc::Api::Handle, no sockets) over a real SQLite job store file in a
+// temporary directory: every kind of bad input with its field-naming problem+json error and an
+// unchanged database, the route table against the OpenAPI document, job life-cycle rules, list
+// pagination, the model registry and the static files (no way out of the static directory).
+
+#include <sqlite3.h>
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "server/api.h"
+#include "server/store/sqlite_job_store.h"
+
+namespace rlc {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+// The paper's example made small: 20 knots, 3 terrain samples.
+json SmallProblem() {
+  json problem = json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_robust.json"));
+  problem["transcription"]["knots"] = 20;
+  problem["terrain"]["samples"]["count"] = 3;
+  return problem;
+}
+
+// A directory removed with everything in it at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = ::testing::TempDir() + "/rlc_api_test_XXXXXX";
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// Every row of every table of the database file, as text, through a connection of its own: two
+// dumps are equal exactly when nothing stored changed.
+std::string DumpDatabase(const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    ADD_FAILURE() << "cannot open " << path;
+    return {};
+  }
+  sqlite3_busy_timeout(db, 5000);
+  std::string out;
+  const auto query = [&](const std::string& sql, const std::function<void(sqlite3_stmt*)>& row) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+      ADD_FAILURE() << sql << ": " << sqlite3_errmsg(db);
+      return;
+    }
+    int rc = 0;
+    while ((rc = sqlite3_step(stmt)) == SQLITE_ROW) row(stmt);
+    if (rc != SQLITE_DONE) ADD_FAILURE() << sql << ": " << sqlite3_errmsg(db);
+    sqlite3_finalize(stmt);
+  };
+  std::vector<std::string> tables;
+  query("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name",
+        [&](sqlite3_stmt* s) { tables.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(s, 0))); });
+  query("PRAGMA user_version", [&](sqlite3_stmt* s) { out += "user_version " + std::to_string(sqlite3_column_int(s, 0)) + "\n"; });
+  for (const std::string& table : tables) {
+    int rows = 0;
+    out += "table " + table + "\n";
+    query("SELECT * FROM \"" + table + "\" ORDER BY rowid", [&](sqlite3_stmt* s) {
+      ++rows;
+      for (int c = 0; c < sqlite3_column_count(s); ++c) {
+        const unsigned char* text = sqlite3_column_text(s, c);
+        out += text == nullptr ? std::string("NULL") : std::string(reinterpret_cast<const char*>(text));
+        out += '\x1f';
+      }
+      out += '\n';
+    });
+    out += "rows " + std::to_string(rows) + "\n";
+  }
+  sqlite3_close(db);
+  return out;
+}
+
+// The lines of `after` that are not in `before` and back, shortened: what changed, readably.
+std::string DumpDifference(const std::string& before, const std::string& after) {
+  const auto lines = [](const std::string& text) {
+    std::multiset<std::string> out;
+    std::stringstream in(text);
+    for (std::string line; std::getline(in, line);) out.insert(line);
+    return out;
+  };
+  const std::multiset<std::string> a = lines(before), b = lines(after);
+  std::string out;
+  for (const std::string& line : b) {
+    if (!a.count(line)) out += "+ " + line.substr(0, 200) + "\n";
+  }
+  for (const std::string& line : a) {
+    if (!b.count(line)) out += "- " + line.substr(0, 200) + "\n";
+  }
+  return out;
+}
+
+int CountRows(const std::string& path, const std::string& table) {
+  const std::string dump = DumpDatabase(path);
+  const std::string head = "table " + table + "\n";
+  const std::size_t at = dump.find(head);
+  if (at == std::string::npos) return -1;
+  const std::size_t rows = dump.find("rows ", at + head.size() - 1);
+  return std::stoi(dump.substr(rows + 5));
+}
+
+HttpRequest Request(std::string method, std::string path, std::string body = "",
+                    std::map<std::string, std::string> headers = {},
+                    std::map<std::string, std::string> query = {}) {
+  HttpRequest r;
+  r.method = std::move(method);
+  r.path = std::move(path);
+  r.body = std::move(body);
+  r.headers = std::move(headers);
+  r.query = std::move(query);
+  return r;
+}
+
+std::string HeaderOf(const HttpResponse& r, const std::string& name) {
+  for (const auto& [k, v] : r.headers) {
+    if (k == name) return v;
+  }
+  return {};
+}
+
+json BodyOf(const HttpResponse& r) {
+  json body = json::parse(r.body, nullptr, false);
+  EXPECT_FALSE(body.is_discarded()) << "not JSON: " << r.body;
+  return body;
+}
+
+// An RFC 9457 problem with this status; returns its body.
+json ExpectProblem(const HttpResponse& r, int status) {
+  EXPECT_EQ(r.status, status) << r.body;
+  EXPECT_EQ(r.content_type, "application/problem+json") << r.body;
+  json body = BodyOf(r);
+  if (!body.is_object()) return json::object();
+  EXPECT_EQ(body.value("status", 0), status) << r.body;
+  EXPECT_EQ(body.value("type", ""), "about:blank") << r.body;
+  EXPECT_FALSE(body.value("title", "").empty()) << r.body;
+  EXPECT_FALSE(body.value("detail", "").empty()) << r.body;
+  return body;
+}
+
+std::string FirstPointer(const json& problem) {
+  if (!problem.contains("errors") || !problem["errors"].is_array() || problem["errors"].empty()) {
+    return "<no errors[]>";
+  }
+  return problem["errors"][0].value("pointer", "<no pointer>");
+}
+
+class ApiTest : public ::testing::Test {
+ protected:
+  ApiTest() : db_path_((dir_.path() / "jobs.db").string()), store_(db_path_) { MakeApi(ApiLimits{}); }
+
+  void MakeApi(const ApiLimits& limits) {
+    limits_ = limits;
+    api_ = std::make_unique<Api>(store_, limits_, (dir_.path() / "static").string());
+  }
+
+  HttpResponse Handle(const HttpRequest& request) const { return api_->Handle(request); }
+
+  HttpResponse PostSolve(const json& body, const std::string& key = "") const {
+    std::map<std::string, std::string> headers;
+    if (!key.empty()) headers["idempotency-key"] = key;
+    return Handle(Request("POST", "/api/v1/solves", body.dump(), headers));
+  }
+
+  std::string SubmitSolve(const json& body = SmallProblem()) const {
+    const HttpResponse r = PostSolve(body);
+    EXPECT_EQ(r.status, 202) << r.body;
+    return BodyOf(r).value("id", "");
+  }
+
+  // Runs the queued job `id` to success as a worker would, storing `result`.
+  void Succeed(const std::string& id, const json& result = {{"fake", "result"}}) {
+    const std::optional<JobRecord> claimed = store_.Claim("test-worker", 60);
+    ASSERT_TRUE(claimed.has_value());
+    ASSERT_EQ(claimed->id, id) << "the oldest queued job should be " << id;
+    ASSERT_TRUE(store_.Complete(id, "test-worker", result, 1.25, "solve_succeeded"));
+  }
+
+  std::string SubmitSimulation(const std::string& solve_id) const {
+    const HttpResponse r = Handle(Request("POST", "/api/v1/simulations",
+                                          json{{"solve_id", solve_id}, {"walkers", 2}, {"steps", 3}}.dump()));
+    EXPECT_EQ(r.status, 202) << r.body;
+    return BodyOf(r).value("id", "");
+  }
+
+  std::string Dump() const { return DumpDatabase(db_path_); }
+
+  // The database is as it was when `before` was dumped.
+  void ExpectUnchanged(const std::string& before) const {
+    const std::string after = Dump();
+    EXPECT_TRUE(after == before) << "the database changed:\n" << DumpDifference(before, after);
+  }
+
+  TempDir dir_;
+  std::string db_path_;
+  SqliteJobStore store_;
+  ApiLimits limits_;
+  std::unique_ptr<Api> api_;
+};
+
+// ------------------------------------------------------------------------------------------------
+// Bad input, table-driven.
+
+struct BadInput {
+  std::string name;
+  std::string body;         // the request body as sent
+  int status;
+  std::string pointer;      // errors[0].pointer; "-" when the response need not name a field
+  std::string mentions;     // a part of the detail ("" = any)
+  std::map<std::string, std::string> headers = {};
+};
+
+// The small problem with `edit` applied, as text.
+std::string Edited(const std::function<void(json&)>& edit) {
+  json problem = SmallProblem();
+  edit(problem);
+  return problem.dump();
+}
+
+std::vector<BadInput> BadSolves(const ApiLimits& limits) {
+  const auto set = [](const std::string& pointer, json value) {
+    return Edited([=](json& p) { p[json::json_pointer(pointer)] = value; });
+  };
+  const auto erase = [](const std::string& parent, const std::string& key) {
+    return Edited([=](json& p) { p[json::json_pointer(parent)].erase(key); });
+  };
+  return {
+      // Not JSON at all: 400.
+      {"malformed JSON", R"({"model": )", 400, "", "is not valid JSON"},
+      {"not JSON", "hello", 400, "", "is not valid JSON"},
+      {"trailing garbage", SmallProblem().dump() + " {}", 400, "", "is not valid JSON"},
+      {"invalid UTF-8 in a string", "{\"model\": {\"name\": \"compass\xff\xfe\"}}", 400, "", "is not valid JSON"},
+      {"invalid UTF-8 in a key", "{\"\xc3\x28\": 1}", 400, "", "is not valid JSON"},
+      {"truncated", SmallProblem().dump().substr(0, 100), 400, "", "is not valid JSON"},
+      // JSON, but not a problem: 422 naming the field.
+      {"empty body", "", 422, "", "is empty"},
+      {"duplicate key", R"({"model": {"name": "compass_gait"}, "model": {}})", 422, "", "duplicate key"},
+      {"array document", "[]", 422, "", "must be an object"},
+      {"null document", "null", 422, "", "must be an object"},
+      {"string document", "\"compass_gait\"", 422, "", "must be an object"},
+      {"missing model", erase("", "model"), 422, "/model", "is required"},
+      {"missing terrain", erase("", "terrain"), 422, "/terrain", "is required"},
+      {"missing lqr", erase("", "lqr"), 422, "/lqr", "is required"},
+      {"missing distribution", erase("/terrain", "distribution"), 422, "/terrain/distribution", "is required"},
+      {"missing nominal", erase("/terrain", "nominal"), 422, "/terrain/nominal", "is required"},
+      // Wrong types.
+      {"model is a string", set("/model", "compass_gait"), 422, "/model", "must be an object"},
+      {"model name is a number", set("/model/name", 5), 422, "/model/name", "must be a string"},
+      {"knots is a string", set("/transcription/knots", "20"), 422, "/transcription/knots", "must be an integer"},
+      {"knots is fractional", set("/transcription/knots", 20.5), 422, "/transcription/knots", "must be an integer"},
+      {"knots is huge", set("/transcription/knots", 1e300), 422, "/transcription/knots", "must be an integer"},
+      {"clearance is a string", set("/transcription/clearance", "yes"), 422, "/transcription/clearance", "true or false"},
+      {"nominal is a boolean", set("/terrain/nominal", true), 422, "/terrain/nominal", "must be a number"},
+      {"Q is a string", set("/lqr/Q", "diag"), 422, "/lqr/Q", "must be an array"},
+      {"Q entry is a string", set("/lqr/Q/2", "x"), 422, "/lqr/Q/2", "must be a number"},
+      {"tolerance is null", set("/solver/tolerance", nullptr), 422, "/solver/tolerance", "must be a number"},
+      {"transcription is an array", set("/transcription", json::array()), 422, "/transcription", "must be an object"},
+      {"samples is a number", set("/terrain/samples", 3), 422, "/terrain/samples", "must be an object"},
+      {"ipopt option is an array", set("/solver/ipopt", json{{"mu_init", json::array({1})}}), 422, "/solver/ipopt/mu_init", ""},
+      // Unknown fields, at several depths.
+      {"unknown field at the root", set("/colour", "red"), 422, "/colour", ""},
+      {"unknown field in model", set("/model/colour", "red"), 422, "/model/colour", ""},
+      {"unknown model parameter", set("/model/parameters", json{{"knee", 1.0}}), 422, "/model/parameters/knee", ""},
+      {"unknown field in terrain", set("/terrain/roughness", 1), 422, "/terrain/roughness", ""},
+      {"unknown field in distribution", set("/terrain/distribution/skew", 1), 422, "/terrain/distribution/skew", ""},
+      {"unknown field in samples", set("/terrain/samples/weights", json::array({1})), 422, "/terrain/samples/weights", ""},
+      {"unknown field in lqr", set("/lqr/S", json::array({1})), 422, "/lqr/S", ""},
+      {"unknown field in tracking", set("/tracking/gain", 2), 422, "/tracking/gain", ""},
+      {"unknown field in transcription", set("/transcription/knot", 20), 422, "/transcription/knot", ""},
+      {"unknown field in solver", set("/solver/threads", 4), 422, "/solver/threads", ""},
+      {"unknown field in initial_guess", set("/initial_guess/seed", 1), 422, "/initial_guess/seed", ""},
+      // Values out of range.
+      {"unknown model", set("/model/name", "hexapod"), 422, "/model/name", "registered model"},
+      {"negative hip mass", set("/model/parameters", json{{"mass_hip", -1.0}}), 422, "/model/parameters/mass_hip", "must be > 0"},
+      {"centre of mass beyond the leg", set("/model/parameters", json{{"center_of_mass_leg", 1.5}}), 422,
+       "/model/parameters/center_of_mass_leg", "length_leg"},
+      {"input limits reversed", set("/model/input_limits", json::array({30, -30})), 422, "/model/input_limits", "lower < upper"},
+      {"low not below high", set("/terrain/distribution/low", 9.0), 422, "/terrain/distribution/low", "must be < high"},
+      {"distribution type unknown", set("/terrain/distribution/type", "lognormal"), 422, "/terrain/distribution/type", ""},
+      {"nominal outside the distribution", set("/terrain/nominal", 1.0), 422, "/terrain/nominal", "range"},
+      {"terrain beyond the model's range", Edited([](json& p) {
+         p["terrain"]["distribution"]["high"] = 80.0;
+       }), 422, "/terrain/distribution/high", "range"},
+      {"unit unknown", set("/terrain/unit", "furlong"), 422, "/terrain/unit", "must be one of"},
+      {"parameter not the model's", set("/terrain/parameter", "friction"), 422, "/terrain/parameter", "slope"},
+      {"zero samples", set("/terrain/samples/count", 0), 422, "/terrain/samples/count", "must be an integer in"},
+      {"sample rule unknown", set("/terrain/samples/rule", "random"), 422, "/terrain/samples/rule", ""},
+      {"Q of the wrong length", set("/lqr/Q", json::array({1, 2})), 422, "/lqr/Q", "must have 4 entries"},
+      {"negative Q", set("/lqr/Q/0", -1), 422, "/lqr/Q/0", "must be >= 0"},
+      {"zero R", set("/lqr/R/0", 0), 422, "/lqr/R/0", "must be > 0"},
+      {"tracking index unknown", set("/tracking/index", "space"), 422, "/tracking/index", "\"time\" or \"phase\""},
+      {"objective unknown", set("/objective", "fastest"), 422, "/objective", "must be one of"},
+      {"too few knots", set("/transcription/knots", 3), 422, "/transcription/knots", "must be an integer in [4,"},
+      {"negative clearance margin", set("/transcription/clearance_margin", -0.1), 422, "/transcription/clearance_margin", ""},
+      {"max duration below min", set("/transcription/max_duration", 1e-9), 422, "/transcription/max_duration", ""},
+      {"zero iterations", set("/solver/max_iterations", 0), 422, "/solver/max_iterations", ""},
+      {"zero tolerance", set("/solver/tolerance", 0), 422, "/solver/tolerance", "must be > 0"},
+      {"negative cpu seconds", set("/solver/max_cpu_seconds", -1), 422, "/solver/max_cpu_seconds", "must be > 0"},
+      {"reserved Ipopt option", set("/solver/ipopt", json{{"tol", 1e-3}}), 422, "/solver/ipopt/tol", "set by rlc"},
+      {"initial guess type unknown", set("/initial_guess/type", "random"), 422, "/initial_guess/type", ""},
+      {"warm start without a result", set("/initial_guess", json{{"type", "result"}}), 422, "/initial_guess/result", "is required"},
+      {"warm start result is a number", set("/initial_guess", json{{"type", "result"}, {"result", 3}}), 422,
+       "/initial_guess/result", "must be a result object"},
+      {"warm start result is not a result", set("/initial_guess", json{{"type", "result"}, {"result", json::object()}}), 422,
+       "/initial_guess/result", "warm start"},
+      // The server's own limits, below the solver's.
+      {"knots above the server limit", set("/transcription/knots", limits.max_knots + 1), 422, "/transcription/knots",
+       "on this server"},
+      {"knots above the solver limit", set("/transcription/knots", 401), 422, "/transcription/knots", "must be an integer in"},
+      {"samples above the server limit", set("/terrain/samples/count", limits.max_samples + 1), 422, "/terrain/samples/count",
+       "on this server"},
+      {"samples above the solver limit", set("/terrain/samples/count", 26), 422, "/terrain/samples/count", "must be an integer in"},
+      {"cpu seconds above the server limit", set("/solver/max_cpu_seconds", limits.max_cpu_seconds + 1), 422,
+       "/solver/max_cpu_seconds", "on this server"},
+      {"body too large", std::string(limits.max_body_bytes + 1, ' '), 413, "-", "exceeds"},
+      {"idempotency key too long", SmallProblem().dump(), 400, "-", "Idempotency-Key",
+       {{"idempotency-key", std::string(201, 'k')}}},
+  };
+}
+
+TEST_F(ApiTest, EveryBadSolveIsRefusedNamingTheFieldAndChangesNothing) {
+  // Something stored already, so that "unchanged" is not trivially an empty file.
+  const std::string done = SubmitSolve();
+  Succeed(done);
+  store_.AppendLog(done, "solved\n");
+  SubmitSolve();
+  PostSolve(SmallProblem(), "key-1");
+  const std::string before = Dump();
+  ASSERT_EQ(CountRows(db_path_, "jobs"), 3);
+
+  for (const BadInput& c : BadSolves(limits_)) {
+    SCOPED_TRACE(c.name);
+    const HttpResponse r = Handle(Request("POST", "/api/v1/solves", c.body, c.headers));
+    const json problem = ExpectProblem(r, c.status);
+    if (c.pointer != "-") {
+      EXPECT_EQ(FirstPointer(problem), c.pointer) << r.body;
+      EXPECT_EQ(problem["errors"][0].value("detail", ""), problem.value("detail", "")) << r.body;
+    }
+    if (!c.mentions.empty()) {
+      EXPECT_NE(problem.value("detail", "").find(c.mentions), std::string::npos)
+          << "detail should mention '" << c.mentions << "': " << r.body;
+    }
+    EXPECT_EQ(problem.value("instance", ""), "/api/v1/solves");
+    EXPECT_TRUE(HeaderOf(r, "Location").empty());
+    ExpectUnchanged(before);
+  }
+}
+
+std::vector<BadInput> BadSimulations(const std::string& done, const std::string& queued,
+                                     const std::string& simulation, const ApiLimits& limits) {
+  const auto with = [&](json extra) {
+    json body = {{"solve_id", done}, {"walkers", 2}, {"steps", 3}};
+    for (auto& [k, v] : extra.items()) {
+      if (v.is_null()) {
+        body.erase(k);
+      } else {
+        body[k] = v;
+      }
+    }
+    return body.dump();
+  };
+  return {
+      {"malformed JSON", R"({"solve_id": )", 400, "", "is not valid JSON"},
+      {"empty body", "", 422, "", "is empty"},
+      {"array document", "[1]", 422, "", "must be an object"},
+      {"missing solve_id", with({{"solve_id", nullptr}}), 422, "/solve_id", "is required"},
+      {"solve_id is a number", with({{"solve_id", 7}}), 422, "/solve_id", "must be a string"},
+      {"unknown field", with({{"speed", 2}}), 422, "/speed", ""},
+      {"walkers is a string", with({{"walkers", "many"}}), 422, "/walkers", "must be an integer"},
+      {"walkers is fractional", with({{"walkers", 2.5}}), 422, "/walkers", "must be an integer"},
+      {"zero walkers", with({{"walkers", 0}}), 422, "/walkers", ""},
+      {"walkers above the limit", with({{"walkers", limits.max_walkers + 1}}), 422, "/walkers", ""},
+      {"zero steps", with({{"steps", 0}}), 422, "/steps", ""},
+      {"walkers x steps above the limit",
+       with({{"walkers", limits.max_walkers}, {"steps", limits.max_simulated_steps / limits.max_walkers + 1}}), 422, "/steps",
+       "walkers x steps"},
+      {"negative seed", with({{"seed", -1}}), 422, "/seed", ""},
+      {"seed is a string", with({{"seed", "x"}}), 422, "/seed", "must be an integer"},
+      {"index unknown", with({{"index", "space"}}), 422, "/index", ""},
+      {"terrain is a number", with({{"terrain", 5}}), 422, "/terrain", "must be an object"},
+      {"terrain low not below high", with({{"terrain", {{"low", 8}, {"high", 2}}}}), 422, "/terrain/low", "must be < high"},
+      {"terrain without high", with({{"terrain", {{"low", 2}}}}), 422, "/terrain/high", "is required"},
+      {"unknown field in terrain", with({{"terrain", {{"low", 2}, {"high", 8}, {"mean", 5}}}}), 422, "/terrain/mean", ""},
+      {"terrain beyond the model's range", with({{"terrain", {{"low", -80}, {"high", 80}}}}), 422, "/terrain", "range"},
+      {"record walkers above 20", with({{"record", {{"walkers", 21}}}}), 422, "/record/walkers", ""},
+      {"record steps above 200", with({{"record", {{"steps", 201}}}}), 422, "/record/steps", ""},
+      {"unknown field in record", with({{"record", {{"every", 2}}}}), 422, "/record/every", ""},
+      {"unknown solve", with({{"solve_id", "0123456789abcdef"}}), 404, "/solve_id", "no solve"},
+      {"solve_id names a simulation", with({{"solve_id", simulation}}), 404, "/solve_id", "no solve"},
+      {"solve not finished", with({{"solve_id", queued}}), 409, "/solve_id", "queued"},
+      {"body too large", std::string(limits.max_body_bytes + 1, ' '), 413, "-", "exceeds"},
+  };
+}
+
+TEST_F(ApiTest, EveryBadSimulationIsRefusedNamingTheFieldAndChangesNothing) {
+  const std::string done = SubmitSolve();
+  Succeed(done);
+  const std::string simulation = SubmitSimulation(done);
+  const std::string queued = SubmitSolve();
+  const std::string before = Dump();
+  ASSERT_EQ(CountRows(db_path_, "jobs"), 3);
+
+  for (const BadInput& c : BadSimulations(done, queued, simulation, limits_)) {
+    SCOPED_TRACE(c.name);
+    const HttpResponse r = Handle(Request("POST", "/api/v1/simulations", c.body, c.headers));
+    const json problem = ExpectProblem(r, c.status);
+    if (c.pointer != "-") {
+      EXPECT_EQ(FirstPointer(problem), c.pointer) << r.body;
+    }
+    if (!c.mentions.empty()) {
+      EXPECT_NE(problem.value("detail", "").find(c.mentions), std::string::npos)
+          << "detail should mention '" << c.mentions << "': " << r.body;
+    }
+    ExpectUnchanged(before);
+  }
+}
+
+TEST_F(ApiTest, AFullQueueAnswers429WithRetryAfterAndChangesNothing) {
+  ApiLimits limits;
+  limits.max_queued = 2;
+  MakeApi(limits);
+  SubmitSolve();
+  SubmitSolve();
+  const std::string before = Dump();
+  const HttpResponse r = PostSolve(SmallProblem());
+  ExpectProblem(r, 429);
+  EXPECT_FALSE(HeaderOf(r, "Retry-After").empty());
+  EXPECT_GT(std::stoi(HeaderOf(r, "Retry-After")), 0);
+  ExpectUnchanged(before);
+  // A simulation is a job too and waits in the same queue.
+  const HttpResponse s = Handle(Request("POST", "/api/v1/simulations", R"({"solve_id": "0123456789abcdef"})"));
+  ExpectProblem(s, 404);  // validated first: the solve does not exist
+  ExpectUnchanged(before);
+}
+
+TEST_F(ApiTest, IdempotencyKeyReturnsTheSameJobAndRefusesAnotherBody) {
+  const json problem = SmallProblem();
+  const HttpResponse first = PostSolve(problem, "submit-42");
+  ASSERT_EQ(first.status, 202) << first.body;
+  const std::string id = BodyOf(first).at("id");
+  EXPECT_EQ(HeaderOf(first, "Location"), "/api/v1/solves/" + id);
+  const std::string after_first = Dump();
+
+  // The same key and body (also formatted differently, keys in another order): the same job, 200.
+  const HttpResponse again = PostSolve(problem, "submit-42");
+  EXPECT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(BodyOf(again).at("id"), id);
+  EXPECT_EQ(HeaderOf(again, "Location"), "/api/v1/solves/" + id);
+  const HttpResponse reformatted =
+      Handle(Request("POST", "/api/v1/solves", problem.dump(4), {{"idempotency-key", "submit-42"}}));
+  EXPECT_EQ(reformatted.status, 200) << reformatted.body;
+  EXPECT_EQ(BodyOf(reformatted).at("id"), id);
+  ExpectUnchanged(after_first);
+
+  // The same key with another body: 409, nothing stored.
+  json other = problem;
+  other["transcription"]["knots"] = 22;
+  const HttpResponse conflict = PostSolve(other, "submit-42");
+  const json body = ExpectProblem(conflict, 409);
+  EXPECT_NE(body.value("detail", "").find("submit-42"), std::string::npos) << conflict.body;
+  ExpectUnchanged(after_first);
+
+  // A key used for a solve cannot name a simulation.
+  Succeed(id);
+  const std::string after_success = Dump();
+  const HttpResponse simulation = Handle(Request("POST", "/api/v1/simulations", json{{"solve_id", id}}.dump(),
+                                                 {{"idempotency-key", "submit-42"}}));
+  ExpectProblem(simulation, 409);
+  ExpectUnchanged(after_success);
+
+  // Another key makes another job; no key always makes a new one.
+  EXPECT_EQ(PostSolve(problem, "submit-43").status, 202);
+  EXPECT_EQ(PostSolve(problem).status, 202);
+  EXPECT_EQ(PostSolve(problem).status, 202);
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 4);
+}
+
+TEST_F(ApiTest, SubmitAnswers202WithLocationAndTheQueuedJob) {
+  const json problem = SmallProblem();
+  const HttpResponse r = PostSolve(problem);
+  ASSERT_EQ(r.status, 202) << r.body;
+  EXPECT_EQ(r.content_type, "application/json");
+  const json job = BodyOf(r);
+  const std::string id = job.at("id");
+  EXPECT_EQ(id.size(), 16u);
+  EXPECT_EQ(HeaderOf(r, "Location"), "/api/v1/solves/" + id);
+  EXPECT_EQ(job.at("state"), "queued");
+  EXPECT_EQ(job.at("kind"), "solve");
+  EXPECT_EQ(job.at("model"), "compass_gait");
+  EXPECT_EQ(job.at("attempts"), 0);
+  EXPECT_EQ(job.at("max_attempts"), limits_.max_attempts);
+  EXPECT_TRUE(job.at("started_at").is_null());
+  EXPECT_TRUE(job.at("progress").is_null());
+  EXPECT_EQ(job.at("links").at("self"), "/api/v1/solves/" + id);
+  EXPECT_EQ(job.at("links").at("result"), "/api/v1/solves/" + id + "/result");
+  EXPECT_EQ(job.at("links").at("phase"), "/api/v1/solves/" + id + "/phase");
+  // Stored whole, as submitted.
+  EXPECT_EQ(store_.Get(id)->request, problem);
+
+  const HttpResponse status = Handle(Request("GET", "/api/v1/solves/" + id));
+  ASSERT_EQ(status.status, 200);
+  EXPECT_EQ(BodyOf(status), job);
+}
+
+TEST_F(ApiTest, StatusCarriesLiveProgressAndTheProgressRouteEveryIteration) {
+  const std::string id = SubmitSolve();
+  ASSERT_TRUE(store_.Claim("w", 60).has_value());
+  ASSERT_TRUE(store_.AppendProgress(id, "w", {1, 5.0, 0.5, 0.1}));
+  ASSERT_TRUE(store_.AppendProgress(id, "w", {2, 4.0, 0.25, 0.2}));
+  store_.AppendLog(id, "iter 1\n");
+  store_.AppendLog(id, "iter 2\n");
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/solves/" + id)));
+  EXPECT_EQ(status.at("state"), "running");
+  EXPECT_EQ(status.at("attempts"), 1);
+  EXPECT_TRUE(status.at("started_at").is_number());
+  EXPECT_EQ(status.at("progress"),
+            (json{{"iteration", 2}, {"objective", 4.0}, {"constraint_violation", 0.25}, {"elapsed_seconds", 0.2}}));
+  const json progress = BodyOf(Handle(Request("GET", "/api/v1/solves/" + id + "/progress")));
+  ASSERT_EQ(progress.at("iterations").size(), 2u);
+  EXPECT_EQ(progress.at("iterations")[0].at("iteration"), 1);
+  EXPECT_EQ(progress.at("iterations")[1].at("objective"), 4.0);
+  const HttpResponse log = Handle(Request("GET", "/api/v1/solves/" + id + "/log"));
+  EXPECT_EQ(log.status, 200);
+  EXPECT_EQ(log.content_type.rfind("text/plain", 0), 0u);
+  EXPECT_EQ(log.body, "iter 1\niter 2\n");
+  // Not finished: no result, no phase data.
+  ExpectProblem(Handle(Request("GET", "/api/v1/solves/" + id + "/result")), 409);
+  ExpectProblem(Handle(Request("GET", "/api/v1/solves/" + id + "/phase")), 409);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Routes.
+
+TEST_F(ApiTest, UnknownRouteAndUnknownIdAreDifferent404s) {
+  for (const char* path : {"/api/v1/nothing", "/api/v1/solves/abc/def/ghi", "/api/v2/solves", "/api/v1/solves/abc/results",
+                                  "/api/v1/"}) {
+    SCOPED_TRACE(path);
+    const json problem = ExpectProblem(Handle(Request("GET", path)), 404);
+    EXPECT_EQ(problem.value("title", ""), "No such route");
+  }
+  for (const char* path : {"/api/v1/solves/0123456789abcdef", "/api/v1/solves/0123456789abcdef/result",
+                                  "/api/v1/solves/0123456789abcdef/phase", "/api/v1/solves/0123456789abcdef/log",
+                                  "/api/v1/solves/0123456789abcdef/progress", "/api/v1/simulations/0123456789abcdef",
+                                  "/api/v1/simulations/0123456789abcdef/result"}) {
+    SCOPED_TRACE(path);
+    const json problem = ExpectProblem(Handle(Request("GET", path)), 404);
+    EXPECT_EQ(problem.value("title", ""), "Not found");
+    EXPECT_NE(problem.value("detail", "").find("0123456789abcdef"), std::string::npos);
+  }
+  // A solve's id under the simulations routes (and back) is unknown there.
+  const std::string solve = SubmitSolve();
+  Succeed(solve);
+  const std::string simulation = SubmitSimulation(solve);
+  EXPECT_EQ(Handle(Request("GET", "/api/v1/simulations/" + solve)).status, 404);
+  EXPECT_EQ(Handle(Request("GET", "/api/v1/solves/" + simulation)).status, 404);
+  EXPECT_EQ(Handle(Request("GET", "/api/v1/simulations/" + simulation)).status, 200);
+}
+
+// Paths are bytes from the network; a problem that echoes one is still valid JSON.
+TEST_F(ApiTest, PathsThatAreNotUtf8GetTheirProblemToo) {
+  const std::string id = SubmitSolve();
+  const std::string before = Dump();
+  for (const std::string& path : {std::string("/\xff\xfe.html"), std::string("/api/v1/solves/\xff"),
+                                  std::string("/api/v1/\xc3\x28"), "/api/v1/solves/" + id + "\xff"}) {
+    SCOPED_TRACE(json(path).dump(-1, ' ', false, json::error_handler_t::replace));
+    const HttpResponse r = Handle(Request("GET", path));
+    ExpectProblem(r, 404);
+  }
+  const HttpResponse r = Handle(Request("POST", "/api/v1/solves/\xff/cancel"));
+  ExpectProblem(r, 404);
+  ExpectUnchanged(before);
+}
+
+TEST_F(ApiTest, WrongMethodIs405WithAllow) {
+  const std::string id = SubmitSolve();
+  const std::string before = Dump();
+  const std::vector<std::tuple<std::string, std::string, std::set<std::string>>> cases = {
+      {"PUT", "/api/v1/solves", {"GET", "POST"}},
+      {"DELETE", "/api/v1/solves", {"GET", "POST"}},
+      {"PATCH", "/api/v1/solves/" + id, {"GET", "DELETE"}},
+      {"POST", "/api/v1/solves/" + id, {"GET", "DELETE"}},
+      {"GET", "/api/v1/solves/" + id + "/cancel", {"POST"}},
+      {"DELETE", "/api/v1/solves/" + id + "/result", {"GET"}},
+      {"POST", "/api/v1/models", {"GET"}},
+      {"DELETE", "/healthz", {"GET"}},
+      {"PUT", "/api/v1/simulations", {"GET", "POST"}},
+      {"POST", "/index.html", {"GET"}},  // static files are read-only
+  };
+  for (const auto& [method, path, allowed] : cases) {
+    SCOPED_TRACE(method + " " + path);
+    const HttpResponse r = Handle(Request(method, path, "{}"));
+    const json problem = ExpectProblem(r, 405);
+    EXPECT_FALSE(problem.contains("errors")) << "no field is at fault: " << r.body;
+    std::set<std::string> allow;
+    std::stringstream list(HeaderOf(r, "Allow"));
+    for (std::string m; std::getline(list, m, ',');) allow.insert(m.substr(m.find_first_not_of(' ')));
+    EXPECT_EQ(allow, allowed) << "Allow: " << HeaderOf(r, "Allow");
+  }
+  ExpectUnchanged(before);
+}
+
+TEST_F(ApiTest, HeadIsAnsweredLikeGet) {
+  WriteText(dir_.path() / "static" / "index.html", "<!doctype html><title>rlc</title>\n");
+  const std::string id = SubmitSolve();
+  for (const std::string& path : {std::string("/healthz"), std::string("/readyz"), std::string("/api/v1/models"),
+                                  "/api/v1/solves/" + id, std::string("/")}) {
+    SCOPED_TRACE(path);
+    const HttpResponse get = Handle(Request("GET", path));
+    const HttpResponse head = Handle(Request("HEAD", path));
+    EXPECT_EQ(get.status, 200) << get.body;
+    EXPECT_EQ(head.status, get.status) << head.body;
+    EXPECT_EQ(head.content_type, get.content_type);
+  }
+}
+
+TEST_F(ApiTest, CancelRules) {
+  const std::string running = SubmitSolve();
+  const std::string done = SubmitSolve();
+  ASSERT_EQ(store_.Claim("w", 60)->id, running);
+  ASSERT_EQ(store_.Claim("w", 60)->id, done);
+  ASSERT_TRUE(store_.Complete(done, "w", json{{"fake", 1}}, 1.0, "solve_succeeded"));
+  const std::string waiting = SubmitSolve();
+
+  // Queued: cancelled at once.
+  HttpResponse r = Handle(Request("POST", "/api/v1/solves/" + waiting + "/cancel"));
+  EXPECT_EQ(r.status, 202) << r.body;
+  EXPECT_EQ(BodyOf(r).at("state"), "cancelled");
+  EXPECT_EQ(BodyOf(r).at("error"), "cancelled before it started");
+
+  // Running: the request is recorded for the worker; asking again is fine.
+  r = Handle(Request("POST", "/api/v1/solves/" + running + "/cancel"));
+  EXPECT_EQ(r.status, 202) << r.body;
+  EXPECT_EQ(BodyOf(r).at("state"), "running");
+  EXPECT_EQ(BodyOf(r).at("cancel_requested"), true);
+  EXPECT_EQ(Handle(Request("POST", "/api/v1/solves/" + running + "/cancel")).status, 202);
+
+  // Finished (succeeded or cancelled): 409, nothing changes.
+  const std::string before = Dump();
+  for (const std::string& id : {done, waiting}) {
+    SCOPED_TRACE(id);
+    const json problem = ExpectProblem(Handle(Request("POST", "/api/v1/solves/" + id + "/cancel")), 409);
+    EXPECT_NE(problem.value("detail", "").find(id), std::string::npos);
+  }
+  ExpectProblem(Handle(Request("POST", "/api/v1/solves/0123456789abcdef/cancel")), 404);
+  ExpectUnchanged(before);
+  // The worker sees the request and records the cancellation.
+  ASSERT_TRUE(store_.MarkCancelled(running, "w"));
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/solves/" + running))).at("state"), "cancelled");
+  ExpectProblem(Handle(Request("POST", "/api/v1/solves/" + running + "/cancel")), 409);
+}
+
+TEST_F(ApiTest, DeleteRules) {
+  const std::string done = SubmitSolve();
+  const std::string running = SubmitSolve();
+  const std::string queued = SubmitSolve();
+  Succeed(done);
+  store_.AppendLog(done, "solved\n");
+  ASSERT_EQ(store_.Claim("w", 60)->id, running);
+
+  // Running: refused, nothing changes.
+  const std::string before = Dump();
+  const json problem = ExpectProblem(Handle(Request("DELETE", "/api/v1/solves/" + running)), 409);
+  EXPECT_NE(problem.value("detail", "").find("cancel it first"), std::string::npos);
+  ExpectProblem(Handle(Request("DELETE", "/api/v1/solves/0123456789abcdef")), 404);
+  ExpectProblem(Handle(Request("DELETE", "/api/v1/simulations/" + done)), 404);  // not a simulation
+  ExpectUnchanged(before);
+
+  // Queued and finished: gone with their log and result.
+  for (const std::string& id : {queued, done}) {
+    SCOPED_TRACE(id);
+    const HttpResponse r = Handle(Request("DELETE", "/api/v1/solves/" + id));
+    EXPECT_EQ(r.status, 204) << r.body;
+    EXPECT_TRUE(r.body.empty());
+    EXPECT_EQ(Handle(Request("GET", "/api/v1/solves/" + id)).status, 404);
+    EXPECT_EQ(Handle(Request("DELETE", "/api/v1/solves/" + id)).status, 404);
+  }
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 1);
+  EXPECT_EQ(CountRows(db_path_, "results"), 0);
+  EXPECT_EQ(CountRows(db_path_, "logs"), 0);
+}
+
+TEST_F(ApiTest, ResultOfASucceededSolveIsTheStoredDocument) {
+  const std::string id = SubmitSolve();
+  const json result = {{"objective_value", 0.5}, {"tape", {{"t", {0.0, 0.1}}}}};
+  Succeed(id, result);
+  const HttpResponse r = Handle(Request("GET", "/api/v1/solves/" + id + "/result"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(BodyOf(r), result);
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/solves/" + id)));
+  EXPECT_EQ(status.at("state"), "succeeded");
+  EXPECT_EQ(status.at("objective_value"), 1.25);
+  EXPECT_EQ(status.at("solver_status"), "solve_succeeded");
+  EXPECT_TRUE(status.at("finished_at").is_number());
+
+  // A failed job has no result; its error says why.
+  const std::string failed = SubmitSolve();
+  ASSERT_EQ(store_.Claim("w", 60)->id, failed);
+  ASSERT_TRUE(store_.Fail(failed, "w", "the solve failed: Ipopt status infeasible"));
+  const json problem = ExpectProblem(Handle(Request("GET", "/api/v1/solves/" + failed + "/result")), 409);
+  EXPECT_NE(problem.value("detail", "").find("infeasible"), std::string::npos);
+}
+
+TEST_F(ApiTest, ListPagesWithACursorAndFilters) {
+  std::vector<std::string> ids;  // oldest first
+  for (int i = 0; i < 7; ++i) ids.push_back(SubmitSolve());
+  Succeed(ids[0]);
+  Succeed(ids[1]);
+  const std::string simulation = SubmitSimulation(ids[0]);
+
+  // Newest first, in pages of 3, each job once, simulations not among them.
+  std::vector<std::string> listed;
+  std::string cursor;
+  int pages = 0;
+  do {
+    std::map<std::string, std::string> query = {{"limit", "3"}};
+    if (!cursor.empty()) query["cursor"] = cursor;
+    const HttpResponse r = Handle(Request("GET", "/api/v1/solves", "", {}, query));
+    ASSERT_EQ(r.status, 200) << r.body;
+    const json page = BodyOf(r);
+    EXPECT_LE(page.at("items").size(), 3u);
+    for (const json& job : page.at("items")) {
+      EXPECT_EQ(job.at("kind"), "solve");
+      listed.push_back(job.at("id"));
+    }
+    cursor = page.at("next_cursor").is_null() ? "" : page.at("next_cursor").get<std::string>();
+    ++pages;
+  } while (!cursor.empty() && pages < 10);
+  EXPECT_EQ(pages, 3);
+  EXPECT_EQ(listed, std::vector<std::string>(ids.rbegin(), ids.rend()));
+
+  const auto list = [&](const std::string& path, std::map<std::string, std::string> query) {
+    const HttpResponse r = Handle(Request("GET", path, "", {}, std::move(query)));
+    EXPECT_EQ(r.status, 200) << r.body;
+    std::vector<std::string> out;
+    const json body = BodyOf(r);
+    for (const json& job : body.at("items")) out.push_back(job.at("id"));
+    return out;
+  };
+  EXPECT_EQ(list("/api/v1/solves", {{"state", "succeeded"}}), (std::vector<std::string>{ids[1], ids[0]}));
+  EXPECT_EQ(list("/api/v1/solves", {{"state", "queued"}}).size(), 5u);
+  EXPECT_EQ(list("/api/v1/solves", {{"state", "running"}}).size(), 0u);
+  EXPECT_EQ(list("/api/v1/solves", {{"model", "compass_gait"}}).size(), 7u);
+  EXPECT_EQ(list("/api/v1/solves", {{"model", "rimless_wheel"}}).size(), 0u);
+  EXPECT_EQ(list("/api/v1/solves", {{"model", "compass_gait"}, {"state", "succeeded"}, {"limit", "1"}}),
+            (std::vector<std::string>{ids[1]}));
+  EXPECT_EQ(list("/api/v1/simulations", {}), (std::vector<std::string>{simulation}));
+  EXPECT_EQ(list("/api/v1/simulations", {{"solve_id", ids[0]}}), (std::vector<std::string>{simulation}));
+  EXPECT_TRUE(list("/api/v1/simulations", {{"solve_id", ids[1]}}).empty());
+
+  // Bad query parameters: 400 naming the parameter.
+  const std::string before = Dump();
+  for (const auto& [name, value] : std::vector<std::pair<std::string, std::string>>{
+           {"limit", "0"}, {"limit", "1001"}, {"limit", "abc"}, {"limit", "3x"}, {"limit", ""},
+           {"state", "done"}, {"page", "2"}, {"solve_id", "x"}}) {
+    SCOPED_TRACE(name + "=" + value);
+    const json problem = ExpectProblem(Handle(Request("GET", "/api/v1/solves", "", {}, {{name, value}})), 400);
+    EXPECT_EQ(FirstPointer(problem), "?" + name);
+  }
+  for (const char* bad : {"x", "zzzzzzzzzzzzzzzzabc", "0000000000000000", "'; DROP TABLE jobs; --"}) {
+    SCOPED_TRACE(bad);
+    ExpectProblem(Handle(Request("GET", "/api/v1/solves", "", {}, {{"cursor", bad}})), 400);
+  }
+  ExpectUnchanged(before);
+}
+
+// The solve_id filter of the simulations list holds with any page size: a page of one never comes
+// back empty while matching simulations remain.
+TEST_F(ApiTest, SimulationListFilteredBySolvePagesOverMatchesOnly) {
+  const std::string a = SubmitSolve();
+  const std::string b = SubmitSolve();
+  Succeed(a);
+  Succeed(b);
+  const std::string a1 = SubmitSimulation(a);
+  const std::string b1 = SubmitSimulation(b);
+  const std::string a2 = SubmitSimulation(a);
+  const std::string b2 = SubmitSimulation(b);
+  const std::string b3 = SubmitSimulation(b);
+  std::vector<std::string> listed;
+  std::string cursor;
+  for (int page = 0; page < 10; ++page) {
+    std::map<std::string, std::string> query = {{"solve_id", a}, {"limit", "1"}};
+    if (!cursor.empty()) query["cursor"] = cursor;
+    const json body = BodyOf(Handle(Request("GET", "/api/v1/simulations", "", {}, query)));
+    ASSERT_TRUE(body.contains("items")) << body;
+    EXPECT_EQ(body.at("items").size(), 1u) << "page " << page << ": " << body.dump();
+    for (const json& job : body.at("items")) listed.push_back(job.at("id"));
+    if (body.at("next_cursor").is_null()) break;
+    cursor = body.at("next_cursor");
+  }
+  EXPECT_EQ(listed, (std::vector<std::string>{a2, a1}));
+  (void)b1;
+  (void)b2;
+  (void)b3;
+}
+
+TEST_F(ApiTest, ModelsListCompassGaitWithDefaultsAndBounds) {
+  const HttpResponse r = Handle(Request("GET", "/api/v1/models"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json models = BodyOf(r).at("models");
+  ASSERT_TRUE(models.is_array());
+  const json* compass = nullptr;
+  for (const json& m : models) {
+    if (m.at("name") == "compass_gait") compass = &m;
+  }
+  ASSERT_NE(compass, nullptr) << r.body;
+  std::map<std::string, double> defaults;
+  for (const json& p : compass->at("parameters")) {
+    SCOPED_TRACE(p.dump());
+    const double value = p.at("default"), lo = p.at("exclusive_minimum"), hi = p.at("exclusive_maximum");
+    EXPECT_LT(lo, value);
+    EXPECT_LT(value, hi);
+    EXPECT_FALSE(p.at("unit").get<std::string>().empty());
+    EXPECT_FALSE(p.at("description").get<std::string>().empty());
+    defaults[p.at("name")] = value;
+  }
+  EXPECT_EQ(defaults, (std::map<std::string, double>{{"mass_hip", 10.0}, {"mass_leg", 5.0}, {"length_leg", 1.0},
+                                                      {"center_of_mass_leg", 0.5}, {"gravity", 9.81}}));
+  EXPECT_EQ(compass->at("state_names"), (json{"stance", "swing", "stancedot", "swingdot"}));
+  EXPECT_EQ(compass->at("input_names"), (json{"hip_torque"}));
+  EXPECT_EQ(compass->at("input_limits").size(), 2u);
+  EXPECT_LT(compass->at("input_limits")[0].get<double>(), compass->at("input_limits")[1].get<double>());
+  const json& terrain = compass->at("terrain");
+  EXPECT_EQ(terrain.at("parameter"), "slope");
+  EXPECT_LT(terrain.at("minimum").get<double>(), terrain.at("maximum").get<double>());
+  EXPECT_NE(std::find(terrain.at("units").begin(), terrain.at("units").end(), "deg"), terrain.at("units").end());
+}
+
+TEST_F(ApiTest, HealthAndReadiness) {
+  HttpResponse r = Handle(Request("GET", "/healthz"));
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(BodyOf(r).at("status"), "ok");
+  SubmitSolve();
+  r = Handle(Request("GET", "/readyz"));
+  EXPECT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(BodyOf(r).at("status"), "ready");
+  EXPECT_EQ(BodyOf(r).at("queued"), 1);
+}
+
+// ------------------------------------------------------------------------------------------------
+// OpenAPI against the route table.
+
+TEST_F(ApiTest, OpenApiDocumentsExactlyTheRoutesThatExist) {
+  const HttpResponse r = Handle(Request("GET", "/api/v1/openapi.json"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.content_type, "application/json");
+  const json doc = BodyOf(r);
+  EXPECT_EQ(doc.at("openapi").get<std::string>().rfind("3.1", 0), 0u);
+  EXPECT_FALSE(doc.at("info").at("title").get<std::string>().empty());
+  EXPECT_FALSE(doc.at("info").at("version").get<std::string>().empty());
+  EXPECT_TRUE(doc.at("components").at("schemas").contains("Problem"));
+
+  std::set<std::pair<std::string, std::string>> documented, routed;
+  for (const auto& [path, item] : doc.at("paths").items()) {
+    for (const auto& [method, op] : item.items()) {
+      std::string upper = method;
+      for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      documented.emplace(upper, path);
+      EXPECT_TRUE(op.contains("responses")) << method << " " << path;
+      EXPECT_FALSE(op.value("summary", "").empty()) << method << " " << path;
+      // A path parameter is declared.
+      if (path.find("{id}") != std::string::npos) {
+        bool declared = false;
+        for (const json& p : op.value("parameters", json::array())) declared |= p.value("name", "") == "id" && p.value("in", "") == "path";
+        EXPECT_TRUE(declared) << method << " " << path;
+      }
+    }
+  }
+  for (const Api::Route& route : Api::Routes()) routed.emplace(route.method, route.pattern);
+  EXPECT_EQ(documented, routed);
+  EXPECT_EQ(routed.size(), Api::Routes().size()) << "a route appears twice";
+
+  // Every documented operation is really routed: with a dummy id it is never "No such route" or
+  // 405, and it changes nothing stored.
+  const std::string before = Dump();
+  for (const auto& [method, pattern] : documented) {
+    std::string path = pattern;
+    if (const std::size_t at = path.find("{id}"); at != std::string::npos) path.replace(at, 4, "0123456789abcdef");
+    SCOPED_TRACE(method + " " + path);
+    const HttpResponse response = Handle(Request(method, path, method == "POST" ? "{}" : ""));
+    EXPECT_NE(response.status, 405) << response.body;
+    const json body = json::parse(response.body, nullptr, false);
+    if (body.is_object()) {
+      EXPECT_NE(body.value("title", ""), "No such route") << response.body;
+    }
+    EXPECT_LT(response.status, 500) << response.body;
+  }
+  ExpectUnchanged(before);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Static files.
+
+TEST_F(ApiTest, StaticFilesAreServedFromTheStaticDirectoryOnly) {
+  const fs::path root = dir_.path() / "static";
+  WriteText(root / "index.html", "<!doctype html><title>rlc viewer</title>\n");
+  WriteText(root / "js" / "app.js", "console.log('rlc');\n");
+  WriteText(dir_.path() / "secret.txt", "TOPSECRET outside static\n");
+  WriteText(dir_.path() / "staticx" / "leak.txt", "TOPSECRET in a sibling with the same prefix\n");
+  fs::create_symlink(dir_.path() / "secret.txt", root / "link.txt");
+  fs::create_directory_symlink(dir_.path(), root / "up");
+
+  HttpResponse r = Handle(Request("GET", "/"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.content_type, "text/html; charset=utf-8");
+  EXPECT_EQ(r.body, ReadText(root / "index.html"));
+  r = Handle(Request("GET", "/index.html"));
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body, ReadText(root / "index.html"));
+  r = Handle(Request("GET", "/js/app.js"));
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.content_type, "text/javascript; charset=utf-8");
+  EXPECT_EQ(r.body, "console.log('rlc');\n");
+
+  const std::string secret = (dir_.path() / "secret.txt").string();
+  for (const std::string& path : {
+           std::string("/../secret.txt"), std::string("/%2e%2e/secret.txt"), std::string("/%2E%2E/secret.txt"),
+           std::string("/a/../../secret.txt"), std::string("/js/../../secret.txt"), std::string("/./../secret.txt"),
+           std::string("/..\\secret.txt"), std::string("/\\..\\secret.txt"), std::string("/js\\..\\..\\secret.txt"),
+           std::string("/..%5csecret.txt"), std::string("//") + secret.substr(1), "/" + secret,
+           std::string("/../staticx/leak.txt"), std::string("/link.txt"), std::string("/up/secret.txt"),
+           std::string("/up/staticx/leak.txt"), std::string("/js"), std::string("/js/"), std::string("/missing.html"),
+           std::string("/index.html\0/../../secret.txt", 29), std::string("/.."), std::string("/..."),
+           std::string("//etc/passwd"), std::string("/etc/passwd")}) {
+    SCOPED_TRACE(path);
+    r = Handle(Request("GET", path));
+    ExpectProblem(r, 404);
+    EXPECT_EQ(r.body.find("TOPSECRET"), std::string::npos);
+    // The problem echoes the request's own path as `instance`, nothing of the server's files.
+    EXPECT_EQ(BodyOf(r).value("detail", "").find(dir_.path().string()), std::string::npos) << r.body;
+    EXPECT_EQ(BodyOf(r).value("detail", ""), "no such file") << r.body;
+  }
+}
+
+TEST_F(ApiTest, NoStaticDirectoryMeansNotFound) {
+  const HttpResponse r = Handle(Request("GET", "/"));
+  ExpectProblem(r, 404);
+  EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Internal errors leak nothing.
+
+// A store whose reads fail the way a broken database or a bug would.
+class FailingStore : public SqliteJobStore {
+ public:
+  enum class Mode { kRuntimeError, kUnavailable, kNotAnException };
+  FailingStore(const std::string& path, Mode mode) : SqliteJobStore(path), mode_(mode) {}
+  std::optional<JobRecord> Get(const std::string&) override { Throw(); }
+  ListPage List(const ListFilter&) override { Throw(); }
+
+ private:
+  [[noreturn]] void Throw() const {
+    switch (mode_) {
+      case Mode::kRuntimeError:
+        throw std::runtime_error("job store: step: /srv/secret/rlc.db: no such column: jobs.secret_column");
+      case Mode::kUnavailable:
+        throw StoreUnavailable("job store: step: /srv/secret/rlc.db: disk I/O error");
+      case Mode::kNotAnException:
+        throw 42;
+    }
+    throw 0;
+  }
+  Mode mode_;
+};
+
+TEST_F(ApiTest, InternalErrorsCarryNoPathsOrExceptionText) {
+  for (const auto mode : {FailingStore::Mode::kRuntimeError, FailingStore::Mode::kUnavailable,
+                          FailingStore::Mode::kNotAnException}) {
+    FailingStore failing((dir_.path() / "failing.db").string(), mode);
+    const Api api(failing, ApiLimits{}, (dir_.path() / "static").string());
+    for (const HttpRequest& request : {Request("GET", "/api/v1/solves/0123456789abcdef"), Request("GET", "/api/v1/solves"),
+                                       Request("POST", "/api/v1/simulations", R"({"solve_id": "0123456789abcdef"})")}) {
+      SCOPED_TRACE(request.method + " " + request.path + " mode " + std::to_string(static_cast<int>(mode)));
+      const HttpResponse r = api.Handle(request);
+      if (mode == FailingStore::Mode::kUnavailable) {
+        EXPECT_EQ(r.status, 503);
+        EXPECT_FALSE(HeaderOf(r, "Retry-After").empty());
+      } else {
+        EXPECT_EQ(r.status, 500);
+      }
+      EXPECT_EQ(r.content_type, "application/problem+json");
+      const json body = BodyOf(r);
+      EXPECT_EQ(body.value("status", 0), r.status);
+      for (const char* leak : {"/srv", "secret", "rlc.db", "step:", "no such column", "disk I/O", "42"}) {
+        EXPECT_EQ(r.body.find(leak), std::string::npos) << "leaks '" << leak << "': " << r.body;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rlc

@@ -1,0 +1,1040 @@
+// The service end to end: the real `rlc serve` binary on a free loopback port, a real database
+// file in a temporary directory and real worker processes, driven over HTTP (cpp-httplib's client
+// and raw sockets). ServiceTest runs in the normal suite (a small solve, a simulation and the same
+// through `rlc solve` / `rlc simulate`; errors the HTTP layer answers itself; flags and the token);
+// ServiceSlowTest (label "slow") cancels a running solve, kills a worker with SIGKILL, stops and
+// restarts the server with jobs in flight (also one that outlasts the grace period), submits 20
+// solves at once, kills the server itself, and drains a queue with a stand-alone `rlc worker`.
+//
+// Every process a test starts runs in a process group of its own and is killed with its group
+// when the test ends, also on failure.
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdlib.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+extern char** environ;
+
+namespace rlc {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(seconds)); }
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+json ReadJson(const fs::path& path) { return json::parse(ReadText(path)); }
+
+int CountOf(const std::string& text, const std::string& part) {
+  int n = 0;
+  for (std::size_t at = text.find(part); at != std::string::npos; at = text.find(part, at + part.size())) ++n;
+  return n;
+}
+
+json PaperProblem() { return ReadJson(std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_robust.json"); }
+
+// The paper's example made small (about 1-2 s): 20 knots, 3 terrain samples.
+json SmallProblem(int knots = 20) {
+  json problem = PaperProblem();
+  problem["transcription"]["knots"] = knots;
+  problem["terrain"]["samples"]["count"] = 3;
+  return problem;
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = ::testing::TempDir() + "/rlc_service_test_XXXXXX";
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// ------------------------------------------------------------------------------------------------
+// /proc.
+
+struct ProcStat {
+  pid_t pid = 0, ppid = 0, pgid = 0;
+  char state = '?';
+};
+
+std::optional<ProcStat> ReadStat(pid_t pid) {
+  const std::string text = ReadText("/proc/" + std::to_string(pid) + "/stat");
+  const std::size_t close = text.rfind(')');  // the command name may hold spaces and parentheses
+  if (close == std::string::npos) return std::nullopt;
+  std::istringstream rest(text.substr(close + 2));
+  ProcStat s;
+  s.pid = pid;
+  rest >> s.state >> s.ppid >> s.pgid;
+  if (!rest) return std::nullopt;
+  return s;
+}
+
+std::vector<ProcStat> AllProcesses() {
+  std::vector<ProcStat> out;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
+    if (auto s = ReadStat(static_cast<pid_t>(std::stol(name)))) out.push_back(*s);
+  }
+  return out;
+}
+
+std::vector<pid_t> ChildrenOf(pid_t parent) {
+  std::vector<pid_t> out;
+  for (const ProcStat& s : AllProcesses()) {
+    if (s.ppid == parent && s.state != 'Z') out.push_back(s.pid);
+  }
+  return out;
+}
+
+std::string Cmdline(pid_t pid) {
+  std::string text = ReadText("/proc/" + std::to_string(pid) + "/cmdline");
+  std::replace(text.begin(), text.end(), '\0', ' ');
+  return text;
+}
+
+bool Alive(pid_t pid) {
+  const auto s = ReadStat(pid);
+  return s && s->state != 'Z';
+}
+
+// The worker processes of a `rlc serve`: its children whose command line says "worker".
+std::vector<pid_t> WorkersOf(pid_t serve) {
+  std::vector<pid_t> out;
+  for (pid_t child : ChildrenOf(serve)) {
+    if (Cmdline(child).find(" worker ") != std::string::npos) out.push_back(child);
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Processes.
+
+// A child process in a process group of its own, with stdout and stderr in files. The destructor
+// kills the group (the server, its workers and their job processes) and reaps the child.
+class Process {
+ public:
+  Process(const std::vector<std::string>& args, const fs::path& out, const fs::path& err,
+          const std::map<std::string, std::string>& extra_env = {})
+      : out_(out), err_(err) {
+    // Everything exec needs is built before fork.
+    std::vector<std::string> env;
+    for (char** e = environ; *e != nullptr; ++e) {
+      if (std::strncmp(*e, "RLC_", 4) != 0) env.emplace_back(*e);  // no configuration leaks in
+    }
+    for (const auto& [k, v] : extra_env) env.push_back(k + "=" + v);
+    std::vector<char*> argv, envp;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    for (const std::string& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+    envp.push_back(nullptr);
+    const int out_fd = open(out.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    const int err_fd = open(err.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    const pid_t parent = getpid();
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      setpgid(0, 0);
+      prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the test
+      if (getppid() != parent) _exit(126);
+      dup2(out_fd, 1);
+      dup2(err_fd, 2);
+      execve(argv[0], argv.data(), envp.data());
+      _exit(127);
+    }
+    setpgid(pid_, pid_);  // also from here, so that the group exists when the constructor returns
+    close(out_fd);
+    close(err_fd);
+  }
+  ~Process() {
+    if (!reaped_) {
+      killpg(pid_, SIGKILL);
+      waitpid(pid_, &status_, 0);
+      reaped_ = true;
+    }
+    // Anything of the group that outlived its leader (orphaned workers), by pid.
+    for (const ProcStat& s : AllProcesses()) {
+      if (s.pgid == pid_ && s.pid != pid_) kill(s.pid, SIGKILL);
+    }
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  void Signal(int sig) const {
+    if (!reaped_) kill(pid_, sig);
+  }
+  bool Running() {
+    Poll();
+    return !reaped_;
+  }
+  // The wait status once the process ended within `timeout` seconds, else nullopt.
+  std::optional<int> Wait(double timeout) {
+    const auto start = Clock::now();
+    while (!reaped_ && SecondsSince(start) < timeout) {
+      Poll();
+      if (!reaped_) Sleep(0.02);
+    }
+    if (!reaped_) return std::nullopt;
+    return status_;
+  }
+  std::string Stdout() const { return ReadText(out_); }
+  std::string Stderr() const { return ReadText(err_); }
+
+ private:
+  void Poll() {
+    if (reaped_) return;
+    if (waitpid(pid_, &status_, WNOHANG) == pid_) reaped_ = true;
+  }
+
+  fs::path out_, err_;
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+  int status_ = 0;
+};
+
+std::string DescribeStatus(int status) {
+  if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status));
+  return "status " + std::to_string(status);
+}
+
+// Runs a command to its end (at most `timeout` seconds); returns its exit code, -1 on a signal or
+// a timeout.
+struct CommandResult {
+  int code = -1;
+  std::string out, err;
+};
+CommandResult RunCommand(const std::vector<std::string>& args, const fs::path& dir, const std::string& name,
+                         double timeout = 120) {
+  Process p(args, dir / (name + ".out"), dir / (name + ".err"));
+  const std::optional<int> status = p.Wait(timeout);
+  CommandResult r;
+  r.out = p.Stdout();
+  r.err = p.Stderr();
+  if (status && WIFEXITED(*status)) r.code = WEXITSTATUS(*status);
+  return r;
+}
+
+// A port nobody listens on now, from the OS.
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    close(fd);
+    throw std::runtime_error("cannot bind a free port");
+  }
+  socklen_t length = sizeof addr;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &length);
+  close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// One HTTP/1.1 request over a fresh loopback connection, as raw text; the whole answer.
+std::string RawHttp(int port, const std::string& request) {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  timeval timeout{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  std::string answer;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
+    for (std::size_t sent = 0; sent < request.size();) {
+      const ssize_t n = send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+      if (n <= 0) break;
+      sent += static_cast<std::size_t>(n);
+    }
+    char buffer[8192];
+    for (ssize_t n; (n = recv(fd, buffer, sizeof buffer, 0)) > 0;) answer.append(buffer, static_cast<std::size_t>(n));
+  }
+  close(fd);
+  return answer;
+}
+
+struct RawAnswer {
+  int status = 0;
+  std::string head, body;
+};
+RawAnswer ParseRaw(const std::string& text) {
+  RawAnswer a;
+  const std::size_t end = text.find("\r\n\r\n");
+  a.head = text.substr(0, end);
+  if (end != std::string::npos) a.body = text.substr(end + 4);
+  if (text.rfind("HTTP/1.1 ", 0) == 0) a.status = std::stoi(text.substr(9, 3));
+  return a;
+}
+
+// ------------------------------------------------------------------------------------------------
+// The server.
+
+struct Reply {
+  int status = 0;  // 0: no answer
+  std::string body;
+  httplib::Headers headers;
+  json Json() const { return json::parse(body, nullptr, false); }
+  std::string Header(const std::string& name) const {
+    const auto it = headers.find(name);
+    return it == headers.end() ? std::string() : it->second;
+  }
+};
+
+class Client {
+ public:
+  explicit Client(int port, std::string token = "") : client_("127.0.0.1", port), token_(std::move(token)) {
+    client_.set_connection_timeout(5, 0);
+    client_.set_read_timeout(60, 0);
+    client_.set_write_timeout(60, 0);
+  }
+  Reply Get(const std::string& path, httplib::Headers headers = {}) { return Wrap(client_.Get(path, With(headers))); }
+  Reply Post(const std::string& path, const std::string& body, httplib::Headers headers = {}) {
+    return Wrap(client_.Post(path, With(headers), body, "application/json"));
+  }
+  Reply Delete(const std::string& path, httplib::Headers headers = {}) { return Wrap(client_.Delete(path, With(headers))); }
+  Reply Send(const std::string& method, const std::string& path, httplib::Headers headers, const std::string& body = "") {
+    if (method == "GET") return Get(path, headers);
+    if (method == "POST") return Post(path, body.empty() ? "{}" : body, headers);
+    if (method == "DELETE") return Delete(path, headers);
+    return Wrap(client_.Put(path, With(headers), body, "application/json"));
+  }
+
+ private:
+  httplib::Headers With(httplib::Headers headers) const {
+    if (!token_.empty() && !headers.count("Authorization")) headers.emplace("Authorization", "Bearer " + token_);
+    return headers;
+  }
+  static Reply Wrap(const httplib::Result& result) {
+    Reply r;
+    if (!result) return r;
+    r.status = result->status;
+    r.body = result->body;
+    r.headers = result->headers;
+    return r;
+  }
+
+  httplib::Client client_;
+  std::string token_;
+};
+
+// `rlc serve` on a free loopback port over dir/rlc.db, ready when the constructor returns.
+class Server {
+ public:
+  Server(const fs::path& dir, const std::vector<std::string>& flags, std::string token = "")
+      : dir_(dir), db_((dir / "rlc.db").string()), token_(std::move(token)) {
+    for (int attempt = 0; attempt < 3 && !process_; ++attempt) {
+      port_ = FreePort();
+      std::vector<std::string> args = {RLC_BINARY, "serve", "--bind", "127.0.0.1", "--port", std::to_string(port_),
+                                       "--db", db_, "--static", (dir / "static").string()};
+      args.insert(args.end(), flags.begin(), flags.end());
+      if (!token_.empty()) args.insert(args.end(), {"--token", token_});
+      process_ = std::make_unique<Process>(args, dir / "serve.out", dir / "serve.err");
+      const auto start = Clock::now();
+      bool ready = false;
+      while (SecondsSince(start) < 20 && process_->Running()) {
+        if (Client(port_).Get("/healthz").status == 200) {
+          ready = true;
+          break;
+        }
+        Sleep(0.05);
+      }
+      if (!ready) process_.reset();  // the port was taken meanwhile, or the server failed: again
+    }
+    if (!process_) throw std::runtime_error("rlc serve did not start: " + ReadText(dir / "serve.err"));
+  }
+
+  int port() const { return port_; }
+  const std::string& db() const { return db_; }
+  pid_t pid() const { return process_->pid(); }
+  Process& process() { return *process_; }
+  Client client() const { return Client(port_, token_); }
+  std::string Log() const { return ReadText(dir_ / "serve.err"); }
+
+  // SIGTERM; the wait status once it exited (nullopt after `timeout` seconds).
+  std::optional<int> Stop(double timeout = 60) {
+    process_->Signal(SIGTERM);
+    return process_->Wait(timeout);
+  }
+
+ private:
+  fs::path dir_;
+  std::string db_;
+  std::string token_;
+  int port_ = 0;
+  std::unique_ptr<Process> process_;
+};
+
+bool IsFinal(const std::string& state) {
+  return state == "succeeded" || state == "failed" || state == "cancelled";
+}
+
+// Polls a job's status until `done` holds (or `timeout` seconds); every status seen goes to `seen`.
+json WaitForJob(Client& client, const std::string& path, const std::function<bool(const json&)>& done,
+                double timeout, std::vector<json>* seen = nullptr, double poll = 0.05) {
+  const auto start = Clock::now();
+  json status;
+  while (SecondsSince(start) < timeout) {
+    const Reply r = client.Get(path);
+    if (r.status == 200) {
+      status = r.Json();
+      if (seen) seen->push_back(status);
+      if (done(status)) return status;
+    }
+    Sleep(poll);
+  }
+  ADD_FAILURE() << "timed out after " << timeout << " s waiting for " << path << "; last status " << status.dump();
+  return status;
+}
+
+json WaitUntilFinal(Client& client, const std::string& path, double timeout, std::vector<json>* seen = nullptr) {
+  return WaitForJob(client, path, [](const json& s) { return IsFinal(s.value("state", "")); }, timeout, seen);
+}
+
+std::string Submit(Client& client, const json& problem, httplib::Headers headers = {}) {
+  const Reply r = client.Post("/api/v1/solves", problem.dump(), headers);
+  EXPECT_EQ(r.status, 202) << r.body;
+  const json job = r.Json();
+  const std::string id = job.is_object() ? job.value("id", "") : "";
+  EXPECT_EQ(r.Header("Location"), "/api/v1/solves/" + id);
+  return id;
+}
+
+// Read-only queries on the database file, beside the running processes.
+class Db {
+ public:
+  explicit Db(const std::string& path) {
+    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+      ADD_FAILURE() << "cannot open " << path;
+    }
+    sqlite3_busy_timeout(db_, 5000);
+  }
+  ~Db() { sqlite3_close(db_); }
+  Db(const Db&) = delete;
+  Db& operator=(const Db&) = delete;
+  // Rows of text columns.
+  std::vector<std::vector<std::string>> Query(const std::string& sql) {
+    std::vector<std::vector<std::string>> rows;
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
+      ADD_FAILURE() << sql << ": " << sqlite3_errmsg(db_);
+      return rows;
+    }
+    while (sqlite3_step(stmt) == SQLITE_ROW) {
+      std::vector<std::string> row;
+      for (int c = 0; c < sqlite3_column_count(stmt); ++c) {
+        const unsigned char* text = sqlite3_column_text(stmt, c);
+        row.emplace_back(text ? reinterpret_cast<const char*>(text) : "NULL");
+      }
+      rows.push_back(std::move(row));
+    }
+    sqlite3_finalize(stmt);
+    return rows;
+  }
+  std::map<std::string, std::string> StateById() {
+    std::map<std::string, std::string> out;
+    for (const auto& row : Query("SELECT id, state FROM jobs")) out[row[0]] = row[1];
+    return out;
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+double RelativeDifference(double a, double b) { return std::fabs(a - b) / std::max({std::fabs(a), std::fabs(b), 1e-300}); }
+
+// ------------------------------------------------------------------------------------------------
+// In the normal suite.
+
+TEST(ServiceTest, SolveSimulateAndPhaseDataAgreeWithTheCli) {
+  TempDir dir;
+  WriteText(dir.path() / "static" / "index.html", "<!doctype html><title>rlc</title>\n");
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  const json problem = SmallProblem();
+
+  // Submit and follow the progress to the end.
+  const std::string id = Submit(client, problem);
+  ASSERT_FALSE(id.empty());
+  std::vector<json> seen;
+  const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 120, &seen);
+  ASSERT_EQ(done.value("state", ""), "succeeded") << done.dump() << "\n" << client.Get("/api/v1/solves/" + id + "/log").body;
+  EXPECT_EQ(done.at("attempts"), 1);
+  int last_iteration = -1, running_with_progress = 0;
+  for (const json& s : seen) {
+    if (s.at("progress").is_null()) continue;
+    const int iteration = s.at("progress").at("iteration");
+    EXPECT_GE(iteration, last_iteration) << "progress went back";
+    last_iteration = iteration;
+    if (s.at("state") == "running") ++running_with_progress;
+  }
+  EXPECT_GT(running_with_progress, 0) << "no live progress seen in " << seen.size() << " polls";
+  const Reply progress = client.Get("/api/v1/solves/" + id + "/progress");
+  ASSERT_EQ(progress.status, 200);
+  const json iterations = progress.Json().at("iterations");
+  ASSERT_FALSE(iterations.empty());
+  EXPECT_EQ(iterations.back().at("iteration"), done.at("progress").at("iteration"));
+
+  // The result, its phase data and its log.
+  const Reply result_reply = client.Get("/api/v1/solves/" + id + "/result");
+  ASSERT_EQ(result_reply.status, 200);
+  const json result = result_reply.Json();
+  EXPECT_EQ(result.at("status"), "solved");
+  EXPECT_EQ(result.at("problem"), problem);
+  EXPECT_EQ(result.at("objective_value").get<double>(), done.at("objective_value").get<double>());
+  EXPECT_EQ(result.at("tape").at("t").size(), 21u);
+
+  const Reply phase_reply = client.Get("/api/v1/solves/" + id + "/phase");
+  ASSERT_EQ(phase_reply.status, 200);
+  const json phase = phase_reply.Json();
+  EXPECT_EQ(phase.at("model"), "compass_gait");
+  EXPECT_EQ(phase.at("terrain_unit"), "deg");
+  ASSERT_EQ(phase.at("pairs").size(), 2u);
+  const json& samples = result.at("samples");
+  for (std::size_t i = 0; i < 2; ++i) {
+    const json& pair = phase.at("pairs")[i];
+    ASSERT_EQ(pair.at("pre_impact").size(), samples.size());
+    ASSERT_EQ(pair.at("post_impact").size(), samples.size());
+    ASSERT_EQ(pair.at("projected").size(), samples.size());
+    EXPECT_EQ(pair.at("nominal").at("x").size(), pair.at("nominal").at("y").size());
+    for (std::size_t n = 0; n < samples.size(); ++n) {
+      EXPECT_EQ(pair.at("pre_impact")[n].at("x"), samples[n].at("pre_impact_state")[i]);
+      EXPECT_EQ(pair.at("pre_impact")[n].at("y"), samples[n].at("pre_impact_state")[i + 2]);
+      EXPECT_EQ(pair.at("post_impact")[n].at("x"), samples[n].at("post_impact_state")[i]);
+      EXPECT_EQ(pair.at("projected")[n].at("x"),
+                result.at("tape").at("x")[samples[n].at("projected_knot").get<std::size_t>()][i]);
+    }
+  }
+  const Reply log = client.Get("/api/v1/solves/" + id + "/log");
+  EXPECT_EQ(log.status, 200);
+  EXPECT_EQ(CountOf(log.body, "solved: objective"), 1) << log.body;
+
+  // A simulation of the stored result.
+  const json request = {{"solve_id", id}, {"walkers", 4}, {"steps", 10}, {"seed", 3}};
+  const Reply submitted = client.Post("/api/v1/simulations", request.dump());
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string sim = submitted.Json().at("id");
+  EXPECT_EQ(submitted.Header("Location"), "/api/v1/simulations/" + sim);
+  const json sim_done = WaitUntilFinal(client, "/api/v1/simulations/" + sim, 60);
+  ASSERT_EQ(sim_done.value("state", ""), "succeeded") << sim_done.dump();
+  EXPECT_EQ(sim_done.at("solve_id"), id);
+  const json simulation = client.Get("/api/v1/simulations/" + sim + "/result").Json();
+  EXPECT_EQ(simulation.at("reference"), "result");
+  EXPECT_EQ(simulation.at("walker_count"), 4);
+
+  // The same through the command line.
+  WriteText(dir.path() / "problem.json", problem.dump());
+  const CommandResult solve = RunCommand({RLC_BINARY, "solve", (dir.path() / "problem.json").string(), "-o",
+                                          (dir.path() / "cli_result.json").string()},
+                                         dir.path(), "cli_solve");
+  ASSERT_EQ(solve.code, 0) << solve.err;
+  const json cli = ReadJson(dir.path() / "cli_result.json");
+  EXPECT_LE(RelativeDifference(cli.at("objective_value"), result.at("objective_value")), 1e-9)
+      << cli.at("objective_value") << " vs " << result.at("objective_value");
+  EXPECT_EQ(cli.at("solver").at("iterations"), result.at("solver").at("iterations"));
+  EXPECT_EQ(cli.at("tape").at("t").size(), result.at("tape").at("t").size());
+  EXPECT_EQ(cli.at("problem"), result.at("problem"));
+  const CommandResult simulate = RunCommand({RLC_BINARY, "simulate", (dir.path() / "cli_result.json").string(), "--walkers",
+                                             "4", "--steps", "10", "--seed", "3"},
+                                            dir.path(), "cli_simulate");
+  ASSERT_EQ(simulate.code, 0) << simulate.err;
+  const json cli_simulation = json::parse(simulate.out);
+  EXPECT_EQ(cli_simulation.at("mean_steps"), simulation.at("mean_steps"));
+  EXPECT_EQ(cli_simulation.at("survivors"), simulation.at("survivors"));
+  ASSERT_EQ(cli_simulation.at("walkers").size(), simulation.at("walkers").size());
+  for (std::size_t w = 0; w < simulation.at("walkers").size(); ++w) {
+    EXPECT_EQ(cli_simulation.at("walkers")[w].at("steps"), simulation.at("walkers")[w].at("steps"));
+  }
+
+  // A warm start from the stored result is accepted and converges.
+  json warm = problem;
+  warm["initial_guess"] = {{"type", "result"}, {"result", result}};
+  const std::string warm_id = Submit(client, warm);
+  const json warm_done = WaitUntilFinal(client, "/api/v1/solves/" + warm_id, 120);
+  EXPECT_EQ(warm_done.value("state", ""), "succeeded") << warm_done.dump();
+  EXPECT_LE(RelativeDifference(warm_done.at("objective_value"), result.at("objective_value")), 1e-4);
+
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0") << server.Log();
+}
+
+TEST(ServiceTest, WireLevelErrorsAreProblemJsonAndStaticFilesStayInside) {
+  TempDir dir;
+  WriteText(dir.path() / "static" / "index.html", "<!doctype html><title>rlc viewer</title>\n");
+  WriteText(dir.path() / "secret.txt", "TOPSECRET\n");
+  Server server(dir.path(), {"--workers", "1"});
+
+  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 200) << a.head;
+  EXPECT_EQ(a.body, "<!doctype html><title>rlc viewer</title>\n");
+  a = ParseRaw(RawHttp(server.port(), "HEAD /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 200) << a.head;
+  EXPECT_TRUE(a.body.empty());
+
+  for (const char* target : {"/../secret.txt", "/%2e%2e/secret.txt", "/a/../../secret.txt", "/..%5csecret.txt",
+                             "/%2F..%2Fsecret.txt", "/static/../../secret.txt", "/..%2f..%2fsecret.txt"}) {
+    SCOPED_TRACE(target);
+    a = ParseRaw(RawHttp(server.port(), std::string("GET ") + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+    EXPECT_TRUE(a.status == 404 || a.status == 400) << a.head;
+    EXPECT_EQ(a.body.find("TOPSECRET"), std::string::npos);
+  }
+
+  // A body well above the limit (4 MiB) is refused by the HTTP layer before any handler sees it:
+  // still problem+json.
+  const std::string big(5000000, ' ');
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+                                      "Content-Type: application/json\r\nContent-Length: " +
+                                          std::to_string(big.size()) + "\r\n\r\n" + big));
+  EXPECT_EQ(a.status, 413) << a.head;
+  EXPECT_NE(a.head.find("application/problem+json"), std::string::npos) << a.head;
+  const json problem = json::parse(a.body, nullptr, false);
+  ASSERT_TRUE(problem.is_object()) << a.body;
+  EXPECT_EQ(problem.value("status", 0), 413);
+  EXPECT_FALSE(problem.value("title", "").empty());
+
+  // A POST without a body and without Content-Length (`curl -X POST .../cancel`) is answered at
+  // once, as a POST with an empty body.
+  Client submitter = server.client();
+  const std::string id = Submit(submitter, SmallProblem());
+  const auto sent = Clock::now();
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves/" + id + "/cancel HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 202) << a.head << a.body;
+  EXPECT_LT(SecondsSince(sent), 5.0) << "the server waited for a body that was never announced";
+  EXPECT_EQ(WaitUntilFinal(submitter, "/api/v1/solves/" + id, 30).value("state", ""), "cancelled");
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 422) << a.head << a.body;
+  EXPECT_NE(a.body.find("is empty"), std::string::npos) << a.body;
+
+  // Malformed JSON over the wire: 400 problem+json naming the document.
+  Client client = server.client();
+  const Reply bad = client.Post("/api/v1/solves", "{\"model\":");
+  EXPECT_EQ(bad.status, 400);
+  EXPECT_EQ(bad.Header("Content-Type"), "application/problem+json");
+  EXPECT_EQ(client.Get("/api/v1/solves").Json().at("items").size(), 1u);  // the cancelled one only
+}
+
+TEST(ServiceTest, RefusesANonLoopbackAddressWithoutAToken) {
+  TempDir dir;
+  for (const std::vector<std::string>& flags : {std::vector<std::string>{"--bind", "0.0.0.0"},
+                                                std::vector<std::string>{"--bind", "192.0.2.1"},
+                                                std::vector<std::string>{"--bind", "::"}}) {
+    SCOPED_TRACE(flags[1]);
+    std::vector<std::string> args = {RLC_BINARY, "serve", "--port", std::to_string(FreePort()), "--db",
+                                     (dir.path() / "db" / "rlc.db").string(), "--workers", "1"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    const CommandResult r = RunCommand(args, dir.path(), "serve_refused", 20);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("token"), std::string::npos) << r.err;
+  }
+  // The same from the environment.
+  Process p({RLC_BINARY, "serve", "--port", std::to_string(FreePort()), "--db", (dir.path() / "db" / "rlc.db").string()},
+            dir.path() / "env.out", dir.path() / "env.err", {{"RLC_BIND", "0.0.0.0"}});
+  const std::optional<int> status = p.Wait(20);
+  ASSERT_TRUE(status.has_value());
+  EXPECT_EQ(DescribeStatus(*status), "exit 2") << p.Stderr();
+  EXPECT_FALSE(fs::exists(dir.path() / "db")) << "nothing is created before the refusal";
+}
+
+TEST(ServiceTest, WithATokenEveryRouteButHealthzNeedsIt) {
+  TempDir dir;
+  WriteText(dir.path() / "static" / "index.html", "<!doctype html>\n");
+  const std::string token = "s3cret-token";
+  Server server(dir.path(), {"--workers", "1"}, token);
+  Client authorized = server.client();
+  const Reply openapi = authorized.Get("/api/v1/openapi.json");
+  ASSERT_EQ(openapi.status, 200) << openapi.body;
+
+  Client anonymous(server.port());
+  std::vector<std::pair<std::string, std::string>> routes = {{"GET", "/"}, {"GET", "/index.html"}, {"GET", "/nothing"}};
+  const json document = openapi.Json();  // alive for the loop (a temporary's member would not be)
+  for (const auto& [path, item] : document.at("paths").items()) {
+    for (const auto& [method, op] : item.items()) {
+      std::string upper = method;
+      for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      std::string target = path;
+      if (const std::size_t at = target.find("{id}"); at != std::string::npos) target.replace(at, 4, "0123456789abcdef");
+      routes.emplace_back(upper, target);
+    }
+  }
+  for (const auto& [method, path] : routes) {
+    SCOPED_TRACE(method + " " + path);
+    const Reply none = anonymous.Send(method, path, {});
+    if (path == "/healthz") {
+      EXPECT_EQ(none.status, 200);
+      continue;
+    }
+    EXPECT_EQ(none.status, 401) << none.body;
+    EXPECT_EQ(none.Header("WWW-Authenticate"), "Bearer");
+    EXPECT_EQ(none.Header("Content-Type"), "application/problem+json");
+    for (const std::string& wrong :
+         std::vector<std::string>{"Bearer nope", "Bearer " + token + "x", token, "Basic " + token, "Bearer", ""}) {
+      EXPECT_EQ(anonymous.Send(method, path, {{"Authorization", wrong}}).status, 401) << wrong;
+    }
+    const Reply with = anonymous.Send(method, path, {{"Authorization", "Bearer " + token}});
+    EXPECT_NE(with.status, 401) << with.body;
+    EXPECT_NE(with.status, 0);
+  }
+  // Nothing was submitted by any of it ("{}" is not a problem).
+  EXPECT_EQ(authorized.Get("/api/v1/solves").Json().at("items").size(), 0u);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Slow: real solves of the paper's size, crashes, restarts.
+
+TEST(ServiceSlowTest, CancelStopsARunningSolveAtOnce) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  const std::string id = Submit(client, PaperProblem());
+  const json running = WaitForJob(
+      client, "/api/v1/solves/" + id,
+      [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null() && s.at("progress").at("iteration") >= 3; },
+      120);
+  ASSERT_EQ(running.value("state", ""), "running") << "the solve ended before it could be cancelled: " << running.dump();
+  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  ASSERT_EQ(workers.size(), 1u);
+  const std::vector<pid_t> job_processes = ChildrenOf(workers[0]);
+  ASSERT_EQ(job_processes.size(), 1u) << "the worker runs its job in one child";
+
+  const auto start = Clock::now();
+  const Reply cancel = client.Post("/api/v1/solves/" + id + "/cancel", "");
+  ASSERT_EQ(cancel.status, 202) << cancel.body;
+  EXPECT_EQ(cancel.Json().at("cancel_requested"), true);
+  const json cancelled = WaitUntilFinal(client, "/api/v1/solves/" + id, 30);
+  const double took = SecondsSince(start);
+  EXPECT_EQ(cancelled.value("state", ""), "cancelled") << cancelled.dump();
+  EXPECT_EQ(cancelled.value("error", ""), "cancelled on request");
+  EXPECT_LT(took, 3.0) << "cancel took " << took << " s";
+  std::cerr << "[ service ] cancel of a running solve recorded after " << took << " s\n";
+  EXPECT_EQ(client.Get("/api/v1/solves/" + id + "/result").status, 409);
+  // The job's process is gone; the worker lives on and takes the next job.
+  const auto gone = Clock::now();
+  while (Alive(job_processes[0]) && SecondsSince(gone) < 5) Sleep(0.05);
+  EXPECT_FALSE(Alive(job_processes[0]));
+  EXPECT_EQ(WorkersOf(server.pid()), workers);
+  const std::string next = Submit(client, SmallProblem());
+  EXPECT_EQ(WaitUntilFinal(client, "/api/v1/solves/" + next, 120).value("state", ""), "succeeded");
+  EXPECT_EQ(WorkersOf(server.pid()), workers);
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
+}
+
+TEST(ServiceSlowTest, AWorkerKilledMidSolveLosesNoJob) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "2", "--lease-seconds", "2"});
+  Client client = server.client();
+  const auto two_workers = [&] {
+    const auto start = Clock::now();
+    while (WorkersOf(server.pid()).size() != 2 && SecondsSince(start) < 20) Sleep(0.05);
+    return WorkersOf(server.pid());
+  };
+  ASSERT_EQ(two_workers().size(), 2u);
+  const std::string id = Submit(client, PaperProblem());
+  const json running = WaitForJob(
+      client, "/api/v1/solves/" + id,
+      [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null() && s.at("progress").at("iteration") >= 3; },
+      120);
+  ASSERT_EQ(running.value("state", ""), "running") << running.dump();
+
+  // The busy worker is the one with a job process.
+  pid_t busy = 0, job_process = 0;
+  for (pid_t w : WorkersOf(server.pid())) {
+    const std::vector<pid_t> children = ChildrenOf(w);
+    if (!children.empty()) {
+      busy = w;
+      job_process = children[0];
+    }
+  }
+  ASSERT_NE(busy, 0) << "no worker has a job process";
+  ASSERT_EQ(kill(busy, SIGKILL), 0);
+
+  // Its job process dies with it, the supervisor starts another worker, the lease expires and the
+  // job runs again on another worker, to the end.
+  const auto killed = Clock::now();
+  while (Alive(job_process) && SecondsSince(killed) < 5) Sleep(0.05);
+  EXPECT_FALSE(Alive(job_process)) << "the job process outlived its worker";
+  const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 240);
+  EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  EXPECT_EQ(done.value("attempts", 0), 2) << done.dump();
+  const std::string log = client.Get("/api/v1/solves/" + id + "/log").body;
+  EXPECT_NE(log.find(":" + std::to_string(busy) + ":"), std::string::npos) << "the log names the dead worker: " << log.substr(0, 2000);
+  EXPECT_EQ(CountOf(log, "expired; queued again after attempt 1 of 3"), 1) << log.substr(0, 2000);
+  EXPECT_EQ(CountOf(log, "solved: objective"), 1);
+  Db db(server.db());
+  const auto rows = db.Query("SELECT worker FROM jobs WHERE id = '" + id + "'");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0][0].find(":" + std::to_string(busy) + ":"), std::string::npos) << "finished by the killed worker?";
+  EXPECT_EQ(client.Get("/api/v1/solves/" + id + "/result").status, 200);
+  EXPECT_EQ(two_workers().size(), 2u) << "the supervisor replaced the killed worker";
+  EXPECT_NE(server.Log().find("worker " + std::to_string(busy) + " exited"), std::string::npos) << server.Log();
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
+}
+
+TEST(ServiceSlowTest, StopAndRestartWithJobsQueuedAndRunningLosesNoneAndRunsNoneTwice) {
+  TempDir dir;
+  std::vector<std::string> ids;
+  {
+    Server server(dir.path(), {"--workers", "1"});
+    Client client = server.client();
+    ids.push_back(Submit(client, PaperProblem()));
+    for (int i = 0; i < 3; ++i) ids.push_back(Submit(client, SmallProblem(19 + i)));
+    const json running = WaitForJob(
+        client, "/api/v1/solves/" + ids[0],
+        [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null(); }, 120);
+    ASSERT_EQ(running.value("state", ""), "running") << running.dump();
+    const auto start = Clock::now();
+    const std::optional<int> stopped = server.Stop(90);
+    ASSERT_TRUE(stopped.has_value()) << "rlc serve did not exit after SIGTERM";
+    EXPECT_EQ(DescribeStatus(*stopped), "exit 0") << server.Log();
+    std::cerr << "[ service ] graceful stop took " << SecondsSince(start) << " s\n";
+    // It stopped accepting, and no job was left running (finished within the grace period, or
+    // put back in the queue).
+    EXPECT_EQ(client.Get("/healthz").status, 0);
+    EXPECT_TRUE(WorkersOf(server.pid()).empty());
+    Db db(server.db());
+    const auto states = db.StateById();
+    ASSERT_EQ(states.size(), 4u);
+    for (const auto& [id, state] : states) EXPECT_TRUE(state == "queued" || state == "succeeded") << id << " " << state;
+    for (std::size_t i = 1; i < ids.size(); ++i) EXPECT_EQ(states.at(ids[i]), "queued") << "a worker stopping takes no new job";
+  }
+  Server server(dir.path(), {"--workers", "2"});
+  Client client = server.client();
+  for (const std::string& id : ids) {
+    SCOPED_TRACE(id);
+    const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 300);
+    EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+    EXPECT_EQ(done.value("attempts", 0), 1) << "run to completion more than once?";
+    const std::string log = client.Get("/api/v1/solves/" + id + "/log").body;
+    EXPECT_EQ(CountOf(log, "solved: objective"), 1) << log.substr(0, 2000);
+    EXPECT_EQ(client.Get("/api/v1/solves/" + id + "/result").status, 200);
+  }
+  const json listed = client.Get("/api/v1/solves?state=succeeded").Json();
+  EXPECT_EQ(listed.at("items").size(), ids.size());
+  Db db(server.db());
+  EXPECT_EQ(db.Query("SELECT COUNT(*) FROM results")[0][0], std::to_string(ids.size()));
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
+}
+
+// A solve that outlasts the workers' grace period (20 s) on SIGTERM goes back to the queue with
+// its attempt given back, and runs to completion once after the restart.
+TEST(ServiceSlowTest, StopPutsBackASolveThatOutlastsTheGracePeriod) {
+  TempDir dir;
+  json big = PaperProblem();  // about 60 s on the 2-core machine of BENCHMARKS.md
+  big["transcription"]["knots"] = 100;
+  big["terrain"]["samples"]["count"] = 9;
+  std::string id;
+  {
+    Server server(dir.path(), {"--workers", "1"});
+    Client client = server.client();
+    id = Submit(client, big);
+    const json running = WaitForJob(
+        client, "/api/v1/solves/" + id,
+        [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null(); }, 120);
+    ASSERT_EQ(running.value("state", ""), "running") << running.dump();
+    const auto start = Clock::now();
+    const std::optional<int> stopped = server.Stop(90);
+    ASSERT_TRUE(stopped.has_value()) << "rlc serve did not exit after SIGTERM";
+    EXPECT_EQ(DescribeStatus(*stopped), "exit 0") << server.Log();
+    const double took = SecondsSince(start);
+    std::cerr << "[ service ] graceful stop with a long solve took " << took << " s\n";
+    EXPECT_GE(took, 19.0) << "the grace period was not waited for";
+    Db db(server.db());
+    const auto rows = db.Query("SELECT state, attempts, worker, started_at FROM jobs WHERE id = '" + id + "'");
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0][0], "queued") << "the solve should have outlasted the grace period";
+    EXPECT_EQ(rows[0][1], "0") << "the interrupted attempt is given back";
+    EXPECT_EQ(rows[0][2], "");
+  }
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 600);
+  EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  EXPECT_EQ(done.value("attempts", 0), 1);
+  const std::string log = client.Get("/api/v1/solves/" + id + "/log").body;
+  EXPECT_EQ(CountOf(log, "solved: objective"), 1);
+  EXPECT_GE(CountOf(log, "iter     1 "), 2) << "both runs are in the log";
+  // The progress route shows the last attempt only, from its first iteration.
+  const json progress = client.Get("/api/v1/solves/" + id + "/progress").Json();
+  ASSERT_FALSE(progress.at("iterations").empty());
+  EXPECT_LE(progress.at("iterations")[0].at("iteration").get<int>(), 1);
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
+}
+
+TEST(ServiceSlowTest, TwentyConcurrentSubmissionsWithTwoWorkersAllFinishWithTheirOwnProblem) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "2"});
+  constexpr int kJobs = 20;
+  std::vector<json> problems(kJobs);
+  std::vector<std::string> ids(kJobs);
+  std::vector<int> statuses(kJobs, 0);
+  for (int i = 0; i < kJobs; ++i) {
+    problems[i] = SmallProblem(18 + i % 5);
+    problems[i]["solver"]["tolerance"] = 1e-6 * (1 + i / 5);
+  }
+  {
+    std::vector<std::thread> threads;
+    for (int i = 0; i < kJobs; ++i) {
+      threads.emplace_back([&, i] {
+        Client client = server.client();
+        const Reply r = client.Post("/api/v1/solves", problems[i].dump(), {{"Idempotency-Key", "job-" + std::to_string(i)}});
+        statuses[i] = r.status;
+        const json job = r.Json();
+        if (job.is_object()) ids[i] = job.value("id", "");
+      });
+    }
+    for (std::thread& t : threads) t.join();
+  }
+  for (int i = 0; i < kJobs; ++i) ASSERT_EQ(statuses[i], 202) << i;
+  EXPECT_EQ(std::set<std::string>(ids.begin(), ids.end()).size(), static_cast<std::size_t>(kJobs));
+
+  Client client = server.client();
+  const auto start = Clock::now();
+  for (int i = 0; i < kJobs; ++i) {
+    SCOPED_TRACE("job " + std::to_string(i));
+    const json done = WaitUntilFinal(client, "/api/v1/solves/" + ids[i], std::max(10.0, 600 - SecondsSince(start)));
+    ASSERT_EQ(done.value("state", ""), "succeeded") << done.dump();
+    EXPECT_EQ(done.value("attempts", 0), 1);
+    const json result = client.Get("/api/v1/solves/" + ids[i] + "/result").Json();
+    EXPECT_EQ(result.at("problem"), problems[i]) << "the result is not of its own problem";
+    EXPECT_EQ(result.at("tape").at("t").size(), static_cast<std::size_t>(19 + i % 5));
+    EXPECT_EQ(result.at("objective_value").get<double>(), done.at("objective_value").get<double>());
+  }
+  std::cerr << "[ service ] 20 small solves on 2 workers took " << SecondsSince(start) << " s after submission\n";
+  // A repeated submission with its key is the same job.
+  const Reply again = client.Post("/api/v1/solves", problems[7].dump(), {{"Idempotency-Key", "job-7"}});
+  EXPECT_EQ(again.status, 200);
+  EXPECT_EQ(again.Json().value("id", ""), ids[7]);
+  Db db(server.db());
+  EXPECT_EQ(db.Query("SELECT COUNT(*) FROM jobs")[0][0], "20");
+  EXPECT_EQ(db.Query("SELECT COUNT(*) FROM results")[0][0], "20");
+  // Both workers took part.
+  EXPECT_EQ(db.Query("SELECT COUNT(DISTINCT worker) FROM jobs")[0][0], "2");
+}
+
+// A supervisor killed with SIGKILL leaves no orphaned workers behind to serve on beside the
+// workers of the next server.
+TEST(ServiceSlowTest, WorkersDoNotOutliveAKilledServer) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "2"});
+  std::vector<pid_t> workers;
+  const auto start = Clock::now();
+  while ((workers = WorkersOf(server.pid())).size() != 2 && SecondsSince(start) < 20) Sleep(0.05);
+  ASSERT_EQ(workers.size(), 2u);
+  ASSERT_EQ(kill(server.pid(), SIGKILL), 0);
+  ASSERT_TRUE(server.process().Wait(10).has_value());
+  const auto killed = Clock::now();
+  const auto any_alive = [&] {
+    return std::any_of(workers.begin(), workers.end(), [](pid_t w) { return Alive(w); });
+  };
+  while (any_alive() && SecondsSince(killed) < 10) Sleep(0.05);
+  EXPECT_FALSE(any_alive()) << "workers of a dead server still run";
+}
+
+TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
+  TempDir dir;
+  std::vector<std::string> ids;
+  std::string db_path;
+  {
+    Server server(dir.path(), {"--workers", "1"});
+    db_path = server.db();
+    Client client = server.client();
+    for (int i = 0; i < 4; ++i) ids.push_back(Submit(client, SmallProblem(19 + i % 3)));
+    WaitForJob(client, "/api/v1/solves/" + ids[0], [](const json& s) { return s.value("state", "") != "queued"; }, 60, nullptr,
+               0.01);
+    const std::optional<int> stopped = server.Stop(90);
+    ASSERT_TRUE(stopped.has_value());
+    EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
+  }
+  std::set<std::string> queued;
+  {
+    Db db(db_path);
+    for (const auto& [id, state] : db.StateById()) {
+      if (state == "queued") queued.insert(id);
+    }
+  }
+  ASSERT_GE(queued.size(), 2u) << "the server ran the queue before it stopped";
+
+  Process worker({RLC_BINARY, "worker", "--db", db_path, "--exit-when-idle", "1"}, dir.path() / "worker.out",
+                 dir.path() / "worker.err");
+  const std::optional<int> status = worker.Wait(300);
+  ASSERT_TRUE(status.has_value()) << "the worker did not exit when the queue was empty";
+  EXPECT_EQ(DescribeStatus(*status), "exit 0") << worker.Stderr();
+  const std::string log = worker.Stderr();
+  for (const std::string& id : queued) EXPECT_EQ(CountOf(log, "running solve " + id), 1) << log;
+  Db db(db_path);
+  for (const auto& row : db.Query("SELECT id, state, attempts FROM jobs")) {
+    SCOPED_TRACE(row[0]);
+    EXPECT_EQ(row[1], "succeeded");
+    EXPECT_EQ(row[2], "1");
+  }
+  EXPECT_EQ(db.Query("SELECT COUNT(*) FROM results")[0][0], "4");
+}
+
+}  // namespace
+}  // namespace rlc
