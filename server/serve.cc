@@ -108,7 +108,11 @@ int RunServe(const ServeOptions& options) {
   const std::string token = options.token;
   const auto handler = [&api, token](const httplib::Request& req, httplib::Response& res) {
     HttpResponse out;
-    if (!token.empty() && req.path != "/healthz") {
+    // The viewer's files are public (they hold no data) so that a browser can load the page and
+    // then send the token with its API calls; every API route but /healthz needs the token.
+    const bool public_file = (req.method == "GET" || req.method == "HEAD") && req.path.rfind("/api/", 0) != 0 &&
+                             req.path != "/readyz";
+    if (!token.empty() && req.path != "/healthz" && !public_file) {
       const std::string given = req.get_header_value("Authorization");
       if (!SameToken(given, "Bearer " + token)) {
         out.status = 401;

@@ -704,7 +704,13 @@ TEST(ServiceTest, WithATokenEveryRouteButHealthzNeedsIt) {
   ASSERT_EQ(openapi.status, 200) << openapi.body;
 
   Client anonymous(server.port());
-  std::vector<std::pair<std::string, std::string>> routes = {{"GET", "/"}, {"GET", "/index.html"}, {"GET", "/nothing"}};
+  // The viewer's static files are public, so that a browser can load the page and then send the
+  // token with its API calls; they hold no data.
+  for (const std::string path : {"/", "/index.html"}) {
+    EXPECT_EQ(anonymous.Get(path).status, 200) << path;
+  }
+  EXPECT_EQ(anonymous.Get("/nothing").status, 404);
+  std::vector<std::pair<std::string, std::string>> routes = {{"GET", "/readyz"}, {"POST", "/"}};
   const json document = openapi.Json();  // alive for the loop (a temporary's member would not be)
   for (const auto& [path, item] : document.at("paths").items()) {
     for (const auto& [method, op] : item.items()) {
@@ -1034,6 +1040,37 @@ TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
     EXPECT_EQ(row[2], "1");
   }
   EXPECT_EQ(db.Query("SELECT COUNT(*) FROM results")[0][0], "4");
+}
+
+}  // namespace
+}  // namespace rlc
+
+namespace rlc {
+namespace {
+
+// The per-solve CPU limit: the API refuses more than the server allows, and a solve that needs
+// more than it is given fails with the reason (Ipopt's own CPU cap; RLIMIT_CPU on the job's
+// process is the backstop).
+TEST(ServiceSlowTest, ACpuLimitFailsTheJobWithTheReason) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--cpu-seconds", "1"});
+  Client client = server.client();
+  json too_much = PaperProblem();
+  too_much["solver"]["max_cpu_seconds"] = 5;
+  const Reply refused = client.Post("/api/v1/solves", too_much.dump());
+  EXPECT_EQ(refused.status, 422) << refused.body;
+  EXPECT_NE(refused.body.find("/solver/max_cpu_seconds"), std::string::npos) << refused.body;
+
+  json problem = PaperProblem();  // about 7 s of CPU
+  problem["solver"]["max_cpu_seconds"] = 1;
+  const std::string id = Submit(client, problem);
+  const json final = WaitUntilFinal(client, "/api/v1/solves/" + id, 120);
+  EXPECT_EQ(final.value("state", ""), "failed") << final.dump();
+  // Whichever limit fires first names itself: Ipopt's cap, or RLIMIT_CPU killing the job's process.
+  const std::string error = final.value("error", "");
+  EXPECT_TRUE(error.find("maximum_cpu_time_exceeded") != std::string::npos ||
+              error.find("CPU time limit of 1 s exceeded") != std::string::npos)
+      << final.dump();
 }
 
 }  // namespace

@@ -17,8 +17,14 @@ export class ApiError extends Error {
   }
 }
 
-async function request(method, path, body) {
+// A server started with --token answers 401 to API calls without it: ask once, keep it for the
+// browser session, and send it as a bearer token.
+const TOKEN_KEY = 'rlc-token';
+
+async function request(method, path, body, retried = false) {
   const init = { method, headers: { Accept: 'application/json' } };
+  const token = sessionStorage.getItem(TOKEN_KEY);
+  if (token) init.headers.Authorization = `Bearer ${token}`;
   if (body !== undefined) {
     init.headers['Content-Type'] = 'application/json';
     init.body = typeof body === 'string' ? body : JSON.stringify(body);
@@ -41,6 +47,13 @@ async function request(method, path, body) {
       }
     } else {
       payload = text;
+    }
+  }
+  if (response.status === 401 && !retried) {
+    const given = window.prompt('This rlc server needs its access token:');
+    if (given) {
+      sessionStorage.setItem(TOKEN_KEY, given.trim());
+      return request(method, path, body, true);
     }
   }
   if (!response.ok) {
