@@ -37,7 +37,7 @@ constexpr const char* kUsage =
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
-    "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N]\n"
+    "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
     "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
     "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
     "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n";
