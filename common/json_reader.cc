@@ -61,6 +61,18 @@ std::vector<double> RequireNumberArray(const json& value, const std::string& poi
   return out;
 }
 
+std::optional<long long> ParseIntegerText(const std::string& text, long long lo, long long hi) {
+  std::size_t used = 0;
+  long long v = 0;
+  try {
+    v = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (text.empty() || used != text.size() || v < lo || v > hi) return std::nullopt;
+  return v;
+}
+
 void RequireAbove(double value, double bound, const std::string& pointer) {
   if (!(value > bound)) {
     throw InputError(pointer, "must be > " + FormatNumber(bound) + " (got " + FormatNumber(value) + ")");

@@ -58,6 +58,9 @@ std::string JsonTypeName(const nlohmann::json& value);
 // "3", "2.5": a short rendering of a number for error messages.
 std::string FormatNumber(double value);
 
+// A whole decimal integer in [lo, hi] from text (a flag, a query parameter), or nullopt.
+std::optional<long long> ParseIntegerText(const std::string& text, long long lo, long long hi);
+
 // Range checks that throw InputError with the bound in the message.
 void RequireAbove(double value, double bound, const std::string& pointer);        // value > bound
 void RequireAtLeast(double value, double bound, const std::string& pointer);      // value >= bound

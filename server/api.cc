@@ -53,20 +53,14 @@ nlohmann::json ParseBody(const HttpRequest& request) {
 int QueryInt(const HttpRequest& request, const std::string& name, int fallback, int lo, int hi) {
   const auto it = request.query.find(name);
   if (it == request.query.end()) return fallback;
-  std::size_t used = 0;
-  long long v = 0;
-  try {
-    v = std::stoll(it->second, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != it->second.size() || it->second.empty() || v < lo || v > hi) {
+  const std::optional<long long> v = ParseIntegerText(it->second, lo, hi);
+  if (!v) {
     throw HttpError(400, "Invalid query parameter",
                     "query parameter " + name + " must be an integer in [" + std::to_string(lo) + ", " +
                         std::to_string(hi) + "] (got \"" + it->second + "\")",
                     "?" + name);
   }
-  return static_cast<int>(v);
+  return static_cast<int>(*v);
 }
 
 std::string ContentTypeOf(const std::filesystem::path& path) {
@@ -334,9 +328,15 @@ HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std:
     Multipliers multipliers;
     ResultInitialGuess(problem, problem.initial_guess.result, &layout, &multipliers);
   }
+  return Queue(request, body, JobKind::kSolve, problem.model->name(), "");
+}
+
+HttpResponse Api::Queue(const HttpRequest& request, const nlohmann::json& body, JobKind kind,
+                        const std::string& model, const std::string& parent_id) const {
   SubmitRequest submit;
-  submit.kind = JobKind::kSolve;
-  submit.model = problem.model->name();
+  submit.kind = kind;
+  submit.model = model;
+  submit.parent_id = parent_id;
   submit.request = body;
   submit.idempotency_key = request.Header("idempotency-key");
   if (submit.idempotency_key.size() > 200) {
@@ -345,8 +345,9 @@ HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std:
   submit.request_hash = CanonicalHash(body);
   submit.max_attempts = limits_.max_attempts;
   const SubmitResult stored = store_.Submit(submit, limits_.max_queued);
-  HttpResponse r = Json(stored.created ? 202 : 200, JobJson(stored.job));
-  r.headers.emplace_back("Location", "/api/v1/solves/" + stored.job.id);
+  const nlohmann::json job = JobJson(stored.job);
+  HttpResponse r = Json(stored.created ? 202 : 200, job);
+  r.headers.emplace_back("Location", job["links"]["self"].get<std::string>());
   return r;
 }
 
@@ -509,18 +510,7 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
                                        FormatNumber(solved.TerrainFromSi(spec.upper)) + "] " + solved.terrain_unit);
     }
   }
-  SubmitRequest submit;
-  submit.kind = JobKind::kSimulation;
-  submit.model = solve->model;
-  submit.parent_id = solve_id;
-  submit.request = body;
-  submit.idempotency_key = request.Header("idempotency-key");
-  submit.request_hash = CanonicalHash(body);
-  submit.max_attempts = limits_.max_attempts;
-  const SubmitResult stored = store_.Submit(submit, limits_.max_queued);
-  HttpResponse r = Json(stored.created ? 202 : 200, JobJson(stored.job));
-  r.headers.emplace_back("Location", "/api/v1/simulations/" + stored.job.id);
-  return r;
+  return Queue(request, body, JobKind::kSimulation, solve->model, solve_id);
 }
 
 HttpResponse Api::ListSimulations(const HttpRequest& request, const std::vector<std::string>&) const {

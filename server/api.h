@@ -65,6 +65,9 @@ class Api {
   HttpResponse StaticFile(const HttpRequest& request) const;
 
   JobRecord RequireJob(const std::string& id, JobKind kind) const;
+  // Stores a validated submission (Idempotency-Key honoured): 202 + Location, or 200 for a repeat.
+  HttpResponse Queue(const HttpRequest& request, const nlohmann::json& body, JobKind kind,
+                     const std::string& model, const std::string& parent_id) const;
   HttpResponse List(const HttpRequest& request, JobKind kind) const;
   HttpResponse Cancel(const std::string& id, JobKind kind) const;
   HttpResponse Delete(const std::string& id, JobKind kind) const;

@@ -74,18 +74,12 @@ class Flags {
   long long Integer(const std::string& name, long long fallback, long long lo, long long hi) const {
     const auto it = values_.find(name);
     if (it == values_.end()) return fallback;
-    std::size_t used = 0;
-    long long v = 0;
-    try {
-      v = std::stoll(it->second, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != it->second.size() || v < lo || v > hi) {
+    const std::optional<long long> v = ParseIntegerText(it->second, lo, hi);
+    if (!v) {
       throw UsageError("--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
                        std::to_string(hi) + "] (got " + it->second + ")");
     }
-    return v;
+    return *v;
   }
   // A flag, else the environment variable, else the fallback.
   std::string StringOrEnv(const std::string& name, const char* env, const std::string& fallback) const {
