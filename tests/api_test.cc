@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api.h"
+#include "service_support.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace rlc {
@@ -29,46 +30,12 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test_support::ReadText;
+using test_support::SmallProblem;
+using test_support::WriteText;
+using TempDir = test_support::TempDir;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
 
-void WriteText(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream(path, std::ios::binary) << text;
-}
-
-// The paper's example made small: 20 knots, 3 terrain samples.
-json SmallProblem() {
-  json problem = json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_robust.json"));
-  problem["transcription"]["knots"] = 20;
-  problem["terrain"]["samples"]["count"] = 3;
-  return problem;
-}
-
-// A directory removed with everything in it at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = ::testing::TempDir() + "/rlc_api_test_XXXXXX";
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 // Every row of every table of the database file, as text, through a connection of its own: two
 // dumps are equal exactly when nothing stored changed.

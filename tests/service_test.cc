@@ -40,6 +40,8 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "service_support.h"
+
 extern char** environ;
 
 namespace rlc {
@@ -47,6 +49,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test_support::PaperProblem;
+using test_support::ReadText;
+using test_support::SmallProblem;
+using test_support::WriteText;
+using TempDir = test_support::TempDir;
 using Clock = std::chrono::steady_clock;
 
 double SecondsSince(Clock::time_point start) {
@@ -54,17 +61,6 @@ double SecondsSince(Clock::time_point start) {
 }
 void Sleep(double seconds) { std::this_thread::sleep_for(std::chrono::duration<double>(seconds)); }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-void WriteText(const fs::path& path, const std::string& text) {
-  fs::create_directories(path.parent_path());
-  std::ofstream(path, std::ios::binary) << text;
-}
 
 json ReadJson(const fs::path& path) { return json::parse(ReadText(path)); }
 
@@ -74,34 +70,8 @@ int CountOf(const std::string& text, const std::string& part) {
   return n;
 }
 
-json PaperProblem() { return ReadJson(std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_robust.json"); }
 
 // The paper's example made small (about 1-2 s): 20 knots, 3 terrain samples.
-json SmallProblem(int knots = 20) {
-  json problem = PaperProblem();
-  problem["transcription"]["knots"] = knots;
-  problem["terrain"]["samples"]["count"] = 3;
-  return problem;
-}
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = ::testing::TempDir() + "/rlc_service_test_XXXXXX";
-    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 // ------------------------------------------------------------------------------------------------
 // /proc.
