@@ -1045,3 +1045,48 @@ TEST(ServiceSlowTest, ACpuLimitFailsTheJobWithTheReason) {
 
 }  // namespace
 }  // namespace rlc
+
+namespace rlc {
+namespace {
+
+// The limits the job's process runs under, as the kernel reports them (/proc/PID/limits).
+std::string LimitLine(pid_t pid, const std::string& name) {
+  std::istringstream in(ReadText("/proc/" + std::to_string(pid) + "/limits"));
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(name, 0) == 0) return line;
+  }
+  return "";
+}
+
+// The supervisor's per-solve limits are set on the process that runs the job: CPU seconds and
+// address space (the latter not under AddressSanitizer, whose shadow memory needs more).
+TEST(ServiceSlowTest, TheJobProcessRunsUnderTheCpuAndMemoryLimits) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "RLIMIT_AS is not set under AddressSanitizer";
+#endif
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--cpu-seconds", "77", "--memory-mb", "1500"});
+  Client client = server.client();
+  json problem = PaperProblem();
+  problem["solver"]["max_cpu_seconds"] = 60;
+  const std::string id = Submit(client, problem);
+  const json running = WaitForJob(
+      client, "/api/v1/solves/" + id,
+      [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null(); }, 120);
+  ASSERT_EQ(running.value("state", ""), "running") << running.dump();
+  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  ASSERT_EQ(workers.size(), 1u);
+  const std::vector<pid_t> jobs = ChildrenOf(workers[0]);
+  ASSERT_EQ(jobs.size(), 1u);
+  const std::string cpu = LimitLine(jobs[0], "Max cpu time");
+  const std::string memory = LimitLine(jobs[0], "Max address space");
+  EXPECT_NE(cpu.find(" 77 "), std::string::npos) << cpu;
+  EXPECT_NE(memory.find(" 1500000000 "), std::string::npos) << memory;
+  // The worker itself is not limited: only its job is.
+  EXPECT_NE(LimitLine(workers[0], "Max address space").find("unlimited"), std::string::npos);
+  client.Post("/api/v1/solves/" + id + "/cancel", "");
+  WaitUntilFinal(client, "/api/v1/solves/" + id, 30);
+}
+
+}  // namespace
+}  // namespace rlc
