@@ -35,6 +35,13 @@ class CompassGait final : public AutoDiffModel<CompassGait> {
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;
+  // A symmetric step of half inter-leg angle 0.3 rad about the slope: in the basin of the passive
+  // gait for slopes of about 1 to 6 degrees.
+  Eigen::VectorXd GaitGuess(double slope) const override {
+    Eigen::VectorXd x(4);
+    x << slope - 0.3, slope + 0.3, 1.2, 1.0;
+    return x;
+  }
 
   // Angular momentum of the three point masses about `point` (planar, z component), for the
   // impact invariant test. `q` = [foot_x, foot_y, stance, swing] and `v` its rate.

@@ -94,6 +94,9 @@ class HybridModel {
   virtual std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const = 0;
   // Total mechanical energy (for invariant tests and diagnostics).
   virtual double Energy(const Eigen::VectorXd& x) const = 0;
+  // A post-impact state near which an unforced periodic gait on terrain h is to be found (the
+  // starting point of the Newton search on the return map).
+  virtual Eigen::VectorXd GaitGuess(double terrain) const = 0;
 
   // f, A = df/dx and B = df/du at (x, u).
   void Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::MatrixXd* A,

@@ -25,11 +25,7 @@ Eigen::VectorXd ReturnMap(const HybridModel& model, const Eigen::VectorXd& post_
 }
 
 Eigen::VectorXd PassiveGaitGuess(const HybridModel& model, double terrain) {
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(model.num_states());
-  if (model.name() == "compass_gait") {
-    x << terrain - 0.3, terrain + 0.3, 1.2, 1.0;
-  }
-  return x;
+  return model.GaitGuess(terrain);
 }
 
 PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eigen::VectorXd& guess,

@@ -40,8 +40,7 @@ Eigen::VectorXd ReturnMap(const HybridModel& model, const Eigen::VectorXd& post_
 PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eigen::VectorXd& guess,
                             const PassiveGaitOptions& options = {});
 
-// A starting point for the search: for the compass gait, a symmetric step of half inter-leg angle
-// 0.3 rad about the slope, which lies in the basin of the passive gait for slopes of 1 to 6 deg.
+// A starting point for the search: the model's own guess (HybridModel::GaitGuess).
 Eigen::VectorXd PassiveGaitGuess(const HybridModel& model, double terrain);
 
 // The cycle's tape: knots at the accepted integrator steps from p0 (the post-impact state, t = 0
