@@ -146,6 +146,16 @@ long long JsonObjectReader::Integer(const std::string& key, long long default_va
   return child ? RequireInteger(*child, PointerTo(key)) : default_value;
 }
 
+long long JsonObjectReader::Integer(const std::string& key, long long default_value, long long lo,
+                                   long long hi) {
+  const long long v = Integer(key, default_value);
+  if (v < lo || v > hi) {
+    throw InputError(PointerTo(key), "must be an integer in [" + std::to_string(lo) + ", " +
+                                         std::to_string(hi) + "] (got " + std::to_string(v) + ")");
+  }
+  return v;
+}
+
 std::string JsonObjectReader::String(const std::string& key) {
   const json& child = Lookup(key);
   if (!child.is_string()) {

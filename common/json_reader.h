@@ -28,6 +28,8 @@ class JsonObjectReader {
   std::optional<double> OptionalNumber(const std::string& key);
   long long Integer(const std::string& key);
   long long Integer(const std::string& key, long long default_value);
+  // An optional integer that must lie in [lo, hi] ("must be an integer in [lo, hi] (got v)").
+  long long Integer(const std::string& key, long long default_value, long long lo, long long hi);
   std::string String(const std::string& key);
   std::string String(const std::string& key, const std::string& default_value);
   bool Bool(const std::string& key, bool default_value);

@@ -466,16 +466,12 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   const nlohmann::json body = ParseBody(request);
   JsonObjectReader reader(body, "");
   const std::string solve_id = reader.String("solve_id");
-  const long long walkers = reader.Integer("walkers", 20);
+  const long long walkers = reader.Integer("walkers", 20, 1, limits_.max_walkers);
   const long long steps = reader.Integer("steps", 100);
-  const long long seed = reader.Integer("seed", 1);
-  if (walkers < 1 || walkers > limits_.max_walkers) {
-    throw InputError("/walkers", "must be an integer in [1, " + std::to_string(limits_.max_walkers) + "]");
-  }
   if (steps < 1 || walkers * steps > limits_.max_simulated_steps) {
     throw InputError("/steps", "must be >= 1 with walkers x steps <= " + std::to_string(limits_.max_simulated_steps));
   }
-  if (seed < 0) throw InputError("/seed", "must be a non-negative integer");
+  reader.Integer("seed", 1, 0, 1LL << 62);
   if (reader.Has("index")) ParseTrackingIndex(reader.String("index"), "/index");
   std::optional<std::pair<double, double>> terrain_range;  // in the solve's unit
   if (const nlohmann::json* terrain = reader.Child("terrain")) {
@@ -487,9 +483,8 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   }
   if (const nlohmann::json* record = reader.Child("record")) {
     JsonObjectReader rec(*record, "/record");
-    const long long rw = rec.Integer("walkers", 1), rs = rec.Integer("steps", 10);
-    if (rw < 0 || rw > 20) throw InputError("/record/walkers", "must be an integer in [0, 20]");
-    if (rs < 0 || rs > 200) throw InputError("/record/steps", "must be an integer in [0, 200]");
+    rec.Integer("walkers", 1, 0, 20);
+    rec.Integer("steps", 10, 0, 200);
     rec.Finish();
   }
   reader.Finish();

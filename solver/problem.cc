@@ -145,12 +145,7 @@ Problem ParseProblem(const nlohmann::json& document) {
                                         terrain.PointerTo("distribution"), scale, spec);
     if (const nlohmann::json* samples_json = terrain.Child("samples")) {
       JsonObjectReader samples(*samples_json, terrain.PointerTo("samples"));
-      const long long count = samples.Integer("count", problem.samples.count);
-      if (count < 1 || count > kMaxSamples) {
-        throw InputError(samples.PointerTo("count"), "must be an integer in [1, " +
-                                                         std::to_string(kMaxSamples) + "] (got " +
-                                                         std::to_string(count) + ")");
-      }
+      const long long count = samples.Integer("count", problem.samples.count, 1, kMaxSamples);
       problem.samples.count = static_cast<int>(count);
       problem.samples.rule = samples.String("rule", problem.samples.rule);
       if (problem.samples.rule != "equally_spaced" && problem.samples.rule != "gauss_legendre") {
@@ -197,11 +192,7 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("transcription")) {
     JsonObjectReader t(*value, "/transcription");
     TranscriptionOptions& o = problem.transcription;
-    const long long knots = t.Integer("knots", o.knots);
-    if (knots < 4 || knots > kMaxKnots) {
-      throw InputError(t.PointerTo("knots"), "must be an integer in [4, " + std::to_string(kMaxKnots) +
-                                                 "] (got " + std::to_string(knots) + ")");
-    }
+    const long long knots = t.Integer("knots", o.knots, 4, kMaxKnots);
     o.knots = static_cast<int>(knots);
     o.clearance = t.Bool("clearance", o.clearance);
     o.clearance_margin = t.Number("clearance_margin", o.clearance_margin);
@@ -226,10 +217,7 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("solver")) {
     JsonObjectReader s(*value, "/solver");
     SolverSettings& o = problem.solver;
-    const long long iterations = s.Integer("max_iterations", o.max_iterations);
-    if (iterations < 1 || iterations > 100000) {
-      throw InputError(s.PointerTo("max_iterations"), "must be an integer in [1, 100000] (got " + std::to_string(iterations) + ")");
-    }
+    const long long iterations = s.Integer("max_iterations", o.max_iterations, 1, 100000);
     o.max_iterations = static_cast<int>(iterations);
     o.tolerance = s.Number("tolerance", o.tolerance);
     RequireAbove(o.tolerance, 0.0, s.PointerTo("tolerance"));
