@@ -4,6 +4,12 @@
 
 namespace rlc {
 
+std::vector<int> HybridModel::PeriodicStates() const {
+  std::vector<int> all(num_states());
+  for (int i = 0; i < num_states(); ++i) all[i] = i;
+  return all;
+}
+
 HybridModel::HybridModel(std::string name, int num_states, int num_inputs,
                          std::vector<ParameterSpec> specs, std::map<std::string, double> parameters,
                          Eigen::VectorXd input_lower, Eigen::VectorXd input_upper)

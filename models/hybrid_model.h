@@ -97,6 +97,13 @@ class HybridModel {
   // A post-impact state near which an unforced periodic gait on terrain h is to be found (the
   // starting point of the Newton search on the return map).
   virtual Eigen::VectorXd GaitGuess(double terrain) const = 0;
+  // The state components the periodicity constraint of the program holds. A component that a
+  // conserved quantity already fixes is left out (the SLIP's xdot, by its energy), or the
+  // constraints are linearly dependent and Ipopt's multipliers grow without bound.
+  virtual std::vector<int> PeriodicStates() const;
+  // The constant input of that unforced gait (zero torque for the compass gait; the SLIP's fixed
+  // angle of attack).
+  virtual Eigen::VectorXd GaitInput(double /*terrain*/) const { return Eigen::VectorXd::Zero(num_inputs()); }
 
   // f, A = df/dx and B = df/du at (x, u).
   void Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::MatrixXd* A,

@@ -2,6 +2,7 @@
 
 #include "common/json_reader.h"
 #include "models/compass_gait.h"
+#include "models/slip.h"
 
 namespace rlc {
 
@@ -24,6 +25,25 @@ const std::vector<ModelEntry>& ModelRegistry() {
       e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
                   const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
         return std::make_unique<CompassGait>(p, lo, hi);
+      };
+      entries.push_back(std::move(e));
+    }
+    {
+      const Eigen::Vector2d limits = Slip::DefaultInputLimits();
+      ModelEntry e;
+      e.name = Slip::kName;
+      e.description =
+          "Spring-loaded inverted pendulum runner: point mass on a massless spring leg, the angle of "
+          "attack set in flight, touchdown on a per-step ground height; the reset is the whole stance.";
+      e.parameters = Slip::ParameterSpecs();
+      e.state_names = {"x", "y", "xdot", "ydot"};
+      e.input_names = {"angle_of_attack"};
+      e.default_input_lower = Eigen::VectorXd::Constant(1, limits[0]);
+      e.default_input_upper = Eigen::VectorXd::Constant(1, limits[1]);
+      e.terrain = Slip::TerrainParameter();
+      e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
+                  const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
+        return std::make_unique<Slip>(p, lo, hi);
       };
       entries.push_back(std::move(e));
     }

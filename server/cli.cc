@@ -25,6 +25,8 @@
 #include "server/job_runner.h"
 #include "server/serve.h"
 #include "server/worker.h"
+#include "models/slip.h"
+#include "solver/deadbeat.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -33,6 +35,7 @@ namespace {
 constexpr const char* kUsage =
     "usage:\n"
     "  rlc passive PROBLEM.json\n"
+    "  rlc deadbeat PROBLEM.json [--points P]   (slip: the deadbeat leg-angle law over the terrain range)\n"
     "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
@@ -129,6 +132,21 @@ int Passive(const std::vector<std::string>& args, std::ostream& out) {
                         {"residual", gait.residual}}
                          .dump(2)
       << "\n";
+  return 0;
+}
+
+// The deadbeat law of the SLIP's nominal apex (its apex_height and apex_speed parameters) over the
+// problem's terrain range.
+int Deadbeat(const std::vector<std::string>& args, std::ostream& out) {
+  if (args.size() < 2 || args[1].rfind("-", 0) == 0) throw UsageError("deadbeat needs a PROBLEM.json");
+  const Flags flags(args, 2, {"points"});
+  const Problem problem = ParseProblem(ReadJsonFile(args[1]));
+  const auto* slip = dynamic_cast<const Slip*>(problem.model.get());
+  if (!slip) throw InputError("/model/name", "the deadbeat law is defined for the slip model (got \"" + problem.model->name() + "\")");
+  const int points = static_cast<int>(flags.Integer("points", 21, 2, 10001));
+  const DeadbeatLaw law = ComputeDeadbeatLaw(*slip, slip->NominalApex(), problem.terrain_nominal,
+                                             problem.terrain.low(), problem.terrain.high(), points);
+  out << DeadbeatLawJson(law).dump(2) << "\n";
   return 0;
 }
 
@@ -243,6 +261,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       return args.empty() ? 2 : 0;
     }
     if (args[0] == "passive") return Passive(args, out);
+    if (args[0] == "deadbeat") return Deadbeat(args, out);
     if (args[0] == "solve") return Solve(args, out, err);
     if (args[0] == "serve") return Serve(args);
     if (args[0] == "worker") return Worker(args);

@@ -65,7 +65,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
     tape = loaded->tape;
     // A tracking controller with other weights than the design's needs its own cost-to-go.
     if (!problem.tracking.Q.isApprox(problem.lqr.Q) || !problem.tracking.R.isApprox(problem.lqr.R)) {
-      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking.Q, problem.tracking.R, &tape);
+      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking, &tape);
     }
     if (log) {
       *log << "rlc simulate: optimised tape of " << tape.size() << " knots; " << options.walkers

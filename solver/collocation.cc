@@ -171,20 +171,24 @@ std::unique_ptr<NlpBlock> Projection(const HybridModel& model, std::string name,
               });
 }
 
-std::unique_ptr<NlpBlock> Periodicity(int num_states, std::vector<int> vars) {
-  return Make("periodicity of the nominal post-impact state", std::move(vars), num_states,
-              [num_states](const VectorX<AD1>& local, VectorX<AD1>* out) {
-                for (int k = 0; k < num_states; ++k) (*out)[k] = local[k] - local[num_states + k];
+std::unique_ptr<NlpBlock> Periodicity(int num_states, std::vector<int> components, std::vector<int> vars) {
+  const int rows = static_cast<int>(components.size());
+  return Make("periodicity of the nominal post-impact state", std::move(vars), rows,
+              [num_states, components](const VectorX<AD1>& local, VectorX<AD1>* out) {
+                for (std::size_t r = 0; r < components.size(); ++r) {
+                  const int k = components[r];
+                  (*out)[r] = local[k] - local[num_states + k];
+                }
               });
 }
 
-std::unique_ptr<NlpBlock> JumpRiccati(const HybridModel& model, double nominal_terrain,
+std::unique_ptr<NlpBlock> JumpRiccati(const HybridModel& model, double nominal_terrain, double discount,
                                       std::vector<int> vars) {
   const int n = static_cast<int>(vars.size());
   const int nx = model.num_states(), nu = model.num_inputs(), ns = SymmetricSize(nx);
   return Make(
       "jump riccati periodicity", std::move(vars), ns,
-      [&model, nominal_terrain, n, nx, nu, ns](const VectorX<AD1>& local, VectorX<AD1>* out) {
+      [&model, nominal_terrain, discount, n, nx, nu, ns](const VectorX<AD1>& local, VectorX<AD1>* out) {
         int o = 0;
         const VectorX<AD1> x_c = local.segment(o, nx);
         o += nx;
@@ -225,7 +229,7 @@ std::unique_ptr<NlpBlock> JumpRiccati(const HybridModel& model, double nominal_t
           for (int j = 0; j < nx; ++j) project(i, j) -= f_plus[i] * phase.jacobian(0, j) / phase_rate;
         }
         const MatrixX<AD1> T = project * post;
-        const MatrixX<AD1> defect = S_c - T.transpose() * S_p * T;
+        const MatrixX<AD1> defect = S_c - (T.transpose() * S_p * T) * Constant(discount, n);
         CopyInto(PackUpper(defect), out);
       });
 }

@@ -45,11 +45,12 @@ std::unique_ptr<NlpBlock> ImpactGuard(const HybridModel& model, double terrain, 
 std::unique_ptr<NlpBlock> ImpactReset(const HybridModel& model, std::string name, std::vector<int> vars);
 // Eq. (18): phase(x+) - phase(x_p) = 0.
 std::unique_ptr<NlpBlock> Projection(const HybridModel& model, std::string name, std::vector<int> vars);
-// Eq. (19): x+_0 - x_p0 = 0.
-std::unique_ptr<NlpBlock> Periodicity(int num_states, std::vector<int> vars);
+// Eq. (19): x+_0 - x_p0 = 0, in the model's PeriodicStates components.
+std::unique_ptr<NlpBlock> Periodicity(int num_states, std::vector<int> components, std::vector<int> vars);
 // Eq. (20), settled against the backward sweep: S_c0 - T' S_p0 T = 0, T the linearisation of
-// "reach the guard, reset, project onto the tape" (saltation and projection included).
-std::unique_ptr<NlpBlock> JumpRiccati(const HybridModel& model, double nominal_terrain,
+// "reach the guard, reset, project onto the tape" (saltation and projection included), times the
+// LQR's per-step discount.
+std::unique_ptr<NlpBlock> JumpRiccati(const HybridModel& model, double nominal_terrain, double discount,
                                       std::vector<int> vars);
 // Eq. (6), which (7-21) drops: guard(x, u, h) >= margin at a knot...
 std::unique_ptr<NlpBlock> KnotClearance(const HybridModel& model, double terrain, double margin,

@@ -10,7 +10,7 @@ PassiveReference MakePassiveReference(const Problem& problem) {
   // Margins: off-nominal steps land before p0 and strike after c0; half a period covers the
   // compass gait on slopes within a few degrees of the nominal.
   ref.tape = PassiveTape(model, ref.gait, 0.5 * ref.gait.period, 0.5 * ref.gait.period);
-  ref.lqr = SolvePeriodicLqr(model, problem.terrain_nominal, problem.tracking.Q, problem.tracking.R,
+  ref.lqr = SolvePeriodicLqr(model, problem.terrain_nominal, problem.tracking,
                              &ref.tape);
   return ref;
 }

@@ -1,5 +1,7 @@
 #include "solver/passive_gait.h"
 
+#include "common/json_reader.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -7,15 +9,16 @@
 namespace rlc {
 namespace {
 
-InputLaw ZeroInput(int num_inputs) {
-  return [num_inputs](double, const Eigen::VectorXd&) { return Eigen::VectorXd::Zero(num_inputs); };
+InputLaw GaitInputLaw(const HybridModel& model, double terrain) {
+  const Eigen::VectorXd u = model.GaitInput(terrain);
+  return [u](double, const Eigen::VectorXd&) { return u; };
 }
 
 }  // namespace
 
 Eigen::VectorXd ReturnMap(const HybridModel& model, const Eigen::VectorXd& post_impact,
                           double terrain, const StepOptions& options, double* period) {
-  const InputLaw input = ZeroInput(model.num_inputs());
+  const InputLaw input = GaitInputLaw(model, terrain);
   const StepOutcome step = IntegrateStep(model, input, 0.0, post_impact, terrain, options);
   if (step.kind != StepOutcome::Kind::kImpact) {
     throw std::runtime_error("the passive step did not reach the guard: " + step.fall_reason);
@@ -53,8 +56,11 @@ PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eige
   for (gait.iterations = 0; gait.iterations < options.max_iterations; ++gait.iterations) {
     if (r.norm() < options.tolerance) break;
     const Eigen::MatrixXd J = jacobian_of(x);
-    const Eigen::VectorXd dx =
-        (J - Eigen::MatrixXd::Identity(n, n)).colPivHouseholderQr().solve(-r);
+    // Minimum-norm least squares: a conserved quantity (the SLIP's energy) makes J - I singular,
+    // with a family of fixed points; the step then stays on the guess's level.
+    Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(J - Eigen::MatrixXd::Identity(n, n));
+    cod.setThreshold(1e-7);
+    const Eigen::VectorXd dx = cod.solve(-r);
     // Backtracking: accept the first step length that reduces the residual.
     double alpha = 1.0;
     bool improved = false;
@@ -75,9 +81,9 @@ PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eige
   }
   gait.residual = r.norm();
   if (!(gait.residual < options.tolerance)) {
-    throw std::runtime_error("no passive gait found on terrain " + std::to_string(terrain) +
+    throw std::runtime_error("no passive gait found on terrain " + FormatNumber(terrain) +
                              ": Newton stopped after " + std::to_string(gait.iterations) +
-                             " iterations with |P(x) - x| = " + std::to_string(gait.residual));
+                             " iterations with |P(x) - x| = " + FormatNumber(gait.residual));
   }
   gait.post_impact_state = x;
   ReturnMap(model, x, terrain, options.step, &gait.period);
@@ -88,21 +94,21 @@ PassiveGait FindPassiveGait(const HybridModel& model, double terrain, const Eige
   }
   std::sort(gait.return_map_eigenvalues.begin(), gait.return_map_eigenvalues.end(),
             [](const auto& a, const auto& b) { return std::abs(a) > std::abs(b); });
-  gait.stable = std::abs(gait.return_map_eigenvalues.front()) < 1.0;
+  // A unit eigenvalue to rounding (a conserved quantity) is neutral, not stable.
+  gait.stable = std::abs(gait.return_map_eigenvalues.front()) < 1.0 - 1e-6;
   return gait;
 }
 
 Tape PassiveTape(const HybridModel& model, const PassiveGait& gait, double margin_before,
                  double margin_after) {
-  const int nu = model.num_inputs();
-  const Eigen::VectorXd zero_u = Eigen::VectorXd::Zero(nu);
-  const OdeRhs rhs = [&](double, const Eigen::VectorXd& x) { return model.Flow(x, zero_u); };
+  const Eigen::VectorXd gait_u = model.GaitInput(gait.terrain);
+  const OdeRhs rhs = [&](double, const Eigen::VectorXd& x) { return model.Flow(x, gait_u); };
   OdeOptions ode{1e-11, 1e-11, 1e-3, 0.01, 200000};
 
   // The cycle itself, recorded.
   StepOptions step_options{ode, 5.0, true, 1e-13};
   const StepOutcome cycle =
-      IntegrateStep(model, [&](double, const Eigen::VectorXd&) { return zero_u; }, 0.0,
+      IntegrateStep(model, [&](double, const Eigen::VectorXd&) { return gait_u; }, 0.0,
                     gait.post_impact_state, gait.terrain, step_options);
   if (cycle.kind != StepOutcome::Kind::kImpact) {
     throw std::runtime_error("the passive cycle did not reach its impact: " + cycle.fall_reason);
@@ -149,8 +155,8 @@ Tape PassiveTape(const HybridModel& model, const PassiveGait& gait, double margi
   for (std::size_t i = 0; i < times.size(); ++i) {
     tape.t.push_back(times[i] - t0);
     tape.x.push_back(states[i]);
-    tape.xdot.push_back(model.Flow(states[i], zero_u));
-    tape.u.push_back(zero_u);
+    tape.xdot.push_back(model.Flow(states[i], gait_u));
+    tape.u.push_back(gait_u);
   }
   tape.ComputePhases(model);
   return tape;

@@ -1,7 +1,8 @@
 #pragma once
 // The passive limit cycle: a fixed point of the return map (post-impact state to the next
-// post-impact state with u = 0) found by Newton's method, with the guard located to 1e-12; and the
-// tape of that cycle, extended before and after the impact so that off-nominal steps have a
+// post-impact state under the model's constant GaitInput: zero torque for the compass gait, a
+// fixed angle of attack for SLIP) found by Newton's method, with the guard located to 1e-12; and
+// the tape of that cycle, extended before and after the impact so that off-nominal steps have a
 // reference.
 
 #include <complex>

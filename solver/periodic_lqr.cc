@@ -82,8 +82,10 @@ Eigen::MatrixXd NominalImpactLinearization(const HybridModel& model, double nomi
 }
 
 PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terrain,
-                                   const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, Tape* tape,
+                                   const LqrWeights& weights, Tape* tape,
                                    const PeriodicLqrOptions& options) {
+  const Eigen::MatrixXd& Q = weights.Q;
+  const Eigen::MatrixXd& R = weights.R;
   const int nx = model.num_states();
   const int p0 = tape->post_impact_knot;
   const int c0 = tape->pre_impact_knot;
@@ -95,11 +97,11 @@ PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terr
   };
   Dopri5Integrator integrator(rhs, options.ode);
 
-  // Sweep backward over the cycle from S(c0) = T' S(p0) T until S(p0) converges.
+  // Sweep backward over the cycle from S(c0) = discount T' S(p0) T until S(p0) converges.
   Eigen::MatrixXd S_p0 = Q;
   PeriodicLqrReport report;
   for (report.sweeps = 1; report.sweeps <= options.max_sweeps; ++report.sweeps) {
-    integrator.Reset(tape->t[c0], Flatten(T.transpose() * S_p0 * T));
+    integrator.Reset(tape->t[c0], Flatten(weights.discount * T.transpose() * S_p0 * T));
     const Eigen::MatrixXd next = Unflatten(integrator.IntegrateTo(tape->t[p0]), nx);
     report.relative_change = (next - S_p0).norm() / std::max(1e-300, next.norm());
     S_p0 = next;
@@ -115,7 +117,7 @@ PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terr
   // Record the converged sweep at every knot, continuing backward past p0 to the tape's start.
   tape->S.assign(tape->size(), Eigen::MatrixXd::Zero(nx, nx));
   tape->Sdot.assign(tape->size(), Eigen::MatrixXd::Zero(nx, nx));
-  integrator.Reset(tape->t[c0], Flatten(T.transpose() * S_p0 * T));
+  integrator.Reset(tape->t[c0], Flatten(weights.discount * T.transpose() * S_p0 * T));
   for (int i = c0; i >= 0; --i) {
     const Eigen::MatrixXd S = Unflatten(integrator.IntegrateTo(tape->t[i]), nx);
     tape->S[i] = S;

@@ -16,6 +16,16 @@
 
 namespace rlc {
 
+// The LQR's running cost x'Qx + u'Ru and the per-step discount of the cost-to-go at the jump,
+//   S(c0) = discount T' S(p0) T.
+// A discount below 1 keeps the cost-to-go finite on a cycle with a neutral direction, such as the
+// SLIP's energy, which nothing in the cycle can change; 1 is the paper's undiscounted cost.
+struct LqrWeights {
+  Eigen::MatrixXd Q;  // diagonal, from the problem's list
+  Eigen::MatrixXd R;
+  double discount = 1.0;
+};
+
 // T for the nominal impact: a deviation dx of the pre-impact state (at the nominal impact time)
 // maps to e+ = T dx, the post-impact deviation from the tape point of equal phase.
 //   x_minus, u_minus, udot_minus: the tape at the impact (udot: the input's rate, which moves the
@@ -46,7 +56,7 @@ struct PeriodicLqrReport {
 // continuation before p0, and S(c0) held after c0 (the forward Riccati past c0 is unbounded and
 // nothing reads it). Throws std::runtime_error naming the sweeps used when it does not converge.
 PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terrain,
-                                   const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, Tape* tape,
+                                   const LqrWeights& weights, Tape* tape,
                                    const PeriodicLqrOptions& options = {});
 
 // Sets tape->Sdot from the Riccati equation at the knots up to c0 and to zero after it (where S is

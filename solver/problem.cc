@@ -27,6 +27,9 @@ LqrWeights ParseWeights(JsonObjectReader& reader, const HybridModel& model) {
   }
   w.Q = Eigen::Map<const Eigen::VectorXd>(q.data(), q.size()).asDiagonal();
   w.R = Eigen::Map<const Eigen::VectorXd>(r.data(), r.size()).asDiagonal();
+  w.discount = reader.Number("discount", 1.0);
+  RequireAbove(w.discount, 0.0, reader.PointerTo("discount"));
+  RequireAtMost(w.discount, 1.0, reader.PointerTo("discount"));
   return w;
 }
 
@@ -212,6 +215,26 @@ Problem ParseProblem(const nlohmann::json& document) {
     }
     o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
     RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
+    if (const nlohmann::json* pinned = t.Child("pinned_states")) {
+      const std::string pointer = t.PointerTo("pinned_states");
+      if (!pinned->is_array()) throw InputError(pointer, "must be an array of state names (got " + JsonTypeName(*pinned) + ")");
+      const std::vector<std::string> names = model.StateNames();
+      for (std::size_t i = 0; i < pinned->size(); ++i) {
+        const nlohmann::json& item = (*pinned)[i];
+        const std::string item_pointer = pointer + "/" + std::to_string(i);
+        const auto it = item.is_string() ? std::find(names.begin(), names.end(), item.get<std::string>()) : names.end();
+        if (it == names.end()) {
+          std::string known;
+          for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+          throw InputError(item_pointer, "must name a state of " + model.name() + " (" + known + ")");
+        }
+        const int index = static_cast<int>(it - names.begin());
+        if (std::find(o.pinned_states.begin(), o.pinned_states.end(), index) != o.pinned_states.end()) {
+          throw InputError(item_pointer, "names \"" + *it + "\" twice");
+        }
+        o.pinned_states.push_back(index);
+      }
+    }
     t.Finish();
   }
   if (const nlohmann::json* value = root.Child("solver")) {

@@ -6,7 +6,7 @@
 //   {"model": {"name": "compass_gait", "parameters": {...}, "input_limits": [lo, hi]},
 //    "terrain": {"parameter": "slope", "unit": "deg", "nominal": 5.0,
 //                "distribution": {"type": "uniform", "low": 2.0, "high": 8.0}},
-//    "lqr": {"Q": [10, 10, 1, 1], "R": [1]},
+//    "lqr": {"Q": [10, 10, 1, 1], "R": [1], "discount": 1.0},
 //    "tracking": {"index": "time"},
 //    "objective": "expected_cost_to_go",
 //    "transcription": {"knots": 34, "clearance_margin": 0.0, "max_duration_ratio": 1.2},
@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "models/hybrid_model.h"
+#include "solver/periodic_lqr.h"
 #include "solver/terrain.h"
 
 namespace rlc {
@@ -31,10 +32,6 @@ enum class TrackingIndex {
 std::string TrackingIndexName(TrackingIndex index);
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer);
 
-struct LqrWeights {
-  Eigen::MatrixXd Q;  // diagonal, from the problem's list
-  Eigen::MatrixXd R;
-};
 
 enum class Objective { kExpectedCostToGo, kEffort, kWorstCaseCostToGo };
 std::string ObjectiveName(Objective objective);
@@ -51,6 +48,11 @@ struct TranscriptionOptions {
   // projected knot and the first pre-impact knot share one (no freedom to move knots along the
   // cycle, which leaves objectives that do not care, like effort, without flat directions).
   std::string durations = "free";
+  // State components (indices) of the nominal post-impact knot p0 held at the initial guess's
+  // values: the SLIP's apex is pinned this way (y and ydot after lift-off fix its height; the speed
+  // then follows) so that its law compares with the deadbeat law of
+  // that apex (the runner's energy is otherwise free, and the optimiser would change the gait).
+  std::vector<int> pinned_states;
 };
 
 struct SolverSettings {

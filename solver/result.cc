@@ -1,5 +1,8 @@
 #include "solver/result.h"
 
+#include "models/slip.h"
+#include "solver/deadbeat.h"
+
 #include "common/input_error.h"
 #include "solver/periodic_lqr.h"
 
@@ -77,7 +80,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
         {"nominal", problem.TerrainFromSi(problem.terrain_nominal)},
         {"distribution", problem.terrain.TypeName()},
         {"sample_rule", problem.samples.rule}}},
-      {"lqr", {{"Q", Diagonal(problem.lqr.Q)}, {"R", Diagonal(problem.lqr.R)}}},
+      {"lqr", {{"Q", Diagonal(problem.lqr.Q)}, {"R", Diagonal(problem.lqr.R)}, {"discount", problem.lqr.discount}}},
       {"tracking",
        {{"index", TrackingIndexName(problem.tracking_index)},
         {"Q", Diagonal(problem.tracking.Q)},
@@ -118,6 +121,15 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
                            {"integrated_period", verification->integrated_period}};
   } else {
     out["integrated_objective_value"] = nullptr;
+  }
+  // The SLIP's reference (the paper's Fig. 7): the law against the deadbeat law of its own apex.
+  if (const auto* slip = dynamic_cast<const Slip*>(&model)) {
+    try {
+      out["deadbeat"] = DeadbeatComparisonJson(CompareWithDeadbeat(
+          *slip, tape, problem.terrain_nominal, problem.terrain.low(), problem.terrain.high()));
+    } catch (const std::runtime_error& e) {
+      out["deadbeat"] = {{"error", e.what()}};
+    }
   }
   return out;
 }

@@ -64,8 +64,7 @@ std::vector<CycleSample> MakeSamples(const Problem& problem) {
 CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
   const HybridModel& model = *problem.model;
   const int N = problem.transcription.knots;
-  const int nu = model.num_inputs();
-  const Eigen::VectorXd u0 = Eigen::VectorXd::Zero(nu);
+  const Eigen::VectorXd u0 = model.GaitInput(problem.terrain_nominal);
   layout->knots = N;
   layout->samples = MakeSamples(problem);
   const int K = static_cast<int>(layout->samples.size());
@@ -79,7 +78,7 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
   // The passive cycle with generous margins; S from the periodic LQR along it.
   const double before = 0.5 * T, after = 1.0 * T;
   Tape dense = PassiveTape(model, gait, before, after);
-  SolvePeriodicLqr(model, h0, problem.lqr.Q, problem.lqr.R, &dense);
+  SolvePeriodicLqr(model, h0, problem.lqr, &dense);
 
   std::vector<double> t_pre(K), t_proj(K);
   std::vector<Eigen::VectorXd> x_pre(K), x_post(K);
@@ -254,7 +253,12 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
     u_hi.segment(k * nu, nu) = model.input_upper();
   }
   const int n_x = nx * (N + 1), n_u = nu * (N + 1), n_s = ns * (N + 1), n_p = nx * K;
-  x_ = nlp_.AddVariables("x", n_x, constant(n_x, -kInfinity), constant(n_x, kInfinity), constant(n_x, 0));
+  Eigen::VectorXd x_lo = constant(n_x, -kInfinity), x_hi = constant(n_x, kInfinity);
+  for (const int j : opt.pinned_states) {
+    const int index = nx * layout.post_impact_knot() + j;
+    x_lo[index] = x_hi[index] = initial.x[layout.post_impact_knot()][j];
+  }
+  x_ = nlp_.AddVariables("x", n_x, x_lo, x_hi, constant(n_x, 0));
   u_ = nlp_.AddVariables("u", n_u, u_lo, u_hi, constant(n_u, 0));
   // Interval -> duration variable: the body's intervals share one with uniform_body.
   const int body_start = K - 1, body_end = layout.first_pre_impact_knot();
@@ -316,12 +320,12 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
     nlp_.AddConstraint(ImpactGuard(model, s.value, sample_name(n), Cat({X(c), U(c)})));
     nlp_.AddConstraint(ImpactReset(model, sample_name(n), Cat({P(n), X(c), U(c)})));
     if (s.nominal) {
-      nlp_.AddConstraint(Periodicity(nx, Cat({P(n), X(s.projected_knot)})));
+      nlp_.AddConstraint(Periodicity(nx, model.PeriodicStates(), Cat({P(n), X(s.projected_knot)})));
     } else {
       nlp_.AddConstraint(Projection(model, sample_name(n), Cat({P(n), X(s.projected_knot)})));
     }
   }
-  nlp_.AddConstraint(JumpRiccati(model, problem.terrain_nominal,
+  nlp_.AddConstraint(JumpRiccati(model, problem.terrain_nominal, problem.lqr.discount,
                                  Cat({X(c0), U(c0), U(c0 - 1), DT(c0 - 1), X(p0), U(p0), Sv(c0), Sv(p0)})));
   if (layout.activation_knot >= 0) {
     nlp_.AddConstraint(ActivationKnot(model, layout.activation_knot, X(layout.activation_knot)));

@@ -1,6 +1,8 @@
 #include "solver/verification.h"
 
 #include <algorithm>
+#include <cmath>
+#include <iterator>
 #include <stdexcept>
 
 #include "solver/hybrid_step.h"
@@ -62,14 +64,34 @@ Tape ReintegratedTape(const Problem& problem, const Tape& tape) {
   std::size_t keep = out.pre_impact_knot + 1;
   while (keep < points.size() && model.Phase(points[keep].second) > model.Phase(points[keep - 1].second)) ++keep;
   points.resize(keep);
+  const double t_c0 = points[out.pre_impact_knot].first;
+  // The tape's own knots join the integrator's, their states interpolated on the integrated
+  // solution, so that the linear input between knots is the tape's exactly (a guard that depends
+  // on the input, like the SLIP's, sees the same law).
+  Tape integrated;
   for (const auto& [t, x] : points) {
+    integrated.t.push_back(t);
+    integrated.x.push_back(x);
+    integrated.u.push_back(tape.Input(t));
+    integrated.xdot.push_back(model.Flow(x, tape.Input(t)));
+  }
+  for (const double t : tape.t) {
+    if (t <= points.front().first || t >= points.back().first) continue;
+    const auto it = std::lower_bound(points.begin(), points.end(), t,
+                                     [](const auto& p, double time) { return p.first < time; });
+    if (std::fabs(it->first - t) < 1e-12 || std::fabs(std::prev(it)->first - t) < 1e-12) continue;
+    points.emplace(it, t, integrated.State(t));
+  }
+  for (const auto& [t, x] : points) {
+    if (t == t_p0) out.post_impact_knot = static_cast<int>(out.t.size());
+    if (t == t_c0) out.pre_impact_knot = static_cast<int>(out.t.size());
     out.t.push_back(t);
     out.x.push_back(x);
     out.u.push_back(tape.Input(t));
     out.xdot.push_back(model.Flow(x, tape.Input(t)));
   }
   out.ComputePhases(model);
-  SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr.Q, problem.lqr.R, &out, kSweeps);
+  SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &out, kSweeps);
   return out;
 }
 
@@ -87,7 +109,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   // S against an independent sweep along the same Hermite tape.
   Tape swept = tape;
   v.riccati_sweeps =
-      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr.Q, problem.lqr.R, &swept, kSweeps).sweeps;
+      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, kSweeps).sweeps;
   for (int k = 0; k <= tape.pre_impact_knot; ++k) {
     const double d = (tape.S[k] - swept.S[k]).norm() / std::max(1e-12, swept.S[k].norm());
     v.riccati_sweep_difference = std::max(v.riccati_sweep_difference, d);

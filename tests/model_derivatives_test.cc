@@ -34,6 +34,8 @@ const std::map<std::string, SamplingBox>& SamplingBoxes() {
   static const std::map<std::string, SamplingBox> boxes = {
       {"compass_gait",
        {{{-0.4, 0.4}, {-0.5, 0.5}, {-2.0, 2.0}, {-2.0, 2.0}}, {{-5.0, 5.0}}}},
+      // Descending flight states that touch down and run through a full stance.
+      {"slip", {{{-0.5, 0.5}, {0.8, 1.0}, {3.0, 6.0}, {-2.0, -0.5}}, {{0.25, 0.5}}}},
   };
   return boxes;
 }

@@ -37,7 +37,7 @@ class PeriodicLqrTest : public ::testing::Test {
     tape_ = new Tape(PassiveTape(*model_, *gait_, 0.5 * gait_->period, 0.5 * gait_->period));
     Q_ = new Eigen::MatrixXd(Eigen::Vector4d(10, 10, 1, 1).asDiagonal());
     R_ = new Eigen::MatrixXd(Eigen::MatrixXd::Identity(1, 1));
-    report_ = new PeriodicLqrReport(SolvePeriodicLqr(*model_, kSlope, *Q_, *R_, tape_));
+    report_ = new PeriodicLqrReport(SolvePeriodicLqr(*model_, kSlope, LqrWeights{*Q_, *R_}, tape_));
   }
   static void TearDownTestSuite() {
     delete report_;
@@ -258,9 +258,9 @@ TEST_F(PeriodicLqrTest, NotConvergingInOneSweepThrows) {
   Tape copy = tape();
   PeriodicLqrOptions options;
   options.max_sweeps = 1;
-  EXPECT_THROW(SolvePeriodicLqr(model(), kSlope, *Q_, *R_, &copy, options), std::runtime_error);
+  EXPECT_THROW(SolvePeriodicLqr(model(), kSlope, LqrWeights{*Q_, *R_}, &copy, options), std::runtime_error);
   try {
-    SolvePeriodicLqr(model(), kSlope, *Q_, *R_, &copy, options);
+    SolvePeriodicLqr(model(), kSlope, LqrWeights{*Q_, *R_}, &copy, options);
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("1 sweeps"), std::string::npos) << e.what();
   }
