@@ -38,6 +38,7 @@ constexpr const char* kUsage =
     "  rlc deadbeat PROBLEM.json [--points P]   (slip: the deadbeat leg-angle law over the terrain range)\n"
     "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
+    "               [--record-walkers R --record-steps M]   (their trajectories, for plots)\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
@@ -237,12 +238,14 @@ int Serve(const std::vector<std::string>& args) {
 
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
-  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads"});
+  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps"});
   SimulationRequest request;
   request.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   request.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
   request.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
   request.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
+  request.record_walkers = static_cast<int>(flags.Integer("record-walkers", 0, 0, 100));
+  request.record_steps = static_cast<int>(flags.Integer("record-steps", 0, 0, 100000));
   if (const std::string index = flags.String("index", ""); !index.empty()) {
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
     request.index = ParseTrackingIndex(index, "--index");

@@ -43,6 +43,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
                         {"projected_knot", s.projected_knot},
                         {"cost", report.sample_costs[n]}};
     if (verification) j["integrated_cost"] = verification->integrated_costs[n];
+    if (n < report.initial_sample_costs.size()) j["initial_cost"] = report.initial_sample_costs[n];
     samples.push_back(j);
   }
   nlohmann::json x = nlohmann::json::array(), u = nlohmann::json::array(), S = nlohmann::json::array();

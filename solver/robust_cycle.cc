@@ -492,6 +492,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
                        : PassiveInitialGuess(problem, &report.layout);
   RobustCycleProgram program(problem, report.layout, report.initial);
   report.initial_objective = program.Objective(report.initial);
+  report.initial_sample_costs = program.SampleCosts(report.initial);
   IpoptOptions options;
   options.max_iterations = problem.solver.max_iterations;
   options.tolerance = problem.solver.tolerance;

@@ -99,6 +99,7 @@ struct SolveReport {
   double initial_objective = 0.0;
   double objective = 0.0;
   std::vector<double> sample_costs;
+  std::vector<double> initial_sample_costs;  // at the initial guess
   NlpProblem::Violation largest_violation;
   bool success = false;
   double evaluation_seconds = 0.0;  // inside the program's own evaluations

@@ -68,7 +68,14 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
       out.final_state = outcome.x_end;
       return out;
     }
-    x = model.Reset(outcome.x_end, outcome.u_end);
+    try {
+      x = model.Reset(outcome.x_end, outcome.u_end);
+    } catch (const std::runtime_error& e) {
+      // A reset that is itself a phase (the SLIP's stance) can fall.
+      out.fall_reason = std::string("impact: ") + e.what();
+      out.final_state = outcome.x_end;
+      return out;
+    }
     tau0 = tape.TimeOfPhase(model, model.Phase(x));
     out.steps = step + 1;
   }
