@@ -26,6 +26,7 @@
 #include "server/serve.h"
 #include "server/worker.h"
 #include "models/slip.h"
+#include "solver/analysis.h"
 #include "solver/deadbeat.h"
 #include "solver/simulator.h"
 
@@ -40,6 +41,8 @@ constexpr const char* kUsage =
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
     "               [--record-walkers R --record-steps M]   (their trajectories, for plots)\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
+    "  rlc analyze FILE [--walkers W] [--steps N] [--seed S] [--index time|phase] [--threads T]\n"
+    "               [--constant-steps M]   (return-map eigenvalues, constant-terrain range, falls, MFPT)\n"
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
     "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
@@ -236,6 +239,28 @@ int Serve(const std::vector<std::string>& args) {
   return RunServe(options);
 }
 
+int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("analyze needs a FILE");
+  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "constant-steps"});
+  const TrackedReference ref = LoadTrackedReference(ReadJsonFile(args[1]), &err);
+  AnalysisOptions options;
+  options.index = ref.problem.tracking_index;
+  if (const std::string index = flags.String("index", ""); !index.empty()) {
+    if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
+    options.index = ParseTrackingIndex(index, "--index");
+  }
+  options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
+  options.steps = static_cast<int>(flags.Integer("steps", 1000, 1, 100000000));
+  options.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
+  options.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
+  options.constant_steps = static_cast<int>(flags.Integer("constant-steps", 200, 1, 1000000));
+  const CycleAnalysis analysis = AnalyzeCycle(ref.problem, ref.tape, options);
+  nlohmann::json j = CycleAnalysisJson(analysis, ref.problem, options);
+  j["reference"] = ref.is_result ? "result" : "passive";
+  out << j.dump(2) << "\n";
+  return 0;
+}
+
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
   const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps"});
@@ -269,6 +294,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "serve") return Serve(args);
     if (args[0] == "worker") return Worker(args);
     if (args[0] == "simulate") return Simulate(args, out, err);
+    if (args[0] == "analyze") return Analyze(args, out, err);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";

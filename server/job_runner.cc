@@ -36,12 +36,35 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   return out;
 }
 
+TrackedReference LoadTrackedReference(const nlohmann::json& document, std::ostream* log) {
+  TrackedReference ref;
+  ref.is_result = LooksLikeResult(document);
+  if (ref.is_result) {
+    LoadedResult loaded = LoadResult(document);
+    ref.problem = std::move(loaded.problem);
+    ref.tape = std::move(loaded.tape);
+    // A tracking controller with other weights than the design's needs its own cost-to-go.
+    if (!ref.problem.tracking.Q.isApprox(ref.problem.lqr.Q) || !ref.problem.tracking.R.isApprox(ref.problem.lqr.R)) {
+      SolvePeriodicLqr(*ref.problem.model, ref.problem.terrain_nominal, ref.problem.tracking, &ref.tape);
+    }
+    if (log) *log << "rlc: optimised tape of " << ref.tape.size() << " knots\n";
+  } else {
+    ref.problem = ParseProblem(document);
+    PassiveReference passive = MakePassiveReference(ref.problem);
+    if (log) {
+      *log << "rlc: passive cycle on " << ref.problem.TerrainFromSi(ref.problem.terrain_nominal) << " "
+           << ref.problem.terrain_unit << ", period " << passive.gait.period << " s, periodic LQR in "
+           << passive.lqr.sweeps << " sweeps\n";
+    }
+    ref.tape = std::move(passive.tape);
+  }
+  return ref;
+}
+
 nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationRequest& request,
                              std::ostream* log) {
-  const bool is_result = LooksLikeResult(document);
-  std::optional<LoadedResult> loaded;
-  if (is_result) loaded = LoadResult(document);
-  Problem problem = is_result ? loaded->problem : ParseProblem(document);
+  TrackedReference ref = LoadTrackedReference(document, log);
+  Problem& problem = ref.problem;
   if (request.terrain_low || request.terrain_high) {
     const double low = problem.TerrainToSi(request.terrain_low.value_or(problem.TerrainFromSi(problem.terrain.low())));
     const double high = problem.TerrainToSi(request.terrain_high.value_or(problem.TerrainFromSi(problem.terrain.high())));
@@ -60,31 +83,11 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
   options.index = request.index.value_or(problem.tracking_index);
   options.record_walkers = request.record_walkers;
   options.record_steps = request.record_steps;
-  Tape tape;
-  if (is_result) {
-    tape = loaded->tape;
-    // A tracking controller with other weights than the design's needs its own cost-to-go.
-    if (!problem.tracking.Q.isApprox(problem.lqr.Q) || !problem.tracking.R.isApprox(problem.lqr.R)) {
-      SolvePeriodicLqr(*problem.model, problem.terrain_nominal, problem.tracking, &tape);
-    }
-    if (log) {
-      *log << "rlc simulate: optimised tape of " << tape.size() << " knots; " << options.walkers
-           << " walkers x " << options.steps << " steps\n";
-    }
-  } else {
-    PassiveReference ref = MakePassiveReference(problem);
-    if (log) {
-      *log << "rlc simulate: passive cycle on " << problem.TerrainFromSi(problem.terrain_nominal) << " "
-           << problem.terrain_unit << ", period " << ref.gait.period << " s, periodic LQR in "
-           << ref.lqr.sweeps << " sweeps; " << options.walkers << " walkers x " << options.steps
-           << " steps\n";
-    }
-    tape = std::move(ref.tape);
-  }
+  if (log) *log << "rlc simulate: " << options.walkers << " walkers x " << options.steps << " steps\n";
   const SimulationReport report =
-      SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
+      SimulateWalkers(*problem.model, ref.tape, problem.tracking.R, problem.terrain, options);
   nlohmann::json result = SimulationReportJson(report, problem, options);
-  result["reference"] = is_result ? "result" : "passive";
+  result["reference"] = ref.is_result ? "result" : "passive";
   result["terrain"] = {{"distribution", problem.terrain.TypeName()},
                        {"low", problem.TerrainFromSi(problem.terrain.low())},
                        {"high", problem.TerrainFromSi(problem.terrain.high())},

@@ -38,6 +38,15 @@ struct SimulationRequest {
   int record_steps = 0;    // of those, how many steps
 };
 
+// What a walker tracks: a result's tape (with S for the problem's tracking weights) or, for a
+// problem, its passive cycle with the periodic LQR. Throws InputError on a bad document.
+struct TrackedReference {
+  Problem problem;
+  Tape tape;
+  bool is_result = false;
+};
+TrackedReference LoadTrackedReference(const nlohmann::json& document, std::ostream* log = nullptr);
+
 // `document` is a problem or a solve result. Throws InputError on a bad document.
 nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationRequest& request,
                              std::ostream* log = nullptr);

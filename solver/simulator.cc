@@ -7,8 +7,8 @@
 namespace rlc {
 
 TrackingController::TrackingController(const HybridModel& model, const Tape& tape,
-                                       const Eigen::MatrixXd& R, TrackingIndex index)
-    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index) {}
+                                       const Eigen::MatrixXd& R, TrackingIndex index, bool feedback)
+    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback) {}
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x) const {
   if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhase(model_, model_.Phase(x));
@@ -18,10 +18,44 @@ double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd
 Eigen::VectorXd TrackingController::Input(double tau, const Eigen::VectorXd& x) const {
   const Eigen::VectorXd x_ref = tape_.State(tau);
   const Eigen::VectorXd u_ref = tape_.Input(tau);
+  if (!feedback_) return model_.ClipInput(u_ref);
   Eigen::MatrixXd A, B;
   model_.Linearize(x_ref, u_ref, &A, &B);
   const Eigen::VectorXd u = u_ref - R_inverse_ * B.transpose() * (tape_.CostToGo(tau) * (x - x_ref));
   return model_.ClipInput(u);
+}
+
+TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& controller,
+                            const Eigen::VectorXd& x, double h, const StepOptions& options,
+                            double* max_abs_input) {
+  const Tape& tape = controller.tape();
+  // The step's tape time starts at the tape point of equal phase (the nominal's own p0 time for
+  // the nominal post-impact state).
+  const double tau0 = tape.TimeOfPhase(model, model.Phase(x));
+  const InputLaw law = [&](double t, const Eigen::VectorXd& state) {
+    const Eigen::VectorXd u = controller.Input(controller.TapeTime(tau0, t, state), state);
+    if (max_abs_input) *max_abs_input = std::max(*max_abs_input, u.cwiseAbs().maxCoeff());
+    return u;
+  };
+  TrackedStep out;
+  try {
+    out.outcome = IntegrateStep(model, law, 0.0, x, h, options);
+  } catch (const std::runtime_error& e) {
+    out.outcome.kind = StepOutcome::Kind::kFall;
+    out.fall_reason = std::string("integration failed: ") + e.what();
+    return out;
+  }
+  if (out.outcome.kind != StepOutcome::Kind::kImpact) {
+    out.fall_reason = out.outcome.fall_reason;
+    return out;
+  }
+  try {
+    out.x_post = model.Reset(out.outcome.x_end, out.outcome.u_end);
+  } catch (const std::runtime_error& e) {
+    // A reset that is itself a phase (the SLIP's stance) can fall.
+    out.fall_reason = std::string("impact: ") + e.what();
+  }
+  return out;
 }
 
 namespace {
@@ -32,51 +66,30 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
   const Tape& tape = controller.tape();
   WalkerOutcome out;
   Eigen::VectorXd x = tape.x[tape.post_impact_knot];
-  double tau0 = tape.t[tape.post_impact_knot];
   StepOptions step_options{options.ode, max_duration, false, 1e-12};
   for (int step = 0; step < options.steps; ++step) {
     const double h = terrain.Sample(rng);
     out.last_terrain.push_back(h);
     if (out.last_terrain.size() > 5) out.last_terrain.erase(out.last_terrain.begin());
-    const InputLaw law = [&](double t, const Eigen::VectorXd& state) {
-      const Eigen::VectorXd u = controller.Input(controller.TapeTime(tau0, t, state), state);
-      out.max_abs_input = std::max(out.max_abs_input, u.cwiseAbs().maxCoeff());
-      return u;
-    };
-    StepOutcome outcome;
     step_options.record = record && step < options.record_steps;
-    try {
-      outcome = IntegrateStep(model, law, 0.0, x, h, step_options);
-      if (step_options.record) {
-        RecordedStep r;
-        r.terrain = h;
-        r.t.push_back(0.0);
-        r.x.push_back(x);
-        for (const OdeStep& s : outcome.trajectory) {
-          r.t.push_back(s.t1);
-          r.x.push_back(s.x1);
-        }
-        out.recorded.push_back(std::move(r));
+    const TrackedStep s = TakeTrackedStep(model, controller, x, h, step_options, &out.max_abs_input);
+    if (step_options.record) {
+      RecordedStep r;
+      r.terrain = h;
+      r.t.push_back(0.0);
+      r.x.push_back(x);
+      for (const OdeStep& o : s.outcome.trajectory) {
+        r.t.push_back(o.t1);
+        r.x.push_back(o.x1);
       }
-    } catch (const std::runtime_error& e) {
-      outcome.kind = StepOutcome::Kind::kFall;
-      outcome.fall_reason = std::string("integration failed: ") + e.what();
-      outcome.x_end = x;
+      out.recorded.push_back(std::move(r));
     }
-    if (outcome.kind != StepOutcome::Kind::kImpact) {
-      out.fall_reason = outcome.fall_reason;
-      out.final_state = outcome.x_end;
+    if (!s.x_post) {
+      out.fall_reason = s.fall_reason;
+      out.final_state = s.outcome.x_end.size() ? s.outcome.x_end : x;
       return out;
     }
-    try {
-      x = model.Reset(outcome.x_end, outcome.u_end);
-    } catch (const std::runtime_error& e) {
-      // A reset that is itself a phase (the SLIP's stance) can fall.
-      out.fall_reason = std::string("impact: ") + e.what();
-      out.final_state = outcome.x_end;
-      return out;
-    }
-    tau0 = tape.TimeOfPhase(model, model.Phase(x));
+    x = *s.x_post;
     out.steps = step + 1;
   }
   out.survived = true;

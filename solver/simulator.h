@@ -8,6 +8,7 @@
 // the thread count.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,8 +62,9 @@ struct SimulationReport {
 // The controller's input at time t of a step whose tape time started at tau0.
 class TrackingController {
  public:
+  // Without `feedback` the input is the tape's u*(tau) alone (the open-loop cycle).
   TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
-                     TrackingIndex index);
+                     TrackingIndex index, bool feedback = true);
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
   // Tape time to track at step time t, for a step that began at tape time tau0.
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
@@ -73,7 +75,20 @@ class TrackingController {
   const Tape& tape_;
   Eigen::MatrixXd R_inverse_;
   TrackingIndex index_;
+  bool feedback_;
 };
+
+// One tracked step from the post-impact state x on terrain h: the step's tape time starts at the
+// tape point of equal phase. `x_post` is the next post-impact state, or empty when the walker fell
+// (`fall_reason` says how). `max_abs_input`, when given, grows to the largest |u| applied.
+struct TrackedStep {
+  std::optional<Eigen::VectorXd> x_post;
+  std::string fall_reason;
+  StepOutcome outcome;
+};
+TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& controller,
+                            const Eigen::VectorXd& x, double h, const StepOptions& options,
+                            double* max_abs_input = nullptr);
 
 SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                  const Eigen::MatrixXd& R, const TerrainDistribution& terrain,
