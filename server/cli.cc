@@ -242,18 +242,19 @@ int Serve(const std::vector<std::string>& args) {
 int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("analyze needs a FILE");
   const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "constant-steps"});
-  const TrackedReference ref = LoadTrackedReference(ReadJsonFile(args[1]), &err);
-  AnalysisOptions options;
-  options.index = ref.problem.tracking_index;
-  if (const std::string index = flags.String("index", ""); !index.empty()) {
-    if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
-    options.index = ParseTrackingIndex(index, "--index");
+  // Flags first: a bad one is reported before any work.
+  const std::string index = flags.String("index", "");
+  if (!index.empty() && index != "time" && index != "phase") {
+    throw UsageError("--index must be time or phase (got " + index + ")");
   }
+  AnalysisOptions options;
   options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   options.steps = static_cast<int>(flags.Integer("steps", 1000, 1, 100000000));
   options.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
   options.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
   options.constant_steps = static_cast<int>(flags.Integer("constant-steps", 200, 1, 1000000));
+  const TrackedReference ref = LoadTrackedReference(ReadJsonFile(args[1]), &err);
+  options.index = index.empty() ? ref.problem.tracking_index : ParseTrackingIndex(index, "--index");
   const CycleAnalysis analysis = AnalyzeCycle(ref.problem, ref.tape, options);
   nlohmann::json j = CycleAnalysisJson(analysis, ref.problem, options);
   j["reference"] = ref.is_result ? "result" : "passive";

@@ -49,3 +49,4 @@ rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json S
 add_dependencies(service_test rlc)
 target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
 rlc_add_test(slip_test LIBS rlc_solver)
+rlc_add_test(analysis_test LIBS rlc_solver)

@@ -134,6 +134,32 @@ TEST(CliTest, SimulatePrintsTheWalkersAsJson) {
   EXPECT_EQ(json::parse(again.out), out);
 }
 
+TEST(CliTest, AnalyzePrintsTheCycleMeasures) {
+  const CliResult r = RunInProcess({"analyze", SourcePath("examples/compass_gait_rough.json"), "--walkers", "3",
+                                    "--steps", "20", "--constant-steps", "20", "--seed", "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_EQ(out.at("reference"), "passive");
+  EXPECT_EQ(out.at("return_map").at("closed_loop").at("eigenvalues").size(), 4u);
+  EXPECT_GT(out.at("return_map").at("open_loop").at("spectral_radius").get<double>(), 1.0);
+  EXPECT_EQ(out.at("monte_carlo").at("walkers"), 3);
+  EXPECT_TRUE(out.at("mean_first_passage").contains("lower_95"));
+  EXPECT_EQ(out.at("constant_terrain").at("values").size(), out.at("constant_terrain").at("steps").size());
+  ExpectBadInput(RunInProcess({"analyze", SourcePath("examples/compass_gait_rough.json"), "--index", "sideways"}),
+                 "--index");
+}
+
+TEST(CliTest, DeadbeatPrintsTheLawAndRefusesOtherModels) {
+  const CliResult r = RunInProcess({"deadbeat", SourcePath("examples/slip_robust.json"), "--points", "5"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json out = json::parse(r.out);
+  EXPECT_DOUBLE_EQ(out.at("apex_height").get<double>(), 1.0);
+  ASSERT_EQ(out.at("points").size(), 5u);
+  EXPECT_NEAR(out.at("points")[0].at("height").get<double>(), 0.05, 1e-12);   // earliest: highest ground
+  EXPECT_NEAR(out.at("points")[4].at("height").get<double>(), -0.05, 1e-12);
+  ExpectBadInput(RunInProcess({"deadbeat", SourcePath("examples/compass_gait_rough.json")}), "/model/name");
+}
+
 TEST(CliTest, BadFlagsAreUsageErrors) {
   const std::string file = SourcePath("examples/compass_gait_rough.json");
   ExpectBadInput(RunInProcess({"simulate", file, "--walkers", "0"}), "--walkers");
