@@ -46,6 +46,12 @@ def variants(base):
          v(tracking={"index": "time", "Q": [10, 10, 1, 1], "R": [0.1]})),
         ("design_Q100", "designed and tracked with Q = diag(100, 100, 10, 10)",
          v(lqr={"Q": [100, 100, 10, 10], "R": [1]})),
+        ("design_Q1000", "designed and tracked with Q = diag(1000, 1000, 100, 100)",
+         v(lqr={"Q": [1000, 1000, 100, 100], "R": [1]})),
+        ("design_Q100_headroom", "Q = diag(100, 100, 10, 10), nominal torque within 70 % of the limits",
+         v(lqr={"Q": [100, 100, 10, 10], "R": [1]}, transcription__input_headroom=0.3)),
+        ("design_Q100_worst", "Q = diag(100, 100, 10, 10), worst-case objective",
+         v(lqr={"Q": [100, 100, 10, 10], "R": [1]}, objective="worst_case_cost_to_go")),
     ]
 
 

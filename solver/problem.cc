@@ -215,6 +215,9 @@ Problem ParseProblem(const nlohmann::json& document) {
     }
     o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
     RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
+    o.input_headroom = t.Number("input_headroom", o.input_headroom);
+    RequireAtLeast(o.input_headroom, 0.0, t.PointerTo("input_headroom"));
+    RequireBelow(o.input_headroom, 1.0, t.PointerTo("input_headroom"));
     if (const nlohmann::json* pinned = t.Child("pinned_states")) {
       const std::string pointer = t.PointerTo("pinned_states");
       if (!pinned->is_array()) throw InputError(pointer, "must be an array of state names (got " + JsonTypeName(*pinned) + ")");

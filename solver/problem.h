@@ -53,6 +53,9 @@ struct TranscriptionOptions {
   // then follows) so that its law compares with the deadbeat law of
   // that apex (the runner's energy is otherwise free, and the optimiser would change the gait).
   std::vector<int> pinned_states;
+  // The nominal tape's input stays within (1 - input_headroom) of the model's input limits, so
+  // that the tracking controller, clipped at the limits themselves, keeps room for feedback.
+  double input_headroom = 0.0;
 };
 
 struct SolverSettings {

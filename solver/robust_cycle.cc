@@ -249,8 +249,11 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
   const auto constant = [](int size, double v) { return Eigen::VectorXd::Constant(size, v); };
   Eigen::VectorXd u_lo(nu * (N + 1)), u_hi(nu * (N + 1));
   for (int k = 0; k <= N; ++k) {
-    u_lo.segment(k * nu, nu) = model.input_lower();
-    u_hi.segment(k * nu, nu) = model.input_upper();
+    // Headroom shrinks the limits about their midpoint.
+    const Eigen::VectorXd mid = 0.5 * (model.input_lower() + model.input_upper());
+    const double keep = 1.0 - opt.input_headroom;
+    u_lo.segment(k * nu, nu) = mid + keep * (model.input_lower() - mid);
+    u_hi.segment(k * nu, nu) = mid + keep * (model.input_upper() - mid);
   }
   const int n_x = nx * (N + 1), n_u = nu * (N + 1), n_s = ns * (N + 1), n_p = nx * K;
   Eigen::VectorXd x_lo = constant(n_x, -kInfinity), x_hi = constant(n_x, kInfinity);

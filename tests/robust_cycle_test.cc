@@ -6,10 +6,12 @@
 #include <random>
 
 #include "common/json_reader.h"
+#include "solver/gait_reference.h"
 #include "solver/periodic_lqr.h"
 #include "solver/problem.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
+#include "solver/simulator.h"
 #include "solver/verification.h"
 #include "test_support.h"
 
@@ -258,6 +260,27 @@ TEST_F(RobustCycleSlowTest, WorstCaseObjectiveLowersTheWorstSample) {
   const double worst_solution_worst = *std::max_element(w.sample_costs.begin(), w.sample_costs.end());
   EXPECT_LT(worst_solution_worst, expected_solution_worst);
   EXPECT_NEAR(w.objective, worst_solution_worst, 1e-6);
+}
+
+// Issue "Survival": the best variant measured so far (docs/RESULTS.md, the survival table) is the
+// paper's program tracked with the time index, torque clipped at 30 N m: 20 walkers on slopes
+// uniform in [2, 8] degrees, seed 1, mean 7.7 steps against the passive cycle's 3.0. This pins
+// those figures (bands of about +-15 %) so that a change to the solver, the controller or the
+// simulator that moves them shows up; it is not the issue's goal of 10,000 steps.
+TEST_F(RobustCycleSlowTest, SurvivalOnTwoToEightDegreesIsPinned) {
+  SimulationOptions options;
+  options.walkers = 20;
+  options.steps = 1000;
+  options.seed = 1;
+  options.index = TrackingIndex::kTime;
+  const SimulationReport robust = SimulateWalkers(*problem_->model, *tape_, problem_->tracking.R, problem_->terrain, options);
+  EXPECT_NEAR(robust.mean_steps, 7.7, 1.2);
+  EXPECT_EQ(robust.survivors, 0);
+  const PassiveReference passive = MakePassiveReference(*problem_);
+  const SimulationReport baseline =
+      SimulateWalkers(*problem_->model, passive.tape, problem_->tracking.R, problem_->terrain, options);
+  EXPECT_NEAR(baseline.mean_steps, 3.0, 0.5);
+  EXPECT_GT(robust.mean_steps, 2.0 * baseline.mean_steps);
 }
 
 }  // namespace
