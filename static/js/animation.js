@@ -1,5 +1,6 @@
 // An animation of a recorded rollout: the compass gait stepping over the random slopes of a
-// simulation, with play/pause, speed, a time scrubber and PNG export.
+// simulation, or the SLIP runner over its random ground heights (runner.js), with play/pause,
+// speed, a time scrubber and PNG export.
 //
 // Geometry (Drake's compass gait convention, angles clockwise from vertical): the stance foot is
 // at the origin of each step, the hip at l (sin stance, cos stance), the swing foot at
@@ -10,6 +11,7 @@
 import { api, listAll } from './api.js';
 import { COLORS, downloadUrl } from './charts.js';
 import { clear, el, formatNumber } from './dom.js';
+import { drawRunner, heightText, runnerGeometry, runnerPoseAt } from './runner.js';
 
 const SPEEDS = [0.1, 0.25, 0.5, 1, 2];
 
@@ -35,7 +37,7 @@ export function walkerGeometry(walker, parameters, terrainUnit) {
 }
 
 // The state at time tau of a step (linear between the recorded samples).
-function stateAt(step, tau) {
+export function stateAt(step, tau) {
   const t = step.t, x = step.x;
   const target = t[0] + tau;
   if (target <= t[0]) return x[0];
@@ -79,12 +81,89 @@ function groundPolyline(geometry) {
   return points;
 }
 
+// One frame of the compass gait: the slopes, footholds, legs and masses, centred on the hip.
+function drawWalker(ctx, geometry, pose, { width: cssWidth, height: cssHeight, unit: terrainUnit }) {
+  const scale = Math.min(cssWidth / 4.0, cssHeight / 2.1);
+  const cx = pose.hip[0], cy = pose.hip[1] - 0.35 * geometry.l;
+  const X = (x) => cssWidth / 2 + (x - cx) * scale;
+  const Y = (y) => cssHeight / 2 - (y - cy) * scale;
+  // Ground.
+  const ground = groundPolyline(geometry);
+  ctx.beginPath();
+  ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
+  ctx.lineTo(X(ground[ground.length - 1][0]), cssHeight + 10);
+  ctx.lineTo(X(ground[0][0]), cssHeight + 10);
+  ctx.closePath();
+  ctx.fillStyle = '#ece4d8';
+  ctx.fill();
+  ctx.beginPath();
+  ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
+  ctx.strokeStyle = '#6b5b4b';
+  ctx.lineWidth = 2;
+  ctx.stroke();
+  // Slope labels and footholds.
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillStyle = '#4a3f35';
+  ctx.textAlign = 'center';
+  const unit = terrainUnit === 'deg' ? '°' : ' rad';
+  geometry.steps.forEach((s) => {
+    const a = s.foot, bEnd = s.nextFoot || [a[0] + 0.4 * Math.cos(s.gamma), a[1] - 0.4 * Math.sin(s.gamma)];
+    ctx.fillText(`${formatNumber(s.terrain, 3)}${unit}`, X((a[0] + bEnd[0]) / 2), Y((a[1] + bEnd[1]) / 2) + 18);
+    ctx.fillRect(X(a[0]) - 1, Y(a[1]) - 4, 2, 8);
+  });
+  // Legs and masses.
+  const line = (p, q, color, width) => {
+    ctx.beginPath();
+    ctx.moveTo(X(p[0]), Y(p[1]));
+    ctx.lineTo(X(q[0]), Y(q[1]));
+    ctx.strokeStyle = color;
+    ctx.lineWidth = width;
+    ctx.lineCap = 'round';
+    ctx.stroke();
+  };
+  const dot = (p, r, color) => {
+    ctx.beginPath();
+    ctx.arc(X(p[0]), Y(p[1]), r, 0, 2 * Math.PI);
+    ctx.fillStyle = color;
+    ctx.fill();
+  };
+  line(pose.stance, pose.hip, COLORS.blue, 5);
+  line(pose.hip, pose.swing, COLORS.vermillion, 5);
+  dot(pose.stanceMass, 6, COLORS.blue);
+  dot(pose.swingMass, 6, COLORS.vermillion);
+  dot(pose.hip, 10, COLORS.black);
+}
+
+// What the animation needs of a model: its geometry from a recorded walker, the pose at a time,
+// one frame, the heads-up words, and what the test reads of each step.
+const SCENES = {
+  compass_gait: {
+    title: 'Walker on the rollout\'s terrain',
+    who: 'walker',
+    geometry: (walker, result, unit) => walkerGeometry(walker, result.model.parameters, unit),
+    pose: poseAt,
+    draw: drawWalker,
+    terrainText: (step, unit) => `slope ${formatNumber(step.terrain, 4)}${unit === 'deg' ? '°' : ' rad'}`,
+    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, impact: s.impact, duration: s.duration }),
+  },
+  slip: {
+    title: 'Runner on the rollout\'s ground heights',
+    who: 'runner',
+    geometry: (walker, result) => runnerGeometry(walker, result),
+    pose: runnerPoseAt,
+    draw: drawRunner,
+    terrainText: (step, unit, pose) => `${pose.phase} · ground ${heightText(step.terrain)} ${unit}`,
+    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, nextFoot: s.nextFoot || null, angle: s.angle, impact: s.impact, flight: s.flight, stance: s.stance, duration: s.duration }),
+  },
+};
+
 export function mountAnimation(panel, { id, result, shared }) {
-  if (result.model.name !== 'compass_gait') {
-    panel.append(el('section', { class: 'card' }, el('p', { text: `No animation for the model ${result.model.name} yet.` })));
+  const scene = SCENES[result.model.name];
+  if (!scene) {
+    panel.append(el('section', { class: 'card' }, el('p', { id: 'anim-unavailable', text: `The animation is available for the compass gait and the SLIP runner, not for ${result.model.name}.` })));
     return () => {};
   }
-  const canvas = el('canvas', { id: 'walker-canvas', role: 'img', 'aria-label': 'Animation of the walker on the rollout\'s terrain' });
+  const canvas = el('canvas', { id: 'walker-canvas', role: 'img', 'aria-label': `Animation of the ${scene.who} on the rollout's terrain` });
   const box = el('div', { class: 'anim-box' }, canvas);
   const playButton = el('button', { type: 'button', id: 'anim-play', 'aria-pressed': 'false', text: 'Play' });
   const restartButton = el('button', { type: 'button', class: 'secondary', id: 'anim-restart', text: 'Restart' });
@@ -98,10 +177,10 @@ export function mountAnimation(panel, { id, result, shared }) {
   const controls = el('div', { class: 'toolbar anim-controls' },
     playButton, restartButton,
     el('label', { for: 'anim-speed', class: 'toolbar-label', text: 'Speed' }), speedSelect,
-    el('label', { for: 'anim-walker', class: 'toolbar-label', text: 'Walker' }), walkerSelect,
+    el('label', { for: 'anim-walker', class: 'toolbar-label', text: scene.who === 'walker' ? 'Walker' : 'Runner' }), walkerSelect,
     el('label', { for: 'anim-time', class: 'toolbar-label', text: 'Time' }), scrubber);
   const card = el('section', { class: 'card chart-card', dataset: { figure: 'animation' } },
-    el('div', { class: 'card-head' }, el('h3', { text: 'Walker on the rollout\'s terrain' }), pngButton),
+    el('div', { class: 'card-head' }, el('h3', { text: scene.title }), pngButton),
     empty, controls, box, info);
   panel.append(card);
 
@@ -115,8 +194,8 @@ export function mountAnimation(panel, { id, result, shared }) {
     get duration() { return geometry ? geometry.duration : 0; },
     get playing() { return playing; },
     get speed() { return Number(speedSelect.value); },
-    get steps() { return geometry ? geometry.steps.map((s) => ({ terrain: s.terrain, foot: s.foot, impact: s.impact, duration: s.duration })) : []; },
-    get pose() { return geometry ? poseAt(geometry, time) : null; },
+    get steps() { return geometry ? geometry.steps.map(scene.stepInfo) : []; },
+    get pose() { return geometry ? scene.pose(geometry, time) : null; },
     frames: 0,
   };
   window.rlcAnimation = state;
@@ -172,7 +251,7 @@ export function mountAnimation(panel, { id, result, shared }) {
   function selectWalker(i) {
     walkerIndex = i;
     walkerSelect.value = String(i);
-    geometry = walkerGeometry(sim.walkers[i], result.model.parameters, sim.terrain_unit);
+    geometry = scene.geometry(sim.walkers[i], result, sim.terrain_unit);
     time = 0;
     draw();
   }
@@ -192,62 +271,13 @@ export function mountAnimation(panel, { id, result, shared }) {
     ctx.fillRect(0, 0, cssWidth, cssHeight);
     if (!geometry) return;
     state.frames += 1;
-    const pose = poseAt(geometry, time);
-    const scale = Math.min(cssWidth / 4.0, cssHeight / 2.1);
-    const cx = pose.hip[0], cy = pose.hip[1] - 0.35 * geometry.l;
-    const X = (x) => cssWidth / 2 + (x - cx) * scale;
-    const Y = (y) => cssHeight / 2 - (y - cy) * scale;
-
-    // Ground.
-    const ground = groundPolyline(geometry);
-    ctx.beginPath();
-    ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
-    ctx.lineTo(X(ground[ground.length - 1][0]), cssHeight + 10);
-    ctx.lineTo(X(ground[0][0]), cssHeight + 10);
-    ctx.closePath();
-    ctx.fillStyle = '#ece4d8';
-    ctx.fill();
-    ctx.beginPath();
-    ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
-    ctx.strokeStyle = '#6b5b4b';
-    ctx.lineWidth = 2;
-    ctx.stroke();
-    // Slope labels and footholds.
-    ctx.font = '12px system-ui, sans-serif';
-    ctx.fillStyle = '#4a3f35';
-    ctx.textAlign = 'center';
-    const unit = sim.terrain_unit === 'deg' ? '°' : ' rad';
-    geometry.steps.forEach((s) => {
-      const a = s.foot, bEnd = s.nextFoot || [a[0] + 0.4 * Math.cos(s.gamma), a[1] - 0.4 * Math.sin(s.gamma)];
-      ctx.fillText(`${formatNumber(s.terrain, 3)}${unit}`, X((a[0] + bEnd[0]) / 2), Y((a[1] + bEnd[1]) / 2) + 18);
-      ctx.fillRect(X(a[0]) - 1, Y(a[1]) - 4, 2, 8);
-    });
-    // Legs and masses.
-    const line = (p, q, color, width) => {
-      ctx.beginPath();
-      ctx.moveTo(X(p[0]), Y(p[1]));
-      ctx.lineTo(X(q[0]), Y(q[1]));
-      ctx.strokeStyle = color;
-      ctx.lineWidth = width;
-      ctx.lineCap = 'round';
-      ctx.stroke();
-    };
-    const dot = (p, r, color) => {
-      ctx.beginPath();
-      ctx.arc(X(p[0]), Y(p[1]), r, 0, 2 * Math.PI);
-      ctx.fillStyle = color;
-      ctx.fill();
-    };
-    line(pose.stance, pose.hip, COLORS.blue, 5);
-    line(pose.hip, pose.swing, COLORS.vermillion, 5);
-    dot(pose.stanceMass, 6, COLORS.blue);
-    dot(pose.swingMass, 6, COLORS.vermillion);
-    dot(pose.hip, 10, COLORS.black);
+    const pose = scene.pose(geometry, time);
+    scene.draw(ctx, geometry, pose, { width: cssWidth, height: cssHeight, unit: sim.terrain_unit });
     // Heads-up text.
     const step = geometry.steps[pose.step];
     const walker = sim.walkers[walkerIndex];
     const atEnd = time >= geometry.duration - 1e-9;
-    let text = `walker ${walkerIndex + 1} · step ${pose.step + 1} of ${geometry.steps.length} recorded · slope ${formatNumber(step.terrain, 4)}${unit} · t = ${time.toFixed(3)} s`;
+    let text = `${scene.who} ${walkerIndex + 1} · step ${pose.step + 1} of ${geometry.steps.length} recorded · ${scene.terrainText(step, sim.terrain_unit, pose)} · t = ${time.toFixed(3)} s`;
     if (atEnd) text += walker.survived || step.impact ? ' · end of the recorded steps' : ` · fell: ${walker.fall_reason}`;
     ctx.textAlign = 'left';
     ctx.font = '14px system-ui, sans-serif';

@@ -1,7 +1,7 @@
 // Starting points for the submit form. Model parameters and input limits always come from the
 // registry (GET /api/v1/models); the rest of a problem (terrain, weights, transcription) has no
-// registry default, so the form starts from the paper's example where the model has one
-// (examples/compass_gait_robust.json) and from neutral values otherwise.
+// registry default, so the form starts from the repository's example where the model has one
+// (examples/compass_gait_robust.json, examples/slip_robust.json) and from neutral values otherwise.
 
 const PAPER_EXAMPLES = {
   compass_gait: {
@@ -16,6 +16,21 @@ const PAPER_EXAMPLES = {
     transcription: { knots: 34, clearance: true, clearance_margin: 0.0, max_duration_ratio: 1.2 },
     initial_guess: { type: 'passive' },
     solver: { max_iterations: 3000, tolerance: 1e-6, max_cpu_seconds: 600 },
+  },
+  // The SLIP needs a discount (its energy is a neutral mode), a pinned apex and a duration ratio
+  // of 3; see docs/RESULTS.md.
+  slip: {
+    terrain: {
+      parameter: 'height', unit: 'm', nominal: 0.0,
+      distribution: { type: 'uniform', low: -0.05, high: 0.05 },
+      samples: { count: 5, rule: 'equally_spaced' },
+    },
+    lqr: { Q: [0, 100, 100, 100], R: [1], discount: 0.5 },
+    tracking: { index: 'time' },
+    objective: 'expected_cost_to_go',
+    transcription: { knots: 30, clearance: true, clearance_margin: 0.0, max_duration_ratio: 3.0, pinned_states: ['y', 'ydot'] },
+    initial_guess: { type: 'passive' },
+    solver: { max_iterations: 1000, tolerance: 1e-9, max_cpu_seconds: 600 },
   },
 };
 

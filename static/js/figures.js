@@ -1,14 +1,26 @@
 // The figures of a finished solve, drawn from GET /api/v1/solves/{id}/phase and /result:
-// phase portraits per joint (the paper's Fig. 9) and the control against time.
+// phase portraits per joint (the paper's Fig. 9), for the SLIP runner the flight-phase portrait
+// (Fig. 6) and the leg-angle law against the deadbeat law (Fig. 7), and the control against time.
 
 import { axis, chartCard, COLORS, lineDataset, makeChart, pointDataset, xy } from './charts.js';
 import { el, formatNumber } from './dom.js';
 
-// Units of a state's name, for axis titles (angles and rates for the compass gait).
+// Units of a state's name, for axis titles (the registry has none): the compass gait's angles
+// and rates, the SLIP's positions and velocities.
 export function stateUnit(model, name) {
   if (model === 'compass_gait') return name.endsWith('dot') ? 'rad/s' : 'rad';
+  if (model === 'slip') return name.endsWith('dot') ? 'm/s' : 'm';
   return '';
 }
+
+// The unit of a model's (first) input, for axis titles.
+export function inputUnit(model) {
+  if (model === 'compass_gait') return 'N m';
+  if (model === 'slip') return 'rad';
+  return '';
+}
+
+export const RAD_TO_DEG = 180 / Math.PI;
 
 function titled(model, name) {
   const unit = stateUnit(model, name);
@@ -30,19 +42,22 @@ function sampleTooltip(unit) {
 }
 
 // The datasets of one joint's phase portrait, in a fixed order the test relies on by key.
-export function phaseDatasets(pair) {
+// labels renames the series (the SLIP's impact is a touchdown, its post-impact state a take-off).
+export function phaseDatasets(pair, labels = {}) {
+  const name = { nominal: 'nominal tape', may_hit_ground: 'may hit the ground', pre_impact: 'pre-impact states',
+    post_impact: 'post-impact states', projected: 'projected knots', ...labels };
   const projection = [];
   pair.post_impact.forEach((p, n) => {
     const q = pair.projected[n];
     projection.push({ x: p.x, y: p.y }, { x: q.x, y: q.y }, { x: q.x, y: null });
   });
   return [
-    lineDataset('nominal', 'nominal tape', xy(pair.nominal.x, pair.nominal.y), COLORS.blue, { order: 2 }),
-    lineDataset('may_hit_ground', 'may hit the ground', xy(pair.may_hit_ground.x, pair.may_hit_ground.y),
+    lineDataset('nominal', name.nominal, xy(pair.nominal.x, pair.nominal.y), COLORS.blue, { order: 2 }),
+    lineDataset('may_hit_ground', name.may_hit_ground, xy(pair.may_hit_ground.x, pair.may_hit_ground.y),
       'rgba(213, 94, 0, 0.55)', { borderWidth: 7, order: 3 }),
-    pointDataset('pre_impact', 'pre-impact states', pair.pre_impact.map((p) => ({ ...p })), COLORS.black, 'crossRot', { order: 0 }),
-    pointDataset('post_impact', 'post-impact states', pair.post_impact.map((p) => ({ ...p })), COLORS.green, 'circle', { order: 0 }),
-    pointDataset('projected', 'projected knots', pair.projected.map((p) => ({ ...p })), COLORS.purple, 'rect', { order: 0, pointRadius: 7 }),
+    pointDataset('pre_impact', name.pre_impact, pair.pre_impact.map((p) => ({ ...p })), COLORS.black, 'crossRot', { order: 0 }),
+    pointDataset('post_impact', name.post_impact, pair.post_impact.map((p) => ({ ...p })), COLORS.green, 'circle', { order: 0 }),
+    pointDataset('projected', name.projected, pair.projected.map((p) => ({ ...p })), COLORS.purple, 'rect', { order: 0, pointRadius: 7 }),
     lineDataset('projection', 'projection', projection, COLORS.grey, { borderWidth: 1, borderDash: [4, 3], order: 1 }),
   ];
 }
@@ -69,6 +84,156 @@ export function renderPhasePortraits(container, phase, idPrefix = 'phase') {
   }
 }
 
+// One state's series across the phase data's pairs (each pair holds two states): the nominal
+// tape, its part that may hit the ground, and per sample the pre-impact, post-impact and
+// projected values. Lets any two states be drawn against each other.
+function stateSeries(phase, name) {
+  for (const pair of phase.pairs) {
+    const c = pair.x_label === name ? 'x' : pair.y_label === name ? 'y' : null;
+    if (!c) continue;
+    const values = (points) => points.map((p) => p[c]);
+    return {
+      nominal: pair.nominal[c], may_hit_ground: pair.may_hit_ground[c],
+      pre_impact: values(pair.pre_impact), post_impact: values(pair.post_impact), projected: values(pair.projected),
+      terrain: pair.pre_impact.map((p) => p.terrain),
+    };
+  }
+  throw new Error(`the phase data have no state "${name}"`);
+}
+
+// A pair-shaped portrait of state b (vertical) against state a (horizontal), for phaseDatasets.
+export function portrait(phase, a, b) {
+  const h = stateSeries(phase, a), v = stateSeries(phase, b);
+  const points = (key) => h[key].map((x, n) => ({ x, y: v[key][n], terrain: h.terrain[n] }));
+  return {
+    name: `${b}-${a}`, x_label: a, y_label: b,
+    nominal: { x: h.nominal, y: v.nominal }, may_hit_ground: { x: h.may_hit_ground, y: v.may_hit_ground },
+    pre_impact: points('pre_impact'), post_impact: points('post_impact'), projected: points('projected'),
+  };
+}
+
+// The paper's Fig. 6 for the SLIP runner: the flight seen in (ydot, y) and (ydot, xdot), the
+// vertical velocity being the flight's phase (-ydot/g is the time since the apex). Every sample's
+// post-take-off state should sit on the nominal tape, at the knot it is projected onto.
+export const FLIGHT_PORTRAITS = [['ydot', 'y'], ['ydot', 'xdot']];
+const FLIGHT_LABELS = {
+  may_hit_ground: 'may touch down', pre_impact: 'touchdown states', post_impact: 'post-take-off states',
+};
+
+export function renderFlightPortraits(container, phase, idPrefix = 'fig6') {
+  const grid = el('div', { class: 'chart-grid' });
+  container.append(grid);
+  for (const [a, b] of FLIGHT_PORTRAITS) {
+    const pair = portrait(phase, a, b);
+    const id = `${idPrefix}-${b}`;
+    const { card, canvas } = chartCard(`Flight phase (Fig. 6): ${b} against ${a}`, id, {
+      description: `The nominal flight, the touchdown and post-take-off states of K = ${pair.pre_impact.length} ground heights (m) and the knots the take-offs are projected onto.`,
+      height: 380,
+    });
+    card.dataset.figure = id;
+    grid.append(card);
+    makeChart(id, canvas, {
+      type: 'scatter',
+      data: { datasets: phaseDatasets(pair, FLIGHT_LABELS) },
+      options: {
+        scales: { x: axis(titled(phase.model, a), minimumSpan(pair.nominal.x)), y: axis(titled(phase.model, b), minimumSpan(pair.nominal.y)) },
+        plugins: { tooltip: sampleTooltip(phase.terrain_unit), legend: { position: 'bottom' } },
+      },
+    });
+  }
+}
+
+// Axis options that keep a nearly constant series (the flight's xdot, constant up to the
+// solver's tolerance) from being stretched over the whole plot: a span of at least 2% of its size.
+function minimumSpan(values) {
+  let lo = Infinity, hi = -Infinity;
+  for (const v of values) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  const mid = (lo + hi) / 2, span = 0.02 * Math.max(Math.abs(mid), 1e-3);
+  return hi - lo >= span ? {} : { suggestedMin: mid - span / 2, suggestedMax: mid + span / 2 };
+}
+
+// The paper's Fig. 7: the optimised leg-angle law (the tape's angle of attack at the time since
+// the apex) against the deadbeat law of the same apex, both from the result's deadbeat block, in
+// degrees; the samples' touchdowns mark where the program actually constrains the law.
+export function legAngleData(result) {
+  const d = result.deadbeat;
+  const deg = (a) => a * RAD_TO_DEG;
+  const g = result.model.parameters.gravity;
+  const ydot = result.model.state_names.indexOf('ydot');
+  const touchdowns = result.samples.map((s) => ({
+    x: -s.pre_impact_state[ydot] / g, y: deg(result.tape.u[s.pre_impact_knot][0]), terrain: s.value,
+  }));
+  let worst = 0;
+  d.optimised_angle.forEach((a, i) => {
+    if (Math.abs(a - d.deadbeat_angle[i]) > Math.abs(d.optimised_angle[worst] - d.deadbeat_angle[worst])) worst = i;
+  });
+  return {
+    deadbeat: xy(d.time_since_apex, d.deadbeat_angle.map(deg)),
+    optimised: xy(d.time_since_apex, d.optimised_angle.map(deg)),
+    touchdowns,
+    worst: { time: d.time_since_apex[worst], difference_deg: d.max_difference_deg },
+  };
+}
+
+export function renderLegAngleLaw(container, result, id = 'fig7') {
+  const d = result.deadbeat;
+  if (!d || !Array.isArray(d.time_since_apex) || d.time_since_apex.length === 0) {
+    container.append(el('section', { class: 'card' }, el('p', { id: `${id}-missing`, text: 'This result has no deadbeat law to compare with (results of older rlc versions lack it).' })));
+    return;
+  }
+  const data = legAngleData(result);
+  const { card, canvas } = chartCard('Leg-angle law against the deadbeat law (Fig. 7)', id, {
+    description: `The angle of attack from vertical against the time since the apex, for the apex ` +
+      `${formatNumber(d.deadbeat.apex_height)} m at ${formatNumber(d.deadbeat.apex_speed)} m/s (Ernst, Geyer and Blickhan's deadbeat law), ` +
+      `over the ground heights the problem samples from.`,
+    height: 380,
+  });
+  card.dataset.figure = id;
+  card.append(el('p', { id: `${id}-max-difference`, class: 'callout' },
+    `Largest difference: ${formatNumber(d.max_difference_deg, 3)} deg (at ${formatNumber(data.worst.time, 3)} s after the apex).`));
+  container.append(card);
+  makeChart(id, canvas, {
+    type: 'scatter',
+    data: {
+      datasets: [
+        lineDataset('deadbeat', 'deadbeat law', data.deadbeat, COLORS.vermillion, { borderWidth: 5, order: 2 }),
+        lineDataset('optimised', 'optimised law (tape)', data.optimised, COLORS.blue, { borderWidth: 2, borderDash: [6, 4], order: 1 }),
+        pointDataset('touchdowns', 'sampled touchdowns', data.touchdowns, COLORS.black, 'circle', { order: 0 }),
+      ],
+    },
+    options: {
+      scales: { x: axis('time since apex (s)'), y: axis('angle of attack (deg)') },
+      plugins: {
+        legend: { position: 'bottom' },
+        tooltip: {
+          callbacks: {
+            label(item) {
+              const raw = item.raw || {};
+              const at = `${formatNumber(item.parsed.x)} s, ${formatNumber(item.parsed.y)} deg`;
+              return raw.terrain !== undefined ? `${item.dataset.label}: ${at} (ground ${formatNumber(raw.terrain)} m)` : `${item.dataset.label}: ${at}`;
+            },
+          },
+        },
+      },
+    },
+  });
+  container.append(el('section', { class: 'card' },
+    el('div', { class: 'card-head' }, el('h3', { text: 'Deadbeat points' })),
+    el('div', { class: 'table-wrap' }, el('table', { class: 'jobs', id: 'deadbeat-table' },
+      el('thead', {}, el('tr', {}, ['ground height (m)', 'time since apex (s)', 'deadbeat angle (deg)']
+        .map((h) => el('th', { scope: 'col', class: 'num', text: h })))),
+      el('tbody', {}, thin(d.deadbeat.points, 11).map((p) => el('tr', {},
+        el('td', { class: 'num', text: formatNumber(p.height) }),
+        el('td', { class: 'num', text: formatNumber(p.time_since_apex) }),
+        el('td', { class: 'num', text: formatNumber(p.angle_deg, 5) }))))))));
+}
+
+// At most n entries, evenly picked, first and last included (the law has ~40 points).
+function thin(items, n) {
+  if (items.length <= n) return items;
+  return Array.from({ length: n }, (_, i) => items[Math.round((i * (items.length - 1)) / (n - 1))]);
+}
+
 export function renderSamplesTable(container, result) {
   const unit = result.terrain.unit;
   container.append(el('section', { class: 'card' },
@@ -87,6 +252,7 @@ export function renderSamplesTable(container, result) {
 
 export function renderControl(container, phase, result, id = 'control') {
   const inputName = result.model.input_names[0] || 'u';
+  const unit = inputUnit(result.model.name);
   const { card, canvas } = chartCard(`Control: ${inputName} against time`, id, {
     description: `The tape's control at its knots (linear between them); the nominal cycle runs from ` +
       `${formatNumber(phase.nominal_cycle.start)} s to ${formatNumber(phase.nominal_cycle.end)} s (dashed). ` +
@@ -110,7 +276,7 @@ export function renderControl(container, phase, result, id = 'control') {
       ],
     },
     options: {
-      scales: { x: axis('t (s)'), y: axis(result.model.name === 'compass_gait' ? `${inputName} (N m)` : inputName) },
+      scales: { x: axis('t (s)'), y: axis(unit ? `${inputName} (${unit})` : inputName) },
       plugins: { legend: { position: 'bottom' } },
     },
   });

@@ -44,7 +44,8 @@ export async function mountForm(view, ctx, params) {
     input.setAttribute('aria-describedby', `${id}-hint ${id}-error`);
     const wrap = el('div', { class: 'field', dataset: { pointer } }, el('label', { for: id, text: label }), input, hintNode, error);
     fields.set(pointer, { wrap, input, error, hint: hintNode });
-    input.addEventListener('change', () => { touched.add(pointer); liveCheck(); });
+    // The model select rebuilds the form first (its own handler), then checks.
+    if (pointer !== '/model/name') input.addEventListener('change', () => { touched.add(pointer); liveCheck(); });
     return wrap;
   }
   // A group of inputs under one pointer (Q, R): the group shows array-level errors.
@@ -82,6 +83,14 @@ export async function mountForm(view, ctx, params) {
     ['effort', 'effort (energy-optimal)'],
   ], { name: 'objective' });
   const qBox = el('div', { class: 'weights' }), rBox = el('div', { class: 'weights' });
+  const discount = num({ name: 'discount', placeholder: '1' });
+  const pinnedBox = el('div', { class: 'checks' });
+  const pinnedError = el('p', { class: 'field-error', 'aria-live': 'polite', hidden: true });
+  const pinnedGroup = el('fieldset', { class: 'group', dataset: { pointer: '/transcription/pinned_states' } },
+    el('legend', { text: 'Pinned states' }), pinnedBox,
+    el('p', { class: 'hint', text: 'held at the initial guess\'s value at the nominal post-impact knot (the SLIP example pins y and ydot, i.e. its apex)' }),
+    pinnedError);
+  fields.set('/transcription/pinned_states', { wrap: pinnedGroup, input: null, error: pinnedError });
   const trackingIndex = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
   const maxIterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
   const tolerance = num({ name: 'tolerance' });
@@ -128,13 +137,16 @@ export async function mountForm(view, ctx, params) {
       el('div', { class: 'grid wide' }, field('/objective', 'Objective', objective)),
       el('div', { class: 'weight-groups' },
         group('/lqr/Q', 'Q (state weights, diagonal)', qBox, '>= 0'),
-        group('/lqr/R', 'R (input weights, diagonal)', rBox, '> 0'))),
+        group('/lqr/R', 'R (input weights, diagonal)', rBox, '> 0')),
+      el('div', { class: 'grid' },
+        field('/lqr/discount', 'Discount', discount, '(0, 1], per step at the jump; blank: 1 (none). A gait with a neutral mode (the SLIP\'s energy) needs < 1'))),
     el('fieldset', {}, el('legend', { text: 'Transcription' }),
       el('div', { class: 'grid' },
         field('/transcription/knots', 'Knots N', knots, '4 to 400 intervals (the server may allow fewer)'),
         field('/transcription/clearance', 'Foot clearance', clearance, 'enforce that no sample hits the ground early'),
         field('/transcription/clearance_margin', 'Clearance margin', margin, '0 to 1, in terrain units (rad, m)'),
-        field('/transcription/max_duration_ratio', 'Max duration ratio', ratio, 'neighbouring intervals, >= 1'))),
+        field('/transcription/max_duration_ratio', 'Max duration ratio', ratio, 'neighbouring intervals, >= 1')),
+      pinnedGroup),
     el('details', { class: 'advanced' }, el('summary', { text: 'Tracking and solver settings' }),
       el('div', { class: 'grid' },
         field('/tracking/index', 'Tracking index', trackingIndex),
@@ -174,6 +186,12 @@ export async function mountForm(view, ctx, params) {
     model.state_names.forEach((name, i) => qBox.append(field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
     clear(rBox);
     model.input_names.forEach((name, i) => rBox.append(field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
+    clear(pinnedBox);
+    for (const name of model.state_names) {
+      const box = el('input', { type: 'checkbox', id: `pin-${name}`, name: 'pinned_states', value: name });
+      box.addEventListener('change', () => { touched.add('/transcription/pinned_states'); liveCheck(); });
+      pinnedBox.append(el('label', { for: box.id }, box, name));
+    }
     clear(unitSelect);
     for (const u of model.terrain.units) unitSelect.append(el('option', { value: u, text: u }));
     modelDescription.textContent = model.description;
@@ -230,6 +248,9 @@ export async function mountForm(view, ctx, params) {
     const q = problem?.lqr?.Q || [], r = problem?.lqr?.R || [];
     model.state_names.forEach((_, i) => setNum(fields.get(`/lqr/Q/${i}`).input, q[i] ?? 1));
     model.input_names.forEach((_, i) => setNum(fields.get(`/lqr/R/${i}`).input, r[i] ?? 1));
+    setNum(discount, problem?.lqr?.discount);
+    const pinned = Array.isArray(problem?.transcription?.pinned_states) ? problem.transcription.pinned_states : [];
+    for (const box of pinnedBox.querySelectorAll('input')) box.checked = pinned.includes(box.value);
     const tr = { ...PARSER_DEFAULTS.transcription, ...(problem?.transcription || {}) };
     setNum(knots, tr.knots);
     clearance.checked = tr.clearance !== false;
@@ -269,12 +290,17 @@ export async function mountForm(view, ctx, params) {
       Q: model.state_names.map((_, i) => readNum(fields.get(`/lqr/Q/${i}`).input)),
       R: model.input_names.map((_, i) => readNum(fields.get(`/lqr/R/${i}`).input)),
     };
+    if (discount.value.trim() !== '') problem.lqr.discount = readNum(discount);
     problem.objective = objective.value;
     problem.tracking = { ...(isObject(base.tracking) ? base.tracking : {}), index: trackingIndex.value };
     problem.transcription = {
       ...(isObject(base.transcription) ? base.transcription : {}),
       knots: readNum(knots), clearance: clearance.checked, clearance_margin: readNum(margin), max_duration_ratio: readNum(ratio),
     };
+    // Sent when a state is ticked or the problem had the field; otherwise left out, as in the examples.
+    const pinned = [...pinnedBox.querySelectorAll('input:checked')].map((b) => b.value);
+    if (pinned.length > 0 || Array.isArray(base.transcription?.pinned_states)) problem.transcription.pinned_states = pinned;
+    else delete problem.transcription.pinned_states;
     problem.solver = {
       ...(isObject(base.solver) ? base.solver : {}),
       max_iterations: readNum(maxIterations), tolerance: readNum(tolerance), max_cpu_seconds: readNum(maxCpu),
@@ -393,6 +419,7 @@ export async function mountForm(view, ctx, params) {
   modelSelect.addEventListener('change', () => {
     base = defaultProblem(currentModel());
     fill(base);
+    liveCheck();
   });
   distType.addEventListener('change', () => { updateTerrainHints(); liveCheck(); });
   unitSelect.addEventListener('change', () => {

@@ -60,7 +60,7 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     el('section', { class: 'card' },
       el('div', { class: 'card-head' }, el('h3', { text: 'Rough-terrain rollouts' }),
         el('div', { class: 'toolbar' }, el('label', { for: 'previous-simulations', class: 'toolbar-label', text: 'Show:' }), previous)),
-      el('p', { class: 'hint', text: 'Walkers track the tape with the time-varying LQR controller on slopes drawn per step; recorded walkers\' trajectories are drawn over the nominal tape (the paper\'s Figs. 10 and 11).' }),
+      el('p', { class: 'hint', text: `Walkers track the tape with the time-varying LQR controller on ${result.model.name === 'slip' ? 'ground heights' : 'slopes'} drawn per step; recorded walkers' trajectories are drawn over the nominal tape (the paper's Figs. 10 and 11)${result.model.name === 'slip' ? '. A SLIP step records its flight; the stance is the reset, so each gap is a stance' : ''}.` }),
       form),
     output);
 
@@ -223,7 +223,7 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     phase.pairs.forEach((pair, i) => {
       const idChart = `rollout-${pair.name}`;
       const { card, canvas } = chartCard(`Rollouts: ${pair.name}`, idChart, {
-        description: `${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'} (gaps at impacts) over the nominal tape.`,
+        description: `${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'} (gaps at ${result.model.name === 'slip' ? 'stances' : 'impacts'}) over the nominal tape.`,
         height: 380,
       });
       card.dataset.figure = idChart;

@@ -5,18 +5,22 @@
 import { api } from './api.js';
 import { axis, chartCard, COLORS, destroyCharts, downloadText, lineDataset, logTick, makeChart, getChart } from './charts.js';
 import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge, toast } from './dom.js';
-import { renderControl, renderPhasePortraits, renderSamplesTable, tapeCsv } from './figures.js';
+import { renderControl, renderFlightPortraits, renderLegAngleLaw, renderPhasePortraits, renderSamplesTable, tapeCsv } from './figures.js';
 import { mountRollouts } from './rollouts.js';
 import { mountAnimation } from './animation.js';
 
 const TABS = [
   ['progress', 'Progress'],
   ['phase', 'Phase portraits'],
+  ['law', 'Leg-angle law'],
   ['control', 'Control'],
   ['rollouts', 'Rollouts'],
   ['animation', 'Animation'],
 ];
 const FINISHED = new Set(['succeeded', 'failed', 'cancelled']);
+// Tabs that only some models have, and model-specific tab names (the paper's figure numbers).
+const MODEL_TABS = { law: ['slip'] };
+const TAB_LABELS = { slip: { phase: 'Flight phase (Fig. 6)', law: 'Leg-angle law (Fig. 7)' } };
 
 export function mountSolve(view, ctx, id, initialTab) {
   let job = null;
@@ -44,11 +48,11 @@ export function mountSolve(view, ctx, id, initialTab) {
   for (const [key, label] of TABS) {
     const button = el('button', {
       type: 'button', role: 'tab', id: `tab-${key}`, 'aria-controls': `panel-${key}`, 'aria-selected': 'false',
-      tabindex: '-1', text: label, dataset: { tab: key }, disabled: key !== 'progress',
+      tabindex: '-1', text: label, dataset: { tab: key }, disabled: key !== 'progress', hidden: key in MODEL_TABS,
     });
     button.addEventListener('click', () => select(key));
     button.addEventListener('keydown', (e) => {
-      const keys = TABS.map((t) => t[0]).filter((k) => !tabButtons[k].disabled);
+      const keys = TABS.map((t) => t[0]).filter((k) => !tabButtons[k].disabled && !tabButtons[k].hidden);
       const i = keys.indexOf(key);
       let next = null;
       if (e.key === 'ArrowRight') next = keys[(i + 1) % keys.length];
@@ -161,8 +165,10 @@ export function mountSolve(view, ctx, id, initialTab) {
     } else {
       message.hidden = true;
     }
-    for (const [key] of TABS) {
+    for (const [key, label] of TABS) {
       if (key === 'progress') continue;
+      tabButtons[key].hidden = key in MODEL_TABS && !MODEL_TABS[key].includes(job.model);
+      tabButtons[key].textContent = TAB_LABELS[job.model]?.[key] || label;
       tabButtons[key].disabled = !(job.state === 'succeeded' && result && phase);
       tabButtons[key].title = job.state === 'succeeded' ? '' : 'available when the solve has succeeded';
     }
@@ -172,7 +178,7 @@ export function mountSolve(view, ctx, id, initialTab) {
 
   // ---- Tabs ------------------------------------------------------------------------------------
   function select(key) {
-    if (tabButtons[key].disabled) key = 'progress';
+    if (tabButtons[key].disabled || tabButtons[key].hidden) key = 'progress';
     current = key;
     for (const [k] of TABS) {
       const on = k === key;
@@ -190,10 +196,16 @@ export function mountSolve(view, ctx, id, initialTab) {
     if (!result || !phase) return;
     built.add(key);
     const panel = panels[key];
-    if (key === 'phase') {
+    if (key === 'phase' && result.model.name === 'slip') {
+      panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples, their post-take-off states and the knots they are projected onto (by vertical velocity, i.e. the time since the apex). A robust gait puts every take-off on the nominal tape.' }));
+      renderFlightPortraits(panel, phase);
+      renderSamplesTable(panel, result);
+    } else if (key === 'phase') {
       panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 9: the nominal tape, its part that may hit the ground (from the first pre-impact knot), the pre-impact states of the terrain samples, their post-impact states and the knots they are projected onto.' }));
       renderPhasePortraits(panel, phase);
       renderSamplesTable(panel, result);
+    } else if (key === 'law') {
+      renderLegAngleLaw(panel, result);
     } else if (key === 'control') {
       renderControl(panel, phase, result);
     } else if (key === 'rollouts') {

@@ -15,6 +15,11 @@ const MODEL_RULES = {
           `must be < length_leg (got ${fmt(p.center_of_mass_leg)} >= ${fmt(p.length_leg)})`);
     }
   },
+  slip: (p, add) => {
+    if (isNum(p.apex_height) && isNum(p.rest_length) && !(p.apex_height > p.rest_length * 0.5)) {
+      add('/model/parameters/apex_height', `must be above half the rest length (got ${fmt(p.apex_height)})`);
+    }
+  },
 };
 
 function isNum(v) {
@@ -231,6 +236,9 @@ export function validateProblem(doc, models) {
       range(v, `${base}/R/${i}`, { above: 0 });
       range(v, `${base}/R/${i}`, { atMost: 1e8 });
     });
+    const discount = r.number('discount', { required: false, fallback: 1 });
+    range(discount, `${base}/discount`, { above: 0 });
+    range(discount, `${base}/discount`, { atMost: 1 });
   };
   if (!root.has('lqr')) {
     add('/lqr', 'is required');
@@ -283,8 +291,32 @@ export function validateProblem(doc, models) {
       const maxDuration = t.number('max_duration', { required: false, fallback: 0.06 });
       if (isNum(minDuration)) range(maxDuration, '/transcription/max_duration', { above: minDuration });
       range(maxDuration, '/transcription/max_duration', { atMost: 10 });
+      const durations = t.string('durations', { required: false, fallback: 'free' });
+      if (durations !== undefined && durations !== 'free' && durations !== 'uniform_body') {
+        add('/transcription/durations', `must be "free" or "uniform_body" (got "${durations}")`);
+      }
       const advance = t.number('min_phase_advance', { required: false, fallback: 1e-4 });
       range(advance, '/transcription/min_phase_advance', { atLeast: 0 });
+      const pinned = t.child('pinned_states');
+      if (pinned !== undefined) {
+        if (!Array.isArray(pinned)) {
+          add('/transcription/pinned_states', `must be an array of state names (got ${typeName(pinned)})`);
+        } else if (model) {
+          const names = model.state_names, seen = new Set();
+          for (const [i, item] of pinned.entries()) {
+            const pointer = `/transcription/pinned_states/${i}`;
+            if (typeof item !== 'string' || !names.includes(item)) {
+              add(pointer, `must name a state of ${model.name} (${names.join(', ')})`);
+              break;  // the server stops at its first error
+            }
+            if (seen.has(item)) {
+              add(pointer, `names "${item}" twice`);
+              break;
+            }
+            seen.add(item);
+          }
+        }
+      }
       t.finish();
     }
   }

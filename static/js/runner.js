@@ -1,0 +1,168 @@
+// The SLIP runner for the animation: a point mass on a spring leg over piecewise-flat ground.
+//
+// What a rollout records of a SLIP step is its flight only (state [x, y, xdot, ydot], x measured
+// from the foot that just left the ground, y absolute), ending at the touchdown on the step's
+// ground height h. The touchdown angle of attack follows from the data: the foot is at rest length
+// below the mass on the ground, cos(alpha) = (y - h) / l0, and it lands l0 sin(alpha) ahead. The
+// stance is not recorded: it is drawn as the mass moving straight from touchdown to the next
+// flight's lift-off about the fixed foot, over the spring's half period pi sqrt(m/k) (the stance
+// time of a linear spring, an approximation), and said so on screen.
+
+import { COLORS } from './charts.js';
+import { formatNumber } from './dom.js';
+import { stateAt } from './animation.js';
+
+const last = (a) => a[a.length - 1];
+
+// Ground heights to the millimetre, signed ("+0.012", "-0.031").
+export function heightText(h) {
+  return `${h < 0 ? '-' : '+'}${Math.abs(h).toFixed(3)}`;
+}
+
+// The runner's steps with their footholds; a pure function of the API's data (tested).
+export function runnerGeometry(walker, result) {
+  const p = result.model.parameters;
+  const l = p.rest_length ?? 1;
+  const stanceTime = Math.PI * Math.sqrt((p.mass ?? 80) / (p.stiffness ?? 20000));
+  // Where the recorded ending has no touchdown (a fall), the leg is drawn at the nominal law's angle.
+  const fallbackAngle = result.tape.u[result.nominal.pre_impact_knot][0];
+  const steps = [];
+  let foot = [0, result.terrain.nominal];  // the first flight leaves the nominal ground
+  let start = 0;
+  walker.trajectory.forEach((step, k) => {
+    const xe = last(step.x);
+    const h = step.terrain;  // m, the SLIP's only terrain unit
+    const entry = {
+      terrain: step.terrain, height: h, foot: [...foot], start, flight: last(step.t) - step.t[0], stance: 0,
+      t: step.t, x: step.x, impact: k < walker.steps, angle: fallbackAngle,
+    };
+    if (entry.impact) {
+      entry.angle = Math.acos(Math.max(-1, Math.min(1, (xe[1] - h) / l)));
+      entry.nextFoot = [foot[0] + xe[0] + l * Math.sin(entry.angle), h];
+      foot = [...entry.nextFoot];
+      // A stance is drawn only when the next flight (its lift-off) was recorded.
+      if (k + 1 < walker.trajectory.length) entry.stance = stanceTime;
+    }
+    entry.duration = entry.flight + entry.stance;
+    steps.push(entry);
+    start += entry.duration;
+  });
+  return { steps, duration: start, l, apex: p.apex_height, nominal: result.terrain.nominal };
+}
+
+// The pose at a time: the mass, the leg's end and whether it is in flight or stance.
+export function runnerPoseAt(geometry, time) {
+  const { steps, l } = geometry;
+  let k = steps.length - 1;
+  for (let i = 0; i < steps.length; ++i) {
+    if (time < steps[i].start + steps[i].duration) { k = i; break; }
+  }
+  const step = steps[k];
+  const tau = Math.max(0, time - step.start);
+  if (tau <= step.flight || step.stance === 0) {
+    const x = stateAt(step, Math.min(tau, step.flight));
+    const mass = [step.foot[0] + x[0], x[1]];
+    const toe = [mass[0] + l * Math.sin(step.angle), mass[1] - l * Math.cos(step.angle)];
+    return { step: k, phase: 'flight', state: x, mass, toe, angle: step.angle, lastFoot: step.foot };
+  }
+  // Stance (not recorded): straight from the touchdown to the next lift-off about the fixed foot.
+  const s = Math.min(1, (tau - step.flight) / step.stance);
+  const xe = last(step.x), x0 = steps[k + 1].x[0];
+  const from = [step.foot[0] + xe[0], xe[1]];
+  const to = [step.nextFoot[0] + x0[0], x0[1]];
+  const mass = [from[0] + s * (to[0] - from[0]), from[1] + s * (to[1] - from[1])];
+  return { step: k, phase: 'stance (drawn, not recorded)', state: null, mass, toe: [...step.nextFoot], angle: null, lastFoot: step.foot };
+}
+
+// Footholds with their ground heights; the ground changes height halfway between footholds.
+function groundSteps(geometry, pose) {
+  const holds = [[geometry.steps[0].foot[0], geometry.nominal]];
+  for (const s of geometry.steps) {
+    if (s.nextFoot) holds.push([s.nextFoot[0], s.height]);
+  }
+  const end = last(geometry.steps);
+  if (!end.impact) holds.push([Math.max(last(holds)[0], pose.mass[0]) + 0.5, end.height]);
+  const segments = [];
+  holds.forEach(([x, h], i) => {
+    const lo = i === 0 ? x - 4 : (holds[i - 1][0] + x) / 2;
+    const hi = i === holds.length - 1 ? x + 4 : (x + holds[i + 1][0]) / 2;
+    segments.push({ lo, hi, h, foot: x });
+  });
+  return segments;
+}
+
+// A zigzag spring from p to q (canvas coordinates).
+function spring(ctx, p, q, coils = 7) {
+  const dx = q[0] - p[0], dy = q[1] - p[1], len = Math.hypot(dx, dy) || 1;
+  const nx = -dy / len, ny = dx / len, width = 6;
+  ctx.beginPath();
+  ctx.moveTo(p[0], p[1]);
+  const a = 0.2, b = 0.8;  // the coils' part of the leg
+  ctx.lineTo(p[0] + a * dx, p[1] + a * dy);
+  for (let i = 1; i <= 2 * coils; ++i) {
+    const f = a + ((b - a) * (i - 0.5)) / (2 * coils), side = i % 2 ? 1 : -1;
+    ctx.lineTo(p[0] + f * dx + side * width * nx, p[1] + f * dy + side * width * ny);
+  }
+  ctx.lineTo(p[0] + b * dx, p[1] + b * dy);
+  ctx.lineTo(q[0], q[1]);
+  ctx.stroke();
+}
+
+// One frame: ground heights (labelled), footholds, the nominal apex, the leg and the mass.
+export function drawRunner(ctx, geometry, pose, { width, height, unit }) {
+  const scale = Math.min(width / 4.5, height / 1.7);
+  const cx = pose.mass[0], cy = 0.45 * geometry.l;
+  const X = (x) => width / 2 + (x - cx) * scale;
+  const Y = (y) => height * 0.55 - (y - cy) * scale;
+  const segments = groundSteps(geometry, pose);
+  ctx.beginPath();
+  ctx.moveTo(X(segments[0].lo), height + 10);
+  for (const g of segments) {
+    ctx.lineTo(X(g.lo), Y(g.h));
+    ctx.lineTo(X(g.hi), Y(g.h));
+  }
+  ctx.lineTo(X(last(segments).hi), height + 10);
+  ctx.closePath();
+  ctx.fillStyle = '#ece4d8';
+  ctx.fill();
+  ctx.strokeStyle = '#6b5b4b';
+  ctx.lineWidth = 2;
+  ctx.stroke();
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillStyle = '#4a3f35';
+  ctx.textAlign = 'center';
+  for (const g of segments) {
+    ctx.fillText(`${heightText(g.h)} ${unit}`, X((Math.max(g.lo, g.foot - 1) + Math.min(g.hi, g.foot + 1)) / 2), Y(g.h) + 18);
+    ctx.fillRect(X(g.foot) - 1, Y(g.h) - 4, 2, 8);
+  }
+  // The nominal apex height, against which the flights' apexes can be judged.
+  if (Number.isFinite(geometry.apex)) {
+    const ya = Y(geometry.nominal + geometry.apex);
+    ctx.save();
+    ctx.setLineDash([5, 5]);
+    ctx.strokeStyle = COLORS.grey;
+    ctx.lineWidth = 1;
+    ctx.beginPath();
+    ctx.moveTo(0, ya);
+    ctx.lineTo(width, ya);
+    ctx.stroke();
+    ctx.restore();
+    ctx.fillStyle = COLORS.grey;
+    ctx.textAlign = 'right';
+    ctx.fillText(`nominal apex ${formatNumber(geometry.apex, 3)} m`, width - 10, ya - 6);
+  }
+  const m = [X(pose.mass[0]), Y(pose.mass[1])], toe = [X(pose.toe[0]), Y(pose.toe[1])];
+  ctx.strokeStyle = pose.phase === 'flight' ? COLORS.blue : COLORS.vermillion;
+  ctx.lineWidth = 2.5;
+  ctx.lineJoin = 'round';
+  spring(ctx, m, toe);
+  ctx.beginPath();
+  ctx.arc(m[0], m[1], 13, 0, 2 * Math.PI);
+  ctx.fillStyle = COLORS.black;
+  ctx.fill();
+  if (pose.angle !== null) {
+    ctx.fillStyle = COLORS.blue;
+    ctx.textAlign = 'left';
+    ctx.fillText(`angle of attack ${formatNumber((pose.angle * 180) / Math.PI, 4)}°`, m[0] + 18, m[1] - 12);
+  }
+}
