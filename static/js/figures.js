@@ -20,7 +20,6 @@ export function inputUnit(model) {
   return '';
 }
 
-export const RAD_TO_DEG = 180 / Math.PI;
 
 function titled(model, name) {
   const unit = stateUnit(model, name);
@@ -157,7 +156,7 @@ function minimumSpan(values) {
 // degrees; the samples' touchdowns mark where the program actually constrains the law.
 export function legAngleData(result) {
   const d = result.deadbeat;
-  const deg = (a) => a * RAD_TO_DEG;
+  const deg = (a) => (a * 180) / Math.PI;
   const g = result.model.parameters.gravity;
   const ydot = result.model.state_names.indexOf('ydot');
   const touchdowns = result.samples.map((s) => ({

@@ -9,7 +9,8 @@
 //   RLC_SCREENSHOT_DIR  where the screenshots of each view go (default artifacts/screenshots)
 //
 // It submits a small version of the paper's example through the form, waits for it, opens each
-// figure, runs a small simulation, and checks that every plot holds exactly the data the API
+// figure, runs a small simulation, does the same for a small SLIP runner (its Figs. 6 and 7 and
+// its animation), and checks that every plot holds exactly the data the API
 // returns (read from the Chart.js instances the page exposes as window.rlcCharts), that the page
 // asks nothing of any host but the server, and that the console shows no errors.
 
@@ -83,6 +84,7 @@ async function chartData(id) {
       labels: chart.data.labels,
       datasets: chart.data.datasets.map((d) => ({ key: d.rlcKey, label: d.label, data: d.data.map(point), steps: d.rlcSteps, bins: d.rlcBins })),
       drawn: chart.getDatasetMeta(0).data.length,
+      titles: Object.fromEntries(Object.entries(chart.options.scales || {}).map(([k, a]) => [k, a.title && a.title.text])),
       width: chart.width,
       height: chart.height,
     };
@@ -125,6 +127,53 @@ function smallExample() {
   example.transcription.knots = 20;
   example.terrain.samples.count = 3;
   return example;
+}
+
+// examples/slip_robust.json made small (16 knots, 3 samples: about 15 s to solve).
+function slipSmall() {
+  const example = JSON.parse(fs.readFileSync(path.join(repo, 'examples/slip_robust.json'), 'utf8'));
+  example.transcription.knots = 16;
+  example.terrain.samples.count = 3;
+  return example;
+}
+
+// One state's values in the phase data (each pair holds two states), for the series `key`.
+function stateSeries(phase, name, key) {
+  for (const pair of phase.pairs) {
+    if (pair.x_label === name) return Array.isArray(pair[key]) ? pair[key].map((p) => p.x) : pair[key].x;
+    if (pair.y_label === name) return Array.isArray(pair[key]) ? pair[key].map((p) => p.y) : pair[key].y;
+  }
+  throw new Error(`no state ${name} in the phase data`);
+}
+
+// Runs a simulation from the Rollouts tab and checks its phase plots against the API's result.
+async function runSimulation(settings, result, phase) {
+  await openTab('rollouts');
+  for (const [field, value] of Object.entries(settings)) await page.fill(`#sim-${field}`, String(value));
+  const [response] = await Promise.all([
+    page.waitForResponse((r) => r.url().endsWith('/api/v1/simulations') && r.request().method() === 'POST'),
+    page.click('#run-simulation'),
+  ]);
+  const id = (await response.json()).id;
+  await page.waitForSelector(`#rollout-summary[data-simulation-id="${id}"]`, { timeout: 60000 });
+  const sim = await getJson(`/api/v1/simulations/${id}/result`);
+  const recorded = sim.walkers.map((w, i) => [w, i]).filter(([w]) => w.trajectory.length > 0);
+  assert.equal(recorded.length, settings['record-walkers']);
+  const nx = result.model.state_names.length;
+  for (const [p, pair] of phase.pairs.entries()) {
+    const chart = await chartData(`rollout-${pair.name}`);
+    assert.deepEqual(dataset(chart, 'nominal'), xy(pair.nominal.x, pair.nominal.y));
+    for (const [walker, index] of recorded) {
+      // Each recorded step's states in order, with a gap (y null) at each impact.
+      const expected = [];
+      walker.trajectory.forEach((step, s) => {
+        if (s > 0) expected.push({ x: expected[expected.length - 1].x, y: null });
+        for (const x of step.x) expected.push({ x: x[p], y: x[p + nx / 2] });
+      });
+      assert.deepEqual(dataset(chart, `walker-${index}`), expected);
+    }
+  }
+  return { id, sim, recorded, body: response.request().postDataJSON() };
 }
 
 describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
@@ -231,6 +280,40 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     };
     for (const [name, mutate] of Object.entries(cases)) {
       const problem = smallExample();
+      mutate(problem);
+      const response = await fetch(`${base}/api/v1/solves`, {
+        method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
+      });
+      assert.equal(response.status, 422, `${name}: the server rejects it`);
+      const serverPointer = (await response.json()).errors[0].pointer;
+      const client = validateProblem(problem, models);
+      assert.ok(client.length > 0, `${name}: the client rejects it too`);
+      assert.equal(client[0].pointer, serverPointer, `${name}: both name the same field`);
+    }
+    // The SLIP example and its new fields: the discount, pinned states, the apex rule.
+    assert.deepEqual(validateProblem(slipSmall(), models), [], 'the SLIP example passes');
+    const uniform = slipSmall();
+    uniform.transcription.durations = 'uniform_body';
+    assert.deepEqual(validateProblem(uniform, models), [], 'durations "uniform_body" passes');
+    const slipCases = {
+      'lqr.discount = 0': (p) => { p.lqr.discount = 0; },
+      'lqr.discount = 1.5': (p) => { p.lqr.discount = 1.5; },
+      'lqr.discount = "0.5"': (p) => { p.lqr.discount = '0.5'; },
+      'tracking.discount without Q and R': (p) => { p.tracking.discount = 0.5; },
+      'tracking.discount = 2': (p) => { p.tracking = { index: 'time', Q: [0, 1, 1, 1], R: [1], discount: 2 }; },
+      'pinned_states = "y"': (p) => { p.transcription.pinned_states = 'y'; },
+      'pinned_states = ["y", "z"]': (p) => { p.transcription.pinned_states = ['y', 'z']; },
+      'pinned_states = [1]': (p) => { p.transcription.pinned_states = [1]; },
+      'pinned_states = ["y", "y"]': (p) => { p.transcription.pinned_states = ['y', 'y']; },
+      'durations = "fixed"': (p) => { p.transcription.durations = 'fixed'; },
+      'apex_height = 0.4 (below half the leg)': (p) => { p.model.parameters = { apex_height: 0.4 }; },
+      'slip parameter length_leg': (p) => { p.model.parameters = { length_leg: 1 }; },
+      'terrain.unit = "deg" for slip': (p) => { p.terrain.unit = 'deg'; },
+      'height beyond half a leg': (p) => { p.terrain.distribution.high = 0.6; },
+      'Q of the compass gait\'s 4 but R of 2': (p) => { p.lqr.R = [1, 1]; },
+    };
+    for (const [name, mutate] of Object.entries(slipCases)) {
+      const problem = slipSmall();
       mutate(problem);
       const response = await fetch(`${base}/api/v1/solves`, {
         method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
@@ -395,45 +478,15 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
   });
 
   it('runs a rough-terrain simulation from the page and draws its rollouts (Figs. 10, 11)', async () => {
-    await openTab('rollouts');
-    await page.fill('#sim-walkers', '12');
-    await page.fill('#sim-steps', '30');
-    await page.fill('#sim-seed', '7');
-    await page.fill('#sim-low', '3');
-    await page.fill('#sim-high', '7');
-    await page.fill('#sim-record-walkers', '2');
-    await page.fill('#sim-record-steps', '15');
-    const [response] = await Promise.all([
-      page.waitForResponse((r) => r.url().endsWith('/api/v1/simulations') && r.request().method() === 'POST'),
-      page.click('#run-simulation'),
-    ]);
-    const body = response.request().postDataJSON();
+    const settings = { walkers: 12, steps: 30, seed: 7, low: 3, high: 7, 'record-walkers': 2, 'record-steps': 15 };
+    const { id, sim, body } = await runSimulation(settings, state.result, state.phase);
     assert.deepEqual(body, { solve_id: state.solve, walkers: 12, steps: 30, seed: 7, terrain: { low: 3, high: 7 }, index: 'time', record: { walkers: 2, steps: 15 } });
-    state.simulation = (await response.json()).id;
-    await page.waitForSelector(`#rollout-summary[data-simulation-id="${state.simulation}"]`, { timeout: 60000 });
-    const sim = await getJson(`/api/v1/simulations/${state.simulation}/result`);
+    state.simulation = id;
     state.sim = sim;
     assert.equal(sim.walker_count, 12);
     assert.equal(sim.steps, 30);
     assert.equal(sim.seed, 7);
     assert.deepEqual([sim.terrain.low, sim.terrain.high], [3, 7]);
-
-    const recorded = sim.walkers.map((w, i) => [w, i]).filter(([w]) => w.trajectory.length > 0);
-    assert.equal(recorded.length, 2);
-    const nx = state.result.model.state_names.length;
-    for (const [p, pair] of state.phase.pairs.entries()) {
-      const chart = await chartData(`rollout-${pair.name}`);
-      assert.deepEqual(dataset(chart, 'nominal'), xy(pair.nominal.x, pair.nominal.y));
-      for (const [walker, index] of recorded) {
-        // Each recorded step's states in order, with a gap (y null) at each impact.
-        const expected = [];
-        walker.trajectory.forEach((step, s) => {
-          if (s > 0) expected.push({ x: expected[expected.length - 1].x, y: null });
-          for (const x of step.x) expected.push({ x: x[p], y: x[p + nx / 2] });
-        });
-        assert.deepEqual(dataset(chart, `walker-${index}`), expected);
-      }
-    }
     const histogram = await chartData('histogram');
     const h = histogram.datasets[0];
     assert.deepEqual(h.steps, sim.walkers.map((w) => w.steps));
@@ -496,6 +549,151 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await shot('08-animation');
     const png = await download(() => page.click('#anim-png'));
     assertPng(png.bytes, 'the animation frame');
+  });
+
+  it('submits a small SLIP problem through the form with the SLIP example as defaults', async () => {
+    await page.click('nav a[data-nav="new"]');
+    await page.waitForSelector('#problem-form');
+    await page.selectOption('[data-pointer="/model/name"] select', 'slip');
+    const { models } = await getJson('/api/v1/models');
+    const model = models.find((m) => m.name === 'slip');
+    await page.waitForSelector('[data-pointer="/model/parameters/rest_length"] input');
+    for (const p of model.parameters) {
+      assert.equal(Number(await page.inputValue(`[data-pointer="/model/parameters/${p.name}"] input`)), p.default, `${p.name} default`);
+    }
+    // The example's settings, including the fields only the SLIP needs.
+    assert.equal(await page.inputValue('[data-pointer="/terrain/unit"] select'), 'm');
+    assert.equal(await page.inputValue('[data-pointer="/lqr/discount"] input'), '0.5');
+    assert.equal(await page.inputValue('[data-pointer="/transcription/max_duration_ratio"] input'), '3');
+    const pinned = await page.$$eval('#problem-form input[name="pinned_states"]', (boxes) => boxes.filter((b) => b.checked).map((b) => b.value));
+    assert.deepEqual(pinned, ['y', 'ydot']);
+    // A discount outside (0, 1] is caught on the client, next to its field.
+    await page.fill('[data-pointer="/lqr/discount"] input', '0');
+    await page.click('#check-problem');
+    const error = page.locator('[data-pointer="/lqr/discount"] .field-error');
+    await error.waitFor({ state: 'visible' });
+    assert.match(await error.textContent(), /must be > 0/);
+    await page.fill('[data-pointer="/lqr/discount"] input', '0.5');
+    await page.fill('[data-pointer="/transcription/knots"] input', '16');
+    await page.fill('[data-pointer="/terrain/samples/count"] input', '3');
+    await page.click('#submit-solve');
+    await page.waitForFunction((first) => /^#\/solves\/[0-9a-f]+/.test(location.hash) && !location.hash.includes(first), state.solve);
+    state.slip = (await page.evaluate(() => location.hash)).split('/')[2];
+    await waitForSolveState(state.slip, 'succeeded');
+    state.slipResult = await getJson(`/api/v1/solves/${state.slip}/result`);
+    state.slipPhase = await getJson(`/api/v1/solves/${state.slip}/phase`);
+    const sent = structuredClone(state.slipResult.problem);
+    assert.deepEqual(sent.model.parameters, Object.fromEntries(model.parameters.map((p) => [p.name, p.default])));
+    delete sent.model.parameters;
+    assert.deepEqual(sent, slipSmall());
+    assert.equal(state.slipResult.model.name, 'slip');
+  });
+
+  it('draws the SLIP\'s flight phase (Fig. 6) from the phase data, in m and m/s', async () => {
+    const { slipResult: result, slipPhase: phase } = state;
+    assert.match(await page.textContent('#tab-phase'), /Fig\. 6/);
+    assert.equal(await page.isVisible('#tab-law'), true, 'the SLIP has the leg-angle tab');
+    await openTab('phase');
+    const names = result.model.state_names;
+    const units = { y: 'm', xdot: 'm/s', ydot: 'm/s' };
+    for (const [a, b] of [['ydot', 'y'], ['ydot', 'xdot']]) {
+      const chart = await chartData(`fig6-${b}`);
+      assert.ok(chart.width > 200 && chart.height > 200, `fig6-${b} is drawn (${chart.width}x${chart.height})`);
+      assert.deepEqual(chart.titles, { x: `${a} (${units[a]})`, y: `${b} (${units[b]})` });
+      assert.deepEqual(dataset(chart, 'nominal'), xy(stateSeries(phase, a, 'nominal'), stateSeries(phase, b, 'nominal')));
+      assert.deepEqual(dataset(chart, 'may_hit_ground'), xy(stateSeries(phase, a, 'may_hit_ground'), stateSeries(phase, b, 'may_hit_ground')));
+      // The samples' states, straight from the result.
+      const i = names.indexOf(a), j = names.indexOf(b);
+      const terrain = result.samples.map((s) => s.value);
+      assert.deepEqual(dataset(chart, 'pre_impact'), result.samples.map((s, n) => ({ x: s.pre_impact_state[i], y: s.pre_impact_state[j], terrain: terrain[n] })));
+      assert.deepEqual(dataset(chart, 'post_impact'), result.samples.map((s, n) => ({ x: s.post_impact_state[i], y: s.post_impact_state[j], terrain: terrain[n] })));
+      assert.deepEqual(dataset(chart, 'projected'), result.samples.map((s, n) => ({ x: result.tape.x[s.projected_knot][i], y: result.tape.x[s.projected_knot][j], terrain: terrain[n] })));
+      // What the figure is for: every take-off lands on the nominal tape at its projected knot.
+      for (const [n, p] of dataset(chart, 'post_impact').entries()) {
+        const q = dataset(chart, 'projected')[n];
+        assert.ok(Math.abs(p.x - q.x) < 1e-4 && Math.abs(p.y - q.y) < 1e-4, `sample ${n} take-off (${p.x}, ${p.y}) is at its knot (${q.x}, ${q.y})`);
+      }
+    }
+    assert.equal(await page.locator('#samples-table tbody tr').count(), result.samples.length);
+    await shot('15-slip-flight-phase');
+  });
+
+  it('draws the SLIP\'s leg-angle law against the deadbeat law (Fig. 7), in degrees', async () => {
+    const d = state.slipResult.deadbeat;
+    // By keyboard from the flight-phase tab.
+    await page.focus('#tab-phase');
+    await page.keyboard.press('ArrowRight');
+    await page.waitForFunction(() => document.body.dataset.tab === 'law');
+    const chart = await chartData('fig7');
+    assert.deepEqual(chart.titles, { x: 'time since apex (s)', y: 'angle of attack (deg)' });
+    const deg = (a) => (a * 180) / Math.PI;
+    assert.deepEqual(dataset(chart, 'deadbeat'), xy(d.time_since_apex, d.deadbeat_angle.map(deg)));
+    assert.deepEqual(dataset(chart, 'optimised'), xy(d.time_since_apex, d.optimised_angle.map(deg)));
+    // The deadbeat series is the law's own points (root finding per ground height), in degrees.
+    dataset(chart, 'deadbeat').forEach((p, n) => {
+      assert.equal(p.x, d.deadbeat.points[n].time_since_apex);
+      assert.ok(Math.abs(p.y - d.deadbeat.points[n].angle_deg) < 1e-9, `deadbeat point ${n}`);
+    });
+    // The sampled touchdowns: time since the apex -ydot/g and the tape's angle at the touchdown knot.
+    const g = state.slipResult.model.parameters.gravity;
+    assert.deepEqual(dataset(chart, 'touchdowns'), state.slipResult.samples.map((s) => ({
+      x: -s.pre_impact_state[3] / g, y: deg(state.slipResult.tape.u[s.pre_impact_knot][0]), terrain: s.value,
+    })));
+    const largest = Math.max(...dataset(chart, 'optimised').map((p, n) => Math.abs(p.y - dataset(chart, 'deadbeat')[n].y)));
+    assert.ok(Math.abs(largest - d.max_difference_deg) < 1e-9, `the plotted law differs by at most ${d.max_difference_deg} deg`);
+    const text = await page.textContent('#fig7-max-difference');
+    assert.ok(text.includes(`Largest difference: ${Number(d.max_difference_deg.toPrecision(3))} deg`), text);
+    await shot('16-slip-leg-angle-law');
+    await openTab('control');
+    assert.deepEqual((await chartData('control')).titles, { x: 't (s)', y: 'angle_of_attack (rad)' });
+  });
+
+  it('runs a SLIP rollout and animates the runner over its ground heights', async () => {
+    const { slipResult: result, slipPhase: phase } = state;
+    const settings = { walkers: 4, steps: 8, seed: 3, 'record-walkers': 2, 'record-steps': 6 };
+    const { id, sim } = await runSimulation(settings, result, phase);
+    await openTab('animation');
+    await page.waitForFunction((simId) => window.rlcAnimation && window.rlcAnimation.simulationId === simId, id);
+    const walker = sim.walkers.find((w) => w.trajectory.length > 0);
+    const l = result.model.parameters.rest_length;
+    const anim = await page.evaluate(() => ({ steps: window.rlcAnimation.steps, pose: window.rlcAnimation.pose }));
+    assert.deepEqual(anim.steps.map((s) => s.terrain), walker.trajectory.map((s) => s.terrain));
+    assert.deepEqual(anim.steps[0].foot, [0, result.terrain.nominal], 'the first flight leaves the nominal ground');
+    walker.trajectory.forEach((step, k) => {
+      const shown = anim.steps[k];
+      if (!shown.impact) return;
+      const xe = step.x[step.x.length - 1];
+      // The touchdown foot is on the step's ground, a leg's length from the mass, ahead of it.
+      const mass = [shown.foot[0] + xe[0], xe[1]];
+      assert.equal(shown.nextFoot[1], step.terrain);
+      assert.ok(Math.abs(Math.hypot(shown.nextFoot[0] - mass[0], shown.nextFoot[1] - mass[1]) - l) < 1e-9, `step ${k} touches down at rest length`);
+      assert.ok(shown.nextFoot[0] > mass[0], `step ${k} lands ahead of the mass`);
+      // The stance keeps the foot: the next recorded lift-off is at rest length from it too (the
+      // simulator's stance, independent of how the animation placed the foot).
+      if (k + 1 < walker.trajectory.length) {
+        const x0 = walker.trajectory[k + 1].x[0];
+        assert.ok(Math.abs(Math.hypot(x0[0], x0[1] - shown.nextFoot[1]) - l) < 1e-6, `step ${k + 1} lifts off at rest length from its foot`);
+        assert.deepEqual(anim.steps[k + 1].foot, shown.nextFoot);
+      }
+    });
+    // At t = 0 the mass is at the first recorded state, the leg at rest length.
+    assert.deepEqual(anim.pose.state, walker.trajectory[0].x[0]);
+    assert.ok(Math.abs(Math.hypot(anim.pose.toe[0] - anim.pose.mass[0], anim.pose.toe[1] - anim.pose.mass[1]) - l) < 1e-12);
+    // Scrub into the first stance: the leg's end is the touchdown foot, on the ground.
+    const first = anim.steps[0];
+    assert.ok(first.stance > 0, 'the first stance is drawn');
+    const total = await page.evaluate(() => window.rlcAnimation.duration);
+    const slider = Math.round((1000 * (first.flight + first.stance / 2)) / total);
+    await page.$eval('#anim-time', (input, v) => { input.value = String(v); input.dispatchEvent(new Event('input')); }, slider);
+    const stance = await page.evaluate(() => window.rlcAnimation.pose);
+    assert.match(stance.phase, /^stance/);
+    assert.deepEqual(stance.toe, first.nextFoot);
+    assert.ok(Math.hypot(stance.toe[0] - stance.mass[0], stance.toe[1] - stance.mass[1]) < l, 'the spring is compressed in stance');
+    await page.click('#anim-play');
+    await page.waitForFunction(() => window.rlcAnimation.time > 0.4);
+    await page.click('#anim-play');
+    assert.match(await page.textContent('#anim-info'), /^runner \d+ · step \d+ of \d+ recorded · (flight|stance)/);
+    await shot('17-slip-animation');
   });
 
   it('submits a second problem through the JSON editor', async () => {
