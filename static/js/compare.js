@@ -5,7 +5,7 @@
 import { api, listAll } from './api.js';
 import { axis, chartCard, lineDataset, makeChart, pointDataset, SERIES, withAlpha, xy } from './charts.js';
 import { el, formatNumber, formatTime } from './dom.js';
-import { stateUnit } from './figures.js';
+import { inputUnit, stateUnit } from './figures.js';
 import { terrainText } from './solve.js';
 
 const MAX_COMPARED = SERIES.length;
@@ -98,11 +98,16 @@ export async function mountCompare(view, ctx, ids) {
         { pointRadius: 2, pointStyle: 'circle', backgroundColor: withAlpha(SERIES[i], 0.6) })),
     },
     options: {
-      scales: { x: axis('t − t(post-impact knot) (s)'), y: axis(loaded[0].result.model.input_names[0] || 'u') },
+      scales: { x: axis('t − t(post-impact knot) (s)'), y: axis(inputTitle(loaded[0].result.model)) },
       plugins: { legend: { position: 'bottom' } },
     },
   });
   return () => {};
+}
+
+function inputTitle(model) {
+  const name = model.input_names[0] || 'u', unit = inputUnit(model.name);
+  return unit ? `${name} (${unit})` : name;
 }
 
 function withUnit(model, name) {

@@ -238,7 +238,7 @@ export function renderSamplesTable(container, result) {
   container.append(el('section', { class: 'card' },
     el('div', { class: 'card-head' }, el('h3', { text: 'Terrain samples' })),
     el('div', { class: 'table-wrap' }, el('table', { class: 'jobs', id: 'samples-table' },
-      el('thead', {}, el('tr', {}, ['terrain', 'probability', 'pre-impact knot', 'projected knot', 'cost', 'integrated cost']
+      el('thead', {}, el('tr', {}, ['terrain', 'probability', result.model.name === 'slip' ? 'touchdown knot' : 'pre-impact knot', 'projected knot', 'cost', 'integrated cost']
         .map((h) => el('th', { scope: 'col', class: h === 'terrain' ? '' : 'num', text: h === 'terrain' ? `${result.terrain.parameter} (${unit})` : h })))),
       el('tbody', {}, result.samples.map((s) => el('tr', { class: s.nominal ? 'nominal' : '' },
         el('td', { text: `${formatNumber(s.value)}${s.nominal ? ' (nominal)' : ''}` }),

@@ -137,6 +137,22 @@ function slipSmall() {
   return example;
 }
 
+// Each mutation of the example is rejected by the server (422) and by the client, naming the same field.
+async function bothReject(cases, example, validateProblem, models) {
+  for (const [name, mutate] of Object.entries(cases)) {
+    const problem = example();
+    mutate(problem);
+    const response = await fetch(`${base}/api/v1/solves`, {
+      method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
+    });
+    assert.equal(response.status, 422, `${name}: the server rejects it`);
+    const serverPointer = (await response.json()).errors[0].pointer;
+    const client = validateProblem(problem, models);
+    assert.ok(client.length > 0, `${name}: the client rejects it too`);
+    assert.equal(client[0].pointer, serverPointer, `${name}: both name the same field`);
+  }
+}
+
 // One state's values in the phase data (each pair holds two states), for the series `key`.
 function stateSeries(phase, name, key) {
   for (const pair of phase.pairs) {
@@ -278,18 +294,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'initial_guess.type = "warm"': (p) => { p.initial_guess.type = 'warm'; },
       'unknown root field': (p) => { p.colour = 'red'; },
     };
-    for (const [name, mutate] of Object.entries(cases)) {
-      const problem = smallExample();
-      mutate(problem);
-      const response = await fetch(`${base}/api/v1/solves`, {
-        method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
-      });
-      assert.equal(response.status, 422, `${name}: the server rejects it`);
-      const serverPointer = (await response.json()).errors[0].pointer;
-      const client = validateProblem(problem, models);
-      assert.ok(client.length > 0, `${name}: the client rejects it too`);
-      assert.equal(client[0].pointer, serverPointer, `${name}: both name the same field`);
-    }
+    await bothReject(cases, smallExample, validateProblem, models);
     // The SLIP example and its new fields: the discount, pinned states, the apex rule.
     assert.deepEqual(validateProblem(slipSmall(), models), [], 'the SLIP example passes');
     const uniform = slipSmall();
@@ -312,18 +317,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'height beyond half a leg': (p) => { p.terrain.distribution.high = 0.6; },
       'Q of the compass gait\'s 4 but R of 2': (p) => { p.lqr.R = [1, 1]; },
     };
-    for (const [name, mutate] of Object.entries(slipCases)) {
-      const problem = slipSmall();
-      mutate(problem);
-      const response = await fetch(`${base}/api/v1/solves`, {
-        method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(problem),
-      });
-      assert.equal(response.status, 422, `${name}: the server rejects it`);
-      const serverPointer = (await response.json()).errors[0].pointer;
-      const client = validateProblem(problem, models);
-      assert.ok(client.length > 0, `${name}: the client rejects it too`);
-      assert.equal(client[0].pointer, serverPointer, `${name}: both name the same field`);
-    }
+    await bothReject(slipCases, slipSmall, validateProblem, models);
     assert.deepEqual((await getJson('/api/v1/solves')).items, [], 'nothing was stored');
   });
 
