@@ -153,7 +153,7 @@ const SCENES = {
     pose: runnerPoseAt,
     draw: drawRunner,
     terrainText: (step, unit, pose) => `${pose.phase} · ground ${heightText(step.terrain)} ${unit}`,
-    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, nextFoot: s.nextFoot || null, angle: s.angle, impact: s.impact, flight: s.flight, stance: s.stance, duration: s.duration }),
+    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, nextFoot: s.nextFoot || null, angle: s.angle, impact: s.impact, flight: s.flight, stance: s.stance, liftoff: s.liftoff || null, duration: s.duration }),
   },
 };
 

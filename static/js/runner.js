@@ -4,9 +4,10 @@
 // from the foot that just left the ground, y absolute), ending at the touchdown on the step's
 // ground height h. The touchdown angle of attack follows from the data: the foot is at rest length
 // below the mass on the ground, cos(alpha) = (y - h) / l0, and it lands l0 sin(alpha) ahead. The
-// stance is not recorded: it is drawn as the mass moving straight from touchdown to the next
-// flight's lift-off about the fixed foot, over the spring's half period pi sqrt(m/k) (the stance
-// time of a linear spring, an approximation), and said so on screen.
+// stance is not recorded (it is the model's reset), so the animation integrates it here from the
+// touchdown state: the spring-mass dynamics about the fixed foot until the leg is back at rest
+// length. Its lift-off agrees with the next recorded flight's start (the browser test checks it),
+// which is what makes the drawn stance more than a guess.
 
 import { COLORS } from './charts.js';
 import { formatNumber } from './dom.js';
@@ -19,11 +20,41 @@ export function heightText(h) {
   return `${h < 0 ? '-' : '+'}${Math.abs(h).toFixed(3)}`;
 }
 
-// The runner's steps with their footholds; a pure function of the API's data (tested).
+// The stance from a touchdown: position r (mass minus foot) and velocity v, with RK4 steps of dt.
+// Returns samples {t, r} (every few steps, for drawing) and the lift-off {t, r, v}, or null when
+// the leg does not extend back to rest length within a second (the runner falls).
+export function integrateStance(r0, v0, { mass, rest_length: l, stiffness, gravity }, dt = 2e-4) {
+  const rate = ([x, y, vx, vy]) => {
+    const len = Math.hypot(x, y), f = (stiffness / mass) * (l - len) / len;
+    return [vx, vy, f * x, f * y - gravity];
+  };
+  const add = (a, b, h) => a.map((v, i) => v + h * b[i]);
+  let z = [...r0, ...v0], t = 0;
+  const samples = [{ t: 0, r: [...r0] }];
+  for (let n = 1; n * dt <= 1; ++n) {
+    const k1 = rate(z), k2 = rate(add(z, k1, dt / 2)), k3 = rate(add(z, k2, dt / 2)), k4 = rate(add(z, k3, dt));
+    const next = z.map((v, i) => v + (dt / 6) * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]));
+    const before = Math.hypot(z[0], z[1]) - l, after = Math.hypot(next[0], next[1]) - l;
+    if (n > 1 && before < 0 && after >= 0) {
+      // Lift-off between the two steps: interpolate to where the leg is at rest length.
+      const a = before / (before - after);
+      const at = z.map((v, i) => v + a * (next[i] - v));
+      const liftoff = { t: t + a * dt, r: [at[0], at[1]], v: [at[2], at[3]] };
+      samples.push({ t: liftoff.t, r: liftoff.r });
+      return { samples, liftoff };
+    }
+    if (next[1] <= 0) return null;  // the mass reached the foot's height
+    z = next;
+    t += dt;
+    if (n % 10 === 0) samples.push({ t, r: [z[0], z[1]] });
+  }
+  return null;
+}
+
+// The runner's steps with their footholds and stances; a pure function of the API's data (tested).
 export function runnerGeometry(walker, result) {
   const p = result.model.parameters;
   const l = p.rest_length ?? 1;
-  const stanceTime = Math.PI * Math.sqrt((p.mass ?? 80) / (p.stiffness ?? 20000));
   // Where the recorded ending has no touchdown (a fall), the leg is drawn at the nominal law's angle.
   const fallbackAngle = result.tape.u[result.nominal.pre_impact_knot][0];
   const steps = [];
@@ -40,8 +71,12 @@ export function runnerGeometry(walker, result) {
       entry.angle = Math.acos(Math.max(-1, Math.min(1, (xe[1] - h) / l)));
       entry.nextFoot = [foot[0] + xe[0] + l * Math.sin(entry.angle), h];
       foot = [...entry.nextFoot];
-      // A stance is drawn only when the next flight (its lift-off) was recorded.
-      if (k + 1 < walker.trajectory.length) entry.stance = stanceTime;
+      const stance = integrateStance([-l * Math.sin(entry.angle), l * Math.cos(entry.angle)], [xe[2], xe[3]], p);
+      if (stance) {
+        entry.stance = stance.liftoff.t;
+        entry.stanceSamples = stance.samples;
+        entry.liftoff = stance.liftoff;
+      }
     }
     entry.duration = entry.flight + entry.stance;
     steps.push(entry);
@@ -65,13 +100,14 @@ export function runnerPoseAt(geometry, time) {
     const toe = [mass[0] + l * Math.sin(step.angle), mass[1] - l * Math.cos(step.angle)];
     return { step: k, phase: 'flight', state: x, mass, toe, angle: step.angle, lastFoot: step.foot };
   }
-  // Stance (not recorded): straight from the touchdown to the next lift-off about the fixed foot.
-  const s = Math.min(1, (tau - step.flight) / step.stance);
-  const xe = last(step.x), x0 = steps[k + 1].x[0];
-  const from = [step.foot[0] + xe[0], xe[1]];
-  const to = [step.nextFoot[0] + x0[0], x0[1]];
-  const mass = [from[0] + s * (to[0] - from[0]), from[1] + s * (to[1] - from[1])];
-  return { step: k, phase: 'stance (drawn, not recorded)', state: null, mass, toe: [...step.nextFoot], angle: null, lastFoot: step.foot };
+  // Stance: the integrated samples about the fixed foot, linear between them.
+  const samples = step.stanceSamples, s = Math.min(tau - step.flight, step.stance);
+  let i = 1;
+  while (i < samples.length - 1 && samples[i].t < s) ++i;
+  const a = (s - samples[i - 1].t) / Math.max(samples[i].t - samples[i - 1].t, 1e-12);
+  const r = samples[i - 1].r.map((v, j) => v + Math.max(0, Math.min(1, a)) * (samples[i].r[j] - v));
+  const mass = [step.nextFoot[0] + r[0], step.nextFoot[1] + r[1]];
+  return { step: k, phase: 'stance (integrated by the viewer)', state: null, mass, toe: [...step.nextFoot], angle: null, lastFoot: step.foot };
 }
 
 // Footholds with their ground heights; the ground changes height halfway between footholds.

@@ -663,11 +663,15 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.ok(Math.abs(Math.hypot(shown.nextFoot[0] - mass[0], shown.nextFoot[1] - mass[1]) - l) < 1e-9, `step ${k} touches down at rest length`);
       assert.ok(shown.nextFoot[0] > mass[0], `step ${k} lands ahead of the mass`);
       // The stance keeps the foot: the next recorded lift-off is at rest length from it too (the
-      // simulator's stance, independent of how the animation placed the foot).
+      // simulator's stance, independent of how the animation placed the foot), and the stance the
+      // viewer integrates from the touchdown ends in that lift-off state.
       if (k + 1 < walker.trajectory.length) {
         const x0 = walker.trajectory[k + 1].x[0];
         assert.ok(Math.abs(Math.hypot(x0[0], x0[1] - shown.nextFoot[1]) - l) < 1e-6, `step ${k + 1} lifts off at rest length from its foot`);
         assert.deepEqual(anim.steps[k + 1].foot, shown.nextFoot);
+        const { r, v } = shown.liftoff;
+        assert.ok(Math.hypot(r[0] - x0[0], r[1] + shown.nextFoot[1] - x0[1]) < 1e-5, `step ${k}'s drawn stance lifts off where the simulator's did`);
+        assert.ok(Math.hypot(v[0] - x0[2], v[1] - x0[3]) < 1e-4, `step ${k}'s drawn stance lifts off at the simulator's velocity`);
       }
     });
     // At t = 0 the mass is at the first recorded state, the leg at rest length.
@@ -682,12 +686,13 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const stance = await page.evaluate(() => window.rlcAnimation.pose);
     assert.match(stance.phase, /^stance/);
     assert.deepEqual(stance.toe, first.nextFoot);
-    assert.ok(Math.hypot(stance.toe[0] - stance.mass[0], stance.toe[1] - stance.mass[1]) < l, 'the spring is compressed in stance');
+    assert.ok(Math.hypot(stance.toe[0] - stance.mass[0], stance.toe[1] - stance.mass[1]) < l - 0.01, 'the spring is compressed in mid-stance');
+    assert.match(await page.textContent('#anim-info'), /^runner \d+ · step 1 of \d+ recorded · stance/);
+    await shot('17-slip-animation-stance');
     await page.click('#anim-play');
-    await page.waitForFunction(() => window.rlcAnimation.time > 0.4);
+    await page.waitForFunction((t) => window.rlcAnimation.time > t + 0.1, first.flight + first.stance / 2);
     await page.click('#anim-play');
-    assert.match(await page.textContent('#anim-info'), /^runner \d+ · step \d+ of \d+ recorded · (flight|stance)/);
-    await shot('17-slip-animation');
+    assert.equal(await page.evaluate(() => window.rlcAnimation.playing), false);
   });
 
   it('submits a second problem through the JSON editor', async () => {
