@@ -315,7 +315,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'slip parameter length_leg': (p) => { p.model.parameters = { length_leg: 1 }; },
       'terrain.unit = "deg" for slip': (p) => { p.terrain.unit = 'deg'; },
       'height beyond half a leg': (p) => { p.terrain.distribution.high = 0.6; },
-      'Q of the compass gait\'s 4 but R of 2': (p) => { p.lqr.R = [1, 1]; },
+      'lqr.R of 2 entries': (p) => { p.lqr.R = [1, 1]; },
     };
     await bothReject(slipCases, slipSmall, validateProblem, models);
     assert.deepEqual((await getJson('/api/v1/solves')).items, [], 'nothing was stored');
