@@ -297,6 +297,9 @@ export function validateProblem(doc, models) {
       }
       const advance = t.number('min_phase_advance', { required: false, fallback: 1e-4 });
       range(advance, '/transcription/min_phase_advance', { atLeast: 0 });
+      const headroom = t.number('input_headroom', { required: false, fallback: 0 });
+      range(headroom, '/transcription/input_headroom', { atLeast: 0 });
+      range(headroom, '/transcription/input_headroom', { below: 1 });
       const pinned = t.child('pinned_states');
       if (pinned !== undefined) {
         if (!Array.isArray(pinned)) {

@@ -310,6 +310,8 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'pinned_states = ["y", "z"]': (p) => { p.transcription.pinned_states = ['y', 'z']; },
       'pinned_states = [1]': (p) => { p.transcription.pinned_states = [1]; },
       'pinned_states = ["y", "y"]': (p) => { p.transcription.pinned_states = ['y', 'y']; },
+      'input_headroom = 1': (p) => { p.transcription.input_headroom = 1; },
+      'input_headroom = -0.1': (p) => { p.transcription.input_headroom = -0.1; },
       'durations = "fixed"': (p) => { p.transcription.durations = 'fixed'; },
       'apex_height = 0.4 (below half the leg)': (p) => { p.model.parameters = { apex_height: 0.4 }; },
       'slip parameter length_leg': (p) => { p.model.parameters = { length_leg: 1 }; },
