@@ -50,6 +50,10 @@ def variants(base):
          v(lqr={"Q": [1000, 1000, 100, 100], "R": [1]})),
         ("design_Q100_headroom", "Q = diag(100, 100, 10, 10), nominal torque within 70 % of the limits",
          v(lqr={"Q": [100, 100, 10, 10], "R": [1]}, transcription__input_headroom=0.3)),
+        ("design_Q1000_headroom", "Q = diag(1000, 1000, 100, 100), nominal torque within 70 % of the limits",
+         v(lqr={"Q": [1000, 1000, 100, 100], "R": [1]}, transcription__input_headroom=0.3)),
+        ("design_Q10000_headroom", "Q = diag(1e4, 1e4, 1e3, 1e3), nominal torque within 70 % of the limits",
+         v(lqr={"Q": [10000, 10000, 1000, 1000], "R": [1]}, transcription__input_headroom=0.3)),
         ("design_Q100_worst", "Q = diag(100, 100, 10, 10), worst-case objective",
          v(lqr={"Q": [100, 100, 10, 10], "R": [1]}, objective="worst_case_cost_to_go")),
     ]

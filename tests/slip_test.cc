@@ -192,6 +192,7 @@ Problem* SlipRobustSlowTest::problem_ = nullptr;
 SolveReport* SlipRobustSlowTest::report_ = nullptr;
 Tape* SlipRobustSlowTest::tape_ = nullptr;
 
+// Two tests, not one per claim: ctest runs each test in its own process, which solves again.
 TEST_F(SlipRobustSlowTest, ConvergesAndEverySampleLandsOnTheNominalTape) {
   ASSERT_TRUE(report_->success) << report_->ipopt.status_name << " " << report_->largest_violation.description;
   ASSERT_EQ(report_->sample_costs.size(), report_->initial_sample_costs.size());
@@ -205,15 +206,15 @@ TEST_F(SlipRobustSlowTest, ConvergesAndEverySampleLandsOnTheNominalTape) {
   EXPECT_LT(v.closure_error, 1e-6);
 }
 
-TEST_F(SlipRobustSlowTest, OptimisedLawMatchesTheDeadbeatLawWithinHalfADegree) {
+TEST_F(SlipRobustSlowTest, RecoversTheDeadbeatLawAndEveryGroundReturnsTheApex) {
+  ASSERT_TRUE(report_->success);
   const DeadbeatComparison c = CompareWithDeadbeat(slip(), *tape_, 0.0, problem_->terrain.low(), problem_->terrain.high());
   EXPECT_LT(c.max_difference, 0.5 * kDeg) << "largest difference " << c.max_difference / kDeg << " deg";
   // The pinned apex is the nominal one.
   EXPECT_NEAR(c.law.apex.height, 1.0, 1e-9);
   EXPECT_NEAR(c.law.apex.speed, 5.0, 1e-6);
-}
 
-TEST_F(SlipRobustSlowTest, OneStepOntoAnyGroundReturnsTheApexWithinAMillimetre) {
+  // From the nominal apex, one step onto each of 1,000 ground heights from the range.
   SimulationOptions options;
   options.walkers = 1000;
   options.steps = 1;
