@@ -7,6 +7,7 @@ packages=(
   build-essential cmake pkg-config ninja-build
   coinor-libipopt-dev libeigen3-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
+  libpq-dev postgresql  # the PostgreSQL store, and a throwaway server for its tests
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-yaml curl
   chromium  # the viewer's end-to-end test (driven by playwright-core from npm)

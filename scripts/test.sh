@@ -15,6 +15,15 @@ done
 scripts/install-deps.sh
 python3 scripts/check-deploy.py
 scripts/build.sh release
+# A throwaway PostgreSQL server on loopback for the PostgreSQL store's tests, stopped on exit.
+# (RLC_TEST_POSTGRES_URL already set: that server is used instead.)
+if [ -z "${RLC_TEST_POSTGRES_URL:-}" ]; then
+  postgres_out="$(scripts/start-test-postgres.sh start)"
+  export RLC_TEST_POSTGRES_URL="$(sed -n 1p <<<"$postgres_out")"
+  postgres_dir="$(sed -n 2p <<<"$postgres_out")"
+  trap 'scripts/start-test-postgres.sh stop "$postgres_dir"' EXIT
+  echo "test.sh: PostgreSQL for the tests at $RLC_TEST_POSTGRES_URL" >&2
+fi
 ctest --test-dir build/release --output-on-failure --timeout 900
 # The viewer in headless Chromium against the real server.
 scripts/test-browser.sh

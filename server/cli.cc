@@ -36,11 +36,13 @@ constexpr const char* kUsage =
     "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
-    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
+    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--store STORE] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
-    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
+    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_STORE, RLC_WORKERS,\n"
     "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
-    "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n";
+    "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
+    "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
+    "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -184,10 +186,21 @@ std::string SelfExecutable() {
   return std::string(buffer, static_cast<std::size_t>(n));
 }
 
+// --store: an SQLite file or a postgres:// URL; --db: the SQLite file (the flag of earlier
+// versions). Flags before the environment (RLC_STORE, then RLC_DB).
+std::string StoreLocation(const Flags& flags) {
+  const std::string store = flags.String("store", "");
+  const std::string db = flags.String("db", "");
+  if (!store.empty() && !db.empty()) throw UsageError("give --store or --db, not both");
+  if (!store.empty()) return store;
+  if (!db.empty()) return db;
+  return flags.StringOrEnv("store", "RLC_STORE", flags.StringOrEnv("db", "RLC_DB", "data/rlc.db"));
+}
+
 int Worker(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
+  Flags flags(args, 1, {"store", "db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
   WorkerOptions options;
-  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
@@ -200,11 +213,11 @@ int Worker(const std::vector<std::string>& args) {
 }
 
 int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
+  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
-  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.store = StoreLocation(flags);
   options.workers = static_cast<int>(flags.IntegerOrEnv("workers", "RLC_WORKERS", 0, 0, 256));
   options.static_dir = flags.StringOrEnv("static", "RLC_STATIC_DIR", "static");
   options.token = flags.StringOrEnv("token", "RLC_TOKEN", "");

@@ -15,7 +15,7 @@
 
 #include <httplib.h>
 
-#include "server/store/sqlite_job_store.h"
+#include "server/store/open_job_store.h"
 
 namespace rlc {
 namespace {
@@ -62,7 +62,7 @@ pid_t StartWorker(const ServeOptions& options) {
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() != supervisor) _exit(0);
   const std::vector<std::string> args = {
-      options.self_executable, "worker", "--db", options.db_path,
+      options.self_executable, "worker", "--store", options.store,
       "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
       "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
       "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
@@ -81,10 +81,12 @@ int RunServe(const ServeOptions& options) {
               << " without a token (set --token or RLC_TOKEN, or bind to 127.0.0.1)\n";
     return 2;
   }
-  const std::filesystem::path db(options.db_path);
-  if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
-  SqliteJobStore store(options.db_path);
-  const Api api(store, options.limits, options.static_dir);
+  if (!IsPostgresLocation(options.store)) {
+    const std::filesystem::path db(options.store);
+    if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
+  }
+  const std::unique_ptr<JobStore> store = OpenJobStore(options.store);
+  const Api api(*store, options.limits, options.static_dir);
 
   struct sigaction action {};
   action.sa_handler = OnSignal;
@@ -175,7 +177,7 @@ int RunServe(const ServeOptions& options) {
     return 1;
   }
   std::cerr << "rlc serve: http://" << options.bind << ":" << options.port << " with " << worker_count
-            << " workers, database " << options.db_path << "\n";
+            << " workers, store " << DescribeLocation(options.store) << "\n";
   std::thread http([&server] { server.listen_after_bind(); });
 
   // Supervise: restart workers that die, until asked to stop.

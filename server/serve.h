@@ -1,5 +1,5 @@
 #pragma once
-// `rlc serve`: the HTTP server (cpp-httplib threads) over the SQLite store, and a supervisor that
+// `rlc serve`: the HTTP server (cpp-httplib threads) over the job store (SQLite or PostgreSQL), and a supervisor that
 // keeps W worker processes (`rlc worker`) alive. SIGTERM/SIGINT: stop accepting, let workers
 // finish or re-queue their jobs, exit 0.
 
@@ -13,7 +13,7 @@ namespace rlc {
 struct ServeOptions {
   std::string bind = "127.0.0.1";
   int port = 8080;
-  std::string db_path = "data/rlc.db";
+  std::string store = "data/rlc.db";  // an SQLite file or a postgres:// URL (OpenJobStore)
   int workers = 0;  // 0: one per core
   std::string static_dir = "static";
   std::string self_executable;  // to start workers with

@@ -15,7 +15,7 @@
 
 #include "common/input_error.h"
 #include "server/job_runner.h"
-#include "server/store/sqlite_job_store.h"
+#include "server/store/open_job_store.h"
 #include "solver/problem.h"
 
 namespace rlc {
@@ -67,7 +67,8 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 #endif
   int code = 0;
   try {
-    SqliteJobStore store(options.db_path);
+    const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+    JobStore& store = *opened;
     if (job.kind == JobKind::kSolve) {
       nlohmann::json request = job.request;
       Problem problem = ParseProblem(request);
@@ -103,13 +104,13 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     }
   } catch (const std::bad_alloc&) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
+      OpenJobStore(options.store)->Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
     } catch (...) {
     }
     code = 5;
   } catch (const std::exception& e) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, std::string("the job failed: ") + e.what());
+      OpenJobStore(options.store)->Fail(job.id, worker, std::string("the job failed: ") + e.what());
     } catch (...) {
     }
     code = 6;
@@ -120,15 +121,25 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 }  // namespace
 
 int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
-  SqliteJobStore store(options.db_path);
+  const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+  JobStore& store = *opened;
   const std::string name = UniqueWorkerName();
-  std::cerr << "rlc worker " << name << ": serving " << options.db_path << "\n";
+  const double idle_wait = IsPostgresLocation(options.store) ? options.notified_poll_seconds : options.poll_seconds;
+  std::cerr << "rlc worker " << name << ": serving " << DescribeLocation(options.store) << "\n";
   while (!stop) {
-    store.RecoverExpiredLeases();
-    std::optional<JobRecord> job = store.Claim(name, options.lease_seconds);
+    std::optional<JobRecord> job;
+    try {
+      store.RecoverExpiredLeases();
+      job = store.Claim(name, options.lease_seconds);
+    } catch (const StoreUnavailable& e) {
+      // A database on another host may be restarting: wait and try again rather than exit.
+      std::cerr << "rlc worker " << name << ": " << e.what() << "; retrying in " << options.retry_seconds << " s\n";
+      std::this_thread::sleep_for(std::chrono::duration<double>(options.retry_seconds));
+      continue;
+    }
     if (!job) {
       if (options.exit_when_idle) return 0;
-      std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_seconds));
+      store.WaitForWork(idle_wait);
       continue;
     }
     std::cerr << "rlc worker " << name << ": running " << ToString(job->kind) << " " << job->id << "\n";

@@ -11,9 +11,14 @@
 namespace rlc {
 
 struct WorkerOptions {
-  std::string db_path;
+  std::string store;  // an SQLite file or a postgres:// URL (OpenJobStore)
   double lease_seconds = 10.0;
+  // Idle: how long to wait between claims when the queue was empty. A PostgreSQL store wakes the
+  // worker by NOTIFY as soon as a job is queued, so it waits longer between its fallback polls.
   double poll_seconds = 0.25;
+  double notified_poll_seconds = 2.0;
+  // After the store failed (database unreachable), how long to wait before trying again.
+  double retry_seconds = 2.0;
   double cpu_seconds_per_job = 900.0;
   double memory_bytes_per_job = 4.0e9;
   double grace_seconds = 20.0;  // on shutdown, how long a running job may take to finish

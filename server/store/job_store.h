@@ -2,7 +2,8 @@
 // The job store of the HTTP service (DESIGN.md section 4): solve and simulation jobs, their
 // queue, worker leases, progress, logs and results. The store sits behind this interface so that a
 // shared multi-host store can be added without touching the solver or the HTTP layer;
-// SqliteJobStore (sqlite_job_store.h) is the embedded single-host default.
+// SqliteJobStore (sqlite_job_store.h) is the embedded single-host default, PostgresJobStore
+// (postgres_job_store.h) the shared one; OpenJobStore (open_job_store.h) picks one by location.
 //
 // Job life cycle:
 //   queued --Claim--> running --Complete--> succeeded
@@ -170,6 +171,10 @@ class JobStore {
   // The result of a succeeded job, whole; nullopt otherwise.
   virtual std::optional<nlohmann::json> Result(const std::string& id) = 0;
   virtual int CountQueued() = 0;
+  // Blocks until a job may have been queued (submitted, released or re-queued after an expired
+  // lease) or `timeout_seconds` passed, for a worker whose Claim found nothing; true when woken
+  // early. The default only sleeps (polling); a store that can push wake-ups overrides it.
+  virtual bool WaitForWork(double timeout_seconds);
   // Whether the store can read and write now (for /readyz); on false, *reason (if given) says
   // why. Never throws.
   virtual bool Healthy(std::string* reason) = 0;

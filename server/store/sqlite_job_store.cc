@@ -13,8 +13,17 @@
 #include <string_view>
 #include <utility>
 
+#include "server/store/store_detail.h"
+
 namespace rlc {
 namespace {
+
+using store_detail::DecodeCursor;
+using store_detail::Dump;
+using store_detail::EncodeCursor;
+using store_detail::NewJobId;
+using store_detail::ParseStoredJson;
+using store_detail::ThrowCorrupt;
 
 // ---------------------------------------------------------------------------------------------
 // Schema. Migration N brings a database from user_version N-1 to N. Never edit a migration that
@@ -126,10 +135,6 @@ bool IsUnavailable(int rc) {
                                                                             : sqlite3_errstr(rc);
   if (IsUnavailable(rc)) throw StoreUnavailable(message);
   throw std::runtime_error(message);
-}
-
-[[noreturn]] void ThrowCorrupt(std::string_view what) {
-  throw StoreUnavailable("job store: corrupt row: " + std::string(what));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -259,16 +264,6 @@ int Changes(sqlite3* db) { return sqlite3_changes(db); }
 // ---------------------------------------------------------------------------------------------
 // Rows.
 
-std::string Dump(const nlohmann::json& value) {
-  return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-nlohmann::json ParseStoredJson(const std::string& text, std::string_view what) {
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) ThrowCorrupt(what);
-  return value;
-}
-
 // Reads the kJobColumns of the current row.
 JobRecord ReadJob(const Statement& row) {
   JobRecord job;
@@ -305,64 +300,6 @@ std::string JobSelect(std::string_view where) {
   sql += " FROM jobs ";
   sql += where;
   return sql;
-}
-
-// 16 lowercase hex characters from std::random_device.
-std::string NewJobId() {
-  std::random_device device;
-  const std::uint64_t bits =
-      (static_cast<std::uint64_t>(device()) << 32) ^ static_cast<std::uint64_t>(device());
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id(16, '0');
-  for (int i = 0; i < 16; ++i) id[static_cast<std::size_t>(i)] = kHex[(bits >> (4 * (15 - i))) & 0xf];
-  return id;
-}
-
-// ---------------------------------------------------------------------------------------------
-// List cursors: the (created_at, id) of the last job of a page, as the 16 hex digits of the
-// double's bit pattern (exact) followed by the id. Only URL-safe characters.
-
-bool IsUrlSafe(char c) {
-  return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '-' ||
-         c == '_';
-}
-
-std::string EncodeCursor(double created_at, const std::string& id) {
-  std::uint64_t bits = 0;
-  static_assert(sizeof bits == sizeof created_at);
-  std::memcpy(&bits, &created_at, sizeof bits);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string cursor(16, '0');
-  for (int i = 0; i < 16; ++i) {
-    cursor[static_cast<std::size_t>(i)] = kHex[(bits >> (4 * (15 - i))) & 0xf];
-  }
-  return cursor + id;
-}
-
-std::pair<double, std::string> DecodeCursor(const std::string& cursor) {
-  const auto invalid = [] { return std::invalid_argument("invalid list cursor"); };
-  if (cursor.size() <= 16 || cursor.size() > 16 + 128) throw invalid();
-  std::uint64_t bits = 0;
-  for (std::size_t i = 0; i < 16; ++i) {
-    const char c = cursor[i];
-    int digit = 0;
-    if (c >= '0' && c <= '9') {
-      digit = c - '0';
-    } else if (c >= 'a' && c <= 'f') {
-      digit = c - 'a' + 10;
-    } else {
-      throw invalid();
-    }
-    bits = (bits << 4) | static_cast<std::uint64_t>(digit);
-  }
-  double created_at = 0;
-  std::memcpy(&created_at, &bits, sizeof bits);
-  if (!std::isfinite(created_at)) throw invalid();
-  std::string id = cursor.substr(16);
-  for (char c : id) {
-    if (!IsUrlSafe(c)) throw invalid();
-  }
-  return {created_at, std::move(id)};
 }
 
 int UserVersion(sqlite3* db) {
