@@ -44,7 +44,10 @@ find_package(SQLite3 REQUIRED)
 rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
 
 # The service end to end: the real binary (serve, worker, solve, simulate) on a free loopback port.
+# On PostgreSQL too (a schema of the server RLC_TEST_POSTGRES_URL names; skipped without one).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+find_package(PostgreSQL REQUIRED)
+rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3
+  PostgreSQL::PostgreSQL Threads::Threads)
 add_dependencies(service_test rlc)
 target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")

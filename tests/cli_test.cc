@@ -149,6 +149,9 @@ TEST(CliTest, BadFlagsAreUsageErrors) {
   ExpectBadInput(RunInProcess({"simulate", "--walkers", "2"}), "FILE");
   ExpectBadInput(RunInProcess({"passive"}), "passive");
   ExpectBadInput(RunInProcess({"fly"}), "fly");
+  // One store: --store (a file or a postgres:// URL) or the older --db, never both.
+  ExpectBadInput(RunInProcess({"worker", "--store", "a.db", "--db", "b.db"}), "--store or --db");
+  ExpectBadInput(RunInProcess({"serve", "--store", "postgres://h/d", "--db", "b.db"}), "--store or --db");
 }
 
 TEST(CliTest, NoArgumentsPrintsUsageAndHelpSucceeds) {

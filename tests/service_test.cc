@@ -40,6 +40,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "postgres_support.h"
 #include "service_support.h"
 
 extern char** environ;
@@ -346,15 +347,16 @@ class Client {
   std::string token_;
 };
 
-// `rlc serve` on a free loopback port over dir/rlc.db, ready when the constructor returns.
+// `rlc serve` on a free loopback port over dir/rlc.db (or the given store, e.g. a postgres://
+// URL), ready when the constructor returns.
 class Server {
  public:
-  Server(const fs::path& dir, const std::vector<std::string>& flags, std::string token = "")
-      : dir_(dir), db_((dir / "rlc.db").string()), token_(std::move(token)) {
+  Server(const fs::path& dir, const std::vector<std::string>& flags, std::string token = "", std::string store = "")
+      : dir_(dir), db_(store.empty() ? (dir / "rlc.db").string() : store), token_(std::move(token)) {
     for (int attempt = 0; attempt < 3 && !process_; ++attempt) {
       port_ = FreePort();
       std::vector<std::string> args = {RLC_BINARY, "serve", "--bind", "127.0.0.1", "--port", std::to_string(port_),
-                                       "--db", db_, "--static", (dir / "static").string()};
+                                       "--store", db_, "--static", (dir / "static").string()};
       args.insert(args.end(), flags.begin(), flags.end());
       if (!token_.empty()) args.insert(args.end(), {"--token", token_});
       process_ = std::make_unique<Process>(args, dir / "serve.out", dir / "serve.err");
@@ -970,6 +972,85 @@ TEST(ServiceSlowTest, WorkersDoNotOutliveAKilledServer) {
   };
   while (any_alive() && SecondsSince(killed) < 10) Sleep(0.05);
   EXPECT_FALSE(any_alive()) << "workers of a dead server still run";
+}
+
+// Workers on several hosts sharing one PostgreSQL database: the server's own worker and three
+// stand-alone `rlc worker --store postgres://...` processes. Two of the stand-alone workers are
+// killed with SIGKILL in the middle of their solves; their leases expire, their jobs run again
+// elsewhere, and every job ends exactly once (one result, one "solved" line, none lost).
+TEST(ServiceSlowTest, PostgresWorkersSomeKilledMidSolveEveryJobEndsOnce) {
+  const std::string server_url = test_support::PostgresServerUrl();
+  if (server_url.empty()) GTEST_SKIP() << test_support::kNoPostgresMessage;
+  test_support::PostgresSchema schema(server_url);
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--lease-seconds", "2"}, "", schema.Url());
+  Client client = server.client();
+  std::vector<std::unique_ptr<Process>> workers;
+  for (int w = 0; w < 3; ++w) {
+    const std::string name = "worker" + std::to_string(w);
+    workers.push_back(std::make_unique<Process>(
+        std::vector<std::string>{RLC_BINARY, "worker", "--store", schema.Url(), "--lease-seconds", "2"},
+        dir.path() / (name + ".out"), dir.path() / (name + ".err")));
+  }
+  std::vector<std::string> ids;
+  for (int i = 0; i < 8; ++i) ids.push_back(Submit(client, SmallProblem(19 + i % 4)));
+
+  // Kill two stand-alone workers while each runs a solve that has made progress.
+  const auto running_job = [&](const Process& worker) -> std::string {
+    const std::string log = worker.Stderr();
+    const std::size_t at = log.rfind("running solve ");
+    return at == std::string::npos ? "" : log.substr(at + 14, 16);
+  };
+  std::map<pid_t, std::string> killed;  // worker pid -> the job it was running
+  const auto start = Clock::now();
+  while (killed.size() < 2 && SecondsSince(start) < 120) {
+    for (const auto& worker : workers) {
+      if (killed.size() == 2 || killed.count(worker->pid()) || ChildrenOf(worker->pid()).empty()) continue;
+      const std::string id = running_job(*worker);
+      if (id.empty()) continue;
+      const json status = client.Get("/api/v1/solves/" + id).Json();
+      if (status.value("state", "") != "running" || status.at("progress").is_null()) continue;
+      const std::vector<pid_t> job_processes = ChildrenOf(worker->pid());
+      ASSERT_EQ(kill(worker->pid(), SIGKILL), 0);
+      killed[worker->pid()] = id;
+      for (pid_t job_process : job_processes) {
+        const auto killed_at = Clock::now();
+        while (Alive(job_process) && SecondsSince(killed_at) < 5) Sleep(0.05);
+        EXPECT_FALSE(Alive(job_process)) << "the job process outlived its worker";
+      }
+    }
+    Sleep(0.05);
+  }
+  ASSERT_EQ(killed.size(), 2u) << "no two stand-alone workers were seen mid-solve";
+
+  for (const std::string& id : ids) {
+    SCOPED_TRACE(id);
+    const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 300);
+    EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+    const std::string log = client.Get("/api/v1/solves/" + id + "/log").body;
+    EXPECT_EQ(CountOf(log, "solved: objective"), 1) << log.substr(0, 2000);
+    EXPECT_EQ(client.Get("/api/v1/solves/" + id + "/result").status, 200);
+  }
+  for (const auto& [pid, id] : killed) {
+    SCOPED_TRACE("killed worker " + std::to_string(pid) + ", job " + id);
+    const json job = client.Get("/api/v1/solves/" + id).Json();
+    EXPECT_EQ(job.value("attempts", 0), 2) << job.dump();
+    const std::string log = client.Get("/api/v1/solves/" + id + "/log").body;
+    EXPECT_NE(log.find(":" + std::to_string(pid) + ":"), std::string::npos) << "the log names the dead worker";
+    EXPECT_EQ(CountOf(log, "expired; queued again after attempt 1 of 3"), 1) << log.substr(0, 2000);
+    const auto rows = schema.Query("SELECT worker FROM jobs WHERE id = '" + id + "'");
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0][0].find(":" + std::to_string(pid) + ":"), std::string::npos) << "finished by the killed worker?";
+  }
+  // In the database: one result per job, nothing queued or running, no job of another test.
+  EXPECT_EQ(schema.Int("SELECT COUNT(*) FROM results"), static_cast<std::int64_t>(ids.size()));
+  EXPECT_EQ(schema.Int("SELECT COUNT(*) FROM jobs WHERE state <> 'succeeded'"), 0);
+  EXPECT_EQ(schema.Int("SELECT COUNT(*) FROM jobs"), static_cast<std::int64_t>(ids.size()));
+  // The workers that lived took part (the job store spread the work over the hosts).
+  EXPECT_GE(schema.Int("SELECT COUNT(DISTINCT worker) FROM jobs"), 2);
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
 }
 
 TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
