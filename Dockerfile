@@ -9,7 +9,7 @@ RUN scripts/build.sh release && ctest --test-dir build/release --output-on-failu
 
 FROM debian:12-slim AS runtime
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      coinor-libipopt1v5 libcpp-httplib0.11 libsqlite3-0 curl ca-certificates \
+      coinor-libipopt1v5 libcpp-httplib0.11 libsqlite3-0 libpq5 curl ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 RUN useradd --system --create-home --home-dir /home/rlc rlc && mkdir -p /data && chown rlc /data
 COPY --from=build /src/build/release/server/rlc /usr/local/bin/rlc
@@ -20,4 +20,5 @@ ENV RLC_BIND=0.0.0.0 RLC_PORT=8080 RLC_DB=/data/rlc.db RLC_STATIC_DIR=/usr/share
 EXPOSE 8080
 VOLUME ["/data"]
 HEALTHCHECK --interval=10s --timeout=3s --retries=3 CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
+# `rlc serve` by default; the compose file's worker service runs `rlc worker` from this image.
 ENTRYPOINT ["rlc", "serve"]

@@ -2,7 +2,11 @@
 """No Docker engine runs where CI does, so check what can be checked without one: the Dockerfile
 parses (known instructions, continuation lines, a FROM first), every script it runs exists and is
 the one CI runs, every file it copies from the build context exists; docker-compose.yml is valid
-YAML whose service builds this Dockerfile and keeps the database on a named volume."""
+YAML whose service builds this Dockerfile and keeps the database on a named volume, and whose
+"postgres" profile holds PostgreSQL (data on a named volume, a health check), an API server and a
+worker service that `docker compose up --scale worker=N` can start N times (no published ports,
+no container_name), both on a postgres:// store naming the database service; the runtime image
+installs the client libraries the binary links (SQLite, libpq)."""
 import os
 import re
 import sys
@@ -77,7 +81,62 @@ def main():
     for name in ("RLC_WORKERS", "RLC_CPU_SECONDS", "RLC_MEMORY_MB", "RLC_MAX_QUEUED", "RLC_TOKEN"):
         if name not in env:
             fail(f"docker-compose.yml does not pass {name}")
+    runtime = [line for line in instructions if line.split()[0].upper() == "RUN" and "apt-get install" in line]
+    for package in ("libsqlite3-0", "libpq5"):
+        if not any(re.search(rf"\b{re.escape(package)}\b", line) for line in runtime[-1:]):
+            fail(f"the runtime image does not install {package}, which the rlc binary links")
+
+    check_postgres_profile(compose, services, volumes)
     print("check-deploy: Dockerfile and docker-compose.yml ok")
+
+
+def check_postgres_profile(compose, services, volumes):
+    profiled = {name: s for name, s in services.items() if "postgres" in (s.get("profiles") or [])}
+    for name in ("postgres", "api", "worker"):
+        if name not in profiled:
+            fail(f"the postgres profile has no {name} service")
+    if any("profiles" in services[name] for name in ("rlc",)):
+        fail("the default rlc service must not need a profile (docker compose up)")
+    db = profiled["postgres"]
+    if not str(db.get("image", "")).startswith("postgres:"):
+        fail("the postgres service must run a postgres image")
+    if not any(str(v).split(":")[0] in volumes and str(v).split(":")[1] == "/var/lib/postgresql/data"
+               for v in db.get("volumes", [])):
+        fail("PostgreSQL's data must live on a named volume")
+    if "test" not in (db.get("healthcheck") or {}):
+        fail("the postgres service needs a health check (the others wait for it)")
+    api, worker = profiled["api"], profiled["worker"]
+    for name, service in (("api", api), ("worker", worker)):
+        env = service.get("environment") or {}
+        store = str(env.get("RLC_STORE", ""))
+        if not re.match(r"postgres(ql)?://[^@/]*@postgres[:/]", store):
+            fail(f"the {name} service must use a postgres:// RLC_STORE on the postgres service (got {store!r})")
+        condition = ((service.get("depends_on") or {}).get("postgres") or {}).get("condition")
+        if condition != "service_healthy":
+            fail(f"the {name} service must wait for a healthy postgres")
+        for key in ("RLC_CPU_SECONDS", "RLC_MEMORY_MB"):
+            if key not in env:
+                fail(f"the {name} service does not pass {key}")
+    api_build = api.get("build")
+    if (api_build if isinstance(api_build, str) else (api_build or {}).get("context")) != ".":
+        fail("the api service must build the repository's Dockerfile")
+    if "RLC_TOKEN" not in (api.get("environment") or {}):
+        fail("the api service does not pass RLC_TOKEN")
+    if not api.get("ports"):
+        fail("the api service publishes no port")
+    if worker.get("image") != api.get("image"):
+        fail("the worker service must run the image the api service builds")
+    command = worker.get("entrypoint") or worker.get("command") or []
+    if isinstance(command, str):
+        command = command.split()
+    if command[:2] != ["rlc", "worker"]:
+        fail(f"the worker service must run `rlc worker` (got {command!r})")
+    # What stops --scale worker=N: a fixed host port or container name taken by the first replica.
+    for key in ("ports", "container_name"):
+        if key in worker:
+            fail(f"the worker service sets {key}, so `docker compose up --scale worker=N` cannot start N")
+    if not (worker.get("healthcheck") or {}).get("disable") and "test" not in (worker.get("healthcheck") or {}):
+        fail("the worker service inherits the image's /healthz check, which only the API answers")
 
 
 if __name__ == "__main__":
