@@ -161,16 +161,22 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
       const pid_t done = waitpid(child, &status, WNOHANG);
       if (done == child) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (Seconds(last_extension) > options.lease_seconds / 3) {
-        last_extension = std::chrono::steady_clock::now();
-        if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
-          kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+      // A store that is briefly unreachable (a database restarting) skips a round; the job runs
+      // on, and if the lease expires meanwhile another worker takes it and this one is refused.
+      try {
+        if (Seconds(last_extension) > options.lease_seconds / 3) {
+          last_extension = std::chrono::steady_clock::now();
+          if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
+            kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+          }
         }
-      }
-      const std::optional<JobRecord> now = store.Get(job->id);
-      if (!cancelled && now && now->cancel_requested) {
-        cancelled = true;
-        kill(child, SIGKILL);
+        const std::optional<JobRecord> now = store.Get(job->id);
+        if (!cancelled && now && now->cancel_requested) {
+          cancelled = true;
+          kill(child, SIGKILL);
+        }
+      } catch (const StoreUnavailable& e) {
+        std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
       }
       if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
       if (stopping_since && !released && Seconds(*stopping_since) > options.grace_seconds) {
@@ -178,18 +184,23 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
         kill(child, SIGKILL);
       }
     }
-    if (cancelled) {
-      store.MarkCancelled(job->id, name);
-    } else if (released) {
-      store.Release(job->id, name);
-    } else if (WIFSIGNALED(status)) {
-      const int signal = WTERMSIG(status);
-      const std::string reason = signal == SIGXCPU || signal == SIGKILL
-                                     ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
-                                           " s exceeded (or the job's process was killed)"
-                                     : "the job's process died with signal " + std::to_string(signal);
-      store.AppendLog(job->id, reason + "\n");
-      store.Fail(job->id, name, reason);
+    try {
+      if (cancelled) {
+        store.MarkCancelled(job->id, name);
+      } else if (released) {
+        store.Release(job->id, name);
+      } else if (WIFSIGNALED(status)) {
+        const int signal = WTERMSIG(status);
+        const std::string reason = signal == SIGXCPU || signal == SIGKILL
+                                       ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
+                                             " s exceeded (or the job's process was killed)"
+                                       : "the job's process died with signal " + std::to_string(signal);
+        store.AppendLog(job->id, reason + "\n");
+        store.Fail(job->id, name, reason);
+      }
+    } catch (const StoreUnavailable& e) {
+      // The job stays running until its lease expires; then it is retried or failed as usual.
+      std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
     }
   }
   return 0;

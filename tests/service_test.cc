@@ -1053,6 +1053,43 @@ TEST(ServiceSlowTest, PostgresWorkersSomeKilledMidSolveEveryJobEndsOnce) {
   EXPECT_EQ(DescribeStatus(*stopped), "exit 0");
 }
 
+// The database drops every connection of the server and its worker (a restart, a failover): the
+// API answers again after one 503 at most, the same worker process reconnects, and the next job
+// runs on it.
+TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
+  const std::string server_url = test_support::PostgresServerUrl();
+  if (server_url.empty()) GTEST_SKIP() << test_support::kNoPostgresMessage;
+  test_support::PostgresSchema schema(server_url);
+  TempDir dir;
+  const std::string application = schema.name();
+  Server server(dir.path(), {"--workers", "1"}, "", schema.Url() + "&application_name=" + application);
+  Client client = server.client();
+  const auto start = Clock::now();
+  while (WorkersOf(server.pid()).size() != 1 && SecondsSince(start) < 20) Sleep(0.05);
+  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  ASSERT_EQ(workers.size(), 1u);
+  const std::string first = Submit(client, SmallProblem());
+  EXPECT_EQ(WaitUntilFinal(client, "/api/v1/solves/" + first, 120).value("state", ""), "succeeded");
+
+  const std::string terminate = "SELECT COUNT(pg_terminate_backend(pid)) FROM pg_stat_activity WHERE application_name = '" +
+                                application + "'";
+  Sleep(1);  // the worker goes idle: claims nothing and listens
+  EXPECT_EQ(schema.Int(terminate), 3) << "the server's, the worker's and its listener's connections";
+  Sleep(3);  // the idle worker notices (its claim fails), waits and retries
+  Reply submitted;
+  for (int attempt = 0; attempt < 2 && submitted.status != 202; ++attempt) {
+    submitted = client.Post("/api/v1/solves", SmallProblem(21).dump());
+    if (submitted.status != 202) {
+      EXPECT_EQ(submitted.status, 503) << submitted.body;
+    }
+  }
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string second = submitted.Json().value("id", "");
+  EXPECT_EQ(WaitUntilFinal(client, "/api/v1/solves/" + second, 120).value("state", ""), "succeeded");
+  EXPECT_EQ(WorkersOf(server.pid()), workers) << "the worker exited instead of reconnecting";
+  EXPECT_EQ(server.Log().find("exited"), std::string::npos) << server.Log();
+}
+
 TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
   TempDir dir;
   std::vector<std::string> ids;
