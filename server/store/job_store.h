@@ -102,6 +102,23 @@ struct ListPage {
   std::string next_cursor;  // empty at the end
 };
 
+// A sweep: many solves of one base problem with values replaced by JSON pointer (server/sweep.h
+// plans them). Each point is a solve job whose parent_id is the sweep's id, then a simulation of
+// that solve, recorded on the point once submitted.
+struct SweepPoint {
+  int index = 0;
+  nlohmann::json overrides;   // {"/terrain/distribution/high": 8, ...}
+  std::string solve_id;
+  std::string simulation_id;  // "" until the solve succeeded and its simulation was submitted
+};
+
+struct SweepRecord {
+  std::string id;  // like job ids: 16 lowercase hex characters
+  nlohmann::json request;  // the submitted body, whole
+  double created_at = 0;
+  std::vector<SweepPoint> points;  // by index
+};
+
 // Errors the HTTP layer maps to status codes.
 struct StoreConflict : std::runtime_error {  // idempotency key reused with another body -> 409
   using runtime_error::runtime_error;
@@ -171,6 +188,17 @@ class JobStore {
   // The result of a succeeded job, whole; nullopt otherwise.
   virtual std::optional<nlohmann::json> Result(const std::string& id) = 0;
   virtual int CountQueued() = 0;
+  // Stores a sweep with one queued solve job per point (solves[i] for point i, parent_id set to
+  // the sweep's id), all in one transaction: all points or none. `overrides[i]` is point i's.
+  // Throws StoreFull when the queue cannot take every point (max_queued > 0).
+  virtual SweepRecord CreateSweep(const nlohmann::json& request,
+                                  const std::vector<nlohmann::json>& overrides,
+                                  const std::vector<SubmitRequest>& solves, int max_queued) = 0;
+  virtual std::optional<SweepRecord> GetSweep(const std::string& id) = 0;
+  // Records the simulation of a point; false (nothing changed) if the point is unknown or already
+  // has one.
+  virtual bool SetSweepSimulation(const std::string& sweep_id, int point,
+                                  const std::string& simulation_id) = 0;
   // Blocks until a job may have been queued (submitted, released or re-queued after an expired
   // lease) or `timeout_seconds` passed, for a worker whose Claim found nothing; true when woken
   // early. The default only sleeps (polling); a store that can push wake-ups overrides it.

@@ -88,6 +88,22 @@ CREATE TABLE results (
   body   TEXT NOT NULL
 );
 )sql",
+    // 2: sweeps and their points (each a solve job, then its simulation), as SQLite's version 3.
+    R"sql(
+CREATE TABLE sweeps (
+  id         TEXT COLLATE "C" PRIMARY KEY,
+  request    TEXT NOT NULL,
+  created_at DOUBLE PRECISION NOT NULL
+);
+CREATE TABLE sweep_points (
+  sweep_id      TEXT COLLATE "C" NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  point         INTEGER NOT NULL,
+  overrides     TEXT NOT NULL,
+  solve_id      TEXT NOT NULL,
+  simulation_id TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (sweep_id, point)
+);
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 
@@ -333,6 +349,13 @@ class Transaction {
   bool committed_ = false;
 };
 
+// "$n", the n-th statement parameter.
+std::string Placeholder(int n) {
+  std::string text = "$";
+  text += std::to_string(n);
+  return text;
+}
+
 std::string JobSelect(std::string_view where) {
   std::string sql = "SELECT ";
   sql += kJobColumns;
@@ -386,6 +409,7 @@ int ReadSchemaVersion(Connection& db) {
 
 using postgres_detail::Connection;
 using postgres_detail::Params;
+using postgres_detail::Placeholder;
 using store_detail::DecodeCursor;
 using store_detail::Dump;
 using store_detail::EncodeCursor;
@@ -476,6 +500,13 @@ SubmitResult PostgresJobStore::Submit(const SubmitRequest& request, int max_queu
   Connection& db = Db();
   postgres_detail::Transaction transaction(db);
   db.Exec("SELECT pg_advisory_xact_lock($1::bigint)", Params().Int(postgres_detail::kSubmitLock));
+  SubmitResult result = SubmitLocked(request, max_queued);
+  transaction.Commit();
+  return result;
+}
+
+SubmitResult PostgresJobStore::SubmitLocked(const SubmitRequest& request, int max_queued) {
+  Connection& db = *db_;
   if (!request.idempotency_key.empty()) {
     const QueryResult existing =
         db.Exec("SELECT id, request_hash, kind FROM jobs WHERE idempotency_key = $1::text",
@@ -488,7 +519,6 @@ SubmitResult PostgresJobStore::Submit(const SubmitRequest& request, int max_queu
       }
       auto job = GetLocked(existing.Text(0, 0));
       if (!job) ThrowCorrupt("idempotent job vanished");
-      transaction.Commit();
       return {std::move(*job), false};
     }
   }
@@ -520,8 +550,80 @@ SubmitResult PostgresJobStore::Submit(const SubmitRequest& request, int max_queu
           .Int(std::max(1, request.max_attempts)));
   JobRecord job = postgres_detail::ReadJob(inserted, 0);
   postgres_detail::Notify(db);  // delivered at commit
-  transaction.Commit();
   return {std::move(job), true};
+}
+
+SweepRecord PostgresJobStore::CreateSweep(const nlohmann::json& request,
+                                          const std::vector<nlohmann::json>& overrides,
+                                          const std::vector<SubmitRequest>& solves,
+                                          int max_queued) {
+  if (overrides.size() != solves.size()) throw std::invalid_argument("one override set per solve");
+  std::lock_guard lock(mutex_);
+  Connection& db = Db();
+  postgres_detail::Transaction transaction(db);
+  db.Exec("SELECT pg_advisory_xact_lock($1::bigint)", Params().Int(postgres_detail::kSubmitLock));
+  if (max_queued > 0) {
+    const std::int64_t queued = db.Exec("SELECT COUNT(*) FROM jobs WHERE state = 'queued'").Int(0, 0);
+    if (queued + static_cast<std::int64_t>(solves.size()) > max_queued) {
+      throw StoreFull("the queue cannot take " + std::to_string(solves.size()) + " more jobs: " +
+                      std::to_string(queued) + " queued (limit " + std::to_string(max_queued) + ")");
+    }
+  }
+  SweepRecord sweep;
+  for (;;) {
+    sweep.id = NewJobId();
+    if (db.Exec("SELECT 1 FROM sweeps WHERE id = $1::text", Params().Text(sweep.id)).Rows() == 0) break;
+  }
+  sweep.request = request;
+  sweep.created_at = db.Exec(std::string("INSERT INTO sweeps (id, request, created_at) VALUES ($1, $2, ") +
+                                 postgres_detail::kNow + ") RETURNING created_at",
+                             Params().Text(sweep.id).Text(Dump(request)))
+                         .Double(0, 0);
+  for (std::size_t i = 0; i < solves.size(); ++i) {
+    SubmitRequest solve = solves[i];
+    solve.parent_id = sweep.id;
+    const SubmitResult submitted = SubmitLocked(solve, 0);
+    db.Exec("INSERT INTO sweep_points (sweep_id, point, overrides, solve_id) VALUES ($1, $2::integer, $3, $4)",
+            Params()
+                .Text(sweep.id)
+                .Int(static_cast<std::int64_t>(i))
+                .Text(Dump(overrides[i]))
+                .Text(submitted.job.id));
+    sweep.points.push_back({static_cast<int>(i), overrides[i], submitted.job.id, ""});
+  }
+  transaction.Commit();
+  return sweep;
+}
+
+std::optional<SweepRecord> PostgresJobStore::GetSweep(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Connection& db = Db();
+  const QueryResult head =
+      db.Exec("SELECT request, created_at FROM sweeps WHERE id = $1::text", Params().Text(id));
+  if (head.Rows() == 0) return std::nullopt;
+  SweepRecord sweep;
+  sweep.id = id;
+  sweep.request = ParseStoredJson(head.Text(0, 0), "request of sweep " + id);
+  sweep.created_at = head.Double(0, 1);
+  const QueryResult points = db.Exec(
+      "SELECT point, overrides, solve_id, simulation_id FROM sweep_points WHERE sweep_id = $1::text "
+      "ORDER BY point",
+      Params().Text(id));
+  for (int row = 0; row < points.Rows(); ++row) {
+    sweep.points.push_back({static_cast<int>(points.Int(row, 0)),
+                            ParseStoredJson(points.Text(row, 1), "overrides of sweep " + id),
+                            points.Text(row, 2), points.Text(row, 3)});
+  }
+  return sweep;
+}
+
+bool PostgresJobStore::SetSweepSimulation(const std::string& sweep_id, int point,
+                                          const std::string& simulation_id) {
+  std::lock_guard lock(mutex_);
+  return Db().Exec("UPDATE sweep_points SET simulation_id = $3 "
+                   "WHERE sweep_id = $1 AND point = $2::integer AND simulation_id = ''",
+                   Params().Text(sweep_id).Int(point).Text(simulation_id))
+             .Affected() == 1;
 }
 
 std::optional<JobRecord> PostgresJobStore::Get(const std::string& id) {
@@ -539,7 +641,7 @@ ListPage PostgresJobStore::List(const ListFilter& filter) {
   std::string where = "WHERE TRUE";
   const auto bind = [&](const std::string& value) {
     params.Text(value);
-    return "$" + std::to_string(params.Size());
+    return Placeholder(params.Size());
   };
   if (filter.state) where += " AND state = " + bind(ToString(*filter.state));
   if (!filter.model.empty()) where += " AND model = " + bind(filter.model);
@@ -547,7 +649,7 @@ ListPage PostgresJobStore::List(const ListFilter& filter) {
   if (!filter.parent_id.empty()) where += " AND parent_id = " + bind(filter.parent_id);
   if (after) {
     params.Double(after->first);
-    const std::string created = "$" + std::to_string(params.Size()) + "::float8";
+    const std::string created = Placeholder(params.Size()) + "::float8";
     where += " AND (created_at, id) < (" + created + ", " + bind(after->second) + "::text)";
   }
   params.Int(limit + 1);  // one more tells whether another page follows

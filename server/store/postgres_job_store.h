@@ -67,6 +67,11 @@ class PostgresJobStore : public JobStore {
   int RecoverExpiredLeases() override;
   std::optional<nlohmann::json> Result(const std::string& id) override;
   int CountQueued() override;
+  SweepRecord CreateSweep(const nlohmann::json& request, const std::vector<nlohmann::json>& overrides,
+                          const std::vector<SubmitRequest>& solves, int max_queued) override;
+  std::optional<SweepRecord> GetSweep(const std::string& id) override;
+  bool SetSweepSimulation(const std::string& sweep_id, int point,
+                          const std::string& simulation_id) override;
   // LISTEN rlc_jobs on the second connection; falls back to sleeping when it cannot listen.
   bool WaitForWork(double timeout_seconds) override;
   bool Healthy(std::string* reason) override;
@@ -76,6 +81,8 @@ class PostgresJobStore : public JobStore {
   // The connection, re-opened if it was lost. Call with mutex_ held.
   postgres_detail::Connection& Db();
   std::optional<JobRecord> GetLocked(const std::string& id);
+  // Submit inside the caller's transaction (holding the submit lock), with mutex_ held.
+  SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
 
   const std::string url_;
   std::mutex mutex_;

@@ -86,6 +86,23 @@ ALTER TABLE jobs ADD COLUMN progress_violation REAL;
 ALTER TABLE jobs ADD COLUMN progress_elapsed REAL;
 CREATE INDEX jobs_created_id ON jobs (created_at, id);
 )sql",
+    // 3: sweeps and their points (each a solve job, then its simulation).
+    R"sql(
+CREATE TABLE sweeps (
+  id         TEXT PRIMARY KEY NOT NULL,
+  request    TEXT NOT NULL,
+  created_at REAL NOT NULL
+);
+CREATE TABLE sweep_points (
+  sweep_id      TEXT NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  point         INTEGER NOT NULL,
+  overrides     TEXT NOT NULL,
+  solve_id      TEXT NOT NULL,
+  simulation_id TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (sweep_id, point)
+);
+CREATE INDEX jobs_parent ON jobs (parent_id);
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 
@@ -380,6 +397,12 @@ std::optional<JobRecord> SqliteJobStore::GetLocked(const std::string& id) {
 SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued) {
   std::lock_guard lock(mutex_);
   WriteTransaction transaction(db_);
+  SubmitResult result = SubmitLocked(request, max_queued);
+  transaction.Commit();
+  return result;
+}
+
+SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_queued) {
   if (!request.idempotency_key.empty()) {
     Statement existing(db_, "SELECT id, request_hash, kind FROM jobs WHERE idempotency_key = ?1");
     existing.BindText(1, request.idempotency_key);
@@ -390,7 +413,6 @@ SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued
       }
       auto job = GetLocked(existing.Text(0));
       if (!job) ThrowCorrupt("idempotent job vanished");
-      transaction.Commit();
       return {std::move(*job), false};
     }
   }
@@ -426,8 +448,84 @@ SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued
   insert.Run();
   auto job = GetLocked(id);
   if (!job) ThrowCorrupt("inserted job vanished");
-  transaction.Commit();
   return {std::move(*job), true};
+}
+
+SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
+                                        const std::vector<nlohmann::json>& overrides,
+                                        const std::vector<SubmitRequest>& solves, int max_queued) {
+  if (overrides.size() != solves.size()) throw std::invalid_argument("one override set per solve");
+  std::lock_guard lock(mutex_);
+  WriteTransaction transaction(db_);
+  if (max_queued > 0) {
+    Statement count(db_, "SELECT COUNT(*) FROM jobs WHERE state = 'queued'");
+    count.Step();
+    const std::int64_t queued = count.Int(0);
+    if (queued + static_cast<std::int64_t>(solves.size()) > max_queued) {
+      throw StoreFull("the queue cannot take " + std::to_string(solves.size()) + " more jobs: " +
+                      std::to_string(queued) + " queued (limit " + std::to_string(max_queued) + ")");
+    }
+  }
+  SweepRecord sweep;
+  for (;;) {
+    sweep.id = NewJobId();
+    Statement taken(db_, "SELECT 1 FROM sweeps WHERE id = ?1");
+    taken.BindText(1, sweep.id);
+    if (!taken.Step()) break;
+  }
+  sweep.request = request;
+  sweep.created_at = Now();
+  Statement insert(db_, "INSERT INTO sweeps (id, request, created_at) VALUES (?1, ?2, ?3)");
+  insert.BindText(1, sweep.id).BindText(2, Dump(request)).BindDouble(3, sweep.created_at);
+  insert.Run();
+  for (std::size_t i = 0; i < solves.size(); ++i) {
+    SubmitRequest solve = solves[i];
+    solve.parent_id = sweep.id;
+    const SubmitResult submitted = SubmitLocked(solve, 0);
+    Statement point(db_,
+                    "INSERT INTO sweep_points (sweep_id, point, overrides, solve_id) "
+                    "VALUES (?1, ?2, ?3, ?4)");
+    point.BindText(1, sweep.id)
+        .BindInt(2, static_cast<std::int64_t>(i))
+        .BindText(3, Dump(overrides[i]))
+        .BindText(4, submitted.job.id);
+    point.Run();
+    sweep.points.push_back({static_cast<int>(i), overrides[i], submitted.job.id, ""});
+  }
+  transaction.Commit();
+  return sweep;
+}
+
+std::optional<SweepRecord> SqliteJobStore::GetSweep(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement select(db_, "SELECT request, created_at FROM sweeps WHERE id = ?1");
+  select.BindText(1, id);
+  if (!select.Step()) return std::nullopt;
+  SweepRecord sweep;
+  sweep.id = id;
+  sweep.request = ParseStoredJson(select.Text(0), "request of sweep " + id);
+  sweep.created_at = select.Double(1);
+  Statement points(db_,
+                   "SELECT point, overrides, solve_id, simulation_id FROM sweep_points "
+                   "WHERE sweep_id = ?1 ORDER BY point");
+  points.BindText(1, id);
+  while (points.Step()) {
+    sweep.points.push_back({static_cast<int>(points.Int(0)),
+                            ParseStoredJson(points.Text(1), "overrides of sweep " + id),
+                            points.Text(2), points.Text(3)});
+  }
+  return sweep;
+}
+
+bool SqliteJobStore::SetSweepSimulation(const std::string& sweep_id, int point,
+                                        const std::string& simulation_id) {
+  std::lock_guard lock(mutex_);
+  Statement update(db_,
+                   "UPDATE sweep_points SET simulation_id = ?3 "
+                   "WHERE sweep_id = ?1 AND point = ?2 AND simulation_id = ''");
+  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, simulation_id);
+  update.Run();
+  return Changes(db_) == 1;
 }
 
 std::optional<JobRecord> SqliteJobStore::Get(const std::string& id) {

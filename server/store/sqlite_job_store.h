@@ -56,12 +56,19 @@ class SqliteJobStore : public JobStore {
   int RecoverExpiredLeases() override;
   std::optional<nlohmann::json> Result(const std::string& id) override;
   int CountQueued() override;
+  SweepRecord CreateSweep(const nlohmann::json& request, const std::vector<nlohmann::json>& overrides,
+                          const std::vector<SubmitRequest>& solves, int max_queued) override;
+  std::optional<SweepRecord> GetSweep(const std::string& id) override;
+  bool SetSweepSimulation(const std::string& sweep_id, int point,
+                          const std::string& simulation_id) override;
   bool Healthy(std::string* reason) override;
 
  private:
   void Configure();
   void Migrate();
   std::optional<JobRecord> GetLocked(const std::string& id);
+  // Submit inside the caller's write transaction, with mutex_ held.
+  SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
 
   std::mutex mutex_;
   sqlite3* db_ = nullptr;

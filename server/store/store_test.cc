@@ -248,7 +248,7 @@ TEST_F(SqliteStoreTest, NewFileHasCurrentSchemaAndWal) {
   { SqliteJobStore store(path_); }
   RawDb db(path_);
   EXPECT_EQ(db.Int("PRAGMA user_version"), SqliteJobStore::SchemaVersion());
-  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 2);
+  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 3);
   EXPECT_EQ(db.Text("PRAGMA journal_mode"), "wal");
   // Reopening an up-to-date file changes nothing.
   { SqliteJobStore again(path_); }
@@ -948,6 +948,52 @@ TEST_P(StoreTest, ResultIsStoredAndReadBackWhole) {
   EXPECT_FALSE(store->Result(failed).has_value());
 }
 
+TEST_P(StoreTest, SweepStoresItsPointsAsSolvesAllOrNothing) {
+  const auto store = Open();
+  const json request = {{"base", {{"n", 0}}}, {"grid", json::array()}};
+  std::vector<json> overrides;
+  std::vector<SubmitRequest> solves;
+  for (int i = 0; i < 3; ++i) {
+    overrides.push_back({{"/terrain/distribution/high", 4 + 2 * i}});
+    solves.push_back(Solve("compass_gait", i));
+  }
+  store->Submit(Solve("other", 9), 0);
+  // One job already queued: three more do not fit a limit of 3, and nothing is stored.
+  EXPECT_THROW(store->CreateSweep(request, overrides, solves, 3), StoreFull);
+  EXPECT_EQ(Int("SELECT COUNT(*) FROM sweeps"), 0);
+  EXPECT_EQ(Int("SELECT COUNT(*) FROM jobs"), 1);
+  EXPECT_THROW(store->CreateSweep(request, {overrides[0]}, solves, 0), std::invalid_argument);
+
+  const SweepRecord sweep = store->CreateSweep(request, overrides, solves, 4);
+  ASSERT_EQ(sweep.points.size(), 3u);
+  EXPECT_EQ(store->CountQueued(), 4);
+  const auto got = store->GetSweep(sweep.id);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->request, request);
+  EXPECT_EQ(got->created_at, sweep.created_at);
+  ASSERT_EQ(got->points.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    const SweepPoint& point = got->points[static_cast<std::size_t>(i)];
+    EXPECT_EQ(point.index, i);
+    EXPECT_EQ(point.overrides, overrides[static_cast<std::size_t>(i)]);
+    EXPECT_EQ(point.simulation_id, "");
+    const auto job = store->Get(point.solve_id);
+    ASSERT_TRUE(job.has_value());
+    EXPECT_EQ(job->parent_id, sweep.id);
+    EXPECT_EQ(job->kind, JobKind::kSolve);
+    EXPECT_EQ(job->request, solves[static_cast<std::size_t>(i)].request);
+  }
+  // A simulation is recorded once per point.
+  EXPECT_TRUE(store->SetSweepSimulation(sweep.id, 1, "00000000000000ff"));
+  EXPECT_FALSE(store->SetSweepSimulation(sweep.id, 1, "00000000000000ee"));
+  EXPECT_FALSE(store->SetSweepSimulation(sweep.id, 7, "00000000000000ee"));
+  EXPECT_FALSE(store->SetSweepSimulation("ffffffffffffffff", 0, "00000000000000ee"));
+  EXPECT_EQ(store->GetSweep(sweep.id)->points[1].simulation_id, "00000000000000ff");
+  EXPECT_FALSE(store->GetSweep("ffffffffffffffff").has_value());
+  EXPECT_EQ(IntegrityCheck(), "ok");
+}
+
 // The schema exactly as the first released binary created it (version 1).
 constexpr const char* kVersion1Schema = R"sql(
 PRAGMA journal_mode = WAL;
@@ -1141,7 +1187,7 @@ class PostgresStoreTest : public ::testing::Test {
 
 TEST_F(PostgresStoreTest, NewDatabaseHasCurrentSchemaAndReopeningChangesNothing) {
   { PostgresJobStore store(schema_->Url()); }
-  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 1);
+  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 2);
   EXPECT_EQ(schema_->Int("SELECT version FROM rlc_schema"), PostgresJobStore::SchemaVersion());
   EXPECT_EQ(schema_->Int("SELECT COUNT(*) FROM rlc_schema"), 1);
   // The tables are in the test's schema, not in public.
