@@ -3,7 +3,7 @@ add_subdirectory(store)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # The HTTP layer without sockets (handlers, phase data), testable in-process.
-add_library(rlc_api STATIC api.cc phase_data.cc)
+add_library(rlc_api STATIC api.cc phase_data.cc sweep.cc)
 target_include_directories(rlc_api PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rlc_api PUBLIC rlc_solver rlc_store PRIVATE rlc_warnings)
 

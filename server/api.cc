@@ -9,6 +9,7 @@
 #include "common/json_reader.h"
 #include "models/registry.h"
 #include "server/phase_data.h"
+#include "server/sweep.h"
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
 
@@ -132,6 +133,7 @@ nlohmann::json JobJson(const JobRecord& job) {
     j["links"]["log"] = base + job.id + "/log";
     j["links"]["progress"] = base + job.id + "/progress";
     j["links"]["phase"] = base + job.id + "/phase";
+    if (!job.parent_id.empty()) j["sweep_id"] = job.parent_id;  // a point of a sweep
     if (job.request.is_object() && job.request.contains("objective")) j["objective"] = job.request["objective"];
     else j["objective"] = "expected_cost_to_go";
   } else {
@@ -168,6 +170,9 @@ const std::vector<Api::Route>& Api::Routes() {
       {"GET", "/api/v1/simulations/{id}/result", "A finished simulation's result", &Api::GetSimulationResult},
       {"POST", "/api/v1/simulations/{id}/cancel", "Cancel a simulation", &Api::CancelSimulation},
       {"DELETE", "/api/v1/simulations/{id}", "Delete a simulation", &Api::DeleteSimulation},
+      {"POST", "/api/v1/sweeps", "Submit a sweep: a base problem over a grid or list of overrides by JSON pointer (202, Location)", &Api::SubmitSweep},
+      {"GET", "/api/v1/sweeps/{id}", "A sweep's status: its points counted by state", &Api::GetSweep},
+      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival", &Api::GetSweepResult},
       {"GET", "/api/v1/models", "The model registry with parameter defaults and bounds", &Api::GetModels},
       {"GET", "/api/v1/openapi.json", "This document", &Api::GetOpenApi},
       {"GET", "/healthz", "Liveness", &Api::Healthz},
@@ -190,6 +195,9 @@ nlohmann::json Api::OpenApiDocument() {
                             {{"description", "OK"}}}}}};
     if (r.pattern.find("{id}") != std::string::npos) {
       op["parameters"] = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
+    }
+    if (r.method == "POST" && r.pattern == "/api/v1/sweeps") {
+      op["requestBody"] = {{"required", true}, {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}};
     }
     if (r.method == "POST" && r.pattern == "/api/v1/solves") {
       op["parameters"] = {{{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false}, {"schema", {{"type", "string"}}}}};
@@ -307,19 +315,18 @@ JobRecord Api::RequireJob(const std::string& id, JobKind kind) const {
   return *job;
 }
 
-HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std::string>&) const {
-  const nlohmann::json body = ParseBody(request);
-  const rlc::Problem problem = ParseProblem(body);
-  if (problem.transcription.knots > limits_.max_knots) {
-    throw InputError("/transcription/knots", "must be <= " + std::to_string(limits_.max_knots) +
+Problem ValidateSolveRequest(const nlohmann::json& body, const ApiLimits& limits) {
+  rlc::Problem problem = ParseProblem(body);
+  if (problem.transcription.knots > limits.max_knots) {
+    throw InputError("/transcription/knots", "must be <= " + std::to_string(limits.max_knots) +
                                                  " on this server (got " + std::to_string(problem.transcription.knots) + ")");
   }
-  if (problem.samples.count > limits_.max_samples) {
-    throw InputError("/terrain/samples/count", "must be <= " + std::to_string(limits_.max_samples) +
+  if (problem.samples.count > limits.max_samples) {
+    throw InputError("/terrain/samples/count", "must be <= " + std::to_string(limits.max_samples) +
                                                    " on this server (got " + std::to_string(problem.samples.count) + ")");
   }
-  if (problem.solver.max_cpu_seconds > limits_.max_cpu_seconds) {
-    throw InputError("/solver/max_cpu_seconds", "must be <= " + FormatNumber(limits_.max_cpu_seconds) +
+  if (problem.solver.max_cpu_seconds > limits.max_cpu_seconds) {
+    throw InputError("/solver/max_cpu_seconds", "must be <= " + FormatNumber(limits.max_cpu_seconds) +
                                                     " on this server (got " + FormatNumber(problem.solver.max_cpu_seconds) + ")");
   }
   if (problem.initial_guess.type == "result") {
@@ -328,6 +335,12 @@ HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std:
     Multipliers multipliers;
     ResultInitialGuess(problem, problem.initial_guess.result, &layout, &multipliers);
   }
+  return problem;
+}
+
+HttpResponse Api::SubmitSolve(const HttpRequest& request, const std::vector<std::string>&) const {
+  const nlohmann::json body = ParseBody(request);
+  const rlc::Problem problem = ValidateSolveRequest(body, limits_);
   return Queue(request, body, JobKind::kSolve, problem.model->name(), "");
 }
 
@@ -522,6 +535,31 @@ HttpResponse Api::CancelSimulation(const HttpRequest&, const std::vector<std::st
 }
 HttpResponse Api::DeleteSimulation(const HttpRequest&, const std::vector<std::string>& p) const {
   return Delete(p[0], JobKind::kSimulation);
+}
+
+HttpResponse Api::SubmitSweep(const HttpRequest& request, const std::vector<std::string>&) const {
+  const nlohmann::json body = ParseBody(request);
+  const SweepPlan plan = PlanSweep(body, limits_);
+  const SweepRecord sweep = store_.CreateSweep(plan.request, plan.overrides, plan.solves, limits_.max_queued);
+  const nlohmann::json status = SweepStatusJson(store_, sweep);
+  HttpResponse r = Json(202, status);
+  r.headers.emplace_back("Location", status["links"]["self"].get<std::string>());
+  return r;
+}
+
+SweepRecord Api::RequireSweep(const std::string& id) const {
+  const std::optional<SweepRecord> sweep = store_.GetSweep(id);
+  if (!sweep) throw HttpError(404, "Not found", "no sweep with id " + id, "/id");
+  // Reading a sweep also submits simulations a dead worker left unsubmitted.
+  return AdvanceSweep(store_, *sweep);
+}
+
+HttpResponse Api::GetSweep(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Json(200, SweepStatusJson(store_, RequireSweep(p[0])));
+}
+
+HttpResponse Api::GetSweepResult(const HttpRequest&, const std::vector<std::string>& p) const {
+  return Json(200, SweepTableJson(store_, RequireSweep(p[0])));
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {

@@ -11,6 +11,7 @@
 
 #include "server/http_types.h"
 #include "server/store/job_store.h"
+#include "solver/problem.h"
 
 namespace rlc {
 
@@ -58,6 +59,9 @@ class Api {
   HttpResponse GetSimulationResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse CancelSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse DeleteSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse SubmitSweep(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSweep(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetSweepResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;
@@ -65,6 +69,7 @@ class Api {
   HttpResponse StaticFile(const HttpRequest& request) const;
 
   JobRecord RequireJob(const std::string& id, JobKind kind) const;
+  SweepRecord RequireSweep(const std::string& id) const;
   // Stores a validated submission (Idempotency-Key honoured): 202 + Location, or 200 for a repeat.
   HttpResponse Queue(const HttpRequest& request, const nlohmann::json& body, JobKind kind,
                      const std::string& model, const std::string& parent_id) const;
@@ -77,6 +82,10 @@ class Api {
   ApiLimits limits_;
   std::string static_dir_;
 };
+
+// Parses a solve request and checks it against the server's limits (knots, samples, CPU time, a
+// warm start that fits): what POST /api/v1/solves accepts. Throws InputError naming the field.
+Problem ValidateSolveRequest(const nlohmann::json& body, const ApiLimits& limits);
 
 // The status document of a job (also what workers and the viewer read).
 nlohmann::json JobJson(const JobRecord& job);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -10,8 +11,10 @@
 #include <optional>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -24,6 +27,8 @@
 #include "solver/verification.h"
 #include "server/job_runner.h"
 #include "server/serve.h"
+#include "server/store/open_job_store.h"
+#include "server/sweep.h"
 #include "server/worker.h"
 #include "solver/simulator.h"
 
@@ -42,7 +47,10 @@ constexpr const char* kUsage =
     "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
     "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
     "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
-    "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n";
+    "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n"
+    "  rlc sweep SWEEP.json [--store STORE] [--wait 1] [--max-queued N]\n"
+    "     queues a sweep (a base problem over a grid or list of overrides) for the store's workers;\n"
+    "     --wait 1 follows it and prints its table (point, overrides, objective, mean steps, survival)\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -247,6 +255,42 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   return 0;
 }
 
+// Plans a sweep exactly as POST /api/v1/sweeps does, stores it, and with --wait 1 follows it
+// until every point is final, then prints its table. Workers on the same store run it.
+int Sweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("sweep needs a SWEEP.json");
+  const Flags flags(args, 2, {"store", "db", "wait", "max-queued"});
+  const std::string location = StoreLocation(flags);
+  const bool wait = flags.Integer("wait", 0, 0, 1) == 1;
+  ApiLimits limits;
+  limits.max_queued = static_cast<int>(flags.Integer("max-queued", limits.max_queued, 0, 1000000));
+  const SweepPlan plan = PlanSweep(ReadJsonFile(args[1]), limits);
+  const std::unique_ptr<JobStore> store = OpenJobStore(location);
+  SweepRecord sweep = store->CreateSweep(plan.request, plan.overrides, plan.solves, limits.max_queued);
+  err << "rlc sweep " << sweep.id << ": " << sweep.points.size() << " points queued on " << DescribeLocation(location)
+      << "\n";
+  if (!wait) {
+    out << SweepStatusJson(*store, sweep).dump(2) << "\n";
+    return 0;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::string last;
+  for (;;) {
+    sweep = AdvanceSweep(*store, sweep);
+    const nlohmann::json status = SweepStatusJson(*store, sweep);
+    if (status["counts"].dump() != last) {
+      last = status["counts"].dump();
+      err << "rlc sweep " << sweep.id << ": " << last << "\n";
+    }
+    if (status["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  nlohmann::json table = SweepTableJson(*store, sweep);
+  table["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out << table.dump(2) << "\n";
+  return SweepStatusJson(*store, sweep)["state"] == "succeeded" ? 0 : 1;
+}
+
 }  // namespace
 
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -260,6 +304,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "serve") return Serve(args);
     if (args[0] == "worker") return Worker(args);
     if (args[0] == "simulate") return Simulate(args, out, err);
+    if (args[0] == "sweep") return Sweep(args, out, err);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";

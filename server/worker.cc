@@ -16,6 +16,7 @@
 #include "common/input_error.h"
 #include "server/job_runner.h"
 #include "server/store/open_job_store.h"
+#include "server/sweep.h"
 #include "solver/problem.h"
 
 namespace rlc {
@@ -86,7 +87,17 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
       if (lost) _exit(4);
       if (outcome.success) {
         store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");
-        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) code = 4;
+        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) {
+          code = 4;
+        } else if (!job.parent_id.empty()) {
+          // A point of a sweep: its simulation follows at once. Should this fail, reading the
+          // sweep submits it later.
+          try {
+            if (const auto sweep = store.GetSweep(job.parent_id)) AdvanceSweep(store, *sweep);
+          } catch (const std::exception& e) {
+            store.AppendLog(job.id, std::string("could not submit the sweep's simulation: ") + e.what() + "\n");
+          }
+        }
       } else {
         store.AppendLog(job.id, outcome.message + "\n");
         if (!store.Fail(job.id, worker, outcome.message)) code = 4;

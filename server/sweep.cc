@@ -1,0 +1,259 @@
+#include "server/sweep.h"
+
+#include <map>
+#include <set>
+#include <utility>
+
+#include "common/input_error.h"
+#include "common/json_reader.h"
+#include "solver/problem.h"
+
+namespace rlc {
+namespace {
+
+// One value a point replaces: where in the base, and where in the sweep body it was given.
+struct Override {
+  std::string pointer;   // in the base problem
+  std::string location;  // in the sweep body, for errors
+  nlohmann::json value;
+};
+
+nlohmann::json::json_pointer RequirePointer(const nlohmann::json& base, const nlohmann::json& text,
+                                            const std::string& location) {
+  if (!text.is_string()) throw InputError(location, "must be a JSON pointer string (got " + JsonTypeName(text) + ")");
+  const std::string pointer = text.get<std::string>();
+  if (pointer.empty() || pointer[0] != '/') {
+    throw InputError(location, "must be a JSON pointer into /base, starting with / (got \"" + pointer + "\")");
+  }
+  try {
+    nlohmann::json::json_pointer parsed(pointer);
+    // Replace, never add: a typing error in a pointer must not become an ignored field.
+    if (!base.contains(parsed)) throw InputError(location, "names no field of /base (got \"" + pointer + "\")");
+    return parsed;
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(location, "is not a valid JSON pointer (got \"" + pointer + "\")");
+  }
+}
+
+// Every combination of the grid's axes, the last axis fastest.
+std::vector<std::vector<Override>> GridPoints(const nlohmann::json& base, const nlohmann::json& grid) {
+  if (!grid.is_array() || grid.empty()) throw InputError("/grid", "must be a non-empty array of {pointer, values}");
+  std::vector<std::vector<Override>> axes;
+  std::set<std::string> seen;
+  std::size_t count = 1;
+  for (std::size_t a = 0; a < grid.size(); ++a) {
+    const std::string at = "/grid/" + std::to_string(a);
+    JsonObjectReader axis(grid[a], at);
+    const nlohmann::json& pointer = axis.RequiredChild("pointer");
+    RequirePointer(base, pointer, at + "/pointer");
+    if (!seen.insert(pointer.get<std::string>()).second) {
+      throw InputError(at + "/pointer", "repeats an earlier axis (" + pointer.get<std::string>() + ")");
+    }
+    const nlohmann::json& values = axis.RequiredChild("values");
+    if (!values.is_array() || values.empty()) throw InputError(at + "/values", "must be a non-empty array");
+    axis.Finish();
+    std::vector<Override> options;
+    for (std::size_t v = 0; v < values.size(); ++v) {
+      options.push_back({pointer.get<std::string>(), at + "/values/" + std::to_string(v), values[v]});
+    }
+    count *= options.size();
+    if (count > static_cast<std::size_t>(kMaxSweepPoints)) {
+      throw InputError("/grid", "makes more than " + std::to_string(kMaxSweepPoints) + " points");
+    }
+    axes.push_back(std::move(options));
+  }
+  std::vector<std::vector<Override>> points(1);
+  for (const auto& options : axes) {
+    std::vector<std::vector<Override>> next;
+    for (const auto& point : points) {
+      for (const Override& option : options) {
+        next.push_back(point);
+        next.back().push_back(option);
+      }
+    }
+    points = std::move(next);
+  }
+  return points;
+}
+
+std::vector<std::vector<Override>> ListPoints(const nlohmann::json& base, const nlohmann::json& list) {
+  if (!list.is_array() || list.empty()) throw InputError("/points", "must be a non-empty array of {pointer: value} objects");
+  if (list.size() > static_cast<std::size_t>(kMaxSweepPoints)) {
+    throw InputError("/points", "has more than " + std::to_string(kMaxSweepPoints) + " points (got " +
+                                    std::to_string(list.size()) + ")");
+  }
+  std::vector<std::vector<Override>> points;
+  for (std::size_t p = 0; p < list.size(); ++p) {
+    const std::string at = "/points/" + std::to_string(p);
+    if (!list[p].is_object() || list[p].empty()) {
+      throw InputError(at, "must be a non-empty object of {pointer: value}");
+    }
+    std::vector<Override> point;
+    for (const auto& [pointer, value] : list[p].items()) {
+      const std::string location = at + "/" + EscapePointerToken(pointer);
+      RequirePointer(base, pointer, location);
+      point.push_back({pointer, location, value});
+    }
+    points.push_back(std::move(point));
+  }
+  return points;
+}
+
+// The problem of one point, checked as a solve submission would be. An error in a replaced value
+// is named where the sweep body gave it; one elsewhere, in /base.
+std::pair<nlohmann::json, std::string> PointProblem(const nlohmann::json& base, const std::vector<Override>& point,
+                                                    std::size_t index, const ApiLimits& limits) {
+  nlohmann::json problem = base;
+  for (const Override& o : point) problem[nlohmann::json::json_pointer(o.pointer)] = o.value;
+  try {
+    return {problem, ValidateSolveRequest(problem, limits).model->name()};
+  } catch (const InputError& e) {
+    for (const Override& o : point) {
+      if (e.pointer() == o.pointer || e.pointer().rfind(o.pointer + "/", 0) == 0) {
+        throw InputError(o.location, e.detail() + " (at " + e.pointer() + " of point " + std::to_string(index) + ")");
+      }
+    }
+    throw InputError("/base" + e.pointer(), e.detail() + (index > 0 ? " (at point " + std::to_string(index) + ")" : ""));
+  }
+}
+
+}  // namespace
+
+SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
+  JsonObjectReader reader(body, "");
+  const nlohmann::json& base = reader.RequiredChild("base");
+  if (!base.is_object()) throw InputError("/base", "must be a problem object (got " + JsonTypeName(base) + ")");
+  const nlohmann::json* grid = reader.Child("grid");
+  const nlohmann::json* list = reader.Child("points");
+  if ((grid == nullptr) == (list == nullptr)) {
+    throw InputError(grid ? "/points" : "", grid ? "cannot be given with /grid" : "needs /grid or /points");
+  }
+  SweepPlan plan;
+  const nlohmann::json* given = reader.Child("simulation");
+  const nlohmann::json simulation_body = given ? *given : nlohmann::json::object();
+  JsonObjectReader simulation(simulation_body, "/simulation");
+  const long long walkers = simulation.Integer("walkers", 20, 1, limits.max_walkers);
+  const long long steps = simulation.Integer("steps", 100);
+  if (steps < 1 || walkers * steps > limits.max_simulated_steps) {
+    throw InputError("/simulation/steps",
+                     "must be >= 1 with walkers x steps <= " + std::to_string(limits.max_simulated_steps));
+  }
+  const long long seed = simulation.Integer("seed", 1, 0, 1LL << 62);
+  simulation.Finish();
+  reader.Finish();
+  plan.request = body;
+  plan.request["simulation"] = {{"walkers", walkers}, {"steps", steps}, {"seed", seed}};
+
+  const auto points = grid ? GridPoints(base, *grid) : ListPoints(base, *list);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto [problem, model] = PointProblem(base, points[i], i, limits);
+    nlohmann::json overrides = nlohmann::json::object();
+    for (const Override& o : points[i]) overrides[o.pointer] = o.value;
+    SubmitRequest solve;
+    solve.kind = JobKind::kSolve;
+    solve.model = model;
+    solve.request = problem;
+    solve.request_hash = CanonicalHash(problem);
+    solve.max_attempts = limits.max_attempts;
+    plan.overrides.push_back(std::move(overrides));
+    plan.solves.push_back(std::move(solve));
+  }
+  return plan;
+}
+
+SweepRecord AdvanceSweep(JobStore& store, const SweepRecord& sweep) {
+  SweepRecord advanced = sweep;
+  const nlohmann::json& spec = sweep.request.at("simulation");  // PlanSweep filled in the defaults
+  for (SweepPoint& point : advanced.points) {
+    if (!point.simulation_id.empty()) continue;
+    const std::optional<JobRecord> solve = store.Get(point.solve_id);
+    if (!solve || solve->state != JobState::kSucceeded) continue;
+    SubmitRequest simulation;
+    simulation.kind = JobKind::kSimulation;
+    simulation.model = solve->model;
+    simulation.parent_id = solve->id;
+    simulation.request = spec;
+    simulation.request["solve_id"] = solve->id;
+    // One simulation per point, whoever advances the sweep and however often.
+    simulation.idempotency_key = "sweep-" + sweep.id + "-point-" + std::to_string(point.index);
+    simulation.request_hash = CanonicalHash(simulation.request);
+    // Follow-ups of accepted points are not refused by the queue limit.
+    const SubmitResult submitted = store.Submit(simulation, 0);
+    store.SetSweepSimulation(sweep.id, point.index, submitted.job.id);
+    point.simulation_id = submitted.job.id;
+  }
+  return advanced;
+}
+
+namespace {
+
+struct PointView {
+  std::string state;  // queued, solving, simulating, succeeded, failed, cancelled
+  std::optional<JobRecord> solve, simulation;
+};
+
+PointView ViewPoint(JobStore& store, const SweepPoint& point) {
+  PointView view;
+  view.solve = store.Get(point.solve_id);
+  if (!point.simulation_id.empty()) view.simulation = store.Get(point.simulation_id);
+  if (!view.solve) {
+    view.state = "cancelled";  // its solve was deleted
+  } else if (view.solve->state == JobState::kQueued) {
+    view.state = "queued";
+  } else if (view.solve->state == JobState::kRunning) {
+    view.state = "solving";
+  } else if (view.solve->state != JobState::kSucceeded) {
+    view.state = ToString(view.solve->state);
+  } else if (!view.simulation || !IsFinal(view.simulation->state)) {
+    view.state = "simulating";
+  } else {
+    view.state = ToString(view.simulation->state);
+  }
+  return view;
+}
+
+}  // namespace
+
+nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
+  std::map<std::string, int> counts = {{"queued", 0},    {"solving", 0}, {"simulating", 0},
+                                       {"succeeded", 0}, {"failed", 0},  {"cancelled", 0}};
+  for (const SweepPoint& point : sweep.points) ++counts[ViewPoint(store, point).state];
+  const int open = counts["queued"] + counts["solving"] + counts["simulating"];
+  const std::string state = open > 0 ? "running" : counts["succeeded"] == static_cast<int>(sweep.points.size()) ? "succeeded" : "failed";
+  const std::string self = "/api/v1/sweeps/" + sweep.id;
+  return {{"id", sweep.id},
+          {"state", state},
+          {"created_at", sweep.created_at},
+          {"point_count", sweep.points.size()},
+          {"counts", counts},
+          {"links", {{"self", self}, {"result", self + "/result"}}}};
+}
+
+nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
+  nlohmann::json rows = nlohmann::json::array();
+  bool complete = true;
+  for (const SweepPoint& point : sweep.points) {
+    const PointView view = ViewPoint(store, point);
+    nlohmann::json row = {{"point", point.index},       {"overrides", point.overrides},
+                          {"state", view.state},        {"solve_id", point.solve_id},
+                          {"simulation_id", point.simulation_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(point.simulation_id)},
+                          {"objective", nullptr},       {"mean_steps", nullptr},
+                          {"survival", nullptr}};
+    if (view.solve && view.solve->objective_value) row["objective"] = *view.solve->objective_value;
+    if (view.simulation && view.simulation->state == JobState::kSucceeded) {
+      if (const auto result = store.Result(view.simulation->id)) {
+        row["mean_steps"] = result->value("mean_steps", 0.0);
+        const int walkers = result->value("walker_count", 0);
+        row["survival"] = walkers > 0 ? result->value("survivors", 0) / static_cast<double>(walkers) : 0.0;
+      }
+    }
+    complete = complete && (view.state == "succeeded" || view.state == "failed" || view.state == "cancelled");
+    rows.push_back(std::move(row));
+  }
+  return {{"id", sweep.id},
+          {"complete", complete},
+          {"columns", {"point", "overrides", "state", "objective", "mean_steps", "survival"}},
+          {"rows", rows}};
+}
+
+}  // namespace rlc
