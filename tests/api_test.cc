@@ -997,5 +997,179 @@ TEST_F(ApiTest, InternalErrorsCarryNoPathsOrExceptionText) {
   }
 }
 
+// ------------------------------------------------------------------------------------------------
+// Sweeps.
+
+json SmallSweep() {
+  return {{"base", SmallProblem()},
+          {"grid", {{{"pointer", "/terrain/distribution/high"}, {"values", {7, 8}}},
+                    {{"pointer", "/terrain/samples/count"}, {"values", {3, 5}}}}},
+          {"simulation", {{"walkers", 4}, {"steps", 10}}}};
+}
+
+TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
+  SubmitSolve();
+  const std::string before = Dump();
+  const auto with = [](const std::function<void(json&)>& edit) {
+    json sweep = SmallSweep();
+    edit(sweep);
+    return sweep.dump();
+  };
+  const std::vector<BadInput> cases = {
+      {"empty body", "", 422, "", "is empty"},
+      {"not an object", "[1]", 422, "", ""},
+      {"no base", with([](json& s) { s.erase("base"); }), 422, "/base", ""},
+      {"base not an object", with([](json& s) { s["base"] = 3; }), 422, "/base", "problem object"},
+      {"neither grid nor points", with([](json& s) { s.erase("grid"); }), 422, "", "needs /grid or /points"},
+      {"both grid and points", with([](json& s) { s["points"] = json::array({{{"/lqr/R/0", 2}}}); }), 422, "/points",
+       "cannot be given with /grid"},
+      {"unknown field", with([](json& s) { s["warm_start"] = true; }), 422, "/warm_start", ""},
+      {"empty grid", with([](json& s) { s["grid"] = json::array(); }), 422, "/grid", "non-empty"},
+      {"pointer to nothing", with([](json& s) { s["grid"][1]["pointer"] = "/terrain/samples/cuont"; }), 422,
+       "/grid/1/pointer", "names no field of /base"},
+      {"pointer without slash", with([](json& s) { s["grid"][0]["pointer"] = "terrain"; }), 422, "/grid/0/pointer",
+       "JSON pointer"},
+      {"pointer not a string", with([](json& s) { s["grid"][0]["pointer"] = 7; }), 422, "/grid/0/pointer", ""},
+      {"repeated axis", with([](json& s) { s["grid"][1]["pointer"] = "/terrain/distribution/high"; }), 422,
+       "/grid/1/pointer", "repeats"},
+      {"no values", with([](json& s) { s["grid"][0]["values"] = json::array(); }), 422, "/grid/0/values", ""},
+      {"unknown axis field", with([](json& s) { s["grid"][0]["step"] = 1; }), 422, "/grid/0/step", ""},
+      // A value that makes an invalid problem is named where the sweep gave it.
+      {"bad grid value", with([](json& s) { s["grid"][1]["values"] = {3, 0}; }), 422, "/grid/1/values/1",
+       "/terrain/samples/count"},
+      {"grid value of the wrong type", with([](json& s) { s["grid"][0]["values"] = {8, "wide"}; }), 422,
+       "/grid/0/values/1", ""},
+      {"grid value over the server's limit", with([](json& s) { s["grid"][1]["values"] = {3, 20}; }), 422,
+       "/grid/1/values/1", "on this server"},
+      {"bad list value", with([](json& s) {
+         s.erase("grid");
+         s["points"] = {{{"/terrain/distribution/high", 8}}, {{"/terrain/distribution/high", "wide"}}};
+       }),
+       422, "/points/1/~1terrain~1distribution~1high", "point 1"},
+      // An error elsewhere that only this point's values cause is named in /base, with the point.
+      {"point that breaks the base", with([](json& s) {
+         s.erase("grid");
+         s["points"] = {{{"/terrain/distribution/high", 8}}, {{"/terrain/distribution/high", 1}}};
+       }),
+       422, "/base/terrain/distribution/low", "at point 1"},
+      {"list point not an object", with([](json& s) {
+         s.erase("grid");
+         s["points"] = {3};
+       }),
+       422, "/points/0", ""},
+      {"bad base", with([](json& s) { s["base"]["objective"] = "speed"; }), 422, "/base/objective", ""},
+      {"too many points", with([](json& s) {
+         json values = json::array();
+         for (int i = 0; i < 15; ++i) values.push_back(8);
+         s["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", values}},
+                      {{"pointer", "/terrain/samples/count"}, {"values", values}}};
+       }),
+       422, "/grid", "more than 200 points"},
+      {"simulation walkers", with([](json& s) { s["simulation"]["walkers"] = 0; }), 422, "/simulation/walkers", ""},
+      {"simulation unknown field", with([](json& s) { s["simulation"]["speed"] = 1; }), 422, "/simulation/speed", ""},
+  };
+  for (const BadInput& c : cases) {
+    SCOPED_TRACE(c.name);
+    const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", c.body));
+    const json problem = ExpectProblem(r, c.status);
+    EXPECT_EQ(FirstPointer(problem), c.pointer) << r.body;
+    if (!c.mentions.empty()) {
+      EXPECT_NE(problem.value("detail", "").find(c.mentions), std::string::npos)
+          << "detail should mention '" << c.mentions << "': " << r.body;
+    }
+    EXPECT_TRUE(HeaderOf(r, "Location").empty());
+    ExpectUnchanged(before);
+  }
+  // A sweep the queue cannot take whole is refused whole.
+  limits_.max_queued = 4;
+  MakeApi(limits_);
+  ExpectProblem(Handle(Request("POST", "/api/v1/sweeps", SmallSweep().dump())), 429);
+  ExpectUnchanged(before);
+}
+
+TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
+  const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", SmallSweep().dump()));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const json created = BodyOf(r);
+  const std::string id = created.value("id", "");
+  EXPECT_EQ(HeaderOf(r, "Location"), "/api/v1/sweeps/" + id);
+  EXPECT_EQ(created.value("state", ""), "running");
+  EXPECT_EQ(created.value("point_count", 0), 4);
+  EXPECT_EQ(created["counts"]["queued"], 4);
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 4);
+
+  // The points, last axis fastest, each an ordinary solve of the base with its values.
+  const std::optional<SweepRecord> sweep = store_.GetSweep(id);
+  ASSERT_TRUE(sweep.has_value());
+  ASSERT_EQ(sweep->points.size(), 4u);
+  const std::vector<std::pair<int, int>> expected = {{7, 3}, {7, 5}, {8, 3}, {8, 5}};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const json solve = BodyOf(Handle(Request("GET", "/api/v1/solves/" + sweep->points[i].solve_id)));
+    EXPECT_EQ(solve.value("sweep_id", ""), id);
+    const json problem = store_.Get(sweep->points[i].solve_id)->request;
+    EXPECT_EQ(problem["terrain"]["distribution"]["high"], expected[i].first);
+    EXPECT_EQ(problem["terrain"]["samples"]["count"], expected[i].second);
+    json base = SmallProblem();
+    base["terrain"]["distribution"]["high"] = expected[i].first;
+    base["terrain"]["samples"]["count"] = expected[i].second;
+    EXPECT_EQ(problem, base) << "nothing but the overrides changes";
+  }
+
+  // Point 0 solved: reading the sweep submits its simulation (once, however often it is read).
+  Succeed(sweep->points[0].solve_id);
+  json status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  EXPECT_EQ(status["counts"]["simulating"], 1) << status.dump();
+  EXPECT_EQ(status["counts"]["queued"], 3) << status.dump();
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  const std::string simulation = store_.GetSweep(id)->points[0].simulation_id;
+  ASSERT_FALSE(simulation.empty());
+  const std::optional<JobRecord> sim = store_.Get(simulation);
+  ASSERT_TRUE(sim.has_value());
+  EXPECT_EQ(sim->kind, JobKind::kSimulation);
+  EXPECT_EQ(sim->parent_id, sweep->points[0].solve_id);
+  EXPECT_EQ(sim->request, (json{{"solve_id", sweep->points[0].solve_id}, {"walkers", 4}, {"steps", 10}, {"seed", 1}}));
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 5) << "one simulation, not one per read";
+
+  // Point 1 fails; the simulation of point 0 finishes.
+  const std::optional<JobRecord> claimed = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(claimed.has_value());
+  ASSERT_EQ(claimed->id, sweep->points[1].solve_id);
+  ASSERT_TRUE(store_.Fail(claimed->id, "test-worker", "diverged"));
+  store_.Claim("test-worker", 60);  // point 2
+  const std::optional<JobRecord> point3 = store_.Claim("test-worker", 60);
+  const std::optional<JobRecord> walk = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(walk.has_value());
+  ASSERT_EQ(walk->id, simulation);
+  ASSERT_TRUE(store_.Complete(simulation, "test-worker", {{"mean_steps", 7.5}, {"survivors", 5}, {"walker_count", 20}},
+                              7.5, "simulated"));
+  status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  EXPECT_EQ(status.value("state", ""), "running");
+  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 2}, {"simulating", 0}, {"succeeded", 1}, {"failed", 1},
+                                    {"cancelled", 0}}));
+
+  const json table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_FALSE(table.value("complete", true));
+  ASSERT_EQ(table["rows"].size(), 4u);
+  const json& row = table["rows"][0];
+  EXPECT_EQ(row["point"], 0);
+  EXPECT_EQ(row["overrides"], (json{{"/terrain/distribution/high", 7}, {"/terrain/samples/count", 3}}));
+  EXPECT_EQ(row["state"], "succeeded");
+  EXPECT_EQ(row["objective"], 1.25);
+  EXPECT_EQ(row["mean_steps"], 7.5);
+  EXPECT_EQ(row["survival"], 0.25);
+  EXPECT_EQ(table["rows"][1]["state"], "failed");
+  EXPECT_TRUE(table["rows"][1]["mean_steps"].is_null());
+
+  // Every point final: the sweep is final (failed, since one point failed).
+  ASSERT_TRUE(store_.Fail(sweep->points[2].solve_id, "test-worker", "diverged"));
+  ASSERT_TRUE(point3.has_value());
+  ASSERT_TRUE(store_.RequestCancel(point3->id));
+  ASSERT_TRUE(store_.MarkCancelled(point3->id, "test-worker"));
+  status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  EXPECT_EQ(status.value("state", ""), "failed") << status.dump();
+  EXPECT_TRUE(BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result"))).value("complete", false));
+  ExpectProblem(Handle(Request("GET", "/api/v1/sweeps/ffffffffffffffff")), 404);
+}
+
 }  // namespace
 }  // namespace rlc
