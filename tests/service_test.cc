@@ -1090,6 +1090,48 @@ TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
   EXPECT_EQ(server.Log().find("exited"), std::string::npos) << server.Log();
 }
 
+// A sweep of two points through real workers: each point's solve, then the simulation its worker
+// submits, to a table with the solve's objective and the walkers' mean steps.
+void RunSmallSweep(const std::string& store) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "2"}, "", store);
+  Client client = server.client();
+  const json sweep = {{"base", SmallProblem()},
+                      {"points", {{{"/terrain/samples/count", 3}}, {{"/terrain/samples/count", 5}}}},
+                      {"simulation", {{"walkers", 4}, {"steps", 20}}}};
+  const Reply created = client.Post("/api/v1/sweeps", sweep.dump());
+  ASSERT_EQ(created.status, 202) << created.body;
+  const std::string path = created.Header("Location");
+  ASSERT_EQ(path, "/api/v1/sweeps/" + created.Json().value("id", ""));
+  const json done = WaitForJob(client, path, [](const json& s) { return s.value("state", "") != "running"; }, 240);
+  EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  EXPECT_EQ(done["counts"]["succeeded"], 2) << done.dump();
+  const json table = client.Get(path + "/result").Json();
+  ASSERT_EQ(table["rows"].size(), 2u) << table.dump();
+  for (const json& row : table["rows"]) {
+    SCOPED_TRACE(row.dump());
+    EXPECT_EQ(row["state"], "succeeded");
+    ASSERT_TRUE(row["objective"].is_number());
+    ASSERT_TRUE(row["mean_steps"].is_number());
+    EXPECT_GT(row["mean_steps"].get<double>(), 0);
+    EXPECT_GE(row["survival"].get<double>(), 0);
+    const json simulation = client.Get("/api/v1/simulations/" + row["simulation_id"].get<std::string>()).Json();
+    EXPECT_EQ(simulation.value("solve_id", ""), row["solve_id"]);
+    const json solve = client.Get("/api/v1/solves/" + row["solve_id"].get<std::string>()).Json();
+    EXPECT_EQ(solve.value("objective_value", 0.0), row["objective"].get<double>());
+  }
+  EXPECT_TRUE(table.value("complete", false));
+}
+
+TEST(ServiceSlowTest, ASweepRunsEveryPointThenItsSimulationOnSqlite) { RunSmallSweep(""); }
+
+TEST(ServiceSlowTest, ASweepRunsEveryPointThenItsSimulationOnPostgres) {
+  const std::string server_url = test_support::PostgresServerUrl();
+  if (server_url.empty()) GTEST_SKIP() << test_support::kNoPostgresMessage;
+  test_support::PostgresSchema schema(server_url);
+  RunSmallSweep(schema.Url());
+}
+
 TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
   TempDir dir;
   std::vector<std::string> ids;
