@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -152,6 +153,27 @@ TEST(CliTest, BadFlagsAreUsageErrors) {
   // One store: --store (a file or a postgres:// URL) or the older --db, never both.
   ExpectBadInput(RunInProcess({"worker", "--store", "a.db", "--db", "b.db"}), "--store or --db");
   ExpectBadInput(RunInProcess({"serve", "--store", "postgres://h/d", "--db", "b.db"}), "--store or --db");
+}
+
+// `rlc sweep` plans exactly as the API does: a bad sweep exits 2 naming the field and stores
+// nothing; a good one is queued on the store (here without workers, so it stays queued).
+TEST(CliTest, SweepIsCheckedThenQueuedOnTheStore) {
+  nlohmann::json sweep = nlohmann::json::parse(test_support::ReadSourceFile("examples/sweep_terrain_width.json"));
+  sweep["grid"][0]["pointer"] = "/terrain/distribution/hihg";
+  const TempFile bad("bad_sweep.json", sweep.dump());
+  const std::string store = TempPath("sweep.db");
+  ExpectBadInput(RunInProcess({"sweep", bad.path(), "--store", store}), "/grid/0/pointer");
+  ExpectBadInput(RunInProcess({"sweep", "--store", store}), "SWEEP.json");
+  EXPECT_FALSE(std::filesystem::exists(store)) << "a refused sweep opened the store";
+
+  const TempFile good("good_sweep.json", test_support::ReadSourceFile("examples/sweep_terrain_width.json"));
+  const CliResult r = RunInProcess({"sweep", good.path(), "--store", store});
+  EXPECT_EQ(r.code, 0) << r.err;
+  const json status = json::parse(r.out);
+  EXPECT_EQ(status.value("state", ""), "running");
+  EXPECT_EQ(status.value("point_count", 0), 6);
+  EXPECT_EQ(status["counts"]["queued"], 6);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
 }
 
 TEST(CliTest, NoArgumentsPrintsUsageAndHelpSucceeds) {
