@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -16,6 +17,8 @@
 #include <httplib.h>
 
 #include "server/store/open_job_store.h"
+
+extern char** environ;
 
 namespace rlc {
 namespace {
@@ -54,6 +57,24 @@ HttpRequest FromHttplib(const httplib::Request& req) {
 }
 
 pid_t StartWorker(const ServeOptions& options) {
+  // Everything exec needs is built before fork: the HTTP threads may hold the allocator's lock.
+  const std::vector<std::string> args = {
+      options.self_executable, "worker",
+      "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
+      "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
+      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
+  // The store goes by environment, not argv: a PostgreSQL URL may hold a password, and argv is
+  // visible to every user of the host (ps).
+  std::vector<std::string> env;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "RLC_STORE=", 10) != 0 && std::strncmp(*e, "RLC_DB=", 7) != 0) env.emplace_back(*e);
+  }
+  env.push_back("RLC_STORE=" + options.store);
+  std::vector<char*> argv, envp;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const pid_t supervisor = getpid();
   const pid_t pid = fork();
   if (pid != 0) return pid;
@@ -61,15 +82,7 @@ pid_t StartWorker(const ServeOptions& options) {
   // its job, and exits, instead of serving on as an orphan beside a restarted server's workers.
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() != supervisor) _exit(0);
-  const std::vector<std::string> args = {
-      options.self_executable, "worker", "--store", options.store,
-      "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
-      "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
-      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  execv(options.self_executable.c_str(), argv.data());
+  execve(options.self_executable.c_str(), argv.data(), envp.data());
   _exit(127);
 }
 

@@ -1068,6 +1068,8 @@ TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
   while (WorkersOf(server.pid()).size() != 1 && SecondsSince(start) < 20) Sleep(0.05);
   const std::vector<pid_t> workers = WorkersOf(server.pid());
   ASSERT_EQ(workers.size(), 1u);
+  // The URL (it may hold a password) reaches the worker by environment, not on its command line.
+  EXPECT_EQ(Cmdline(workers[0]).find("postgres://"), std::string::npos) << Cmdline(workers[0]);
   const std::string first = Submit(client, SmallProblem());
   EXPECT_EQ(WaitUntilFinal(client, "/api/v1/solves/" + first, 120).value("state", ""), "succeeded");
 
