@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -10,8 +11,10 @@
 #include <optional>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -24,6 +27,8 @@
 #include "solver/verification.h"
 #include "server/job_runner.h"
 #include "server/serve.h"
+#include "server/store/open_job_store.h"
+#include "server/sweep.h"
 #include "server/worker.h"
 #include "models/slip.h"
 #include "solver/analysis.h"
@@ -43,11 +48,16 @@ constexpr const char* kUsage =
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
     "  rlc analyze FILE [--walkers W] [--steps N] [--seed S] [--index time|phase] [--threads T]\n"
     "               [--constant-steps M]   (return-map eigenvalues, constant-terrain range, falls, MFPT)\n"
-    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
+    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--store STORE] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
-    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
+    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_STORE, RLC_WORKERS,\n"
     "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
-    "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n";
+    "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
+    "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
+    "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n"
+    "  rlc sweep SWEEP.json [--store STORE] [--wait 1] [--max-queued N]\n"
+    "     queues a sweep (a base problem over a grid or list of overrides) for the store's workers;\n"
+    "     --wait 1 follows it and prints its table (point, overrides, objective, mean steps, survival)\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -206,10 +216,21 @@ std::string SelfExecutable() {
   return std::string(buffer, static_cast<std::size_t>(n));
 }
 
+// --store: an SQLite file or a postgres:// URL; --db: the SQLite file (the flag of earlier
+// versions). Flags before the environment (RLC_STORE, then RLC_DB).
+std::string StoreLocation(const Flags& flags) {
+  const std::string store = flags.String("store", "");
+  const std::string db = flags.String("db", "");
+  if (!store.empty() && !db.empty()) throw UsageError("give --store or --db, not both");
+  if (!store.empty()) return store;
+  if (!db.empty()) return db;
+  return flags.StringOrEnv("store", "RLC_STORE", flags.StringOrEnv("db", "RLC_DB", "data/rlc.db"));
+}
+
 int Worker(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
+  Flags flags(args, 1, {"store", "db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
   WorkerOptions options;
-  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
@@ -222,11 +243,11 @@ int Worker(const std::vector<std::string>& args) {
 }
 
 int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
+  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
-  options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
+  options.store = StoreLocation(flags);
   options.workers = static_cast<int>(flags.IntegerOrEnv("workers", "RLC_WORKERS", 0, 0, 256));
   options.static_dir = flags.StringOrEnv("static", "RLC_STATIC_DIR", "static");
   options.token = flags.StringOrEnv("token", "RLC_TOKEN", "");
@@ -281,6 +302,42 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   return 0;
 }
 
+// Plans a sweep exactly as POST /api/v1/sweeps does, stores it, and with --wait 1 follows it
+// until every point is final, then prints its table. Workers on the same store run it.
+int Sweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("sweep needs a SWEEP.json");
+  const Flags flags(args, 2, {"store", "db", "wait", "max-queued"});
+  const std::string location = StoreLocation(flags);
+  const bool wait = flags.Integer("wait", 0, 0, 1) == 1;
+  ApiLimits limits;
+  limits.max_queued = static_cast<int>(flags.Integer("max-queued", limits.max_queued, 0, 1000000));
+  const SweepPlan plan = PlanSweep(ReadJsonFile(args[1]), limits);
+  const std::unique_ptr<JobStore> store = OpenJobStore(location);
+  SweepRecord sweep = store->CreateSweep(plan.request, plan.overrides, plan.solves, limits.max_queued);
+  err << "rlc sweep " << sweep.id << ": " << sweep.points.size() << " points queued on " << DescribeLocation(location)
+      << "\n";
+  if (!wait) {
+    out << SweepStatusJson(*store, sweep).dump(2) << "\n";
+    return 0;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::string last;
+  for (;;) {
+    sweep = AdvanceSweep(*store, sweep);
+    const nlohmann::json status = SweepStatusJson(*store, sweep);
+    if (status["counts"].dump() != last) {
+      last = status["counts"].dump();
+      err << "rlc sweep " << sweep.id << ": " << last << "\n";
+    }
+    if (status["state"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  nlohmann::json table = SweepTableJson(*store, sweep);
+  table["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out << table.dump(2) << "\n";
+  return SweepStatusJson(*store, sweep)["state"] == "succeeded" ? 0 : 1;
+}
+
 }  // namespace
 
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -296,6 +353,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "worker") return Worker(args);
     if (args[0] == "simulate") return Simulate(args, out, err);
     if (args[0] == "analyze") return Analyze(args, out, err);
+    if (args[0] == "sweep") return Sweep(args, out, err);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";

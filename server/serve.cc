@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -15,7 +16,9 @@
 
 #include <httplib.h>
 
-#include "server/store/sqlite_job_store.h"
+#include "server/store/open_job_store.h"
+
+extern char** environ;
 
 namespace rlc {
 namespace {
@@ -54,6 +57,24 @@ HttpRequest FromHttplib(const httplib::Request& req) {
 }
 
 pid_t StartWorker(const ServeOptions& options) {
+  // Everything exec needs is built before fork: the HTTP threads may hold the allocator's lock.
+  const std::vector<std::string> args = {
+      options.self_executable, "worker",
+      "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
+      "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
+      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
+  // The store goes by environment, not argv: a PostgreSQL URL may hold a password, and argv is
+  // visible to every user of the host (ps).
+  std::vector<std::string> env;
+  for (char** e = environ; *e != nullptr; ++e) {
+    if (std::strncmp(*e, "RLC_STORE=", 10) != 0 && std::strncmp(*e, "RLC_DB=", 7) != 0) env.emplace_back(*e);
+  }
+  env.push_back("RLC_STORE=" + options.store);
+  std::vector<char*> argv, envp;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const pid_t supervisor = getpid();
   const pid_t pid = fork();
   if (pid != 0) return pid;
@@ -61,15 +82,7 @@ pid_t StartWorker(const ServeOptions& options) {
   // its job, and exits, instead of serving on as an orphan beside a restarted server's workers.
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() != supervisor) _exit(0);
-  const std::vector<std::string> args = {
-      options.self_executable, "worker", "--db", options.db_path,
-      "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
-      "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
-      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  execv(options.self_executable.c_str(), argv.data());
+  execve(options.self_executable.c_str(), argv.data(), envp.data());
   _exit(127);
 }
 
@@ -81,10 +94,12 @@ int RunServe(const ServeOptions& options) {
               << " without a token (set --token or RLC_TOKEN, or bind to 127.0.0.1)\n";
     return 2;
   }
-  const std::filesystem::path db(options.db_path);
-  if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
-  SqliteJobStore store(options.db_path);
-  const Api api(store, options.limits, options.static_dir);
+  if (!IsPostgresLocation(options.store)) {
+    const std::filesystem::path db(options.store);
+    if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
+  }
+  const std::unique_ptr<JobStore> store = OpenJobStore(options.store);
+  const Api api(*store, options.limits, options.static_dir);
 
   struct sigaction action {};
   action.sa_handler = OnSignal;
@@ -175,7 +190,7 @@ int RunServe(const ServeOptions& options) {
     return 1;
   }
   std::cerr << "rlc serve: http://" << options.bind << ":" << options.port << " with " << worker_count
-            << " workers, database " << options.db_path << "\n";
+            << " workers, store " << DescribeLocation(options.store) << "\n";
   std::thread http([&server] { server.listen_after_bind(); });
 
   // Supervise: restart workers that die, until asked to stop.

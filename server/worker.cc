@@ -15,7 +15,8 @@
 
 #include "common/input_error.h"
 #include "server/job_runner.h"
-#include "server/store/sqlite_job_store.h"
+#include "server/store/open_job_store.h"
+#include "server/sweep.h"
 #include "solver/problem.h"
 
 namespace rlc {
@@ -67,7 +68,8 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 #endif
   int code = 0;
   try {
-    SqliteJobStore store(options.db_path);
+    const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+    JobStore& store = *opened;
     if (job.kind == JobKind::kSolve) {
       nlohmann::json request = job.request;
       Problem problem = ParseProblem(request);
@@ -85,7 +87,17 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
       if (lost) _exit(4);
       if (outcome.success) {
         store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");
-        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) code = 4;
+        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) {
+          code = 4;
+        } else if (!job.parent_id.empty()) {
+          // A point of a sweep: its simulation follows at once. Should this fail, reading the
+          // sweep submits it later.
+          try {
+            if (const auto sweep = store.GetSweep(job.parent_id)) AdvanceSweep(store, *sweep);
+          } catch (const std::exception& e) {
+            store.AppendLog(job.id, std::string("could not submit the sweep's simulation: ") + e.what() + "\n");
+          }
+        }
       } else {
         store.AppendLog(job.id, outcome.message + "\n");
         if (!store.Fail(job.id, worker, outcome.message)) code = 4;
@@ -103,13 +115,13 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     }
   } catch (const std::bad_alloc&) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
+      OpenJobStore(options.store)->Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
     } catch (...) {
     }
     code = 5;
   } catch (const std::exception& e) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, std::string("the job failed: ") + e.what());
+      OpenJobStore(options.store)->Fail(job.id, worker, std::string("the job failed: ") + e.what());
     } catch (...) {
     }
     code = 6;
@@ -120,15 +132,25 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 }  // namespace
 
 int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
-  SqliteJobStore store(options.db_path);
+  const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+  JobStore& store = *opened;
   const std::string name = UniqueWorkerName();
-  std::cerr << "rlc worker " << name << ": serving " << options.db_path << "\n";
+  const double idle_wait = IsPostgresLocation(options.store) ? options.notified_poll_seconds : options.poll_seconds;
+  std::cerr << "rlc worker " << name << ": serving " << DescribeLocation(options.store) << "\n";
   while (!stop) {
-    store.RecoverExpiredLeases();
-    std::optional<JobRecord> job = store.Claim(name, options.lease_seconds);
+    std::optional<JobRecord> job;
+    try {
+      store.RecoverExpiredLeases();
+      job = store.Claim(name, options.lease_seconds);
+    } catch (const StoreUnavailable& e) {
+      // A database on another host may be restarting: wait and try again rather than exit.
+      std::cerr << "rlc worker " << name << ": " << e.what() << "; retrying in " << options.retry_seconds << " s\n";
+      std::this_thread::sleep_for(std::chrono::duration<double>(options.retry_seconds));
+      continue;
+    }
     if (!job) {
       if (options.exit_when_idle) return 0;
-      std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_seconds));
+      store.WaitForWork(idle_wait);
       continue;
     }
     std::cerr << "rlc worker " << name << ": running " << ToString(job->kind) << " " << job->id << "\n";
@@ -150,16 +172,22 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
       const pid_t done = waitpid(child, &status, WNOHANG);
       if (done == child) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (Seconds(last_extension) > options.lease_seconds / 3) {
-        last_extension = std::chrono::steady_clock::now();
-        if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
-          kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+      // A store that is briefly unreachable (a database restarting) skips a round; the job runs
+      // on, and if the lease expires meanwhile another worker takes it and this one is refused.
+      try {
+        if (Seconds(last_extension) > options.lease_seconds / 3) {
+          last_extension = std::chrono::steady_clock::now();
+          if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
+            kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+          }
         }
-      }
-      const std::optional<JobRecord> now = store.Get(job->id);
-      if (!cancelled && now && now->cancel_requested) {
-        cancelled = true;
-        kill(child, SIGKILL);
+        const std::optional<JobRecord> now = store.Get(job->id);
+        if (!cancelled && now && now->cancel_requested) {
+          cancelled = true;
+          kill(child, SIGKILL);
+        }
+      } catch (const StoreUnavailable& e) {
+        std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
       }
       if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
       if (stopping_since && !released && Seconds(*stopping_since) > options.grace_seconds) {
@@ -167,18 +195,23 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
         kill(child, SIGKILL);
       }
     }
-    if (cancelled) {
-      store.MarkCancelled(job->id, name);
-    } else if (released) {
-      store.Release(job->id, name);
-    } else if (WIFSIGNALED(status)) {
-      const int signal = WTERMSIG(status);
-      const std::string reason = signal == SIGXCPU || signal == SIGKILL
-                                     ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
-                                           " s exceeded (or the job's process was killed)"
-                                     : "the job's process died with signal " + std::to_string(signal);
-      store.AppendLog(job->id, reason + "\n");
-      store.Fail(job->id, name, reason);
+    try {
+      if (cancelled) {
+        store.MarkCancelled(job->id, name);
+      } else if (released) {
+        store.Release(job->id, name);
+      } else if (WIFSIGNALED(status)) {
+        const int signal = WTERMSIG(status);
+        const std::string reason = signal == SIGXCPU || signal == SIGKILL
+                                       ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
+                                             " s exceeded (or the job's process was killed)"
+                                       : "the job's process died with signal " + std::to_string(signal);
+        store.AppendLog(job->id, reason + "\n");
+        store.Fail(job->id, name, reason);
+      }
+    } catch (const StoreUnavailable& e) {
+      // The job stays running until its lease expires; then it is retried or failed as usual.
+      std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
     }
   }
   return 0;

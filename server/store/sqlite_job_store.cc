@@ -13,8 +13,17 @@
 #include <string_view>
 #include <utility>
 
+#include "server/store/store_detail.h"
+
 namespace rlc {
 namespace {
+
+using store_detail::DecodeCursor;
+using store_detail::Dump;
+using store_detail::EncodeCursor;
+using store_detail::NewJobId;
+using store_detail::ParseStoredJson;
+using store_detail::ThrowCorrupt;
 
 // ---------------------------------------------------------------------------------------------
 // Schema. Migration N brings a database from user_version N-1 to N. Never edit a migration that
@@ -77,6 +86,23 @@ ALTER TABLE jobs ADD COLUMN progress_violation REAL;
 ALTER TABLE jobs ADD COLUMN progress_elapsed REAL;
 CREATE INDEX jobs_created_id ON jobs (created_at, id);
 )sql",
+    // 3: sweeps and their points (each a solve job, then its simulation).
+    R"sql(
+CREATE TABLE sweeps (
+  id         TEXT PRIMARY KEY NOT NULL,
+  request    TEXT NOT NULL,
+  created_at REAL NOT NULL
+);
+CREATE TABLE sweep_points (
+  sweep_id      TEXT NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+  point         INTEGER NOT NULL,
+  overrides     TEXT NOT NULL,
+  solve_id      TEXT NOT NULL,
+  simulation_id TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (sweep_id, point)
+);
+CREATE INDEX jobs_parent ON jobs (parent_id);
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 
@@ -126,10 +152,6 @@ bool IsUnavailable(int rc) {
                                                                             : sqlite3_errstr(rc);
   if (IsUnavailable(rc)) throw StoreUnavailable(message);
   throw std::runtime_error(message);
-}
-
-[[noreturn]] void ThrowCorrupt(std::string_view what) {
-  throw StoreUnavailable("job store: corrupt row: " + std::string(what));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -259,16 +281,6 @@ int Changes(sqlite3* db) { return sqlite3_changes(db); }
 // ---------------------------------------------------------------------------------------------
 // Rows.
 
-std::string Dump(const nlohmann::json& value) {
-  return value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
-
-nlohmann::json ParseStoredJson(const std::string& text, std::string_view what) {
-  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) ThrowCorrupt(what);
-  return value;
-}
-
 // Reads the kJobColumns of the current row.
 JobRecord ReadJob(const Statement& row) {
   JobRecord job;
@@ -305,64 +317,6 @@ std::string JobSelect(std::string_view where) {
   sql += " FROM jobs ";
   sql += where;
   return sql;
-}
-
-// 16 lowercase hex characters from std::random_device.
-std::string NewJobId() {
-  std::random_device device;
-  const std::uint64_t bits =
-      (static_cast<std::uint64_t>(device()) << 32) ^ static_cast<std::uint64_t>(device());
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id(16, '0');
-  for (int i = 0; i < 16; ++i) id[static_cast<std::size_t>(i)] = kHex[(bits >> (4 * (15 - i))) & 0xf];
-  return id;
-}
-
-// ---------------------------------------------------------------------------------------------
-// List cursors: the (created_at, id) of the last job of a page, as the 16 hex digits of the
-// double's bit pattern (exact) followed by the id. Only URL-safe characters.
-
-bool IsUrlSafe(char c) {
-  return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '-' ||
-         c == '_';
-}
-
-std::string EncodeCursor(double created_at, const std::string& id) {
-  std::uint64_t bits = 0;
-  static_assert(sizeof bits == sizeof created_at);
-  std::memcpy(&bits, &created_at, sizeof bits);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string cursor(16, '0');
-  for (int i = 0; i < 16; ++i) {
-    cursor[static_cast<std::size_t>(i)] = kHex[(bits >> (4 * (15 - i))) & 0xf];
-  }
-  return cursor + id;
-}
-
-std::pair<double, std::string> DecodeCursor(const std::string& cursor) {
-  const auto invalid = [] { return std::invalid_argument("invalid list cursor"); };
-  if (cursor.size() <= 16 || cursor.size() > 16 + 128) throw invalid();
-  std::uint64_t bits = 0;
-  for (std::size_t i = 0; i < 16; ++i) {
-    const char c = cursor[i];
-    int digit = 0;
-    if (c >= '0' && c <= '9') {
-      digit = c - '0';
-    } else if (c >= 'a' && c <= 'f') {
-      digit = c - 'a' + 10;
-    } else {
-      throw invalid();
-    }
-    bits = (bits << 4) | static_cast<std::uint64_t>(digit);
-  }
-  double created_at = 0;
-  std::memcpy(&created_at, &bits, sizeof bits);
-  if (!std::isfinite(created_at)) throw invalid();
-  std::string id = cursor.substr(16);
-  for (char c : id) {
-    if (!IsUrlSafe(c)) throw invalid();
-  }
-  return {created_at, std::move(id)};
 }
 
 int UserVersion(sqlite3* db) {
@@ -443,6 +397,12 @@ std::optional<JobRecord> SqliteJobStore::GetLocked(const std::string& id) {
 SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued) {
   std::lock_guard lock(mutex_);
   WriteTransaction transaction(db_);
+  SubmitResult result = SubmitLocked(request, max_queued);
+  transaction.Commit();
+  return result;
+}
+
+SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_queued) {
   if (!request.idempotency_key.empty()) {
     Statement existing(db_, "SELECT id, request_hash, kind FROM jobs WHERE idempotency_key = ?1");
     existing.BindText(1, request.idempotency_key);
@@ -453,7 +413,6 @@ SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued
       }
       auto job = GetLocked(existing.Text(0));
       if (!job) ThrowCorrupt("idempotent job vanished");
-      transaction.Commit();
       return {std::move(*job), false};
     }
   }
@@ -489,8 +448,84 @@ SubmitResult SqliteJobStore::Submit(const SubmitRequest& request, int max_queued
   insert.Run();
   auto job = GetLocked(id);
   if (!job) ThrowCorrupt("inserted job vanished");
-  transaction.Commit();
   return {std::move(*job), true};
+}
+
+SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
+                                        const std::vector<nlohmann::json>& overrides,
+                                        const std::vector<SubmitRequest>& solves, int max_queued) {
+  if (overrides.size() != solves.size()) throw std::invalid_argument("one override set per solve");
+  std::lock_guard lock(mutex_);
+  WriteTransaction transaction(db_);
+  if (max_queued > 0) {
+    Statement count(db_, "SELECT COUNT(*) FROM jobs WHERE state = 'queued'");
+    count.Step();
+    const std::int64_t queued = count.Int(0);
+    if (queued + static_cast<std::int64_t>(solves.size()) > max_queued) {
+      throw StoreFull("the queue cannot take " + std::to_string(solves.size()) + " more jobs: " +
+                      std::to_string(queued) + " queued (limit " + std::to_string(max_queued) + ")");
+    }
+  }
+  SweepRecord sweep;
+  for (;;) {
+    sweep.id = NewJobId();
+    Statement taken(db_, "SELECT 1 FROM sweeps WHERE id = ?1");
+    taken.BindText(1, sweep.id);
+    if (!taken.Step()) break;
+  }
+  sweep.request = request;
+  sweep.created_at = Now();
+  Statement insert(db_, "INSERT INTO sweeps (id, request, created_at) VALUES (?1, ?2, ?3)");
+  insert.BindText(1, sweep.id).BindText(2, Dump(request)).BindDouble(3, sweep.created_at);
+  insert.Run();
+  for (std::size_t i = 0; i < solves.size(); ++i) {
+    SubmitRequest solve = solves[i];
+    solve.parent_id = sweep.id;
+    const SubmitResult submitted = SubmitLocked(solve, 0);
+    Statement point(db_,
+                    "INSERT INTO sweep_points (sweep_id, point, overrides, solve_id) "
+                    "VALUES (?1, ?2, ?3, ?4)");
+    point.BindText(1, sweep.id)
+        .BindInt(2, static_cast<std::int64_t>(i))
+        .BindText(3, Dump(overrides[i]))
+        .BindText(4, submitted.job.id);
+    point.Run();
+    sweep.points.push_back({static_cast<int>(i), overrides[i], submitted.job.id, ""});
+  }
+  transaction.Commit();
+  return sweep;
+}
+
+std::optional<SweepRecord> SqliteJobStore::GetSweep(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  Statement select(db_, "SELECT request, created_at FROM sweeps WHERE id = ?1");
+  select.BindText(1, id);
+  if (!select.Step()) return std::nullopt;
+  SweepRecord sweep;
+  sweep.id = id;
+  sweep.request = ParseStoredJson(select.Text(0), "request of sweep " + id);
+  sweep.created_at = select.Double(1);
+  Statement points(db_,
+                   "SELECT point, overrides, solve_id, simulation_id FROM sweep_points "
+                   "WHERE sweep_id = ?1 ORDER BY point");
+  points.BindText(1, id);
+  while (points.Step()) {
+    sweep.points.push_back({static_cast<int>(points.Int(0)),
+                            ParseStoredJson(points.Text(1), "overrides of sweep " + id),
+                            points.Text(2), points.Text(3)});
+  }
+  return sweep;
+}
+
+bool SqliteJobStore::SetSweepSimulation(const std::string& sweep_id, int point,
+                                        const std::string& simulation_id) {
+  std::lock_guard lock(mutex_);
+  Statement update(db_,
+                   "UPDATE sweep_points SET simulation_id = ?3 "
+                   "WHERE sweep_id = ?1 AND point = ?2 AND simulation_id = ''");
+  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, simulation_id);
+  update.Run();
+  return Changes(db_) == 1;
 }
 
 std::optional<JobRecord> SqliteJobStore::Get(const std::string& id) {
