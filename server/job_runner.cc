@@ -31,6 +31,7 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   if (!report.success) {
     out.message = "the solve failed: Ipopt status " + report.ipopt.status_name +
                   "; largest constraint violation " + FormatNumber(report.largest_violation.amount) +
+                  " (relative " + FormatNumber(report.largest_violation.relative) + ")" +
                   " (" + report.largest_violation.description + ")";
   }
   return out;

@@ -139,11 +139,16 @@ std::string NlpProblem::DescribeVariable(int index) const {
 NlpProblem::Violation NlpProblem::LargestViolation() const {
   Violation worst;
   const Eigen::VectorXd lo = ConstraintLower(), hi = ConstraintUpper();
-  for (int r = 0; r < g_.size(); ++r) {
-    const double v = std::max({lo[r] - g_[r], g_[r] - hi[r], 0.0});
-    if (v > worst.amount || (std::isnan(g_[r]) && worst.row < 0)) {
-      worst.amount = std::isnan(g_[r]) ? INFINITY : v;
-      worst.row = r;
+  for (const Placed& p : constraints_) {
+    for (int k = 0; k < p.block->num_rows(); ++k) {
+      const int r = p.row_offset + k;
+      const double v = std::max({lo[r] - g_[r], g_[r] - hi[r], 0.0});
+      const double relative = v / p.block->scale();
+      if (relative > worst.relative || (std::isnan(g_[r]) && worst.row < 0)) {
+        worst.amount = std::isnan(g_[r]) ? INFINITY : v;
+        worst.relative = std::isnan(g_[r]) ? INFINITY : relative;
+        worst.row = r;
+      }
     }
   }
   if (worst.row >= 0) worst.description = DescribeRow(worst.row);

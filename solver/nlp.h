@@ -35,6 +35,10 @@ class NlpBlock {
   // Rows are equalities (0) unless a subclass sets other bounds.
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
+  // The typical magnitude of the block's terms (1 unless set): violations are judged relative to
+  // it, so that the Riccati rows of a problem with Q = 1e4 are not held to the states' 1e-5.
+  double scale() const { return scale_; }
+  void SetScale(double scale) { scale_ = scale; }
 
   // `local` holds the block's variables, seeded so that derivatives are with respect to them;
   // `out` receives num_rows() values.
@@ -48,6 +52,7 @@ class NlpBlock {
   std::vector<int> variables_;
   int num_rows_;
   Eigen::VectorXd lower_, upper_;
+  double scale_ = 1.0;
 };
 
 class NlpProblem {
@@ -85,9 +90,11 @@ class NlpProblem {
   // Each cost block's value at the last evaluation.
   std::vector<double> CostValues() const;
 
-  // The constraint row farthest outside its bounds at the last evaluation.
+  // The constraint row farthest outside its bounds, relative to its block's scale, at the last
+  // evaluation.
   struct Violation {
-    double amount = 0.0;
+    double amount = 0.0;    // absolute
+    double relative = 0.0;  // amount / the block's scale; the largest is the one reported
     int row = -1;
     std::string description;
   };

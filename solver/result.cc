@@ -105,7 +105,8 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
         {"jacobian_nonzeros", report.num_jacobian_entries},
         {"largest_violation",
          {{"constraint", report.largest_violation.description},
-          {"amount", report.largest_violation.amount}}},
+          {"amount", report.largest_violation.amount},
+          {"relative", report.largest_violation.relative}}},
         // For warm starts of a program of the same size.
         {"multipliers",
          {{"constraints", Vec(report.ipopt.multipliers.constraints)},

@@ -301,13 +301,20 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
   const auto segment = [&](int i) { return Cat({X(i), U(i), X(i + 1), U(i + 1), DT(i)}); };
 
   const int p0 = layout.post_impact_knot(), c0 = layout.pre_impact_knot();
+  // S, and so every row of the cost-to-go's constraints, grows with Q: their violations are
+  // judged relative to its largest entry.
+  const double s_scale = std::max(1.0, problem.lqr.Q.cwiseAbs().maxCoeff());
+  const auto scaled = [s_scale](std::unique_ptr<NlpBlock> block) {
+    block->SetScale(s_scale);
+    return block;
+  };
   for (int i = 0; i < N; ++i) {
     nlp_.AddConstraint(StateDefect(model, i, segment(i)));
     if (i < c0) {
-      nlp_.AddConstraint(RiccatiDefect(model, problem.lqr.Q, problem.lqr.R, i,
-                                       Cat({segment(i), Sv(i), Sv(i + 1)})));
+      nlp_.AddConstraint(scaled(RiccatiDefect(model, problem.lqr.Q, problem.lqr.R, i,
+                                              Cat({segment(i), Sv(i), Sv(i + 1)}))));
     } else {
-      nlp_.AddConstraint(HoldCostToGo(nx, i, Cat({Sv(i), Sv(i + 1)})));
+      nlp_.AddConstraint(scaled(HoldCostToGo(nx, i, Cat({Sv(i), Sv(i + 1)}))));
     }
     nlp_.AddConstraint(PhaseAdvance(model, opt.min_phase_advance, i, Cat({X(i), X(i + 1)})));
     if (i + 1 < N && opt.max_duration_ratio < 1e3 && DurationIndex(i) != DurationIndex(i + 1)) {
@@ -328,8 +335,8 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
       nlp_.AddConstraint(Projection(model, sample_name(n), Cat({P(n), X(s.projected_knot)})));
     }
   }
-  nlp_.AddConstraint(JumpRiccati(model, problem.terrain_nominal, problem.lqr.discount,
-                                 Cat({X(c0), U(c0), U(c0 - 1), DT(c0 - 1), X(p0), U(p0), Sv(c0), Sv(p0)})));
+  nlp_.AddConstraint(scaled(JumpRiccati(model, problem.terrain_nominal, problem.lqr.discount,
+                                        Cat({X(c0), U(c0), U(c0 - 1), DT(c0 - 1), X(p0), U(p0), Sv(c0), Sv(p0)}))));
   if (layout.activation_knot >= 0) {
     nlp_.AddConstraint(ActivationKnot(model, layout.activation_knot, X(layout.activation_knot)));
   }
@@ -512,7 +519,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   report.largest_violation = program.nlp().LargestViolation();
   report.objective = program.Objective(report.solution);
   report.sample_costs = program.SampleCosts(report.solution);
-  report.success = report.ipopt.converged && report.largest_violation.amount <= 1e-5;
+  report.success = report.ipopt.converged && report.largest_violation.relative <= 1e-5;
   return report;
 }
 

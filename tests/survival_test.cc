@@ -1,0 +1,50 @@
+// Issue "Survival": the best variant of the survival study (examples/compass_gait_survival.json:
+// the paper's program with Q = diag(1e4, 1e4, 1e3, 1e3), the nominal torque within 70 % of the
+// limits, tracked by stance angle) measured 20 of 20 walkers at 10,000 steps on slopes uniform in
+// [2, 8] degrees with the torque clipped at 30 N m (docs/RESULTS.md; scripts/reproduce-results.sh
+// runs the full length). This pins it on fixed seeds at 1,000 steps, the length CI can afford.
+
+#include <gtest/gtest.h>
+
+#include "common/json_reader.h"
+#include "solver/analysis.h"
+#include "solver/problem.h"
+#include "solver/robust_cycle.h"
+#include "solver/simulator.h"
+#include "solver/verification.h"
+#include "test_support.h"
+
+namespace rlc {
+namespace {
+
+TEST(SurvivalSlowTest, BestVariantWalksTwentyOfTwentyWithClippedTorque) {
+  const Problem problem = ParseProblem(ParseJsonText(test_support::ReadSourceFile("examples/compass_gait_survival.json")));
+  ASSERT_EQ(problem.tracking_index, TrackingIndex::kPhase);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  ASSERT_TRUE(report.success) << report.ipopt.status_name << " " << report.largest_violation.description;
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const Verification v = VerifySolution(problem, report.layout, tape);
+  EXPECT_NEAR(v.integrated_objective / report.objective, 1.0, 0.01);
+  EXPECT_LT(v.riccati_sweep_difference, 0.05);
+
+  SimulationOptions options;
+  options.walkers = 20;
+  options.steps = 1000;
+  options.seed = 1;
+  options.index = TrackingIndex::kPhase;
+  const SimulationReport walk = SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
+  EXPECT_EQ(walk.survivors, 20);
+  for (const WalkerOutcome& w : walk.walkers) {
+    EXPECT_LE(w.max_abs_input, 30.0 + 1e-9);  // the problem's input limits, clipped
+    EXPECT_TRUE(w.survived) << w.fall_reason;
+  }
+  // The same cycle tracked the paper's way (time index) falls within tens of steps: the index
+  // matters as much as the cycle.
+  options.index = TrackingIndex::kTime;
+  const SimulationReport timed = SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
+  EXPECT_EQ(timed.survivors, 0);
+  EXPECT_LT(timed.mean_steps, 50.0);
+}
+
+}  // namespace
+}  // namespace rlc
