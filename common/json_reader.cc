@@ -203,10 +203,15 @@ json ParseJsonText(const std::string& text) {
   // undefined, and silently keeping the last one hides typos).
   std::vector<std::set<std::string>> open_objects;
   std::string duplicate;
-  const json::parser_callback_t check_duplicates = [&](int /*depth*/, json::parse_event_t event,
+  bool too_deep = false;
+  const json::parser_callback_t check_duplicates = [&](int depth, json::parse_event_t event,
                                                        json& parsed) {
     switch (event) {
+      case json::parse_event_t::array_start:
+        too_deep |= depth >= kMaxJsonDepth;
+        break;
       case json::parse_event_t::object_start:
+        too_deep |= depth >= kMaxJsonDepth;
         open_objects.emplace_back();
         break;
       case json::parse_event_t::object_end:
@@ -221,13 +226,18 @@ json ParseJsonText(const std::string& text) {
       default:
         break;
     }
-    return true;
+    // Nothing deeper than the limit is kept (the parser itself is iterative, but copying,
+    // comparing and printing a json value recurse once per level and would overflow the stack).
+    return !too_deep;
   };
   json document;
   try {
     document = json::parse(text, check_duplicates);
   } catch (const json::exception& e) {
     throw InputError("", "is not valid JSON: " + std::string(e.what()));
+  }
+  if (too_deep) {
+    throw InputError("", "nests arrays and objects deeper than " + std::to_string(kMaxJsonDepth) + " levels");
   }
   if (!duplicate.empty()) throw InputError("", "has a duplicate key \"" + duplicate + "\"");
   return document;

@@ -70,7 +70,9 @@ void RequireAtMost(double value, double bound, const std::string& pointer);     
 void RequireBelow(double value, double bound, const std::string& pointer);        // value < bound
 
 // Parses text as JSON; malformed text becomes an InputError at "" with the parser's position.
-// Duplicate keys are rejected (nlohmann keeps the last silently otherwise).
+// Duplicate keys are rejected (nlohmann keeps the last silently otherwise), and so are documents
+// nested deeper than kMaxJsonDepth (a result nests 5 levels, a warm start's problem 7).
+constexpr int kMaxJsonDepth = 64;
 nlohmann::json ParseJsonText(const std::string& text);
 
 }  // namespace rlc

@@ -10,6 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-yaml curl
   chromium  # the viewer's end-to-end test (driven by playwright-core from npm)
+  clang-14 libclang-rt-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
 )
 # Node.js for that test: Debian's nodejs and npm unless a node is already installed (another
 # distribution's nodejs package, e.g. NodeSource's, bundles npm and conflicts with Debian's).

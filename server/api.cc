@@ -228,8 +228,13 @@ HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
       HttpResponse r = ProblemResponse(429, "Too many queued jobs", e.what(), request.path);
       r.headers.emplace_back("Retry-After", "30");
       return r;
-    } catch (const StoreUnavailable& e) {
-      HttpResponse r = ProblemResponse(503, "Store unavailable", "the job store cannot be used now", request.path);
+    } catch (const StoreUnavailable&) {
+      // SQLite's message may name the file: the client gets the store's own reason instead
+      // (read-only, full), which names none.
+      std::string reason;
+      const std::string detail = store_.Healthy(&reason) ? "the job store cannot be used now"
+                                                         : "the job store cannot be used now: " + reason;
+      HttpResponse r = ProblemResponse(503, "Store unavailable", detail, request.path);
       r.headers.emplace_back("Retry-After", "10");
       return r;
     } catch (const std::invalid_argument& e) {
@@ -251,6 +256,11 @@ HttpResponse Api::Dispatch(const HttpRequest& request) const {
   if (request.body.size() > limits_.max_body_bytes) {
     throw HttpError(413, "Payload too large",
                     "the request body exceeds " + std::to_string(limits_.max_body_bytes) + " bytes");
+  }
+  // httplib always hands over "/..."; anything else (a fuzzer, another adapter) must not reach
+  // the static files' path arithmetic.
+  if (request.path.empty() || request.path[0] != '/') {
+    throw HttpError(400, "Bad request", "the request target must be an absolute path");
   }
   std::string allowed;
   for (const Route& r : Routes()) {

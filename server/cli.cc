@@ -38,9 +38,11 @@ constexpr const char* kUsage =
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--db data/rlc.db] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
+    "            [--max-db-mb MB]   (the database's size limit; 0: none)\n"
     "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_DB, RLC_WORKERS,\n"
-    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
-    "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n";
+    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED, RLC_MAX_DB_MB)\n"
+    "  rlc worker --db PATH [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
+    "             [--max-db-mb MB]\n";
 
 // A command-line usage error (exit 2), like InputError but for flags.
 struct UsageError : std::runtime_error {
@@ -185,13 +187,14 @@ std::string SelfExecutable() {
 }
 
 int Worker(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
+  Flags flags(args, 1, {"db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle", "max-db-mb"});
   WorkerOptions options;
   options.db_path = flags.StringOrEnv("db", "RLC_DB", "data/rlc.db");
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.exit_when_idle = flags.Integer("exit-when-idle", 0, 0, 1) == 1;
+  options.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   struct sigaction action {};
   action.sa_handler = StopWorker;
   sigaction(SIGTERM, &action, nullptr);
@@ -200,7 +203,7 @@ int Worker(const std::vector<std::string>& args) {
 }
 
 int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
+  Flags flags(args, 1, {"bind", "port", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds", "max-db-mb"});
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
@@ -212,6 +215,7 @@ int Serve(const std::vector<std::string>& args) {
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
+  options.worker.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   options.limits.max_cpu_seconds = options.worker.cpu_seconds_per_job;
   options.self_executable = SelfExecutable();
   return RunServe(options);

@@ -65,7 +65,8 @@ pid_t StartWorker(const ServeOptions& options) {
       options.self_executable, "worker", "--db", options.db_path,
       "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
       "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
-      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
+      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds)),
+      "--max-db-mb", std::to_string(static_cast<long long>(options.worker.max_db_bytes >> 20))};
   std::vector<char*> argv;
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -83,7 +84,7 @@ int RunServe(const ServeOptions& options) {
   }
   const std::filesystem::path db(options.db_path);
   if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
-  SqliteJobStore store(options.db_path);
+  SqliteJobStore store(options.db_path, options.worker.max_db_bytes);
   const Api api(store, options.limits, options.static_dir);
 
   struct sigaction action {};

@@ -67,7 +67,7 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 #endif
   int code = 0;
   try {
-    SqliteJobStore store(options.db_path);
+    SqliteJobStore store(options.db_path, options.max_db_bytes);
     if (job.kind == JobKind::kSolve) {
       nlohmann::json request = job.request;
       Problem problem = ParseProblem(request);
@@ -103,13 +103,13 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     }
   } catch (const std::bad_alloc&) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
+      SqliteJobStore(options.db_path, options.max_db_bytes).Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
     } catch (...) {
     }
     code = 5;
   } catch (const std::exception& e) {
     try {
-      SqliteJobStore(options.db_path).Fail(job.id, worker, std::string("the job failed: ") + e.what());
+      SqliteJobStore(options.db_path, options.max_db_bytes).Fail(job.id, worker, std::string("the job failed: ") + e.what());
     } catch (...) {
     }
     code = 6;
@@ -120,12 +120,24 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 }  // namespace
 
 int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
-  SqliteJobStore store(options.db_path);
+  SqliteJobStore store(options.db_path, options.max_db_bytes);
   const std::string name = UniqueWorkerName();
   std::cerr << "rlc worker " << name << ": serving " << options.db_path << "\n";
+  bool unavailable = false;
   while (!stop) {
-    store.RecoverExpiredLeases();
-    std::optional<JobRecord> job = store.Claim(name, options.lease_seconds);
+    std::optional<JobRecord> job;
+    try {
+      store.RecoverExpiredLeases();
+      job = store.Claim(name, options.lease_seconds);
+    } catch (const StoreUnavailable& e) {
+      // A full disk or a read-only file may be fixed while we run: wait for it, say so once.
+      if (!unavailable) std::cerr << "rlc worker " << name << ": waiting for the store: " << e.what() << "\n";
+      unavailable = true;
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+      continue;
+    }
+    if (unavailable) std::cerr << "rlc worker " << name << ": the store is usable again\n";
+    unavailable = false;
     if (!job) {
       if (options.exit_when_idle) return 0;
       std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_seconds));
@@ -146,8 +158,9 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
     std::optional<std::chrono::steady_clock::time_point> stopping_since;
     bool cancelled = false, released = false;
     int status = 0;
+    rusage usage{};
     while (true) {
-      const pid_t done = waitpid(child, &status, WNOHANG);
+      const pid_t done = wait4(child, &status, WNOHANG, &usage);
       if (done == child) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       if (Seconds(last_extension) > options.lease_seconds / 3) {
@@ -173,10 +186,16 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
       store.Release(job->id, name);
     } else if (WIFSIGNALED(status)) {
       const int signal = WTERMSIG(status);
-      const std::string reason = signal == SIGXCPU || signal == SIGKILL
-                                     ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
-                                           " s exceeded (or the job's process was killed)"
-                                     : "the job's process died with signal " + std::to_string(signal);
+      // SIGXCPU at the soft CPU limit, SIGKILL at the hard one; a SIGKILL before the limit came
+      // from outside (the OOM killer, an operator) and is reported as such.
+      const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+      const bool cpu_limit = signal == SIGXCPU || (signal == SIGKILL && cpu >= options.cpu_seconds_per_job - 0.5);
+      char used[32];
+      std::snprintf(used, sizeof used, "%.1f", cpu);
+      const std::string reason = cpu_limit ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) + " s exceeded"
+                                           : "the job's process was killed by signal " + std::to_string(signal) + " after " +
+                                                 used + " s of CPU time (not by a limit of rlc's)";
       store.AppendLog(job->id, reason + "\n");
       store.Fail(job->id, name, reason);
     }

@@ -6,6 +6,7 @@
 // (and kills the child on one), and records a crash or a limit as the job's failure.
 
 #include <atomic>
+#include <cstdint>
 #include <string>
 
 namespace rlc {
@@ -18,6 +19,7 @@ struct WorkerOptions {
   double memory_bytes_per_job = 4.0e9;
   double grace_seconds = 20.0;  // on shutdown, how long a running job may take to finish
   bool exit_when_idle = false;  // for scripts and tests: stop when the queue is empty
+  std::int64_t max_db_bytes = 0;  // > 0: the database's size limit (SqliteJobStore)
 };
 
 // Runs until `stop` is set (then lets a running job finish within the grace period, or puts it

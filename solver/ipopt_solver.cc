@@ -185,7 +185,8 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   }
   const auto start = std::chrono::steady_clock::now();
   IpoptOutcome outcome;
-  Ipopt::ApplicationReturnStatus status = app->Initialize();
+  // No options file: an ipopt.opt in the working directory would silently change every solve.
+  Ipopt::ApplicationReturnStatus status = app->Initialize("");
   if (status == Ipopt::Solve_Succeeded) status = app->OptimizeTNLP(adapter);
   outcome.status = static_cast<int>(status);
   outcome.status_name = IpoptStatusName(outcome.status);

@@ -23,6 +23,8 @@ LqrWeights ParseWeights(JsonObjectReader& reader, const HybridModel& model) {
   }
   for (std::size_t i = 0; i < r.size(); ++i) {
     RequireAbove(r[i], 0.0, reader.PointerTo("R") + "/" + std::to_string(i));
+    // The Riccati equation divides by R: a tinier one overflows to infinity in the worker.
+    RequireAtLeast(r[i], 1e-8, reader.PointerTo("R") + "/" + std::to_string(i));
     RequireAtMost(r[i], 1e8, reader.PointerTo("R") + "/" + std::to_string(i));
   }
   w.Q = Eigen::Map<const Eigen::VectorXd>(q.data(), q.size()).asDiagonal();
@@ -221,6 +223,8 @@ Problem ParseProblem(const nlohmann::json& document) {
     o.max_iterations = static_cast<int>(iterations);
     o.tolerance = s.Number("tolerance", o.tolerance);
     RequireAbove(o.tolerance, 0.0, s.PointerTo("tolerance"));
+    // Below this no double-precision iterate can satisfy it: Ipopt would only run out of time.
+    RequireAtLeast(o.tolerance, 1e-12, s.PointerTo("tolerance"));
     RequireAtMost(o.tolerance, 1.0, s.PointerTo("tolerance"));
     o.max_cpu_seconds = s.Number("max_cpu_seconds", o.max_cpu_seconds);
     RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
@@ -235,6 +239,12 @@ Problem ParseProblem(const nlohmann::json& document) {
         static const std::set<std::string> reserved = {"max_iter", "tol", "max_cpu_time", "print_level",
                                                        "hessian_approximation", "linear_solver", "sb"};
         if (reserved.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
+        // Ipopt would write (output_file) or read (option_file_name) a file the client names,
+        // on the server. The log and progress routes carry Ipopt's output instead.
+        if (name == "output_file" || name == "option_file_name" || name == "file_print_level" ||
+            name == "file_append") {
+          throw InputError(pointer, "names a file on the server, which is not allowed; the job's log has Ipopt's output");
+        }
       }
       o.ipopt = *ipopt;
     }

@@ -1,6 +1,7 @@
 #include "solver/result.h"
 
 #include "common/input_error.h"
+#include "common/json_reader.h"
 #include "solver/periodic_lqr.h"
 
 namespace rlc {
@@ -15,6 +16,46 @@ nlohmann::json Mat(const Eigen::MatrixXd& m) {
 }
 
 std::vector<double> Diagonal(const Eigen::MatrixXd& m) { return Vec(m.diagonal()); }
+
+// `parent[key]`, which must exist; `pointer` is the parent's.
+const nlohmann::json& Field(const nlohmann::json& parent, const std::string& key, const std::string& pointer) {
+  if (!parent.is_object()) throw InputError(pointer, "must be an object (got " + JsonTypeName(parent) + ")");
+  const auto it = parent.find(key);
+  if (it == parent.end()) throw InputError(pointer + "/" + key, "is required");
+  return *it;
+}
+
+const nlohmann::json& ArrayOfSize(const nlohmann::json& value, int size, const std::string& pointer) {
+  if (!value.is_array()) throw InputError(pointer, "must be an array (got " + JsonTypeName(value) + ")");
+  if (static_cast<int>(value.size()) != size) {
+    throw InputError(pointer, "must have " + std::to_string(size) + " entries (got " + std::to_string(value.size()) + ")");
+  }
+  return value;
+}
+
+Eigen::VectorXd Vector(const nlohmann::json& value, int size, const std::string& pointer) {
+  const std::vector<double> v = RequireNumberArray(value, pointer, size);
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), size);
+}
+
+// A knot index in [lo, hi].
+int Knot(const nlohmann::json& value, int lo, int hi, const std::string& pointer) {
+  const long long k = RequireInteger(value, pointer);
+  if (k < lo || k > hi) {
+    throw InputError(pointer, "must be a knot index in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " +
+                                  std::to_string(k) + ")");
+  }
+  return static_cast<int>(k);
+}
+
+// The echoed problem, with its errors' pointers under /problem.
+Problem ParseEchoedProblem(const nlohmann::json& problem) {
+  try {
+    return ParseProblem(problem);
+  } catch (const InputError& e) {
+    throw InputError("/problem" + e.pointer(), e.detail());
+  }
+}
 
 }  // namespace
 
@@ -124,60 +165,78 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
 
 LoadedResult LoadResult(const nlohmann::json& result) {
   if (!LooksLikeResult(result)) throw InputError("", "is not a solve result (no \"tape\" and \"problem\")");
-  nlohmann::json problem_json = result.at("problem");
-  LoadedResult out{ParseProblem(problem_json), {}, {}};
+  // A result is read back from files and requests, so every field is checked like a problem's:
+  // its type, its size and every knot index against the tape, before anything indexes with it.
+  LoadedResult out{ParseEchoedProblem(result.at("problem")), {}, {}};
   const HybridModel& model = *out.problem.model;
-  const int nx = model.num_states();
-  try {
-    const nlohmann::json& tape = result.at("tape");
-    const int size = static_cast<int>(tape.at("t").size());
-    if (size < 3) throw InputError("/tape/t", "must hold at least 3 knots");
-    for (int k = 0; k < size; ++k) {
-      out.tape.t.push_back(tape.at("t").at(k).get<double>());
-      const auto x = tape.at("x").at(k).get<std::vector<double>>();
-      const auto u = tape.at("u").at(k).get<std::vector<double>>();
-      const auto S = tape.at("S").at(k).get<std::vector<std::vector<double>>>();
-      if (static_cast<int>(x.size()) != nx || static_cast<int>(u.size()) != model.num_inputs() ||
-          static_cast<int>(S.size()) != nx) {
-        throw InputError("/tape", "knot " + std::to_string(k) + " has the wrong dimensions");
-      }
-      out.tape.x.push_back(Eigen::Map<const Eigen::VectorXd>(x.data(), nx));
-      out.tape.u.push_back(Eigen::Map<const Eigen::VectorXd>(u.data(), u.size()));
-      Eigen::MatrixXd Sm(nx, nx);
-      for (int i = 0; i < nx; ++i) {
-        if (static_cast<int>(S[i].size()) != nx) throw InputError("/tape/S", "is not square at knot " + std::to_string(k));
-        for (int j = 0; j < nx; ++j) Sm(i, j) = S[i][j];
-      }
-      out.tape.S.push_back(Sm);
-      if (k > 0 && !(out.tape.t[k] > out.tape.t[k - 1])) throw InputError("/tape/t", "must increase");
-    }
-    out.layout.knots = size - 1;
-    out.tape.post_impact_knot = result.at("nominal").at("post_impact_knot").get<int>();
-    out.tape.pre_impact_knot = result.at("nominal").at("pre_impact_knot").get<int>();
-    if (out.tape.post_impact_knot < 0 || out.tape.pre_impact_knot >= size ||
-        out.tape.post_impact_knot >= out.tape.pre_impact_knot) {
-      throw InputError("/nominal", "has knot indices outside the tape");
-    }
-    for (const auto& s : result.at("samples")) {
-      CycleSample c;
-      c.value = s.at("value_si").get<double>();
-      c.probability = s.at("probability").get<double>();
-      c.nominal = s.at("nominal").get<bool>();
-      c.pre_impact_knot = s.at("pre_impact_knot").get<int>();
-      c.projected_knot = s.at("projected_knot").get<int>();
-      if (c.nominal) out.layout.nominal_sample = static_cast<int>(out.layout.samples.size());
-      out.layout.samples.push_back(c);
-    }
-    out.layout.clearance_start = result.at("nominal").value("clearance_start_knot", 0);
-    out.layout.activation_knot = result.at("nominal").value("activation_knot", -1);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError("", std::string("is not a well-formed result: ") + e.what());
+  const int nx = model.num_states(), nu = model.num_inputs();
+
+  const nlohmann::json& tape = Field(result, "tape", "");
+  out.tape.t = RequireNumberArray(Field(tape, "t", "/tape"), "/tape/t");
+  const int size = static_cast<int>(out.tape.t.size());
+  if (size < 3) throw InputError("/tape/t", "must hold at least 3 knots");
+  const nlohmann::json& x = ArrayOfSize(Field(tape, "x", "/tape"), size, "/tape/x");
+  const nlohmann::json& u = ArrayOfSize(Field(tape, "u", "/tape"), size, "/tape/u");
+  const nlohmann::json& S = ArrayOfSize(Field(tape, "S", "/tape"), size, "/tape/S");
+  for (int k = 0; k < size; ++k) {
+    std::string at = "/";  // appended: GCC 12 warns (-Wrestrict, a false positive) on "/" + std::string
+    at += std::to_string(k);
+    if (k > 0 && !(out.tape.t[k] > out.tape.t[k - 1])) throw InputError("/tape/t" + at, "must be greater than the knot before");
+    out.tape.x.push_back(Vector(x[k], nx, "/tape/x" + at));
+    out.tape.u.push_back(Vector(u[k], nu, "/tape/u" + at));
+    const nlohmann::json& rows = ArrayOfSize(S[k], nx, "/tape/S" + at);
+    Eigen::MatrixXd Sk(nx, nx);
+    for (int i = 0; i < nx; ++i) Sk.row(i) = Vector(rows[i], nx, "/tape/S" + at + "/" + std::to_string(i)).transpose();
+    out.tape.S.push_back(Sk);
   }
+  out.layout.knots = size - 1;
+
+  const nlohmann::json& nominal = Field(result, "nominal", "");
+  out.tape.post_impact_knot = Knot(Field(nominal, "post_impact_knot", "/nominal"), 0, size - 2, "/nominal/post_impact_knot");
+  out.tape.pre_impact_knot = Knot(Field(nominal, "pre_impact_knot", "/nominal"), out.tape.post_impact_knot + 1, size - 1,
+                                  "/nominal/pre_impact_knot");
+  out.layout.clearance_start =
+      nominal.contains("clearance_start_knot") ? Knot(nominal["clearance_start_knot"], 0, size - 1, "/nominal/clearance_start_knot") : 0;
+  out.layout.activation_knot =
+      nominal.contains("activation_knot") ? Knot(nominal["activation_knot"], -1, size - 1, "/nominal/activation_knot") : -1;
+
+  const nlohmann::json& samples = Field(result, "samples", "");
+  if (!samples.is_array() || samples.empty()) throw InputError("/samples", "must be a non-empty array of samples");
+  int nominals = 0;
+  for (std::size_t n = 0; n < samples.size(); ++n) {
+    const std::string at = "/samples/" + std::to_string(n);
+    const nlohmann::json& s = samples[n];
+    CycleSample c;
+    c.value = RequireFiniteNumber(Field(s, "value_si", at), at + "/value_si");
+    RequireFiniteNumber(Field(s, "value", at), at + "/value");
+    c.probability = RequireFiniteNumber(Field(s, "probability", at), at + "/probability");
+    const nlohmann::json& is_nominal = Field(s, "nominal", at);
+    if (!is_nominal.is_boolean()) throw InputError(at + "/nominal", "must be true or false");
+    c.nominal = is_nominal.get<bool>();
+    c.pre_impact_knot = Knot(Field(s, "pre_impact_knot", at), 1, size - 1, at + "/pre_impact_knot");
+    c.projected_knot = Knot(Field(s, "projected_knot", at), 0, size - 2, at + "/projected_knot");
+    Vector(Field(s, "pre_impact_state", at), nx, at + "/pre_impact_state");
+    Vector(Field(s, "post_impact_state", at), nx, at + "/post_impact_state");
+    if (c.nominal) {
+      ++nominals;
+      out.layout.nominal_sample = static_cast<int>(out.layout.samples.size());
+      if (c.pre_impact_knot != out.tape.pre_impact_knot || c.projected_knot != out.tape.post_impact_knot) {
+        throw InputError(at, "is the nominal sample but its knots are not /nominal's");
+      }
+    }
+    out.layout.samples.push_back(c);
+  }
+  if (nominals != 1) throw InputError("/samples", "must hold exactly one nominal sample (got " + std::to_string(nominals) + ")");
+
   for (int k = 0; k < out.tape.size(); ++k) {
     out.tape.xdot.push_back(model.Flow(out.tape.x[k], out.tape.u[k]));
   }
   AttachRiccatiRates(model, out.problem.lqr.Q, out.problem.lqr.R, &out.tape);
-  out.tape.ComputePhases(model);
+  try {
+    out.tape.ComputePhases(model);
+  } catch (const std::runtime_error& e) {
+    throw InputError("/tape/x", std::string("is not a gait: ") + e.what());
+  }
   return out;
 }
 

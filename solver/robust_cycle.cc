@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/input_error.h"
+#include "common/json_reader.h"
 #include "solver/collocation.h"
 #include "solver/lifted_model.h"
 #include "solver/passive_gait.h"
@@ -207,11 +208,14 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     for (int n = 0; n < K; ++n) {
       CycleSample& s = layout->samples[n];
       if (s.nominal) layout->nominal_sample = n;
-      s.pre_impact_knot = old[n]->at("pre_impact_knot").get<int>();
-      s.projected_knot = old[n]->at("projected_knot").get<int>();
-      if (s.pre_impact_knot < 1 || s.pre_impact_knot > N || s.projected_knot < 0 || s.projected_knot >= N) {
+      // Range-checked as 64-bit integers first: get<int>() of 1e300 would be undefined.
+      const long long pre = RequireInteger(old[n]->at("pre_impact_knot"), where + "/samples/pre_impact_knot");
+      const long long projected = RequireInteger(old[n]->at("projected_knot"), where + "/samples/projected_knot");
+      if (pre < 1 || pre > N || projected < 0 || projected >= N) {
         throw InputError(where + "/samples", "has knot indices outside the tape");
       }
+      s.pre_impact_knot = static_cast<int>(pre);
+      s.projected_knot = static_cast<int>(projected);
       const std::vector<double> xp = old[n]->at("post_impact_state").get<std::vector<double>>();
       if (static_cast<int>(xp.size()) != nx) throw InputError(where + "/samples", "has a post-impact state of the wrong size");
       guess.post_impact.push_back(Eigen::Map<const Eigen::VectorXd>(xp.data(), nx));
@@ -227,11 +231,15 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
       multipliers->upper_bounds = read("upper_bounds");
     }
     const nlohmann::json& nominal = result.at("nominal");
-    layout->activation_knot = nominal.value("activation_knot", -1);
-    layout->clearance_start = nominal.value("clearance_start_knot", 0);
-    if (layout->activation_knot >= N || layout->clearance_start < 0 || layout->clearance_start > N) {
+    const long long activation =
+        nominal.contains("activation_knot") ? RequireInteger(nominal["activation_knot"], where + "/nominal/activation_knot") : -1;
+    const long long clearance =
+        nominal.contains("clearance_start_knot") ? RequireInteger(nominal["clearance_start_knot"], where + "/nominal/clearance_start_knot") : 0;
+    if (activation < -1 || activation >= N || clearance < 0 || clearance > N) {
       throw InputError(where + "/nominal", "has knot indices outside the tape");
     }
+    layout->activation_knot = static_cast<int>(activation);
+    layout->clearance_start = static_cast<int>(clearance);
     return guess;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(where, std::string("is not a usable result for a warm start: ") + e.what());

@@ -48,3 +48,12 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 add_dependencies(service_test rlc)
 target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+
+# The fuzz targets' checks (tests/fuzz/fuzz_targets.cc) on every input that once was a finding
+# (tests/fuzz/regressions/<target>/), in the normal build and under the sanitizers.
+if(NOT TARGET rlc_fuzz_targets)  # tests/fuzz/CMakeLists.txt defines it too
+  add_library(rlc_fuzz_targets STATIC fuzz/fuzz_targets.cc)
+  target_link_libraries(rlc_fuzz_targets PUBLIC rlc_api rlc_store rlc_solver PRIVATE rlc_warnings)
+  target_compile_definitions(rlc_fuzz_targets PRIVATE RLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+rlc_add_test(fuzz_regression_test LIBS rlc_fuzz_targets)

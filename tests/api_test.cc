@@ -244,6 +244,19 @@ std::vector<BadInput> BadSolves(const ApiLimits& limits) {
       // JSON, but not a problem: 422 naming the field.
       {"empty body", "", 422, "", "is empty"},
       {"duplicate key", R"({"model": {"name": "compass_gait"}, "model": {}})", 422, "", "duplicate key"},
+      {"duplicate key deep inside", Edited([](json& p) { p["model"]["parameters"] = json::object(); }).insert(
+           std::string("{").size(), R"("deep": {"a": {"k": 1, "k": 2}}, )"), 422, "", "duplicate key \"k\""},
+      // Deep nesting: 4 MB of brackets would be 2 million levels, and copying or hashing such a
+      // body would recurse once per level. Also inside an otherwise valid warm start.
+      {"deep nesting", std::string(1000000, '[') + std::string(1000000, ']'), 422, "", "deeper than"},
+      {"deep nesting in a warm start", [] {
+         std::string text = Edited([](json& p) {
+           p["initial_guess"] = {{"type", "result"}, {"result", {{"tape", 1}, {"problem", 1}}}};
+         });
+         const std::string at = "\"result\":{";
+         return text.insert(text.find(at) + at.size(),
+                            "\"junk\":" + std::string(100000, '[') + std::string(100000, ']') + ",");
+       }(), 422, "", "deeper than"},
       {"array document", "[]", 422, "", "must be an object"},
       {"null document", "null", 422, "", "must be an object"},
       {"string document", "\"compass_gait\"", 422, "", "must be an object"},
@@ -306,6 +319,11 @@ std::vector<BadInput> BadSolves(const ApiLimits& limits) {
       {"zero tolerance", set("/solver/tolerance", 0), 422, "/solver/tolerance", "must be > 0"},
       {"negative cpu seconds", set("/solver/max_cpu_seconds", -1), 422, "/solver/max_cpu_seconds", "must be > 0"},
       {"reserved Ipopt option", set("/solver/ipopt", json{{"tol", 1e-3}}), 422, "/solver/ipopt/tol", "set by rlc"},
+      // Ipopt options that name files would let a client write or read files on the server.
+      {"Ipopt output file", set("/solver/ipopt", json{{"output_file", "/tmp/rlc-ipopt.log"}}), 422,
+       "/solver/ipopt/output_file", "file"},
+      {"Ipopt options file", set("/solver/ipopt", json{{"option_file_name", "/etc/passwd"}}), 422,
+       "/solver/ipopt/option_file_name", "file"},
       {"initial guess type unknown", set("/initial_guess/type", "random"), 422, "/initial_guess/type", ""},
       {"warm start without a result", set("/initial_guess", json{{"type", "result"}}), 422, "/initial_guess/result", "is required"},
       {"warm start result is a number", set("/initial_guess", json{{"type", "result"}, {"result", 3}}), 422,
@@ -845,6 +863,60 @@ TEST_F(ApiTest, HealthAndReadiness) {
   EXPECT_EQ(BodyOf(r).at("queued"), 1);
 }
 
+// A read-only or full database: submissions get 503 problem+json saying which (and naming no
+// file), /readyz is 503, reads go on.
+TEST_F(ApiTest, ReadOnlyOrFullStoreAnswers503AndIsNotReadyButStillReads) {
+  const std::string id = SubmitSolve();
+  {
+    // Fill a copy of the database up to a size limit (SQLITE_FULL as on a full disk).
+    SqliteJobStore full_store(db_path_, 2 << 20);
+    const Api api(full_store, ApiLimits{}, (dir_.path() / "static").string());
+    json padded = SmallProblem();
+    int accepted = 0;
+    HttpResponse r;
+    for (int n = 0; n < 100; ++n) {
+      // About 100 kB per job (Ipopt's option values are checked by Ipopt, in the worker).
+      padded["solver"]["ipopt"] = {{"mu_strategy", std::string(100000, 'a')}};
+      r = api.Handle(Request("POST", "/api/v1/solves", padded.dump()));
+      if (r.status != 202) break;
+      ++accepted;
+    }
+    ASSERT_GT(accepted, 0) << r.body;
+    SCOPED_TRACE("full");
+    json problem = ExpectProblem(r, 503);
+    EXPECT_NE(problem.value("detail", "").find("full"), std::string::npos) << r.body;
+    EXPECT_FALSE(HeaderOf(r, "Retry-After").empty());
+    EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+    r = api.Handle(Request("GET", "/readyz"));
+    problem = ExpectProblem(r, 503);
+    EXPECT_NE(problem.value("detail", "").find("full"), std::string::npos) << r.body;
+    EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+    EXPECT_EQ(api.Handle(Request("GET", "/api/v1/solves/" + id)).status, 200);
+    EXPECT_EQ(BodyOf(api.Handle(Request("GET", "/api/v1/solves"))).at("items").size(), 1u + accepted);
+  }
+  {
+    SqliteJobStore read_only("file:" + db_path_ + "?mode=ro");
+    const Api api(read_only, ApiLimits{}, (dir_.path() / "static").string());
+    SCOPED_TRACE("read-only");
+    const std::string before = Dump();
+    HttpResponse r = api.Handle(Request("POST", "/api/v1/solves", SmallProblem().dump()));
+    json problem = ExpectProblem(r, 503);
+    EXPECT_NE(problem.value("detail", "").find("read-only"), std::string::npos) << r.body;
+    EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+    r = api.Handle(Request("POST", "/api/v1/solves/" + id + "/cancel"));
+    ExpectProblem(r, 503);
+    r = api.Handle(Request("GET", "/readyz"));
+    problem = ExpectProblem(r, 503);
+    EXPECT_NE(problem.value("detail", "").find("read-only"), std::string::npos) << r.body;
+    EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+    EXPECT_EQ(api.Handle(Request("GET", "/api/v1/solves/" + id)).status, 200);
+    EXPECT_EQ(api.Handle(Request("GET", "/healthz")).status, 200);
+    ExpectUnchanged(before);
+  }
+  // The server's own connection, without a limit, is still ready.
+  EXPECT_EQ(Handle(Request("GET", "/readyz")).status, 200);
+}
+
 // ------------------------------------------------------------------------------------------------
 // OpenAPI against the route table.
 
@@ -937,6 +1009,17 @@ TEST_F(ApiTest, StaticFilesAreServedFromTheStaticDirectoryOnly) {
     // The problem echoes the request's own path as `instance`, nothing of the server's files.
     EXPECT_EQ(BodyOf(r).value("detail", "").find(dir_.path().string()), std::string::npos) << r.body;
     EXPECT_EQ(BodyOf(r).value("detail", ""), "no such file") << r.body;
+  }
+}
+
+// A fuzzing finding (tests/fuzz/regressions/api/empty-path-500.txt): an empty path reached
+// the static files' path.substr(1) and answered 500.
+TEST_F(ApiTest, APathThatIsNotAbsoluteIs400) {
+  for (const std::string& path : {std::string(""), std::string("index.html"), std::string("?x"), std::string("\0")}) {
+    for (const std::string method : {"GET", "HEAD", "POST"}) {
+      SCOPED_TRACE(method + " '" + path + "'");
+      ExpectProblem(Handle(Request(method, path)), 400);
+    }
   }
 }
 

@@ -16,6 +16,8 @@
 #include "common/input_error.h"
 #include "common/json_reader.h"
 #include "solver/problem.h"
+#include "solver/result.h"
+#include "solver/robust_cycle.h"
 
 namespace rlc {
 namespace {
@@ -325,6 +327,56 @@ TEST(ParseProblemTest, HugeNumbersInTextAreRejectedBeforeTheyBecomeInfinite) {
   }
 }
 
+TEST(ParseJsonTextTest, DeepNestingIsRejectedWithoutRecursion) {
+  // Copying or printing such a value would recurse once per level; 200000 levels would overflow
+  // any thread's stack. The limit applies to arrays and objects alike, also inside a document.
+  for (const std::string& text :
+       {std::string(200000, '['), std::string(200000, '[') + std::string(200000, ']'),
+        "{\"model\": " + std::string(100000, '[') + std::string(100000, ']') + "}",
+        [] {
+          std::string t;
+          for (int i = 0; i < 50000; ++i) t += "{\"a\":";
+          return t + "1" + std::string(50000, '}');
+        }()}) {
+    SCOPED_TRACE(text.substr(0, 20));
+    try {
+      ParseJsonText(text);
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.pointer(), "");
+    }
+  }
+  const auto nested = [](int levels) { return std::string(levels, '[') + std::string(levels, ']'); };
+  EXPECT_NO_THROW(ParseJsonText(nested(kMaxJsonDepth)));
+  try {
+    ParseJsonText(nested(kMaxJsonDepth + 1));
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.detail().find("deeper than " + std::to_string(kMaxJsonDepth)), std::string::npos) << e.what();
+  }
+}
+
+TEST(ParseProblemTest, TinyNumbersThatWouldOverflowInTheSolverAreRejected) {
+  const std::vector<Rejection> cases = {
+      {"tiny R", [](json& d) { d["lqr"]["R"] = {1e-300}; }, "/lqr/R/0"},
+      {"denormal R", [](json& d) { d["lqr"]["R"] = {5e-324}; }, "/lqr/R/0"},
+      {"tiny tracking R", [](json& d) { d["tracking"] = {{"Q", {1, 1, 1, 1}}, {"R", {1e-20}}}; }, "/tracking/R/0"},
+      {"tiny tolerance", [](json& d) { d["solver"] = {{"tolerance", 1e-300}}; }, "/solver/tolerance"},
+  };
+  for (const Rejection& c : cases) {
+    json doc = RoughProblem();
+    c.edit(doc);
+    SCOPED_TRACE(c.what + ": " + doc.dump());
+    EXPECT_EQ(RejectedAt([&] { ParseProblem(doc); }), c.pointer);
+  }
+  // Tiny but harmless values stay accepted.
+  json doc = RoughProblem();
+  doc["lqr"]["Q"] = {5e-324, 0, 1e-300, 1};
+  doc["lqr"]["R"] = {1e-8};
+  doc["solver"] = {{"tolerance", 1e-12}};
+  EXPECT_EQ(RejectedAt([&] { ParseProblem(doc); }), "<accepted>");
+}
+
 TEST(ParseProblemTest, ErrorMessagesReadOnFromThePointer) {
   json doc = RoughProblem();
   doc["terrain"]["distribution"]["low"] = 9.0;
@@ -335,6 +387,67 @@ TEST(ParseProblemTest, ErrorMessagesReadOnFromThePointer) {
     EXPECT_EQ(std::string(e.what()), "/terrain/distribution/low " + e.detail());
     EXPECT_NE(e.detail().find("must be < high"), std::string::npos) << e.detail();
   }
+}
+
+// ----- LoadResult: a result read back from a file or a request -----
+
+// A real result (a 12-knot solve of the paper's example), kept with the fuzzing seeds.
+json SmallResult() { return ParseJsonText(ReadFile("tests/fuzz/corpus/result/small_result.json")); }
+
+TEST(LoadResultTest, AcceptsARealResult) {
+  const LoadedResult loaded = LoadResult(SmallResult());
+  EXPECT_EQ(loaded.tape.size(), 13);
+  EXPECT_EQ(loaded.layout.samples.size(), SmallResult().at("samples").size());
+}
+
+// These were findings of the result fuzz target (tests/fuzz/regressions/result/): knot indices
+// that were used unchecked (out-of-bounds reads), floats converted to int (undefined beyond
+// INT_MAX), a non-monotone tape that escaped as a bare runtime_error. Each is now an InputError
+// naming the field.
+TEST(LoadResultTest, BrokenResultsAreRejectedNamingTheField) {
+  const std::vector<Rejection> cases = {
+      {"projected knot beyond the tape", [](json& r) { r["samples"][0]["projected_knot"] = 100000; }, "/samples/0/projected_knot"},
+      {"negative pre-impact knot", [](json& r) { r["samples"][1]["pre_impact_knot"] = -5; }, "/samples/1/pre_impact_knot"},
+      {"huge float knot", [](json& r) { r["nominal"]["pre_impact_knot"] = 1e300; }, "/nominal/pre_impact_knot"},
+      {"activation knot beyond the tape", [](json& r) { r["nominal"]["activation_knot"] = 1e9; }, "/nominal/activation_knot"},
+      {"short pre-impact state", [](json& r) { r["samples"][0]["pre_impact_state"] = {1}; }, "/samples/0/pre_impact_state"},
+      {"post-impact state not an array", [](json& r) { r["samples"][2]["post_impact_state"] = "x"; }, "/samples/2/post_impact_state"},
+      {"no samples", [](json& r) { r["samples"] = json::array(); }, "/samples"},
+      {"samples not an array", [](json& r) { r["samples"] = json::object(); }, "/samples"},
+      {"no nominal sample", [](json& r) { for (json& s : r["samples"]) s["nominal"] = false; }, "/samples"},
+      {"nominal not a boolean", [](json& r) { r["samples"][0]["nominal"] = 1; }, "/samples/0/nominal"},
+      {"sample value a string", [](json& r) { r["samples"][0]["value_si"] = "s"; }, "/samples/0/value_si"},
+      {"short state", [](json& r) { r["tape"]["x"][0] = {1, 2}; }, "/tape/x/0"},
+      {"S not square", [](json& r) { r["tape"]["S"][1] = {{1}}; }, "/tape/S/1"},
+      {"S row short", [](json& r) { r["tape"]["S"][1][2] = {1, 2}; }, "/tape/S/1/2"},
+      {"times not increasing", [](json& r) { r["tape"]["t"][2] = r["tape"]["t"][1]; }, "/tape/t/2"},
+      {"fewer states than times", [](json& r) { r["tape"]["x"].erase(0); }, "/tape/x"},
+      {"tape a number", [](json& r) { r["tape"] = 3; }, "/tape"},
+      {"nominal missing", [](json& r) { r.erase("nominal"); }, "/nominal"},
+      {"the echoed problem's field", [](json& r) { r["problem"]["terrain"]["nominal"] = "five"; }, "/problem/terrain/nominal"},
+      {"a state that is no gait", [](json& r) { r["tape"]["x"][3][0] = -1.0; }, "/tape/x"},
+  };
+  for (const Rejection& c : cases) {
+    json result = SmallResult();
+    c.edit(result);
+    SCOPED_TRACE(c.what);
+    EXPECT_EQ(RejectedAt([&] { LoadResult(result); }), c.pointer);
+  }
+}
+
+TEST(LoadResultTest, AWarmStartWithHugeKnotIndicesIsRejected) {
+  json result = SmallResult();
+  const Problem problem = ParseProblem(result.at("problem"));
+  CycleLayout layout;
+  Multipliers multipliers;
+  EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }), "<accepted>");
+  result["samples"][0]["pre_impact_knot"] = 1e300;
+  EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }),
+            "/initial_guess/result/samples/pre_impact_knot");
+  result = SmallResult();
+  result["nominal"]["clearance_start_knot"] = -1e300;
+  EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }),
+            "/initial_guess/result/nominal/clearance_start_knot");
 }
 
 }  // namespace

@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -711,6 +712,192 @@ TEST(ServiceTest, WithATokenEveryRouteButHealthzNeedsIt) {
   }
   // Nothing was submitted by any of it ("{}" is not a problem).
   EXPECT_EQ(authorized.Get("/api/v1/solves").Json().at("items").size(), 0u);
+}
+
+TEST(ServiceTest, ReadsAreAnsweredDuringABurstOfSubmissionsAndTheQueueLimitHolds) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--max-queued", "5"});
+  json quick = SmallProblem();
+  quick["solver"]["max_iterations"] = 1;  // each job ends (failed, iteration limit) at once
+  std::atomic<bool> done{false};
+  std::mutex mutex;
+  std::map<int, int> submit_status;
+  std::vector<std::string> retry_after;
+  std::vector<std::thread> submitters;
+  for (int t = 0; t < 6; ++t) {
+    submitters.emplace_back([&] {
+      Client client = server.client();
+      for (int i = 0; i < 15; ++i) {
+        const Reply r = client.Post("/api/v1/solves", quick.dump());
+        std::lock_guard lock(mutex);
+        ++submit_status[r.status];
+        if (r.status == 429) retry_after.push_back(r.Header("Retry-After"));
+      }
+    });
+  }
+  // Meanwhile every read is answered.
+  int reads = 0, read_failures = 0;
+  std::string last_failure;
+  std::thread reader([&] {
+    Client client = server.client();
+    while (!done) {
+      for (const char* path : {"/api/v1/solves?limit=10", "/healthz", "/readyz", "/api/v1/models"}) {
+        const Reply r = client.Get(path);
+        ++reads;
+        if (r.status != 200) {
+          ++read_failures;
+          last_failure = std::string(path) + " -> " + std::to_string(r.status) + " " + r.body;
+        }
+      }
+    }
+  });
+  for (std::thread& t : submitters) t.join();
+  done = true;
+  reader.join();
+  EXPECT_EQ(read_failures, 0) << last_failure;
+  EXPECT_GT(reads, 0);
+  EXPECT_GT(submit_status[202], 0);
+  EXPECT_GT(submit_status[429], 0) << "90 submissions at once never met the limit of 5";
+  EXPECT_EQ(submit_status[202] + submit_status[429], 90) << "other answers than 202 and 429";
+  for (const std::string& value : retry_after) EXPECT_FALSE(value.empty());
+  // Never more than the limit queued, whatever the interleaving.
+  Db db(server.db());
+  EXPECT_LE(std::stoi(db.Query("SELECT COUNT(*) FROM jobs WHERE state = 'queued'")[0][0]), 5);
+  EXPECT_EQ(std::stoi(db.Query("SELECT COUNT(*) FROM jobs")[0][0]), submit_status[202]);
+}
+
+TEST(ServiceTest, AFullDatabaseAnswers503AndIsNotReadyButTheServerGoesOn) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--max-db-mb", "2"});
+  Client client = server.client();
+  ASSERT_EQ(client.Get("/readyz").status, 200) << client.Get("/readyz").body;
+  // About 100 kB per job (Ipopt checks option values in the worker, which fails the job).
+  json padded = SmallProblem();
+  padded["solver"]["ipopt"] = {{"mu_strategy", std::string(100000, 'a')}};
+  Reply r;
+  int accepted = 0;
+  for (int n = 0; n < 60; ++n) {
+    r = client.Post("/api/v1/solves", padded.dump());
+    if (r.status != 202) break;
+    ++accepted;
+  }
+  EXPECT_GT(accepted, 0);
+  ASSERT_EQ(r.status, 503) << r.body;
+  EXPECT_EQ(r.Header("Content-Type"), "application/problem+json");
+  EXPECT_NE(r.body.find("full"), std::string::npos) << r.body;
+  EXPECT_EQ(r.body.find(dir.path().string()), std::string::npos) << r.body;
+  const Reply ready = client.Get("/readyz");
+  EXPECT_EQ(ready.status, 503) << ready.body;
+  EXPECT_NE(ready.body.find("full"), std::string::npos) << ready.body;
+  EXPECT_EQ(ready.body.find(dir.path().string()), std::string::npos) << ready.body;
+  // Reads and liveness go on; the server is still running.
+  EXPECT_EQ(client.Get("/healthz").status, 200);
+  EXPECT_EQ(client.Get("/api/v1/solves?limit=5").status, 200);
+  EXPECT_TRUE(server.process().Running()) << server.Log();
+  const std::optional<int> stopped = server.Stop();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(DescribeStatus(*stopped), "exit 0") << server.Log();
+  EXPECT_EQ(Db(server.db()).Query("PRAGMA integrity_check")[0][0], "ok");
+}
+
+TEST(ServiceTest, ValidButInfeasibleProblemsFailWithTheReasonAndTheWorkerGoesOn) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  ASSERT_EQ(workers.size(), 1u);
+  // Terrain the walker cannot walk: level ground and uphill (no passive gait to start from), and
+  // a huge input range with tiny legal weights (numbers at the edges of what is accepted).
+  json level = SmallProblem();
+  level["terrain"]["nominal"] = 0.0;
+  level["terrain"]["distribution"] = {{"type", "uniform"}, {"low", -1.0}, {"high", 1.0}};
+  json uphill = SmallProblem();
+  uphill["terrain"]["nominal"] = -6.0;
+  uphill["terrain"]["distribution"] = {{"type", "uniform"}, {"low", -8.0}, {"high", -4.0}};
+  json edges = SmallProblem();
+  edges["model"]["input_limits"] = {-1e300, 1e300};
+  edges["lqr"]["Q"] = {1e8, 1e8, 5e-324, 0};
+  edges["lqr"]["R"] = {1e-8};
+  edges["solver"]["max_iterations"] = 200;
+  for (const json& problem : {level, uphill, edges}) {
+    SCOPED_TRACE(problem.at("terrain").dump() + " " + problem.at("lqr").dump());
+    const std::string id = Submit(client, problem);
+    const json status = WaitUntilFinal(client, "/api/v1/solves/" + id, 120);
+    const std::string state = status.value("state", "");
+    ASSERT_TRUE(state == "failed" || state == "succeeded") << status.dump();
+    if (&problem != &edges) {
+      EXPECT_EQ(state, "failed") << status.dump();
+    }
+    if (state == "failed") {
+      const std::string error = status.value("error", "");
+      EXPECT_FALSE(error.empty()) << status.dump();
+      // A reason, not a crash of the job's process.
+      EXPECT_EQ(error.find("signal"), std::string::npos) << error;
+      EXPECT_EQ(error.find("killed"), std::string::npos) << error;
+    }
+    EXPECT_EQ(status.value("attempts", 0), 1) << status.dump();
+  }
+  // The same worker process served all of them.
+  EXPECT_EQ(WorkersOf(server.pid()), workers);
+  EXPECT_EQ(client.Get("/readyz").status, 200);
+}
+
+// A job's process killed from outside (the OOM killer, an operator) fails the job saying so, not
+// as a CPU limit it never reached; the worker goes on.
+TEST(ServiceTest, AJobProcessKilledFromOutsideFailsSayingSo) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  ASSERT_EQ(workers.size(), 1u);
+  const std::string id = Submit(client, PaperProblem());
+  WaitForJob(client, "/api/v1/solves/" + id, [](const json& s) { return !s.at("progress").is_null(); }, 60);
+  const std::vector<pid_t> job = ChildrenOf(workers[0]);
+  ASSERT_EQ(job.size(), 1u);
+  ASSERT_EQ(kill(job[0], SIGKILL), 0);
+  const json final = WaitUntilFinal(client, "/api/v1/solves/" + id, 30);
+  EXPECT_EQ(final.value("state", ""), "failed") << final.dump();
+  const std::string error = final.value("error", "");
+  EXPECT_NE(error.find("killed by signal 9"), std::string::npos) << error;
+  EXPECT_EQ(error.find("CPU time limit"), std::string::npos) << error;
+  EXPECT_EQ(WorkersOf(server.pid()), workers);
+}
+
+// Slow: it waits out the server's read timeouts (10 s each).
+TEST(ServiceSlowTest, HeaderSizesAndReadTimesAreBounded) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  // A header line far above httplib's limit (8 kB): refused, and the server answers on.
+  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + std::string(100000, 'h') +
+                                                    "\r\nConnection: close\r\n\r\n"));
+  EXPECT_TRUE(a.status == 400 || a.status == 431 || a.status == 0) << a.head;
+  EXPECT_NE(a.status, 200) << a.head;
+  // A request line (URI) far above the limit.
+  a = ParseRaw(RawHttp(server.port(), "GET /" + std::string(100000, 'u') + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  EXPECT_NE(a.status, 200) << a.head;
+  // A client that announces a body and never sends it is dropped after the read timeout, and
+  // others are answered meanwhile.
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(server.port()));
+  ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const std::string partial = "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n{\"model\":";
+  ASSERT_EQ(send(fd, partial.data(), partial.size(), MSG_NOSIGNAL), static_cast<ssize_t>(partial.size()));
+  EXPECT_EQ(server.client().Get("/healthz").status, 200);
+  timeval timeout{30, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  const auto start = Clock::now();
+  char buffer[4096];
+  std::string answer;
+  for (ssize_t n; (n = recv(fd, buffer, sizeof buffer, 0)) > 0;) answer.append(buffer, static_cast<std::size_t>(n));
+  const double waited = SecondsSince(start);
+  close(fd);
+  // The connection ends (closed, or an error status) well before the 30 s of our own timeout.
+  EXPECT_LT(waited, 25.0) << "the server kept a stalled connection open";
+  EXPECT_EQ(answer.find("HTTP/1.1 2"), std::string::npos) << answer;
+  EXPECT_EQ(server.client().Get("/healthz").status, 200);
 }
 
 // ------------------------------------------------------------------------------------------------

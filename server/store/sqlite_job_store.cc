@@ -1,6 +1,7 @@
 #include "server/store/sqlite_job_store.h"
 
 #include <sqlite3.h>
+#include <sys/statvfs.h>
 
 #include <algorithm>
 #include <chrono>
@@ -371,11 +372,22 @@ int UserVersion(sqlite3* db) {
   return static_cast<int>(statement.Int(0));
 }
 
+std::int64_t PragmaInt(sqlite3* db, std::string_view pragma) {
+  Statement statement(db, pragma);
+  if (!statement.Step()) return 0;
+  return statement.Int(0);
+}
+
+// Below this much room (in the size limit or on the disk) the store reports itself full: a
+// solve's result alone takes up to a few hundred kB.
+constexpr std::int64_t kMinFreeBytes = 1 << 20;
+
 }  // namespace
 
 // -----------------------------------------------------------------------------------------------
 
-SqliteJobStore::SqliteJobStore(const std::string& path) : path_(path) {
+SqliteJobStore::SqliteJobStore(const std::string& path, std::int64_t max_bytes)
+    : path_(path), max_bytes_(max_bytes) {
   const int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_URI |
                     SQLITE_OPEN_NOMUTEX;  // this object's mutex serializes the connection
   const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
@@ -407,6 +419,12 @@ void SqliteJobStore::Configure() {
   Exec(db_, "PRAGMA journal_mode = WAL");
   Exec(db_, "PRAGMA foreign_keys = ON");
   Exec(db_, "PRAGMA synchronous = NORMAL");
+  if (max_bytes_ > 0) {
+    // Per connection; SQLite never lowers it below the file's current size. Writes beyond it
+    // fail with SQLITE_FULL, exactly as on a full disk.
+    const std::int64_t pages = std::max<std::int64_t>(1, max_bytes_ / PragmaInt(db_, "PRAGMA page_size"));
+    PragmaInt(db_, "PRAGMA max_page_count = " + std::to_string(pages));
+  }
 }
 
 void SqliteJobStore::Migrate() {
@@ -797,16 +815,29 @@ int SqliteJobStore::CountQueued() {
 }
 
 bool SqliteJobStore::Healthy(std::string* reason) {
+  // The reasons name no file: /readyz shows them to clients.
   std::string why;
   try {
     std::lock_guard lock(mutex_);
     if (sqlite3_db_readonly(db_, "main") == 1) {
-      why = "job store: " + path_ + " is open read-only";
+      why = "the database is open read-only";
     } else {
       // Takes the write lock (and reads the schema), then gives it back without writing.
       WriteTransaction transaction(db_);
       Statement read(db_, "SELECT COUNT(*) FROM jobs WHERE state = 'queued'");
       read.Step();
+      const std::int64_t page_size = PragmaInt(db_, "PRAGMA page_size");
+      const std::int64_t free_pages = PragmaInt(db_, "PRAGMA freelist_count");
+      const std::int64_t room = (PragmaInt(db_, "PRAGMA max_page_count") - PragmaInt(db_, "PRAGMA page_count") + free_pages) * page_size;
+      const char* file = sqlite3_db_filename(db_, "main");
+      struct statvfs disk {};
+      if (room < kMinFreeBytes) {
+        why = "the database is full (its size limit of " + std::to_string(max_bytes_ >> 20) + " MiB is reached)";
+      } else if (file != nullptr && *file != '\0' && statvfs(file, &disk) == 0 &&
+                 static_cast<std::int64_t>(disk.f_bavail) * static_cast<std::int64_t>(disk.f_frsize) + free_pages * page_size <
+                     kMinFreeBytes) {
+        why = "the disk holding the database is full";
+      }
     }
   } catch (const std::exception& error) {
     why = error.what();

@@ -11,6 +11,7 @@
 // cannot open, not a database, still locked after the busy timeout) throw StoreUnavailable with
 // SQLite's message; other SQLite errors (programming errors) throw std::runtime_error.
 
+#include <cstdint>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -27,7 +28,9 @@ class SqliteJobStore : public JobStore {
   // `path` is a file name or an SQLite URI ("file:/path/jobs.db?mode=ro"). The file is created
   // if missing (unless the URI says mode=ro). Throws StoreUnavailable if the file cannot be
   // opened or migrated, or was written by a newer schema version than this binary knows.
-  explicit SqliteJobStore(const std::string& path);
+  // `max_bytes` > 0 bounds the file's size (rounded down to pages): writes beyond it throw
+  // StoreUnavailable as on a full disk, and Healthy() reports the store full.
+  explicit SqliteJobStore(const std::string& path, std::int64_t max_bytes = 0);
   ~SqliteJobStore() override;
   SqliteJobStore(const SqliteJobStore&) = delete;
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
@@ -66,6 +69,7 @@ class SqliteJobStore : public JobStore {
   std::mutex mutex_;
   sqlite3* db_ = nullptr;
   std::string path_;
+  std::int64_t max_bytes_ = 0;
 };
 
 }  // namespace rlc

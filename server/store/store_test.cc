@@ -1013,7 +1013,8 @@ TEST_F(StoreTest, ReadOnlyDatabaseIsUnhealthyAndRefusesWrites) {
   const auto check = [&](SqliteJobStore& store) {
     std::string reason;
     EXPECT_FALSE(store.Healthy(&reason));
-    EXPECT_NE(reason, "");
+    EXPECT_NE(reason.find("read-only"), std::string::npos) << reason;
+    EXPECT_EQ(reason.find("jobs.db"), std::string::npos) << reason;
     EXPECT_FALSE(store.Healthy(nullptr));
     EXPECT_THROW(store.Submit(Solve("m", 9), 0), StoreUnavailable);
     EXPECT_THROW(store.Claim("w", 60), StoreUnavailable);
@@ -1038,6 +1039,48 @@ TEST_F(StoreTest, ReadOnlyDatabaseIsUnhealthyAndRefusesWrites) {
     chmod(path_.c_str(), 0644);
   }
   EXPECT_EQ(IntegrityCheck(path_), "ok");
+}
+
+// A full disk, simulated by the store's size limit (PRAGMA max_page_count: SQLITE_FULL exactly
+// where a full disk would give it): writes fail as unavailable, nothing half-written stays, reads
+// go on, Healthy() says why without naming the file, and without the limit the file is usable.
+TEST_F(StoreTest, FullDatabaseIsUnhealthyRefusesWritesAndKeepsItsRows) {
+  std::vector<std::string> stored;
+  {
+    SqliteJobStore store(path_, 2 << 20);
+    std::string reason;
+    EXPECT_TRUE(store.Healthy(&reason)) << reason;
+    SubmitRequest big = Solve();
+    big.request["padding"] = std::string(100000, 'x');
+    bool full = false;
+    for (int n = 0; n < 100 && !full; ++n) {
+      big.request_hash = "hash-" + std::to_string(n);
+      try {
+        stored.push_back(store.Submit(big, 0).job.id);
+      } catch (const StoreUnavailable& error) {
+        full = true;
+        EXPECT_NE(std::string(error.what()).find("full"), std::string::npos) << error.what();
+      }
+    }
+    ASSERT_TRUE(full) << "100 submissions of 100 kB fit in a 2 MiB limit";
+    EXPECT_FALSE(store.Healthy(&reason));
+    EXPECT_NE(reason.find("full"), std::string::npos) << reason;
+    EXPECT_EQ(reason.find(path_), std::string::npos) << reason;
+    EXPECT_EQ(reason.find("jobs.db"), std::string::npos) << reason;
+    EXPECT_THROW(store.Submit(big, 0), StoreUnavailable);
+    // Reads go on, and every accepted job is there whole.
+    EXPECT_EQ(store.CountQueued(), static_cast<int>(stored.size()));
+    for (const std::string& id : stored) {
+      const std::optional<JobRecord> job = store.Get(id);
+      ASSERT_TRUE(job.has_value()) << id;
+      EXPECT_EQ(job->request.at("padding").get<std::string>().size(), 100000u);
+    }
+  }
+  EXPECT_EQ(IntegrityCheck(path_), "ok");
+  SqliteJobStore unlimited(path_);
+  EXPECT_TRUE(unlimited.Healthy(nullptr));
+  EXPECT_EQ(unlimited.CountQueued(), static_cast<int>(stored.size()));
+  unlimited.Submit(Solve("m", 99), 0);
 }
 
 TEST_F(StoreTest, GarbageFileIsUnavailable) {
