@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, builds, and runs every test.
-#   scripts/test.sh              release build, all tests
-#   scripts/test.sh --sanitize   also the whole suite under AddressSanitizer + UBSan
+#   scripts/test.sh              release build, all tests, a short soak under faults
+#   scripts/test.sh --sanitize   also the whole suite under AddressSanitizer + UBSan and a short
+#                                fuzz run of every libFuzzer target
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize=0
@@ -18,10 +19,15 @@ scripts/build.sh release
 ctest --test-dir build/release --output-on-failure --timeout 900
 # The viewer in headless Chromium against the real server.
 scripts/test-browser.sh
+# The service under faults: workers, job processes and the server SIGKILLed while jobs run;
+# nothing may be lost or duplicated.
+python3 scripts/soak.py --duration 60 --jobs 150 --drain 180
 
 if [ "$sanitize" -eq 1 ]; then
   scripts/build.sh sanitize
   # Slow integration tests are labelled "slow" and skipped under the sanitizers.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/sanitize --output-on-failure --timeout 1800 --label-exclude slow
+  # Each fuzz target for 20 s on its seed corpus (clang, ASan + UBSan; fails on any finding).
+  scripts/fuzz.sh 20
 fi
