@@ -144,9 +144,10 @@ std::string CheckApiRequest(const std::string& raw) {
   if (response.status >= 500) return "status " + std::to_string(response.status) + ": " + response.body.substr(0, 300);
   if (response.content_type == "application/json" || response.content_type == "application/problem+json") {
     if (nlohmann::json::parse(response.body, nullptr, false).is_discarded()) return "a JSON response that is not JSON";
-    // The problem echoes the request's path as `instance`: only a path the request did not carry counts.
+    // Problems echo parts of the request (its path, a query value): only a path the request did
+    // not carry anywhere counts.
     if (response.content_type == "application/problem+json" && response.body.find(kSourceDir) != std::string::npos &&
-        request.path.find(kSourceDir) == std::string::npos && request.body.find(kSourceDir) == std::string::npos) {
+        input.find(kSourceDir) == std::string::npos) {
       return "a problem that names the server's files: " + response.body.substr(0, 300);
     }
   }
