@@ -1,5 +1,6 @@
-// libFuzzer target: one HTTP request through Api::Handle over an in-memory store. The check is in fuzz_targets.cc; a finding (a returned description, an
-// exception other than InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
+// libFuzzer target: one HTTP request through Api::Handle over an in-memory store.
+// The check is in fuzz_targets.cc; a finding (a returned description, an exception other than
+// InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
 
 #include <cstdint>
 #include <cstdio>

@@ -1,5 +1,6 @@
-// libFuzzer target: problem JSON text (ParseJsonText, ParseProblem, the sample layout). The check is in fuzz_targets.cc; a finding (a returned description, an
-// exception other than InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
+// libFuzzer target: problem JSON text (ParseJsonText, ParseProblem, the sample layout).
+// The check is in fuzz_targets.cc; a finding (a returned description, an exception other than
+// InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
 
 #include <cstdint>
 #include <cstdio>

@@ -1,5 +1,6 @@
-// libFuzzer target: result JSON text (LoadResult, PhaseData, a warm start from it). The check is in fuzz_targets.cc; a finding (a returned description, an
-// exception other than InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
+// libFuzzer target: result JSON text (LoadResult, PhaseData, a warm start from it).
+// The check is in fuzz_targets.cc; a finding (a returned description, an exception other than
+// InputError, a sanitizer report) aborts, and libFuzzer keeps the input.
 
 #include <cstdint>
 #include <cstdio>
