@@ -50,9 +50,11 @@ constexpr const char* kUsage =
     "               [--constant-steps M]   (return-map eigenvalues, constant-terrain range, falls, MFPT)\n"
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--store STORE] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
+    "            [--max-db-mb MB]   (an SQLite database's size limit; 0: none)\n"
     "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_STORE, RLC_WORKERS,\n"
-    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED)\n"
+    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED, RLC_MAX_DB_MB)\n"
     "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
+    "             [--max-db-mb MB]\n"
     "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
     "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n"
     "  rlc sweep SWEEP.json [--store STORE] [--wait 1] [--max-queued N]\n"
@@ -228,13 +230,14 @@ std::string StoreLocation(const Flags& flags) {
 }
 
 int Worker(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"store", "db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle"});
+  Flags flags(args, 1, {"store", "db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle", "max-db-mb"});
   WorkerOptions options;
   options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.exit_when_idle = flags.Integer("exit-when-idle", 0, 0, 1) == 1;
+  options.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   struct sigaction action {};
   action.sa_handler = StopWorker;
   sigaction(SIGTERM, &action, nullptr);
@@ -243,7 +246,7 @@ int Worker(const std::vector<std::string>& args) {
 }
 
 int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds"});
+  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds", "max-db-mb"});
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
@@ -255,6 +258,7 @@ int Serve(const std::vector<std::string>& args) {
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
+  options.worker.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   options.limits.max_cpu_seconds = options.worker.cpu_seconds_per_job;
   options.self_executable = SelfExecutable();
   return RunServe(options);

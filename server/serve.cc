@@ -62,7 +62,8 @@ pid_t StartWorker(const ServeOptions& options) {
       options.self_executable, "worker",
       "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
       "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
-      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds))};
+      "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds)),
+      "--max-db-mb", std::to_string(static_cast<long long>(options.worker.max_db_bytes >> 20))};
   // The store goes by environment, not argv: a PostgreSQL URL may hold a password, and argv is
   // visible to every user of the host (ps).
   std::vector<std::string> env;
@@ -98,7 +99,7 @@ int RunServe(const ServeOptions& options) {
     const std::filesystem::path db(options.store);
     if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
   }
-  const std::unique_ptr<JobStore> store = OpenJobStore(options.store);
+  const std::unique_ptr<JobStore> store = OpenJobStore(options.store, options.worker.max_db_bytes);
   const Api api(*store, options.limits, options.static_dir);
 
   struct sigaction action {};

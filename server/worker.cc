@@ -68,7 +68,7 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 #endif
   int code = 0;
   try {
-    const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+    const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
     JobStore& store = *opened;
     if (job.kind == JobKind::kSolve) {
       nlohmann::json request = job.request;
@@ -115,13 +115,13 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     }
   } catch (const std::bad_alloc&) {
     try {
-      OpenJobStore(options.store)->Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
+      OpenJobStore(options.store, options.max_db_bytes)->Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
     } catch (...) {
     }
     code = 5;
   } catch (const std::exception& e) {
     try {
-      OpenJobStore(options.store)->Fail(job.id, worker, std::string("the job failed: ") + e.what());
+      OpenJobStore(options.store, options.max_db_bytes)->Fail(job.id, worker, std::string("the job failed: ") + e.what());
     } catch (...) {
     }
     code = 6;
@@ -132,22 +132,27 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
 }  // namespace
 
 int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
-  const std::unique_ptr<JobStore> opened = OpenJobStore(options.store);
+  const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
   JobStore& store = *opened;
   const std::string name = UniqueWorkerName();
   const double idle_wait = IsPostgresLocation(options.store) ? options.notified_poll_seconds : options.poll_seconds;
   std::cerr << "rlc worker " << name << ": serving " << DescribeLocation(options.store) << "\n";
+  bool unavailable = false;
   while (!stop) {
     std::optional<JobRecord> job;
     try {
       store.RecoverExpiredLeases();
       job = store.Claim(name, options.lease_seconds);
     } catch (const StoreUnavailable& e) {
-      // A database on another host may be restarting: wait and try again rather than exit.
-      std::cerr << "rlc worker " << name << ": " << e.what() << "; retrying in " << options.retry_seconds << " s\n";
+      // A database on another host may be restarting, a full disk or a read-only file may be
+      // fixed while we run: wait and try again rather than exit, and say so once.
+      if (!unavailable) std::cerr << "rlc worker " << name << ": waiting for the store: " << e.what() << "\n";
+      unavailable = true;
       std::this_thread::sleep_for(std::chrono::duration<double>(options.retry_seconds));
       continue;
     }
+    if (unavailable) std::cerr << "rlc worker " << name << ": the store is usable again\n";
+    unavailable = false;
     if (!job) {
       if (options.exit_when_idle) return 0;
       store.WaitForWork(idle_wait);
@@ -168,8 +173,9 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
     std::optional<std::chrono::steady_clock::time_point> stopping_since;
     bool cancelled = false, released = false;
     int status = 0;
+    rusage usage{};
     while (true) {
-      const pid_t done = waitpid(child, &status, WNOHANG);
+      const pid_t done = wait4(child, &status, WNOHANG, &usage);
       if (done == child) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       // A store that is briefly unreachable (a database restarting) skips a round; the job runs
@@ -202,10 +208,16 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
         store.Release(job->id, name);
       } else if (WIFSIGNALED(status)) {
         const int signal = WTERMSIG(status);
-        const std::string reason = signal == SIGXCPU || signal == SIGKILL
-                                       ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) +
-                                             " s exceeded (or the job's process was killed)"
-                                       : "the job's process died with signal " + std::to_string(signal);
+        // SIGXCPU at the soft CPU limit, SIGKILL at the hard one; a SIGKILL before the limit came
+        // from outside (the OOM killer, an operator) and is reported as such.
+        const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                           1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+        const bool cpu_limit = signal == SIGXCPU || (signal == SIGKILL && cpu >= options.cpu_seconds_per_job - 0.5);
+        char used[32];
+        std::snprintf(used, sizeof used, "%.1f", cpu);
+        const std::string reason = cpu_limit ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) + " s exceeded"
+                                             : "the job's process was killed by signal " + std::to_string(signal) + " after " +
+                                                   used + " s of CPU time (not by a limit of rlc's)";
         store.AppendLog(job->id, reason + "\n");
         store.Fail(job->id, name, reason);
       }

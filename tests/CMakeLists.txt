@@ -54,3 +54,12 @@ target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
 rlc_add_test(slip_test LIBS rlc_solver)
 rlc_add_test(analysis_test LIBS rlc_solver)
 rlc_add_test(survival_test LIBS rlc_solver)
+
+# The fuzz targets' checks (tests/fuzz/fuzz_targets.cc) on every input that once was a finding
+# (tests/fuzz/regressions/<target>/), in the normal build and under the sanitizers.
+if(NOT TARGET rlc_fuzz_targets)  # tests/fuzz/CMakeLists.txt defines it too
+  add_library(rlc_fuzz_targets STATIC fuzz/fuzz_targets.cc)
+  target_link_libraries(rlc_fuzz_targets PUBLIC rlc_api rlc_store rlc_solver PRIVATE rlc_warnings)
+  target_compile_definitions(rlc_fuzz_targets PRIVATE RLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+rlc_add_test(fuzz_regression_test LIBS rlc_fuzz_targets)
