@@ -25,7 +25,7 @@ PY
   done
 }
 walk examples/compass_gait_rough.json passive "(none)" "-" "-" "5.19 (initial guess)" "-" "-"
-for name in robust worst_case effort; do
+for name in robust worst_case effort survival; do
   "$rlc" solve "examples/compass_gait_$name.json" -o "$out/$name.json" 2>"$out/$name.log" > "$out/$name-summary.json" || true
   read -r objective colloc integ expected iters secs < <(python3 - "$out/$name.json" <<'PY'
 import json, sys
