@@ -78,6 +78,9 @@ export const api = {
   listSimulations: (params = {}) => request('GET', '/api/v1/simulations' + query(params)),
   simulation: (id) => request('GET', `/api/v1/simulations/${encodeURIComponent(id)}`),
   simulationResult: (id) => request('GET', `/api/v1/simulations/${encodeURIComponent(id)}/result`),
+  submitSweep: (body) => request('POST', '/api/v1/sweeps', body),
+  sweep: (id) => request('GET', `/api/v1/sweeps/${encodeURIComponent(id)}`),
+  sweepResult: (id) => request('GET', `/api/v1/sweeps/${encodeURIComponent(id)}/result`),
 };
 
 function query(params) {

@@ -1,8 +1,9 @@
-// The viewer's entry point: a hash router over four views.
+// The viewer's entry point: a hash router over five views.
 //   #/                      the live list of solves
 //   #/new[?from=ID]         the submit form (optionally starting from a solve's problem)
 //   #/solves/ID[/TAB]       one solve: progress, figures, rollouts, animation
 //   #/compare[?ids=A,B]     several solves on the same axes
+//   #/sweeps[/ID]           submit or open a sweep; one sweep's status, table and plot
 
 import { api } from './api.js';
 import { clear, el } from './dom.js';
@@ -11,6 +12,7 @@ import { mountList } from './list.js';
 import { mountForm } from './form.js';
 import { mountSolve } from './solve.js';
 import { mountCompare } from './compare.js';
+import { mountSweeps } from './sweeps.js';
 
 let cleanup = null;
 let modelsPromise = null;
@@ -58,6 +60,9 @@ async function route() {
     } else if (parts[0] === 'compare') {
       name = 'compare';
       cleanup = await mountCompare(view, ctx, params.ids ? params.ids.split(',').filter(Boolean) : []);
+    } else if (parts[0] === 'sweeps') {
+      name = 'sweeps';
+      cleanup = mountSweeps(view, ctx, parts[1] || null);
     } else {
       view.append(el('section', { class: 'card' }, el('h2', { text: 'Not found' }),
         el('p', {}, 'No such page. ', el('a', { href: '#/', text: 'Back to the solves' }))));
