@@ -10,9 +10,10 @@
 //
 // It submits a small version of the paper's example through the form, waits for it, opens each
 // figure, runs a small simulation, does the same for a small SLIP runner (its Figs. 6 and 7 and
-// its animation), and checks that every plot holds exactly the data the API
-// returns (read from the Chart.js instances the page exposes as window.rlcCharts), that the page
-// asks nothing of any host but the server, and that the console shows no errors.
+// its animation), submits a two-point sweep from the Sweeps view, and checks that every plot
+// holds exactly the data the API returns (read from the Chart.js instances the page exposes as
+// window.rlcCharts), that the page asks nothing of any host but the server, and that the console
+// shows no errors.
 
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
@@ -135,6 +136,18 @@ function slipSmall() {
   example.transcription.knots = 16;
   example.terrain.samples.count = 3;
   return example;
+}
+
+// A two-point sweep for the test: the robust and the effort cycle of a small compass gait
+// (20 knots, 3 samples: at 16 knots the effort cycle fails its Riccati check), each walked by 3
+// walkers for 10 steps; about 25 s on two loaded cores.
+function tinySweep() {
+  return {
+    base: smallExample(),
+    points: [{ '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go' },
+             { '/terrain/distribution/high': 8, '/objective': 'effort' }],
+    simulation: { walkers: 3, steps: 10, seed: 1 },
+  };
 }
 
 // Each mutation of the example is rejected by the server (422) and by the client, naming the same field.
@@ -815,6 +828,82 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.ok(narrow.width > 300 && narrow.width < 1280);
     await shot('14-laptop-rollouts');
     await page.setViewportSize(LAPTOP);
+  });
+
+  it('submits a tiny sweep from the Sweeps view and plots its table as the API returns it', async () => {
+    await page.click('nav a[data-nav="sweeps"]');
+    await page.waitForSelector('#sweep-json-text');
+    // The textarea starts from the repository's example.
+    assert.deepEqual(JSON.parse(await page.inputValue('#sweep-json-text')),
+      JSON.parse(fs.readFileSync(path.join(repo, 'examples/sweep_terrain_width.json'), 'utf8')));
+    // The server's problem+json error is shown naming its JSON pointer.
+    const sweep = tinySweep();
+    expectedRejections += 1;
+    const { points, ...rest } = sweep;
+    await page.fill('#sweep-json-text', JSON.stringify({ ...rest, grid: [{ pointer: '/terrain/width', values: [1, 2] }] }, null, 2));
+    const [rejected] = await Promise.all([
+      page.waitForResponse((r) => r.url().endsWith('/api/v1/sweeps') && r.request().method() === 'POST'),
+      page.click('#submit-sweep'),
+    ]);
+    assert.equal(rejected.status(), 422);
+    await page.waitForSelector('#sweep-json-errors:not([hidden]) li[data-pointer="/grid/0/pointer"]');
+    assert.match(await page.textContent('#sweep-json-errors'), /\/grid\/0\/pointer.*names no field/);
+
+    await page.fill('#sweep-json-text', JSON.stringify(sweep, null, 2));
+    await page.click('#submit-sweep');
+    await page.waitForFunction(() => /^#\/sweeps\/[0-9a-f]+$/.test(location.hash));
+    const id = (await page.evaluate(() => location.hash)).split('/')[2];
+    await page.waitForFunction(() => document.body.dataset.sweepState === 'running', null, { timeout: 10000 });
+    await page.waitForFunction(() => ['succeeded', 'failed'].includes(document.body.dataset.sweepState), null, { timeout: 120000 });
+    // The last render is of the final status; then the counts shown are the API's.
+    await page.waitForFunction(() => document.body.dataset.sweepRendered && !document.body.dataset.sweepRendered.startsWith('running'));
+    const status = await getJson(`/api/v1/sweeps/${id}`);
+    const table = await getJson(`/api/v1/sweeps/${id}/result`);
+    assert.equal(status.point_count, 2);
+    assert.equal(table.rows.length, 2);
+    assert.equal(await page.getAttribute('#sweep-state .badge', 'class'), `badge state-${status.state}`);
+    assert.equal(await page.textContent('#sweep-counts [data-count="points"] dd'), '2');
+    for (const [k, n] of Object.entries(status.counts)) {
+      assert.equal(await page.textContent(`#sweep-counts [data-count="${k}"] dd`), String(n), `count of ${k}`);
+    }
+    // The HTML table has the API's rows.
+    const rows = page.locator('#sweep-table tbody tr');
+    assert.equal(await rows.count(), table.rows.length);
+    for (const row of table.rows) {
+      const tr = page.locator(`#sweep-table tbody tr[data-point="${row.point}"]`);
+      assert.equal(await tr.getAttribute('data-state'), row.state);
+      for (const column of ['objective', 'mean_steps', 'survival']) {
+        const text = await tr.locator(`td[data-column="${column}"]`).textContent();
+        if (row[column] === null) assert.equal(text, '—');
+        else assert.ok(Math.abs(Number(text) - row[column]) <= 1e-5 * Math.abs(row[column]), `${column} of point ${row.point}: ${text}`);
+      }
+    }
+    // The plot: each column against the terrain's upper bound, one series per objective, exactly the table's values.
+    const x = '/terrain/distribution/high';
+    for (const column of ['survival', 'mean_steps', 'objective']) {
+      await page.selectOption('#sweep-y', column);
+      const chart = await chartData('sweep');
+      assert.equal(chart.titles.x, 'slope high (deg)');
+      const expected = new Map();
+      for (const row of table.rows) {
+        const key = row.overrides['/objective'];
+        if (!expected.has(key)) expected.set(key, []);
+        expected.get(key).push({ x: row.overrides[x], y: row[column] });
+      }
+      assert.equal(chart.datasets.length, expected.size);
+      for (const [objective, points] of expected) {
+        const shown = chart.datasets.find((d) => d.label === `objective = ${objective}`);
+        assert.ok(shown, `a series for ${objective} (has ${chart.datasets.map((d) => d.label).join('; ')})`);
+        assert.deepEqual(shown.data, points.sort((a, b) => a.x - b.x));
+      }
+    }
+    const png = await download(() => page.click('[data-export-chart="sweep"]'));
+    assertPng(png.bytes, 'the sweep plot');
+    await page.selectOption('#sweep-y', 'survival');
+    await shot('15-sweep');
+    // The Sweeps view lists it (from localStorage: the API has no list of sweeps).
+    await page.click('nav a[data-nav="sweeps"]');
+    await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${id}"][data-state="${status.state}"]`);
   });
 
   it('asked nothing of other hosts and logged no console errors', async () => {
