@@ -276,17 +276,18 @@ function mountSweep(view, ctx, id) {
   }
 
   function renderTable() {
-    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective', 'mean steps', 'survival', 'solve'];
-    const numeric = new Set(['point', 'objective', 'mean steps', 'survival']);
+    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective value', 'mean steps', 'survival', 'solve'];
+    const numeric = new Set(['point', 'objective value', 'mean steps', 'survival']);
+    const numericPointer = new Set(pointers.filter((p) => table.rows.every((r) => !(p in r.overrides) || typeof r.overrides[p] === 'number')));
     clear(tableBox).append(el('table', { class: 'jobs', id: 'sweep-table' },
       el('caption', { class: 'sr-only', text: `Sweep ${id}: one row per point` }),
       el('thead', {}, el('tr', {}, head.map((h, i) => el('th', {
-        scope: 'col', class: numeric.has(h) || (i >= 1 && i <= pointers.length) ? 'num' : null,
+        scope: 'col', class: numeric.has(h) || (i >= 1 && i <= pointers.length && numericPointer.has(pointers[i - 1])) ? 'num' : null,
         title: i >= 1 && i <= pointers.length ? pointers[i - 1] : null, text: h,
       })))),
       el('tbody', {}, table.rows.map((row) => el('tr', { dataset: { point: row.point, state: row.state } },
         el('td', { class: 'num', text: row.point }),
-        pointers.map((p) => el('td', { class: 'num', dataset: { pointer: p }, text: p in row.overrides ? valueText(row.overrides[p]) : '' })),
+        pointers.map((p) => el('td', { class: numericPointer.has(p) ? 'num' : null, dataset: { pointer: p }, text: p in row.overrides ? valueText(row.overrides[p]) : '' })),
         el('td', {}, stateBadge(row.state)),
         el('td', { class: 'num', dataset: { column: 'objective' }, text: formatNumber(row.objective, 6) }),
         el('td', { class: 'num', dataset: { column: 'mean_steps' }, text: formatNumber(row.mean_steps, 6) }),
@@ -314,6 +315,7 @@ function mountSweep(view, ctx, id) {
         rlcKey: s.key, label, data: s.data.map(({ x: px, y: py }) => ({ x: px, y: py })),
         showLine: true, spanGaps: false, borderColor: color, backgroundColor: withAlpha(color, 0.35), borderWidth: 2,
         pointStyle: MARKERS[i % MARKERS.length], pointRadius: 6, pointHoverRadius: 8,
+        clip: false,  // a survival of 0 or 1 sits on the axis' edge: draw the whole marker
       };
     });
     const yTitle = Y_COLUMNS.find(([v]) => v === y)[1];

@@ -860,7 +860,9 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const status = await getJson(`/api/v1/sweeps/${id}`);
     const table = await getJson(`/api/v1/sweeps/${id}/result`);
     assert.equal(status.point_count, 2);
+    assert.equal(status.state, 'succeeded', `the sweep's points: ${JSON.stringify(status.counts)}`);
     assert.equal(table.rows.length, 2);
+    for (const row of table.rows) assert.ok(typeof row.survival === 'number' && typeof row.mean_steps === 'number', `point ${row.point} was walked`);
     assert.equal(await page.getAttribute('#sweep-state .badge', 'class'), `badge state-${status.state}`);
     assert.equal(await page.textContent('#sweep-counts [data-count="points"] dd'), '2');
     for (const [k, n] of Object.entries(status.counts)) {
