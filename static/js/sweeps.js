@@ -11,6 +11,7 @@ import { inputUnit } from './figures.js';
 
 const POLL_MS = 1500;
 const RECENT_KEY = 'rlc-sweeps';
+const META_KEY = 'rlc-sweep-labels';
 const MAX_RECENT = 20;
 const STATES = ['queued', 'solving', 'simulating', 'succeeded', 'failed', 'cancelled'];
 const Y_COLUMNS = [
@@ -59,6 +60,29 @@ function remember(id) {
 
 function forget(id) {
   localStorage.setItem(RECENT_KEY, JSON.stringify(recentSweeps().filter((x) => x !== id)));
+  const meta = sweepMeta();
+  delete meta[id];
+  localStorage.setItem(META_KEY, JSON.stringify(meta));
+}
+
+// What the labels need of a sweep submitted from this page (its base's model and terrain), for
+// before any point is solved (the API returns the problem only with a solved point's result).
+function sweepMeta() {
+  try {
+    const meta = JSON.parse(localStorage.getItem(META_KEY) || '{}');
+    return meta && typeof meta === 'object' && !Array.isArray(meta) ? meta : {};
+  } catch {
+    return {};
+  }
+}
+
+function rememberMeta(id, base) {
+  if (!base || typeof base !== 'object') return;
+  const meta = sweepMeta();
+  const recent = new Set(recentSweeps());
+  for (const k of Object.keys(meta)) if (!recent.has(k)) delete meta[k];
+  meta[id] = { model: { name: base.model && base.model.name }, terrain: { parameter: base.terrain && base.terrain.parameter, unit: base.terrain && base.terrain.unit } };
+  localStorage.setItem(META_KEY, JSON.stringify(meta));
 }
 
 // An axis or legend label for an override's JSON pointer, with its unit where the problem says.
@@ -159,6 +183,7 @@ function mountSweepIndex(view, ctx) {
       const status = await api.submitSweep(body);
       showErrors([]);
       remember(status.id);
+      rememberMeta(status.id, body.base);
       ctx.navigate(`#/sweeps/${status.id}`);
     } catch (e) {
       if (e instanceof ApiError && Array.isArray(e.problem.errors) && e.problem.errors.length > 0) {
@@ -256,7 +281,7 @@ function mountSweep(view, ctx, id) {
     el('section', { class: 'card' }, el('h3', { text: 'Result table' }), tableBox));
 
   let table = null;
-  let problem = null;          // a solved point's problem, for units
+  let problem = sweepMeta()[id] || null;  // for units: the base if submitted here, else a solved point's problem
   let problemFetched = false;
   let pointers = [];
 
@@ -301,9 +326,14 @@ function mountSweep(view, ctx, id) {
       plotCard.hidden = true;
       return;
     }
-    const wanted = xSelect.value;
-    clear(xSelect).append(...numericPointers.map((p) => el('option', { value: p, text: pointerLabel(p, problem) })));
-    xSelect.value = numericPointers.includes(wanted) ? wanted : numericPointers[0];
+    // Rebuilt only when the choices change, so polling does not disturb a focused select.
+    const options = JSON.stringify(numericPointers.map((p) => [p, pointerLabel(p, problem)]));
+    if (xSelect.dataset.options !== options) {
+      const wanted = xSelect.value;
+      clear(xSelect).append(...numericPointers.map((p) => el('option', { value: p, text: pointerLabel(p, problem) })));
+      xSelect.value = numericPointers.includes(wanted) ? wanted : numericPointers[0];
+      xSelect.dataset.options = options;
+    }
     plotCard.hidden = false;
     const x = xSelect.value, y = ySelect.value;
     const series = sweepSeries(table, x, y);

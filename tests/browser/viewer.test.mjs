@@ -899,6 +899,10 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
         assert.deepEqual(shown.data, points.sort((a, b) => a.x - b.x));
       }
     }
+    // The column is chosen by keyboard too.
+    await page.focus('#sweep-y');
+    await page.keyboard.press('ArrowUp');
+    await page.waitForFunction(() => window.rlcCharts.sweep.options.scales.y.title.text === 'mean steps');
     const png = await download(() => page.click('[data-export-chart="sweep"]'));
     assertPng(png.bytes, 'the sweep plot');
     await page.selectOption('#sweep-y', 'survival');
@@ -906,6 +910,39 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     // The Sweeps view lists it (from localStorage: the API has no list of sweeps).
     await page.click('nav a[data-nav="sweeps"]');
     await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${id}"][data-state="${status.state}"]`);
+    state.sweep = id;
+  });
+
+  it('opens a sweep by id and draws one series per value of the other override, sorted by x', async () => {
+    // A 2 x 2 grid whose solves are cancelled at once (no solving time): its rows have no values,
+    // but the series and their x values are the grid's.
+    const { points, ...rest } = tinySweep();
+    const grid = { ...rest, grid: [{ pointer: '/terrain/distribution/high', values: [8, 7] }, { pointer: '/terrain/samples/count', values: [3, 5] }] };
+    const submitted = await postJson('/api/v1/sweeps', grid);
+    const table0 = await getJson(`/api/v1/sweeps/${submitted.id}/result`);
+    for (const row of table0.rows) await postJson(`/api/v1/solves/${row.solve_id}/cancel`, {});
+    await page.fill('#sweep-open-id', submitted.id);
+    await page.press('#sweep-open-id', 'Enter');
+    await page.waitForFunction((sid) => location.hash === `#/sweeps/${sid}`, submitted.id);
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'failed:0,0,0,0,0,4', null, { timeout: 30000 });
+    assert.equal((await getJson(`/api/v1/sweeps/${submitted.id}`)).counts.cancelled, 4);
+    await page.selectOption('#sweep-x', '/terrain/distribution/high');
+    const chart = await chartData('sweep');
+    assert.deepEqual(chart.datasets.map((d) => [d.label, d.data]), [
+      ['terrain samples = 3', [{ x: 7, y: null }, { x: 8, y: null }]],
+      ['terrain samples = 5', [{ x: 7, y: null }, { x: 8, y: null }]],
+    ]);
+    await page.selectOption('#sweep-x', '/terrain/samples/count');
+    const other = await chartData('sweep');
+    assert.equal(other.titles.x, 'terrain samples');
+    // Submitted behind the page's back and nothing solved: the page knows no terrain unit.
+    assert.deepEqual(other.datasets.map((d) => [d.label, d.data.map((p) => p.x)]), [
+      ['terrain high = 8', [3, 5]],
+      ['terrain high = 7', [3, 5]],
+    ]);
+    await page.click('nav a[data-nav="sweeps"]');
+    await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${submitted.id}"]`);
+    await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${state.sweep}"]`);
   });
 
   it('asked nothing of other hosts and logged no console errors', async () => {
