@@ -18,11 +18,14 @@ function(rlc_add_test name)
     TEST_FILTER "-*SlowTest.*"
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60)
-  gtest_discover_tests(${name}
-    TEST_FILTER "*SlowTest.*"
-    DISCOVERY_MODE PRE_TEST
-    DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS slow)
+  # The slow suites run as one ctest test per executable, so that a suite's SetUpTestSuite (a
+  # solve of tens of seconds) runs once, not once per test in a process of its own.
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc source)
+  string(FIND "${source}" "SlowTest" has_slow)
+  if(has_slow GREATER -1)
+    add_test(NAME ${name}.slow COMMAND ${name} --gtest_filter=*SlowTest.*)
+    set_tests_properties(${name}.slow PROPERTIES LABELS slow)
+  endif()
 endfunction()
 
 rlc_add_test(model_derivatives_test LIBS rlc_solver)
