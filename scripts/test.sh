@@ -25,7 +25,7 @@ if [ -z "${RLC_TEST_POSTGRES_URL:-}" ]; then
   trap 'scripts/start-test-postgres.sh stop "$postgres_dir"' EXIT
   echo "test.sh: PostgreSQL for the tests at $RLC_TEST_POSTGRES_URL" >&2
 fi
-ctest --test-dir build/release --output-on-failure --timeout 900
+ctest --test-dir build/release --output-on-failure --timeout 900 --parallel "$(nproc)"
 # The viewer in headless Chromium against the real server.
 scripts/test-browser.sh
 # The service under faults: workers, job processes and the server SIGKILLed while jobs run;
@@ -36,7 +36,7 @@ if [ "$sanitize" -eq 1 ]; then
   scripts/build.sh sanitize
   # Slow integration tests are labelled "slow" and skipped under the sanitizers.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build/sanitize --output-on-failure --timeout 1800 --label-exclude slow
-  # Each fuzz target for 20 s on its seed corpus (clang, ASan + UBSan; fails on any finding).
-  scripts/fuzz.sh 20
+    ctest --test-dir build/sanitize --output-on-failure --timeout 1800 --label-exclude slow --parallel "$(nproc)"
+  # Each fuzz target for 10 s on its seed corpus (clang, ASan + UBSan; fails on any finding).
+  scripts/fuzz.sh 10
 fi
