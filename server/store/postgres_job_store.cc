@@ -117,7 +117,9 @@ constexpr const char* kJobColumns =
 // The database server's clock, as unix seconds: one clock for every host's leases.
 constexpr const char* kNow = "extract(epoch FROM statement_timestamp())::float8";
 
-constexpr const char* kChannel = "rlc_jobs";
+// The wake-up channel of a store: one per schema, so that stores in other schemas of the same
+// database (several deployments, or tests running in parallel) do not wake each other's workers.
+constexpr const char* kChannel = "'rlc_jobs_' || current_schema()";
 
 // Advisory lock keys (database-wide): migrations, submissions (the idempotency check, the queue
 // limit and the insert of concurrent Submits are serialised), lease recovery.
@@ -395,7 +397,7 @@ JobRecord ReadJob(const QueryResult& rows, int row) {
 }
 
 void Notify(Connection& db) {
-  db.Exec("SELECT pg_notify($1, '')", Params().Text(kChannel));
+  db.Exec(std::string("SELECT pg_notify(") + kChannel + ", '')");
 }
 
 int ReadSchemaVersion(Connection& db) {
@@ -949,7 +951,9 @@ bool PostgresJobStore::WaitForWork(double timeout_seconds) {
     if (!listener_ || !listener_->Ok()) {
       listener_.reset();
       listener_ = std::make_unique<Connection>(url_);
-      listener_->Exec(std::string("LISTEN ") + postgres_detail::kChannel);
+      const std::string channel =
+          listener_->Exec(std::string("SELECT quote_ident(") + postgres_detail::kChannel + ")").Text(0, 0);
+      listener_->Exec("LISTEN " + channel);
     }
     PGconn* conn = listener_->Raw();
     const auto drain = [&] {
