@@ -6,7 +6,8 @@
 // by threads; never carry one across fork()), plus a second connection opened on the first
 // WaitForWork that only LISTENs. Jobs are claimed with SELECT ... FOR UPDATE SKIP LOCKED, so that
 // concurrent workers never wait on each other's claims; Submit, Release and a re-queueing
-// RecoverExpiredLeases NOTIFY the channel "rlc_jobs" at commit, which wakes idle workers at once.
+// RecoverExpiredLeases NOTIFY the schema's channel "rlc_jobs_<schema>" at commit, which wakes idle
+// workers of that schema at once.
 // Every timestamp (created_at, leases) is the database server's clock, so that leases are judged
 // by one clock whatever the skew between the hosts. Tables live in the connection's current
 // schema (the URL may set it: ?options=-csearch_path%3Dname); the schema is migrated on open, by
@@ -72,7 +73,7 @@ class PostgresJobStore : public JobStore {
   std::optional<SweepRecord> GetSweep(const std::string& id) override;
   bool SetSweepSimulation(const std::string& sweep_id, int point,
                           const std::string& simulation_id) override;
-  // LISTEN rlc_jobs on the second connection; falls back to sleeping when it cannot listen.
+  // LISTEN rlc_jobs_<schema> on the second connection; falls back to sleeping when it cannot listen.
   bool WaitForWork(double timeout_seconds) override;
   bool Healthy(std::string* reason) override;
 
