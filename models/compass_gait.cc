@@ -9,18 +9,7 @@ namespace rlc {
 namespace {
 
 std::map<std::string, double> WithDefaults(const std::map<std::string, double>& given) {
-  std::map<std::string, double> out;
-  for (const ParameterSpec& spec : CompassGait::ParameterSpecs()) {
-    const auto it = given.find(spec.name);
-    const double value = it == given.end() ? spec.default_value : it->second;
-    const std::string pointer = "/model/parameters/" + spec.name;
-    RequireAbove(value, spec.lower, pointer);
-    RequireBelow(value, spec.upper, pointer);
-    out[spec.name] = value;
-  }
-  for (const auto& [name, value] : given) {
-    if (!out.count(name)) throw InputError("/model/parameters/" + name, "is not a parameter of compass_gait");
-  }
+  std::map<std::string, double> out = ParametersWithDefaults(CompassGait::ParameterSpecs(), given, CompassGait::kName);
   if (!(out["center_of_mass_leg"] < out["length_leg"])) {
     throw InputError("/model/parameters/center_of_mass_leg",
                      "must be < length_leg (got " + FormatNumber(out["center_of_mass_leg"]) +

@@ -2,7 +2,28 @@
 
 #include <cassert>
 
+#include "common/input_error.h"
+#include "common/json_reader.h"
+
 namespace rlc {
+
+std::map<std::string, double> ParametersWithDefaults(const std::vector<ParameterSpec>& specs,
+                                                     const std::map<std::string, double>& given,
+                                                     const std::string& model_name) {
+  std::map<std::string, double> out;
+  for (const ParameterSpec& spec : specs) {
+    const auto it = given.find(spec.name);
+    const double value = it == given.end() ? spec.default_value : it->second;
+    const std::string pointer = "/model/parameters/" + spec.name;
+    RequireAbove(value, spec.lower, pointer);
+    RequireBelow(value, spec.upper, pointer);
+    out[spec.name] = value;
+  }
+  for (const auto& [name, value] : given) {
+    if (!out.count(name)) throw InputError("/model/parameters/" + name, "is not a parameter of " + model_name);
+  }
+  return out;
+}
 
 std::vector<int> HybridModel::PeriodicStates() const {
   std::vector<int> all(num_states());

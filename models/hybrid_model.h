@@ -30,6 +30,13 @@ struct ParameterSpec {
   std::string description;
 };
 
+// The given parameters completed with the specs' defaults, each checked against its open interval
+// (InputError naming "/model/parameters/<name>", also for a name that is not a parameter of
+// `model_name`).
+std::map<std::string, double> ParametersWithDefaults(const std::vector<ParameterSpec>& specs,
+                                                     const std::map<std::string, double>& given,
+                                                     const std::string& model_name);
+
 // What the terrain parameter h of the guard is for this model.
 struct TerrainSpec {
   std::string parameter;           // "slope" or "height"

@@ -11,18 +11,7 @@ namespace rlc {
 namespace {
 
 std::map<std::string, double> WithDefaults(const std::map<std::string, double>& given) {
-  std::map<std::string, double> out;
-  for (const ParameterSpec& spec : Slip::ParameterSpecs()) {
-    const auto it = given.find(spec.name);
-    const double value = it == given.end() ? spec.default_value : it->second;
-    const std::string pointer = "/model/parameters/" + spec.name;
-    RequireAbove(value, spec.lower, pointer);
-    RequireBelow(value, spec.upper, pointer);
-    out[spec.name] = value;
-  }
-  for (const auto& [name, value] : given) {
-    if (!out.count(name)) throw InputError("/model/parameters/" + name, "is not a parameter of slip");
-  }
+  std::map<std::string, double> out = ParametersWithDefaults(Slip::ParameterSpecs(), given, Slip::kName);
   if (!(out["apex_height"] > out["rest_length"] * 0.5)) {
     throw InputError("/model/parameters/apex_height",
                      "must be above half the rest length (got " + FormatNumber(out["apex_height"]) + ")");
