@@ -3,6 +3,8 @@
 # `rlc worker` processes on a fresh store, then `rlc sweep SWEEP --wait 1` from submission until
 # every point's solve and simulation finished (the table's wall_seconds).
 #   bench/sweep_scaling.sh [SWEEP.json] [workers...]   default: examples/sweep_benchmark.json, 1 2
+# Besides the wall time: the mean solve time of a point, and the wall time in those units, to set
+# against points / workers (a perfect queue: every worker busy from submission to the end).
 # PostgreSQL: the server RLC_TEST_POSTGRES_URL names, else a throwaway one (start-test-postgres.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,7 +29,7 @@ if [ -z "$url" ]; then
 fi
 sep='?'; case "$url" in *\?*) sep='&' ;; esac
 
-printf '| store | workers | points | succeeded | wall s | s per point |\n|---|---:|---:|---:|---:|---:|\n'
+printf '| store | workers | points | succeeded | wall s | mean solve s | wall in solve times | points / workers |\n|---|---:|---:|---:|---:|---:|---:|---:|\n'
 for store_kind in sqlite postgres; do
   for w in "${counts[@]}"; do
     run="rlc_bench_${store_kind}_${w}_$$"
@@ -48,8 +50,11 @@ for store_kind in sqlite postgres; do
     python3 - "$dir/$run.table.json" "$store_kind" "$w" <<'PY'
 import json, sys
 t = json.load(open(sys.argv[1]))
-n = len(t["rows"]); ok = sum(r["state"] == "succeeded" for r in t["rows"])
-print(f"| {sys.argv[2]} | {sys.argv[3]} | {n} | {ok} | {t['wall_seconds']:.1f} | {t['wall_seconds'] / n:.2f} |")
+rows = t["rows"]; n = len(rows); w = int(sys.argv[3])
+ok = sum(r["state"] == "succeeded" for r in rows)
+solve = [r["solve_seconds"] for r in rows if r["solve_seconds"] is not None]
+mean = sum(solve) / len(solve)
+print(f"| {sys.argv[2]} | {w} | {n} | {ok} | {t['wall_seconds']:.1f} | {mean:.2f} | {t['wall_seconds'] / mean:.1f} | {n / w:.1f} |")
 PY
     if [ "$store_kind" = postgres ]; then psql -q "$url" -c "SET client_min_messages = warning" -c "DROP SCHEMA $run CASCADE" >/dev/null; fi
   done

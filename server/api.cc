@@ -172,7 +172,7 @@ const std::vector<Api::Route>& Api::Routes() {
       {"DELETE", "/api/v1/simulations/{id}", "Delete a simulation", &Api::DeleteSimulation},
       {"POST", "/api/v1/sweeps", "Submit a sweep: a base problem over a grid or list of overrides by JSON pointer (202, Location)", &Api::SubmitSweep},
       {"GET", "/api/v1/sweeps/{id}", "A sweep's status: its points counted by state", &Api::GetSweep},
-      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival", &Api::GetSweepResult},
+      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival, iterations, solve time, warm start", &Api::GetSweepResult},
       {"GET", "/api/v1/models", "The model registry with parameter defaults and bounds", &Api::GetModels},
       {"GET", "/api/v1/openapi.json", "This document", &Api::GetOpenApi},
       {"GET", "/healthz", "Liveness", &Api::Healthz},

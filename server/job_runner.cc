@@ -28,7 +28,14 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   out.success = report.success;
   out.objective_value = report.objective;
   out.solver_status = report.ipopt.status_name;
-  if (!report.success) {
+  if (report.ipopt.converged && report.largest_violation.relative <= 1e-5 && !report.cost_to_go_definite) {
+    out.message = "the solve failed: Ipopt converged, but to an indefinite S (eigenvalue " +
+                  FormatNumber(report.smallest_cost_to_go_eigenvalue) + " of S's largest at knot " +
+                  std::to_string(report.smallest_cost_to_go_eigenvalue_knot) +
+                  "): a periodic solution of the Riccati equation that is not the LQR cost-to-go, whose "
+                  "negative costs the objective rewards; start from another guess (a warm start from a "
+                  "neighbouring solve) or change Q and R";
+  } else if (!report.success) {
     out.message = "the solve failed: Ipopt status " + report.ipopt.status_name +
                   "; largest constraint violation " + FormatNumber(report.largest_violation.amount) +
                   " (relative " + FormatNumber(report.largest_violation.relative) + ")" +

@@ -7,6 +7,7 @@
 #include "common/input_error.h"
 #include "common/json_reader.h"
 #include "solver/problem.h"
+#include "solver/robust_cycle.h"
 
 namespace rlc {
 namespace {
@@ -99,14 +100,21 @@ std::vector<std::vector<Override>> ListPoints(const nlohmann::json& base, const 
   return points;
 }
 
+// The base with one point's values replaced.
+nlohmann::json ApplyOverrides(const nlohmann::json& base, const nlohmann::json& overrides) {
+  nlohmann::json problem = base;
+  for (const auto& [pointer, value] : overrides.items()) problem[nlohmann::json::json_pointer(pointer)] = value;
+  return problem;
+}
+
 // The problem of one point, checked as a solve submission would be. An error in a replaced value
 // is named where the sweep body gave it; one elsewhere, in /base.
-std::pair<nlohmann::json, std::string> PointProblem(const nlohmann::json& base, const std::vector<Override>& point,
-                                                    std::size_t index, const ApiLimits& limits) {
-  nlohmann::json problem = base;
-  for (const Override& o : point) problem[nlohmann::json::json_pointer(o.pointer)] = o.value;
+Problem PointProblem(const nlohmann::json& base, const std::vector<Override>& point, std::size_t index,
+                     const ApiLimits& limits) {
+  nlohmann::json overrides = nlohmann::json::object();
+  for (const Override& o : point) overrides[o.pointer] = o.value;
   try {
-    return {problem, ValidateSolveRequest(problem, limits).model->name()};
+    return ValidateSolveRequest(ApplyOverrides(base, overrides), limits);
   } catch (const InputError& e) {
     for (const Override& o : point) {
       if (e.pointer() == o.pointer || e.pointer().rfind(o.pointer + "/", 0) == 0) {
@@ -114,6 +122,26 @@ std::pair<nlohmann::json, std::string> PointProblem(const nlohmann::json& base, 
       }
     }
     throw InputError("/base" + e.pointer(), e.detail() + (index > 0 ? " (at point " + std::to_string(index) + ")" : ""));
+  }
+}
+
+// A warm start reuses the neighbour's tape and samples as they are: the two problems must share
+// the model, the knots and the number of samples.
+void RequireWarmStartable(const Problem& point, const Problem& neighbour, std::size_t index, int from) {
+  const std::string pair = "cannot start point " + std::to_string(index) + " from point " + std::to_string(from) +
+                           ": a warm start needs the same model, knots and sample count, and ";
+  if (point.model->name() != neighbour.model->name()) {
+    throw InputError("/warm_start/along", pair + "their models differ");
+  }
+  if (point.transcription.knots != neighbour.transcription.knots) {
+    throw InputError("/warm_start/along", pair + "they have " + std::to_string(point.transcription.knots) + " and " +
+                                              std::to_string(neighbour.transcription.knots) + " knots");
+  }
+  const std::size_t samples = MakeSamples(point).size(), before = MakeSamples(neighbour).size();
+  if (samples != before) {
+    throw InputError("/warm_start/along", pair + "they have " + std::to_string(samples) + " and " +
+                                              std::to_string(before) +
+                                              " samples (the nominal terrain counts when the rule does not produce it)");
   }
 }
 
@@ -140,32 +168,109 @@ SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
   }
   const long long seed = simulation.Integer("seed", 1, 0, 1LL << 62);
   simulation.Finish();
+  const nlohmann::json* along = nullptr;
+  if (const nlohmann::json* warm = reader.Child("warm_start")) {
+    JsonObjectReader warm_start(*warm, "/warm_start");
+    along = &warm_start.RequiredChild("along");
+    warm_start.Finish();
+    if (!grid) throw InputError("/warm_start", "needs /grid: a warm start follows one of its axes");
+  }
   reader.Finish();
   plan.request = body;
   plan.request["simulation"] = {{"walkers", walkers}, {"steps", steps}, {"seed", seed}};
 
   const auto points = grid ? GridPoints(base, *grid) : ListPoints(base, *list);
+  if (along) {
+    bool is_axis = false;
+    for (const nlohmann::json& axis : *grid) is_axis = is_axis || axis.at("pointer") == *along;
+    if (!is_axis) {
+      throw InputError("/warm_start/along", "must be the pointer of one of /grid's axes (got " + along->dump() + ")");
+    }
+  }
+  const std::vector<int> from = WarmStartNeighbours(plan.request);
+  std::vector<Problem> problems;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto [problem, model] = PointProblem(base, points[i], i, limits);
+    problems.push_back(PointProblem(base, points[i], i, limits));
+    if (from[i] >= 0) RequireWarmStartable(problems[i], problems[from[i]], i, from[i]);
     nlohmann::json overrides = nlohmann::json::object();
     for (const Override& o : points[i]) overrides[o.pointer] = o.value;
+    plan.overrides.push_back(std::move(overrides));
+    if (from[i] >= 0) {
+      plan.solves.emplace_back();  // AdvanceSweep submits it once its neighbour has ended
+      continue;
+    }
     SubmitRequest solve;
     solve.kind = JobKind::kSolve;
-    solve.model = model;
-    solve.request = problem;
-    solve.request_hash = CanonicalHash(problem);
+    solve.model = problems[i].model->name();
+    solve.request = problems[i].source;
+    solve.request_hash = CanonicalHash(solve.request);
     solve.max_attempts = limits.max_attempts;
-    plan.overrides.push_back(std::move(overrides));
     plan.solves.push_back(std::move(solve));
   }
   return plan;
 }
 
+std::vector<int> WarmStartNeighbours(const nlohmann::json& request) {
+  const nlohmann::json* grid = request.contains("grid") ? &request["grid"] : nullptr;
+  std::size_t count = grid ? 1 : request.at("points").size();
+  if (grid) {
+    for (const nlohmann::json& axis : *grid) count *= axis.at("values").size();
+  }
+  std::vector<int> from(count, -1);
+  if (!grid || !request.contains("warm_start")) return from;
+  const nlohmann::json& along = request["warm_start"].at("along");
+  // The last axis varies fastest: an axis's stride is the product of the later axes' sizes.
+  std::size_t stride = 1, size = 0;
+  for (std::size_t a = grid->size(); a-- > 0;) {
+    size = (*grid)[a].at("values").size();
+    if ((*grid)[a].at("pointer") == along) break;
+    stride *= size;
+  }
+  for (std::size_t p = 0; p < count; ++p) {
+    if ((p / stride) % size > 0) from[p] = static_cast<int>(p - stride);
+  }
+  return from;
+}
+
+namespace {
+
+// A point that waits for its neighbour: once the neighbour's solve has ended, the point's own,
+// from the neighbour's result if it succeeded and from the base's initial guess otherwise.
+void SubmitWaitingSolve(JobStore& store, const SweepRecord& sweep, int neighbour, SweepPoint& point) {
+  if (neighbour < 0 || neighbour >= static_cast<int>(sweep.points.size())) return;
+  const SweepPoint& before = sweep.points[neighbour];
+  if (before.solve_id.empty()) return;
+  const std::optional<JobRecord> job = store.Get(before.solve_id);
+  if (job && !IsFinal(job->state)) return;
+  nlohmann::json problem = ApplyOverrides(sweep.request.at("base"), point.overrides);
+  if (job && job->state == JobState::kSucceeded) {
+    if (const std::optional<nlohmann::json> result = store.Result(job->id)) {
+      problem["initial_guess"] = {{"type", "result"}, {"result", *result}};
+    }
+  }
+  SubmitRequest solve;
+  solve.kind = JobKind::kSolve;
+  solve.model = ParseProblem(problem).model->name();
+  solve.parent_id = sweep.id;
+  solve.request = std::move(problem);
+  solve.request_hash = CanonicalHash(solve.request);
+  if (job) solve.max_attempts = job->max_attempts;
+  // One solve per point, whoever advances the sweep and however often.
+  solve.idempotency_key = "sweep-" + sweep.id + "-solve-" + std::to_string(point.index);
+  const SubmitResult submitted = store.Submit(solve, 0);  // the sweep was accepted whole
+  store.SetSweepSolve(sweep.id, point.index, submitted.job.id);
+  point.solve_id = submitted.job.id;
+}
+
+}  // namespace
+
 SweepRecord AdvanceSweep(JobStore& store, const SweepRecord& sweep) {
   SweepRecord advanced = sweep;
   const nlohmann::json& spec = sweep.request.at("simulation");  // PlanSweep filled in the defaults
+  const std::vector<int> from = WarmStartNeighbours(sweep.request);
   for (SweepPoint& point : advanced.points) {
-    if (!point.simulation_id.empty()) continue;
+    if (point.solve_id.empty()) SubmitWaitingSolve(store, advanced, from.at(point.index), point);
+    if (point.solve_id.empty() || !point.simulation_id.empty()) continue;
     const std::optional<JobRecord> solve = store.Get(point.solve_id);
     if (!solve || solve->state != JobState::kSucceeded) continue;
     SubmitRequest simulation;
@@ -194,6 +299,10 @@ struct PointView {
 
 PointView ViewPoint(JobStore& store, const SweepPoint& point) {
   PointView view;
+  if (point.solve_id.empty()) {
+    view.state = "queued";  // waiting for the neighbour it starts from
+    return view;
+  }
   view.solve = store.Get(point.solve_id);
   if (!point.simulation_id.empty()) view.simulation = store.Get(point.simulation_id);
   if (!view.solve) {
@@ -230,16 +339,29 @@ nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
 }
 
 nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
+  const std::vector<int> from = WarmStartNeighbours(sweep.request);
+  const auto id_or_null = [](const std::string& id) { return id.empty() ? nlohmann::json(nullptr) : nlohmann::json(id); };
   nlohmann::json rows = nlohmann::json::array();
   bool complete = true;
   for (const SweepPoint& point : sweep.points) {
     const PointView view = ViewPoint(store, point);
     nlohmann::json row = {{"point", point.index},       {"overrides", point.overrides},
-                          {"state", view.state},        {"solve_id", point.solve_id},
-                          {"simulation_id", point.simulation_id.empty() ? nlohmann::json(nullptr) : nlohmann::json(point.simulation_id)},
+                          {"state", view.state},        {"solve_id", id_or_null(point.solve_id)},
+                          {"simulation_id", id_or_null(point.simulation_id)},
                           {"objective", nullptr},       {"mean_steps", nullptr},
-                          {"survival", nullptr}};
-    if (view.solve && view.solve->objective_value) row["objective"] = *view.solve->objective_value;
+                          {"survival", nullptr},        {"iterations", nullptr},
+                          {"solve_seconds", nullptr},   {"warm_start_from", nullptr}};
+    if (view.solve) {
+      if (view.solve->objective_value) row["objective"] = *view.solve->objective_value;
+      if (IsFinal(view.solve->state) && view.solve->progress_iteration) row["iterations"] = *view.solve->progress_iteration;
+      if (view.solve->finished_at > 0) row["solve_seconds"] = view.solve->finished_at - view.solve->started_at;
+      // Submitted from the neighbour's result exactly when the neighbour had succeeded.
+      const int neighbour = from.at(point.index);
+      if (neighbour >= 0) {
+        const std::optional<JobRecord> before = store.Get(sweep.points.at(neighbour).solve_id);
+        if (before && before->state == JobState::kSucceeded) row["warm_start_from"] = neighbour;
+      }
+    }
     if (view.simulation && view.simulation->state == JobState::kSucceeded) {
       if (const auto result = store.Result(view.simulation->id)) {
         row["mean_steps"] = result->value("mean_steps", 0.0);
@@ -252,7 +374,8 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
   }
   return {{"id", sweep.id},
           {"complete", complete},
-          {"columns", {"point", "overrides", "state", "objective", "mean_steps", "survival"}},
+          {"columns", {"point", "overrides", "state", "objective", "mean_steps", "survival", "iterations",
+                       "solve_seconds", "warm_start_from"}},
           {"rows", rows}};
 }
 

@@ -87,17 +87,7 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
       if (lost) _exit(4);
       if (outcome.success) {
         store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");
-        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) {
-          code = 4;
-        } else if (!job.parent_id.empty()) {
-          // A point of a sweep: its simulation follows at once. Should this fail, reading the
-          // sweep submits it later.
-          try {
-            if (const auto sweep = store.GetSweep(job.parent_id)) AdvanceSweep(store, *sweep);
-          } catch (const std::exception& e) {
-            store.AppendLog(job.id, std::string("could not submit the sweep's simulation: ") + e.what() + "\n");
-          }
-        }
+        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) code = 4;
       } else {
         store.AppendLog(job.id, outcome.message + "\n");
         if (!store.Fail(job.id, worker, outcome.message)) code = 4;
@@ -224,6 +214,15 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
     } catch (const StoreUnavailable& e) {
       // The job stays running until its lease expires; then it is retried or failed as usual.
       std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
+    }
+    if (job->kind == JobKind::kSolve && !job->parent_id.empty()) {
+      // A point of a sweep ended, however: what follows it (its simulation, a point that starts
+      // from its result) is queued at once. Should this fail, reading the sweep queues it later.
+      try {
+        if (const auto sweep = store.GetSweep(job->parent_id)) AdvanceSweep(store, *sweep);
+      } catch (const std::exception& e) {
+        std::cerr << "rlc worker " << name << ": could not advance sweep " << job->parent_id << ": " << e.what() << "\n";
+      }
     }
   }
   return 0;

@@ -138,6 +138,8 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
       {"solver",
        {{"status", report.ipopt.status_name},
         {"iterations", report.ipopt.iterations},
+        {"smallest_cost_to_go_eigenvalue", report.smallest_cost_to_go_eigenvalue},
+        {"smallest_cost_to_go_eigenvalue_knot", report.smallest_cost_to_go_eigenvalue_knot},
         {"seconds", report.ipopt.seconds},
         {"evaluation_seconds", report.evaluation_seconds},
         {"evaluations", report.evaluations},

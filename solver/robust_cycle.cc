@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
+
+#include <Eigen/Eigenvalues>
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
@@ -502,6 +505,25 @@ Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& 
   return tape;
 }
 
+double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot) {
+  std::vector<double> smallest(S.size());
+  double largest = 0.0;
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S[k], Eigen::EigenvaluesOnly);
+    smallest[k] = eigen.eigenvalues().minCoeff();
+    largest = std::max(largest, eigen.eigenvalues().cwiseAbs().maxCoeff());
+  }
+  double relative = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < S.size(); ++k) {
+    const double r = smallest[k] / std::max(largest, std::numeric_limits<double>::min());
+    if (r < relative) {
+      relative = r;
+      if (knot) *knot = static_cast<int>(k);
+    }
+  }
+  return relative;
+}
+
 SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress) {
   SolveReport report;
   Multipliers warm;
@@ -527,7 +549,12 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   report.largest_violation = program.nlp().LargestViolation();
   report.objective = program.Objective(report.solution);
   report.sample_costs = program.SampleCosts(report.solution);
-  report.success = report.ipopt.converged && report.largest_violation.relative <= 1e-5;
+  // The diagonal bounds on S keep most solves on the stabilising branch but cannot exclude every
+  // indefinite periodic solution, which the objective rewards (a negative cost-to-go).
+  report.smallest_cost_to_go_eigenvalue =
+      SmallestRelativeEigenvalue(report.solution.S, &report.smallest_cost_to_go_eigenvalue_knot);
+  report.cost_to_go_definite = report.smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo;
+  report.success = report.ipopt.converged && report.largest_violation.relative <= 1e-5 && report.cost_to_go_definite;
   return report;
 }
 

@@ -101,11 +101,26 @@ struct SolveReport {
   std::vector<double> sample_costs;
   std::vector<double> initial_sample_costs;  // at the initial guess
   NlpProblem::Violation largest_violation;
-  bool success = false;
+  // The smallest eigenvalue of S over the knots, relative to the largest (the LQR cost-to-go is
+  // positive semidefinite), and its knot.
+  double smallest_cost_to_go_eigenvalue = 0.0;
+  int smallest_cost_to_go_eigenvalue_knot = 0;
+  bool cost_to_go_definite = false;  // smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo
+  bool success = false;  // Ipopt converged, constraints hold (relative 1e-5), S definite
   double evaluation_seconds = 0.0;  // inside the program's own evaluations
   int evaluations = 0;
   int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0;
 };
+
+// A periodic solution of the Riccati equation with an eigenvalue below -kIndefiniteCostToGo times
+// S's largest is indefinite: not the stabilising solution (the LQR cost-to-go), whatever Ipopt
+// says. Far above the constraints' own error (1e-5 of Q) and far below what indefinite solutions
+// show (BENCHMARKS.md, "Warm starts along a sweep").
+inline constexpr double kIndefiniteCostToGo = 1e-4;
+
+// The smallest eigenvalue of the symmetric matrices S[k] relative to the largest magnitude of any
+// (+inf for none), and in *knot (if given) the k where it is.
+double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot);
 
 // Builds the program from the problem's initial guess and solves it. `progress` sees every Ipopt
 // iteration and may stop the solve.

@@ -1106,7 +1106,29 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
       {"neither grid nor points", with([](json& s) { s.erase("grid"); }), 422, "", "needs /grid or /points"},
       {"both grid and points", with([](json& s) { s["points"] = json::array({{{"/lqr/R/0", 2}}}); }), 422, "/points",
        "cannot be given with /grid"},
-      {"unknown field", with([](json& s) { s["warm_start"] = true; }), 422, "/warm_start", ""},
+      {"unknown field", with([](json& s) { s["cache"] = true; }), 422, "/cache", ""},
+      {"warm start not an object", with([](json& s) { s["warm_start"] = true; }), 422, "/warm_start", ""},
+      {"warm start without an axis", with([](json& s) { s["warm_start"] = json::object(); }), 422,
+       "/warm_start/along", ""},
+      {"warm start unknown field", with([](json& s) { s["warm_start"] = {{"along", "/terrain/distribution/high"}, {"from", 0}}; }),
+       422, "/warm_start/from", ""},
+      {"warm start along no axis", with([](json& s) { s["warm_start"] = {{"along", "/lqr/R/0"}}; }), 422,
+       "/warm_start/along", "one of /grid's axes"},
+      // The neighbour's tape and samples are reused as they are: an axis that changes them cannot chain.
+      {"warm start along the sample count", with([](json& s) { s["warm_start"] = {{"along", "/terrain/samples/count"}}; }),
+       422, "/warm_start/along", "same model, knots and sample count"},
+      // [2, 7] degrees gets the nominal 5 added to its 3 samples, [2, 8] has it.
+      {"warm start across the nominal", with([](json& s) {
+         s["grid"][1]["values"] = {3};
+         s["warm_start"] = {{"along", "/terrain/distribution/high"}};
+       }),
+       422, "/warm_start/along", "they have 3 and 4 samples"},
+      {"warm start of a list", with([](json& s) {
+         s.erase("grid");
+         s["points"] = {{{"/terrain/distribution/high", 8}}};
+         s["warm_start"] = {{"along", "/terrain/distribution/high"}};
+       }),
+       422, "/warm_start", "needs /grid"},
       {"empty grid", with([](json& s) { s["grid"] = json::array(); }), 422, "/grid", "non-empty"},
       {"pointer to nothing", with([](json& s) { s["grid"][1]["pointer"] = "/terrain/samples/cuont"; }), 422,
        "/grid/1/pointer", "names no field of /base"},
@@ -1252,6 +1274,66 @@ TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
   EXPECT_EQ(status.value("state", ""), "failed") << status.dump();
   EXPECT_TRUE(BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result"))).value("complete", false));
   ExpectProblem(Handle(Request("GET", "/api/v1/sweeps/ffffffffffffffff")), 404);
+}
+
+// A warm start along one axis: the first value's points are queued at once, each later point once
+// its neighbour has ended, from the neighbour's result if it succeeded and cold if it did not.
+TEST_F(ApiTest, AWarmStartedSweepQueuesEachPointFromItsNeighboursResult) {
+  json body = SmallSweep();
+  // 3 equally spaced samples on [2, 6], [2, 7] and [2, 9] degrees, each with the nominal 5 added.
+  body["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", {6, 7, 9}}},
+                  {{"pointer", "/lqr/R/0"}, {"values", {1, 2}}}};
+  body["warm_start"] = {{"along", "/terrain/distribution/high"}};
+  const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", body.dump()));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = BodyOf(r).value("id", "");
+  EXPECT_EQ(BodyOf(r)["counts"]["queued"], 6) << "waiting points count as queued";
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 2) << "only high = 6 is queued at first";
+  SweepRecord sweep = *store_.GetSweep(id);
+  for (std::size_t i = 2; i < 6; ++i) EXPECT_EQ(sweep.points[i].solve_id, "") << i;
+  json table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_TRUE(table["rows"][2]["solve_id"].is_null());
+  EXPECT_EQ(table["rows"][2]["state"], "queued");
+
+  // Point 0 (high 6, R 1) succeeds: point 2 (high 7, R 1) is queued from its result, however
+  // often the sweep is read; point 3 (high 7, R 2) still waits for point 1.
+  const json result = {{"tape", {{"t", {0, 1}}}}, {"objective_value", 1.25}};
+  Succeed(sweep.points[0].solve_id, result);
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  sweep = *store_.GetSweep(id);
+  ASSERT_NE(sweep.points[2].solve_id, "");
+  EXPECT_EQ(sweep.points[3].solve_id, "");
+  EXPECT_EQ(CountRows(db_path_, "jobs"), 4) << "point 0's simulation and point 2's solve, once each";
+  const JobRecord point2 = *store_.Get(sweep.points[2].solve_id);
+  EXPECT_EQ(point2.parent_id, id);
+  EXPECT_EQ(point2.kind, JobKind::kSolve);
+  json expected = SmallProblem();
+  expected["terrain"]["distribution"]["high"] = 7;
+  expected["lqr"]["R"][0] = 1;
+  expected["initial_guess"] = {{"type", "result"}, {"result", result}};
+  EXPECT_EQ(point2.request, expected);
+
+  // Point 1 fails: point 3 starts cold, from the base's own initial guess.
+  const std::optional<JobRecord> claimed = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(claimed.has_value());
+  ASSERT_EQ(claimed->id, sweep.points[1].solve_id);
+  ASSERT_TRUE(store_.Fail(claimed->id, "test-worker", "diverged"));
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  sweep = *store_.GetSweep(id);
+  ASSERT_NE(sweep.points[3].solve_id, "");
+  expected = SmallProblem();
+  expected["terrain"]["distribution"]["high"] = 7;
+  expected["lqr"]["R"][0] = 2;
+  EXPECT_EQ(store_.Get(sweep.points[3].solve_id)->request, expected);
+  EXPECT_EQ(sweep.points[4].solve_id, "") << "high 9 waits for high 7";
+
+  table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_EQ(table["rows"][2]["warm_start_from"], 0);
+  EXPECT_TRUE(table["rows"][3]["warm_start_from"].is_null()) << "its neighbour failed";
+  EXPECT_TRUE(table["rows"][0]["warm_start_from"].is_null());
+  EXPECT_EQ(table["rows"][0]["objective"], 1.25);
+  EXPECT_EQ(table["rows"][3]["state"], "queued");
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "common/json_reader.h"
@@ -183,6 +184,42 @@ TEST(RobustCycleTest, NominalAloneGivesAPeriodicOrbitWhoseSEqualsTheSweep) {
   EXPECT_LT(v.closure_error, 1e-3);
 }
 
+TEST(RobustCycleTest, SmallestRelativeEigenvalueFindsTheIndefiniteKnot) {
+  Eigen::MatrixXd definite(2, 2), singular(2, 2), indefinite(2, 2);
+  definite << 4, 1, 1, 3;
+  singular << 1, 1, 1, 1;      // eigenvalues 0 and 2
+  indefinite << 1, 3, 3, 1;    // eigenvalues -2 and 4
+  int knot = -1;
+  EXPECT_GT(SmallestRelativeEigenvalue({definite, definite}, &knot), 0.0);
+  EXPECT_NEAR(SmallestRelativeEigenvalue({definite, singular}, &knot), 0.0, 1e-15);
+  EXPECT_EQ(knot, 1);
+  // -2 relative to the largest magnitude over all knots: (7 + sqrt 5) / 2, of `definite`.
+  const double largest = (7.0 + std::sqrt(5.0)) / 2.0;
+  EXPECT_NEAR(SmallestRelativeEigenvalue({definite, indefinite, singular}, &knot), -2.0 / largest, 1e-12);
+  EXPECT_EQ(knot, 1);
+}
+
+// Ipopt converges on this point of the 50-point sweep (BENCHMARKS.md) to a periodic solution of
+// the Riccati equation that is indefinite, with a negative expected cost-to-go: the solve fails.
+TEST(IndefiniteCostToGoSlowTest, ConvergedToAnIndefiniteSTheSolveFails) {
+  nlohmann::json doc = PaperProblem();
+  doc["transcription"]["knots"] = 20;
+  doc["lqr"]["Q"][0] = 80;
+  doc["lqr"]["R"][0] = 4;
+  const Problem problem = ParseProblem(doc);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  EXPECT_TRUE(report.ipopt.converged) << report.ipopt.status_name;
+  EXPECT_LE(report.largest_violation.relative, 1e-5);
+  EXPECT_LT(report.objective, 0.0) << "an indefinite S rewards the optimiser with a negative cost";
+  EXPECT_LT(report.smallest_cost_to_go_eigenvalue, -0.01);
+  EXPECT_FALSE(report.cost_to_go_definite);
+  EXPECT_FALSE(report.success);
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const nlohmann::json result = ResultJson(problem, report, tape, std::nullopt);
+  EXPECT_EQ(result["status"], "failed");
+  EXPECT_EQ(result["solver"]["smallest_cost_to_go_eigenvalue"], report.smallest_cost_to_go_eigenvalue);
+}
+
 // The paper's example (section III-B), from the passive guess.
 class RobustCycleSlowTest : public ::testing::Test {
  protected:
@@ -211,6 +248,8 @@ Verification* RobustCycleSlowTest::verification_ = nullptr;
 TEST_F(RobustCycleSlowTest, ConvergesFromThePassiveGuess) {
   EXPECT_TRUE(report_->success) << report_->ipopt.status_name << " " << report_->largest_violation.description;
   EXPECT_LT(report_->largest_violation.amount, 1e-5);
+  EXPECT_TRUE(report_->cost_to_go_definite);
+  EXPECT_GT(report_->smallest_cost_to_go_eigenvalue, -1e-8);
 }
 
 TEST_F(RobustCycleSlowTest, CostToGoTapeAgreesWithAnIndependentSweep) {

@@ -1279,14 +1279,18 @@ TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
   EXPECT_EQ(server.Log().find("exited"), std::string::npos) << server.Log();
 }
 
-// A sweep of two points through real workers: each point's solve, then the simulation its worker
-// submits, to a table with the solve's objective and the walkers' mean steps.
+// A sweep of four points through real workers, warm-started along Q's first entry: the two points
+// at Q = 10 solve from the passive guess, each point at Q = 20 from its neighbour's result once
+// that has ended; each point's simulation follows its solve, to a table with the solve's objective,
+// its iterations and the walkers' mean steps.
 void RunSmallSweep(const std::string& store) {
   TempDir dir;
   Server server(dir.path(), {"--workers", "2"}, "", store);
   Client client = server.client();
   const json sweep = {{"base", SmallProblem()},
-                      {"points", {{{"/terrain/samples/count", 3}}, {{"/terrain/samples/count", 5}}}},
+                      {"grid", {{{"pointer", "/lqr/Q/0"}, {"values", {10, 20}}},
+                                {{"pointer", "/terrain/samples/count"}, {"values", {3, 5}}}}},
+                      {"warm_start", {{"along", "/lqr/Q/0"}}},
                       {"simulation", {{"walkers", 4}, {"steps", 20}}}};
   const Reply created = client.Post("/api/v1/sweeps", sweep.dump());
   ASSERT_EQ(created.status, 202) << created.body;
@@ -1294,13 +1298,27 @@ void RunSmallSweep(const std::string& store) {
   ASSERT_EQ(path, "/api/v1/sweeps/" + created.Json().value("id", ""));
   const json done = WaitForJob(client, path, [](const json& s) { return s.value("state", "") != "running"; }, 240);
   EXPECT_EQ(done.value("state", ""), "succeeded") << done.dump();
-  EXPECT_EQ(done["counts"]["succeeded"], 2) << done.dump();
+  EXPECT_EQ(done["counts"]["succeeded"], 4) << done.dump();
   const json table = client.Get(path + "/result").Json();
-  ASSERT_EQ(table["rows"].size(), 2u) << table.dump();
+  ASSERT_EQ(table["rows"].size(), 4u) << table.dump();
   for (const json& row : table["rows"]) {
     SCOPED_TRACE(row.dump());
     EXPECT_EQ(row["state"], "succeeded");
     ASSERT_TRUE(row["objective"].is_number());
+    ASSERT_TRUE(row["iterations"].is_number());
+    const int point = row["point"].get<int>();
+    const json result = client.Get("/api/v1/solves/" + row["solve_id"].get<std::string>() + "/result").Json();
+    EXPECT_EQ(result["solver"]["iterations"], row["iterations"]);
+    if (point < 2) {
+      EXPECT_TRUE(row["warm_start_from"].is_null());
+      EXPECT_EQ(result["initial_guess"]["type"], "passive");
+    } else {
+      // Started from its neighbour's result: the result says so, with the neighbour's objective.
+      EXPECT_EQ(row["warm_start_from"], point - 2);
+      EXPECT_EQ(result["initial_guess"]["type"], "result");
+      EXPECT_EQ(result["initial_guess"]["objective_value"], table["rows"][point - 2]["objective"]);
+      EXPECT_EQ(result["problem"]["lqr"]["Q"][0], 20);
+    }
     ASSERT_TRUE(row["mean_steps"].is_number());
     EXPECT_GT(row["mean_steps"].get<double>(), 0);
     EXPECT_GE(row["survival"].get<double>(), 0);

@@ -189,12 +189,17 @@ class JobStore {
   virtual std::optional<nlohmann::json> Result(const std::string& id) = 0;
   virtual int CountQueued() = 0;
   // Stores a sweep with one queued solve job per point (solves[i] for point i, parent_id set to
-  // the sweep's id), all in one transaction: all points or none. `overrides[i]` is point i's.
-  // Throws StoreFull when the queue cannot take every point (max_queued > 0).
+  // the sweep's id), all in one transaction: all points or none. `overrides[i]` is point i's. A
+  // point whose solves[i] is nullopt gets no job yet (solve_id ""; a warm start waits for its
+  // neighbour) but counts against the queue: throws StoreFull when the queue cannot take every
+  // point (max_queued > 0).
   virtual SweepRecord CreateSweep(const nlohmann::json& request,
                                   const std::vector<nlohmann::json>& overrides,
-                                  const std::vector<SubmitRequest>& solves, int max_queued) = 0;
+                                  const std::vector<std::optional<SubmitRequest>>& solves, int max_queued) = 0;
   virtual std::optional<SweepRecord> GetSweep(const std::string& id) = 0;
+  // Records the solve of a point that had none; false (nothing changed) if the point is unknown or
+  // already has one.
+  virtual bool SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) = 0;
   // Records the simulation of a point; false (nothing changed) if the point is unknown or already
   // has one.
   virtual bool SetSweepSimulation(const std::string& sweep_id, int point,

@@ -557,7 +557,7 @@ SubmitResult PostgresJobStore::SubmitLocked(const SubmitRequest& request, int ma
 
 SweepRecord PostgresJobStore::CreateSweep(const nlohmann::json& request,
                                           const std::vector<nlohmann::json>& overrides,
-                                          const std::vector<SubmitRequest>& solves,
+                                          const std::vector<std::optional<SubmitRequest>>& solves,
                                           int max_queued) {
   if (overrides.size() != solves.size()) throw std::invalid_argument("one override set per solve");
   std::lock_guard lock(mutex_);
@@ -582,16 +582,19 @@ SweepRecord PostgresJobStore::CreateSweep(const nlohmann::json& request,
                              Params().Text(sweep.id).Text(Dump(request)))
                          .Double(0, 0);
   for (std::size_t i = 0; i < solves.size(); ++i) {
-    SubmitRequest solve = solves[i];
-    solve.parent_id = sweep.id;
-    const SubmitResult submitted = SubmitLocked(solve, 0);
+    std::string solve_id;  // "" for a point that waits for its neighbour
+    if (solves[i]) {
+      SubmitRequest solve = *solves[i];
+      solve.parent_id = sweep.id;
+      solve_id = SubmitLocked(solve, 0).job.id;
+    }
     db.Exec("INSERT INTO sweep_points (sweep_id, point, overrides, solve_id) VALUES ($1, $2::integer, $3, $4)",
             Params()
                 .Text(sweep.id)
                 .Int(static_cast<std::int64_t>(i))
                 .Text(Dump(overrides[i]))
-                .Text(submitted.job.id));
-    sweep.points.push_back({static_cast<int>(i), overrides[i], submitted.job.id, ""});
+                .Text(solve_id));
+    sweep.points.push_back({static_cast<int>(i), overrides[i], solve_id, ""});
   }
   transaction.Commit();
   return sweep;
@@ -617,6 +620,14 @@ std::optional<SweepRecord> PostgresJobStore::GetSweep(const std::string& id) {
                             points.Text(row, 2), points.Text(row, 3)});
   }
   return sweep;
+}
+
+bool PostgresJobStore::SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) {
+  std::lock_guard lock(mutex_);
+  return Db().Exec("UPDATE sweep_points SET solve_id = $3 "
+                   "WHERE sweep_id = $1 AND point = $2::integer AND solve_id = ''",
+                   Params().Text(sweep_id).Int(point).Text(solve_id))
+             .Affected() == 1;
 }
 
 bool PostgresJobStore::SetSweepSimulation(const std::string& sweep_id, int point,

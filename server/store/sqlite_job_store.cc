@@ -471,7 +471,7 @@ SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_
 
 SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
                                         const std::vector<nlohmann::json>& overrides,
-                                        const std::vector<SubmitRequest>& solves, int max_queued) {
+                                        const std::vector<std::optional<SubmitRequest>>& solves, int max_queued) {
   if (overrides.size() != solves.size()) throw std::invalid_argument("one override set per solve");
   std::lock_guard lock(mutex_);
   WriteTransaction transaction(db_);
@@ -497,18 +497,21 @@ SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
   insert.BindText(1, sweep.id).BindText(2, Dump(request)).BindDouble(3, sweep.created_at);
   insert.Run();
   for (std::size_t i = 0; i < solves.size(); ++i) {
-    SubmitRequest solve = solves[i];
-    solve.parent_id = sweep.id;
-    const SubmitResult submitted = SubmitLocked(solve, 0);
+    std::string solve_id;  // "" for a point that waits for its neighbour
+    if (solves[i]) {
+      SubmitRequest solve = *solves[i];
+      solve.parent_id = sweep.id;
+      solve_id = SubmitLocked(solve, 0).job.id;
+    }
     Statement point(db_,
                     "INSERT INTO sweep_points (sweep_id, point, overrides, solve_id) "
                     "VALUES (?1, ?2, ?3, ?4)");
     point.BindText(1, sweep.id)
         .BindInt(2, static_cast<std::int64_t>(i))
         .BindText(3, Dump(overrides[i]))
-        .BindText(4, submitted.job.id);
+        .BindText(4, solve_id);
     point.Run();
-    sweep.points.push_back({static_cast<int>(i), overrides[i], submitted.job.id, ""});
+    sweep.points.push_back({static_cast<int>(i), overrides[i], solve_id, ""});
   }
   transaction.Commit();
   return sweep;
@@ -533,6 +536,16 @@ std::optional<SweepRecord> SqliteJobStore::GetSweep(const std::string& id) {
                             points.Text(2), points.Text(3)});
   }
   return sweep;
+}
+
+bool SqliteJobStore::SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) {
+  std::lock_guard lock(mutex_);
+  Statement update(db_,
+                   "UPDATE sweep_points SET solve_id = ?3 "
+                   "WHERE sweep_id = ?1 AND point = ?2 AND solve_id = ''");
+  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, solve_id);
+  update.Run();
+  return Changes(db_) == 1;
 }
 
 bool SqliteJobStore::SetSweepSimulation(const std::string& sweep_id, int point,

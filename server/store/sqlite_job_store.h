@@ -60,8 +60,9 @@ class SqliteJobStore : public JobStore {
   std::optional<nlohmann::json> Result(const std::string& id) override;
   int CountQueued() override;
   SweepRecord CreateSweep(const nlohmann::json& request, const std::vector<nlohmann::json>& overrides,
-                          const std::vector<SubmitRequest>& solves, int max_queued) override;
+                          const std::vector<std::optional<SubmitRequest>>& solves, int max_queued) override;
   std::optional<SweepRecord> GetSweep(const std::string& id) override;
+  bool SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) override;
   bool SetSweepSimulation(const std::string& sweep_id, int point,
                           const std::string& simulation_id) override;
   bool Healthy(std::string* reason) override;

@@ -952,26 +952,28 @@ TEST_P(StoreTest, SweepStoresItsPointsAsSolvesAllOrNothing) {
   const auto store = Open();
   const json request = {{"base", {{"n", 0}}}, {"grid", json::array()}};
   std::vector<json> overrides;
-  std::vector<SubmitRequest> solves;
+  std::vector<std::optional<SubmitRequest>> solves;
   for (int i = 0; i < 3; ++i) {
     overrides.push_back({{"/terrain/distribution/high", 4 + 2 * i}});
     solves.push_back(Solve("compass_gait", i));
   }
+  overrides.push_back({{"/terrain/distribution/high", 10}});
+  solves.emplace_back();  // point 3 waits for a neighbour: no job yet, but it counts
   store->Submit(Solve("other", 9), 0);
-  // One job already queued: three more do not fit a limit of 3, and nothing is stored.
-  EXPECT_THROW(store->CreateSweep(request, overrides, solves, 3), StoreFull);
+  // One job already queued: four more points do not fit a limit of 4, and nothing is stored.
+  EXPECT_THROW(store->CreateSweep(request, overrides, solves, 4), StoreFull);
   EXPECT_EQ(Int("SELECT COUNT(*) FROM sweeps"), 0);
   EXPECT_EQ(Int("SELECT COUNT(*) FROM jobs"), 1);
   EXPECT_THROW(store->CreateSweep(request, {overrides[0]}, solves, 0), std::invalid_argument);
 
-  const SweepRecord sweep = store->CreateSweep(request, overrides, solves, 4);
-  ASSERT_EQ(sweep.points.size(), 3u);
+  const SweepRecord sweep = store->CreateSweep(request, overrides, solves, 5);
+  ASSERT_EQ(sweep.points.size(), 4u);
   EXPECT_EQ(store->CountQueued(), 4);
   const auto got = store->GetSweep(sweep.id);
   ASSERT_TRUE(got.has_value());
   EXPECT_EQ(got->request, request);
   EXPECT_EQ(got->created_at, sweep.created_at);
-  ASSERT_EQ(got->points.size(), 3u);
+  ASSERT_EQ(got->points.size(), 4u);
   for (int i = 0; i < 3; ++i) {
     SCOPED_TRACE(i);
     const SweepPoint& point = got->points[static_cast<std::size_t>(i)];
@@ -982,8 +984,17 @@ TEST_P(StoreTest, SweepStoresItsPointsAsSolvesAllOrNothing) {
     ASSERT_TRUE(job.has_value());
     EXPECT_EQ(job->parent_id, sweep.id);
     EXPECT_EQ(job->kind, JobKind::kSolve);
-    EXPECT_EQ(job->request, solves[static_cast<std::size_t>(i)].request);
+    EXPECT_EQ(job->request, solves[static_cast<std::size_t>(i)]->request);
   }
+  EXPECT_EQ(got->points[3].solve_id, "");
+  EXPECT_EQ(got->points[3].overrides, overrides[3]);
+  // A waiting point's solve is recorded once; a point that has one keeps it.
+  EXPECT_TRUE(store->SetSweepSolve(sweep.id, 3, "00000000000000aa"));
+  EXPECT_FALSE(store->SetSweepSolve(sweep.id, 3, "00000000000000bb"));
+  EXPECT_FALSE(store->SetSweepSolve(sweep.id, 0, "00000000000000bb"));
+  EXPECT_FALSE(store->SetSweepSolve(sweep.id, 7, "00000000000000bb"));
+  EXPECT_EQ(store->GetSweep(sweep.id)->points[3].solve_id, "00000000000000aa");
+  EXPECT_EQ(store->GetSweep(sweep.id)->points[0].solve_id, sweep.points[0].solve_id);
   // A simulation is recorded once per point.
   EXPECT_TRUE(store->SetSweepSimulation(sweep.id, 1, "00000000000000ff"));
   EXPECT_FALSE(store->SetSweepSimulation(sweep.id, 1, "00000000000000ee"));

@@ -18,6 +18,8 @@ const Y_COLUMNS = [
   ['survival', 'survival (share of walkers)'],
   ['mean_steps', 'mean steps'],
   ['objective', 'objective value'],
+  ['iterations', 'Ipopt iterations'],
+  ['solve_seconds', 'solve time (s)'],
 ];
 const MARKERS = ['circle', 'rect', 'triangle', 'rectRot', 'crossRot', 'star', 'rectRounded'];
 
@@ -163,7 +165,7 @@ function mountSweepIndex(view, ctx) {
 
   const form = el('form', { id: 'sweep-form', novalidate: true },
     el('label', { for: 'sweep-json-text', class: 'hint',
-      text: 'A base problem, a "grid" of {pointer, values} (every combination) or a list of "points" (override objects), and the "simulation" of each point.' }),
+      text: 'A base problem, a "grid" of {pointer, values} (every combination) or a list of "points" (override objects), the "simulation" of each point, and optionally a "warm_start" {along: the pointer of one grid axis} that starts each point from the result of its neighbour.' }),
     text, errors, el('div', { class: 'actions' }, submit, reset));
   form.addEventListener('submit', async (event) => {
     event.preventDefault();
@@ -301,8 +303,9 @@ function mountSweep(view, ctx, id) {
   }
 
   function renderTable() {
-    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective value', 'mean steps', 'survival', 'solve'];
-    const numeric = new Set(['point', 'objective value', 'mean steps', 'survival']);
+    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective value', 'mean steps', 'survival',
+      'iterations', 'solve s', 'warm start from', 'solve'];
+    const numeric = new Set(['point', 'objective value', 'mean steps', 'survival', 'iterations', 'solve s', 'warm start from']);
     const numericPointer = new Set(pointers.filter((p) => table.rows.every((r) => !(p in r.overrides) || typeof r.overrides[p] === 'number')));
     clear(tableBox).append(el('table', { class: 'jobs', id: 'sweep-table' },
       el('caption', { class: 'sr-only', text: `Sweep ${id}: one row per point` }),
@@ -317,7 +320,13 @@ function mountSweep(view, ctx, id) {
         el('td', { class: 'num', dataset: { column: 'objective' }, text: formatNumber(row.objective, 6) }),
         el('td', { class: 'num', dataset: { column: 'mean_steps' }, text: formatNumber(row.mean_steps, 6) }),
         el('td', { class: 'num', dataset: { column: 'survival' }, text: formatNumber(row.survival, 6) }),
-        el('td', {}, el('a', { href: `#/solves/${row.solve_id}`, class: 'mono', text: row.solve_id })))))));
+        el('td', { class: 'num', dataset: { column: 'iterations' }, text: formatNumber(row.iterations, 6) }),
+        el('td', { class: 'num', dataset: { column: 'solve_seconds' }, text: formatNumber(row.solve_seconds, 3) }),
+        el('td', { class: 'num', dataset: { column: 'warm_start_from' }, text: formatNumber(row.warm_start_from, 6) }),
+        // A point of a warm-started sweep has no solve until its neighbour has ended.
+        el('td', {}, row.solve_id
+          ? el('a', { href: `#/solves/${row.solve_id}`, class: 'mono', text: row.solve_id })
+          : el('span', { class: 'hint', text: 'waits for its neighbour' })))))));
   }
 
   function plot() {

@@ -874,7 +874,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     for (const row of table.rows) {
       const tr = page.locator(`#sweep-table tbody tr[data-point="${row.point}"]`);
       assert.equal(await tr.getAttribute('data-state'), row.state);
-      for (const column of ['objective', 'mean_steps', 'survival']) {
+      for (const column of ['objective', 'mean_steps', 'survival', 'iterations', 'solve_seconds', 'warm_start_from']) {
         const text = await tr.locator(`td[data-column="${column}"]`).textContent();
         if (row[column] === null) assert.equal(text, '—');
         else assert.ok(Math.abs(Number(text) - row[column]) <= 1e-5 * Math.abs(row[column]), `${column} of point ${row.point}: ${text}`);
@@ -882,7 +882,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     }
     // The plot: each column against the terrain's upper bound, one series per objective, exactly the table's values.
     const x = '/terrain/distribution/high';
-    for (const column of ['survival', 'mean_steps', 'objective']) {
+    for (const column of ['survival', 'mean_steps', 'objective', 'iterations', 'solve_seconds']) {
       await page.selectOption('#sweep-y', column);
       const chart = await chartData('sweep');
       assert.equal(chart.titles.x, 'slope high (deg)');
@@ -902,7 +902,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     // The column is chosen by keyboard too.
     await page.focus('#sweep-y');
     await page.keyboard.press('ArrowUp');
-    await page.waitForFunction(() => window.rlcCharts.sweep.options.scales.y.title.text === 'mean steps');
+    await page.waitForFunction(() => window.rlcCharts.sweep.options.scales.y.title.text === 'Ipopt iterations');
     const png = await download(() => page.click('[data-export-chart="sweep"]'));
     assertPng(png.bytes, 'the sweep plot');
     await page.selectOption('#sweep-y', 'survival');
