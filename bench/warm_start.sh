@@ -54,6 +54,17 @@ both = [(c, h) for c, h in zip(tables["cold"]["rows"], tables["warm"]["rows"])
 if both:
     worst = max(abs(c["objective"] - h["objective"]) / max(abs(c["objective"]), 1e-300) for c, h in both)
     print(f"\nPoints both runs solved: {len(both)}; largest relative objective difference {worst:.2e}.")
+    rel = lambda c, h: (h["objective"] - c["objective"]) / max(abs(c["objective"]), 1e-300)
+    lower = [c["point"] for c, h in both if rel(c, h) < -1e-3]
+    higher = [c["point"] for c, h in both if rel(c, h) > 1e-3]
+    print(f"Warm objective more than 0.1 % lower (another, better optimum): points {lower or 'none'}; "
+          f"higher: points {higher or 'none'}.")
+if len(tables["cold"]["rows"]) <= 12:
+    print("\n| point | overrides | cold: objective, iterations, solve s, survival | warm: objective, iterations, solve s, survival |\n|---:|---|---|---|")
+    fmt = lambda r: (f"{r['objective']:.4g}, {r['iterations']}, {r['solve_seconds']:.1f}, {r['survival']}"
+                     if r["state"] == "succeeded" else r["state"])
+    for c, h in zip(tables["cold"]["rows"], tables["warm"]["rows"]):
+        print(f"| {c['point']} | {json.dumps(c['overrides'])} | {fmt(c)} | {fmt(h)} |")
 only = [c["point"] for c, h in zip(tables["cold"]["rows"], tables["warm"]["rows"]) if (c["state"] == "succeeded") != (h["state"] == "succeeded")]
 if only:
     print("Points only one run solved: " + ", ".join(
