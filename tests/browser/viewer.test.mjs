@@ -874,10 +874,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     for (const row of table.rows) {
       const tr = page.locator(`#sweep-table tbody tr[data-point="${row.point}"]`);
       assert.equal(await tr.getAttribute('data-state'), row.state);
-      for (const column of ['objective', 'mean_steps', 'survival', 'iterations', 'solve_seconds', 'warm_start_from']) {
+      // Shown to 6 significant digits, solve times to 3.
+      for (const [column, digits] of [['objective', 6], ['mean_steps', 6], ['survival', 6], ['iterations', 6], ['solve_seconds', 3], ['warm_start_from', 6]]) {
         const text = await tr.locator(`td[data-column="${column}"]`).textContent();
         if (row[column] === null) assert.equal(text, '—');
-        else assert.ok(Math.abs(Number(text) - row[column]) <= 1e-5 * Math.abs(row[column]), `${column} of point ${row.point}: ${text}`);
+        else assert.ok(Math.abs(Number(text) - row[column]) <= 0.5 * 10 ** (1 - digits) * Math.abs(row[column]), `${column} of point ${row.point}: ${text}`);
       }
     }
     // The plot: each column against the terrain's upper bound, one series per objective, exactly the table's values.
@@ -943,6 +944,39 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await page.click('nav a[data-nav="sweeps"]');
     await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${submitted.id}"]`);
     await page.waitForSelector(`#sweeps-table tr[data-sweep-id="${state.sweep}"]`);
+  });
+
+  it('shows the point of a warm-started sweep that waits for its neighbour, then its cold solve', async () => {
+    // The first point is slow (60 knots, 9 samples: tens of seconds) and is cancelled once the page
+    // has shown the second waiting; the second then starts cold and is cancelled too.
+    const base = smallExample();
+    base.transcription.knots = 60;
+    base.terrain.samples.count = 9;
+    const submitted = await postJson('/api/v1/sweeps', {
+      base, grid: [{ pointer: '/lqr/R/0', values: [1, 2] }], warm_start: { along: '/lqr/R/0' },
+      simulation: { walkers: 3, steps: 10, seed: 1 },
+    });
+    const first = await getJson(`/api/v1/sweeps/${submitted.id}/result`);
+    assert.equal(first.rows[1].solve_id, null);
+    await page.click('nav a[data-nav="sweeps"]');
+    await page.fill('#sweep-open-id', submitted.id);
+    await page.press('#sweep-open-id', 'Enter');
+    await page.waitForFunction((sid) => location.hash === `#/sweeps/${sid}`, submitted.id);
+    const waiting = page.locator('#sweep-table tbody tr[data-point="1"]');
+    await waiting.locator('text=waits for its neighbour').waitFor();
+    assert.equal(await waiting.getAttribute('data-state'), 'queued');
+    assert.equal(await waiting.locator('a').count(), 0, 'no solve to link to yet');
+    await postJson(`/api/v1/solves/${first.rows[0].solve_id}/cancel`, {});
+    let second = null;
+    for (let i = 0; i < 300 && !second; ++i) {
+      second = (await getJson(`/api/v1/sweeps/${submitted.id}/result`)).rows[1].solve_id;
+      if (!second) await new Promise((resolve) => setTimeout(resolve, 100));
+    }
+    assert.ok(second, 'the neighbour ended, so the waiting point was queued');
+    await postJson(`/api/v1/solves/${second}/cancel`, {});
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'failed:0,0,0,0,0,2', null, { timeout: 60000 });
+    assert.equal(await waiting.locator('a').textContent(), second);
+    assert.equal(await waiting.locator('td[data-column="warm_start_from"]').textContent(), '—', 'its neighbour was cancelled: a cold start');
   });
 
   it('asked nothing of other hosts and logged no console errors', async () => {
