@@ -154,6 +154,15 @@ def api():
         request("POST", "/api/v1/solves", '{"a": 1, "a": 2}'), request("POST", "/api/v1/solves", "[" * 500),
         request("GET", "/api/v1/solves/\udcff\udcfe"),
     ]
+    # Sweeps: a grid, a list, warm starts (good and refused) and reads.
+    grid = [{"pointer": "/terrain/distribution/high", "values": [6, 7]}, {"pointer": "/lqr/R/0", "values": [1, 2]}]
+    for body in ({"base": small(), "grid": grid},
+                 {"base": small(), "grid": grid, "warm_start": {"along": "/terrain/distribution/high"}},
+                 {"base": small(), "grid": grid, "warm_start": {"along": "/terrain/samples/count"}},
+                 {"base": small(), "points": [{"/lqr/R/0": 2}], "warm_start": {"along": "/lqr/R/0"}},
+                 {"base": small(), "points": [{"/terrain/distribution/high": 7}], "simulation": {"walkers": 2}}):
+        cases.append(request("POST", "/api/v1/sweeps", json.dumps(body)))
+    cases += [request("GET", "/api/v1/sweeps/0000000000000000"), request("GET", "/api/v1/sweeps/0000000000000000/result")]
     for i, (pointer, value) in enumerate(EDITS[:30]):
         p = small()
         pointer_set(p, pointer, value)
