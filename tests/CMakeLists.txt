@@ -7,9 +7,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# rlc_add_test(NAME LIBS lib...): tests/NAME.cc linked with the given libraries.
+# rlc_add_test(NAME [SLOW_SHARDS n] LIBS lib...): tests/NAME.cc linked with the given libraries.
+# SLOW_SHARDS splits the slow suites into n ctest tests (GoogleTest's sharding), for slow suites of
+# independent tests that would otherwise be the whole run's longest path.
 function(rlc_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SLOW_SHARDS" "LIBS" ${ARGN})
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main rlc_warnings)
   target_compile_definitions(${name} PRIVATE RLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -22,7 +24,14 @@ function(rlc_add_test name)
   # solve of tens of seconds) runs once, not once per test in a process of its own.
   file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cc source)
   string(FIND "${source}" "SlowTest" has_slow)
-  if(has_slow GREATER -1)
+  if(has_slow GREATER -1 AND ARG_SLOW_SHARDS)
+    math(EXPR last "${ARG_SLOW_SHARDS} - 1")
+    foreach(shard RANGE ${last})
+      add_test(NAME ${name}.slow.${shard} COMMAND ${name} --gtest_filter=*SlowTest.*)
+      set_tests_properties(${name}.slow.${shard} PROPERTIES LABELS slow
+        ENVIRONMENT "GTEST_TOTAL_SHARDS=${ARG_SLOW_SHARDS};GTEST_SHARD_INDEX=${shard}")
+    endforeach()
+  elseif(has_slow GREATER -1)
     add_test(NAME ${name}.slow COMMAND ${name} --gtest_filter=*SlowTest.*)
     set_tests_properties(${name}.slow PROPERTIES LABELS slow)
   endif()
@@ -50,7 +59,7 @@ rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
 # On PostgreSQL too (a schema of the server RLC_TEST_POSTGRES_URL names; skipped without one).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(PostgreSQL REQUIRED)
-rlc_add_test(service_test LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3
+rlc_add_test(service_test SLOW_SHARDS 2 LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3
   PostgreSQL::PostgreSQL Threads::Threads)
 add_dependencies(service_test rlc)
 target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
