@@ -341,10 +341,12 @@ nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
 nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
   const std::vector<int> from = WarmStartNeighbours(sweep.request);
   const auto id_or_null = [](const std::string& id) { return id.empty() ? nlohmann::json(nullptr) : nlohmann::json(id); };
+  std::vector<PointView> views;
+  for (const SweepPoint& point : sweep.points) views.push_back(ViewPoint(store, point));
   nlohmann::json rows = nlohmann::json::array();
   bool complete = true;
   for (const SweepPoint& point : sweep.points) {
-    const PointView view = ViewPoint(store, point);
+    const PointView& view = views.at(point.index);
     nlohmann::json row = {{"point", point.index},       {"overrides", point.overrides},
                           {"state", view.state},        {"solve_id", id_or_null(point.solve_id)},
                           {"simulation_id", id_or_null(point.simulation_id)},
@@ -357,10 +359,8 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
       if (view.solve->finished_at > 0) row["solve_seconds"] = view.solve->finished_at - view.solve->started_at;
       // Submitted from the neighbour's result exactly when the neighbour had succeeded.
       const int neighbour = from.at(point.index);
-      if (neighbour >= 0) {
-        const std::optional<JobRecord> before = store.Get(sweep.points.at(neighbour).solve_id);
-        if (before && before->state == JobState::kSucceeded) row["warm_start_from"] = neighbour;
-      }
+      const std::optional<JobRecord>* before = neighbour >= 0 ? &views.at(neighbour).solve : nullptr;
+      if (before && *before && (*before)->state == JobState::kSucceeded) row["warm_start_from"] = neighbour;
     }
     if (view.simulation && view.simulation->state == JobState::kSucceeded) {
       if (const auto result = store.Result(view.simulation->id)) {

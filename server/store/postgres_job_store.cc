@@ -623,19 +623,20 @@ std::optional<SweepRecord> PostgresJobStore::GetSweep(const std::string& id) {
 }
 
 bool PostgresJobStore::SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) {
-  std::lock_guard lock(mutex_);
-  return Db().Exec("UPDATE sweep_points SET solve_id = $3 "
-                   "WHERE sweep_id = $1 AND point = $2::integer AND solve_id = ''",
-                   Params().Text(sweep_id).Int(point).Text(solve_id))
-             .Affected() == 1;
+  return SetSweepPointJob("solve_id", sweep_id, point, solve_id);
 }
 
 bool PostgresJobStore::SetSweepSimulation(const std::string& sweep_id, int point,
                                           const std::string& simulation_id) {
+  return SetSweepPointJob("simulation_id", sweep_id, point, simulation_id);
+}
+
+bool PostgresJobStore::SetSweepPointJob(const char* column, const std::string& sweep_id, int point,
+                                        const std::string& job_id) {
   std::lock_guard lock(mutex_);
-  return Db().Exec("UPDATE sweep_points SET simulation_id = $3 "
-                   "WHERE sweep_id = $1 AND point = $2::integer AND simulation_id = ''",
-                   Params().Text(sweep_id).Int(point).Text(simulation_id))
+  const std::string c = column;
+  return Db().Exec("UPDATE sweep_points SET " + c + " = $3 WHERE sweep_id = $1 AND point = $2::integer AND " + c + " = ''",
+                   Params().Text(sweep_id).Int(point).Text(job_id))
              .Affected() == 1;
 }
 

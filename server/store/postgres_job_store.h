@@ -79,6 +79,8 @@ class PostgresJobStore : public JobStore {
   bool Healthy(std::string* reason) override;
 
  private:
+  // Records a job of a sweep point in `column` (solve_id or simulation_id) if it has none yet.
+  bool SetSweepPointJob(const char* column, const std::string& sweep_id, int point, const std::string& job_id);
   void Migrate();
   // The connection, re-opened if it was lost. Call with mutex_ held.
   postgres_detail::Connection& Db();

@@ -539,22 +539,20 @@ std::optional<SweepRecord> SqliteJobStore::GetSweep(const std::string& id) {
 }
 
 bool SqliteJobStore::SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) {
-  std::lock_guard lock(mutex_);
-  Statement update(db_,
-                   "UPDATE sweep_points SET solve_id = ?3 "
-                   "WHERE sweep_id = ?1 AND point = ?2 AND solve_id = ''");
-  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, solve_id);
-  update.Run();
-  return Changes(db_) == 1;
+  return SetSweepPointJob("solve_id", sweep_id, point, solve_id);
 }
 
 bool SqliteJobStore::SetSweepSimulation(const std::string& sweep_id, int point,
                                         const std::string& simulation_id) {
+  return SetSweepPointJob("simulation_id", sweep_id, point, simulation_id);
+}
+
+bool SqliteJobStore::SetSweepPointJob(const char* column, const std::string& sweep_id, int point,
+                                      const std::string& job_id) {
   std::lock_guard lock(mutex_);
-  Statement update(db_,
-                   "UPDATE sweep_points SET simulation_id = ?3 "
-                   "WHERE sweep_id = ?1 AND point = ?2 AND simulation_id = ''");
-  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, simulation_id);
+  const std::string c = column;
+  Statement update(db_, "UPDATE sweep_points SET " + c + " = ?3 WHERE sweep_id = ?1 AND point = ?2 AND " + c + " = ''");
+  update.BindText(1, sweep_id).BindInt(2, point).BindText(3, job_id);
   update.Run();
   return Changes(db_) == 1;
 }

@@ -68,6 +68,8 @@ class SqliteJobStore : public JobStore {
   bool Healthy(std::string* reason) override;
 
  private:
+  // Records a job of a sweep point in `column` (solve_id or simulation_id) if it has none yet.
+  bool SetSweepPointJob(const char* column, const std::string& sweep_id, int point, const std::string& job_id);
   void Configure();
   void Migrate();
   std::optional<JobRecord> GetLocked(const std::string& id);
