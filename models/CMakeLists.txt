@@ -1,3 +1,6 @@
-add_library(rlc_models STATIC autodiff.cc hybrid_model.cc compass_gait.cc slip.cc registry.cc)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+add_library(rlc_models STATIC hybrid_model.cc compass_gait.cc slip.cc planar_robot.cc planar_robot_description.cc
+  urdf_robot.cc registry.cc)
 target_include_directories(rlc_models PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rlc_models PUBLIC rlc_common Eigen3::Eigen PRIVATE rlc_warnings)
+target_link_libraries(rlc_models PUBLIC rlc_common Eigen3::Eigen PRIVATE PkgConfig::URDFDOM rlc_warnings)

@@ -1,10 +1,17 @@
 #pragma once
-// Scalar types for automatic differentiation (Eigen's AutoDiffScalar, nested for second order)
-// and the small helpers that seed and read them. Every model is written once, templated on the
-// scalar, and instantiated for these three types.
+// Derivatives of a model's vector functions y(z), z = [x; u], by forward-mode automatic
+// differentiation with Jets (models/jet.h): order 1 (Jacobian), 2 (Hessians) and 3 (the Hessians'
+// derivatives, one direction per pass), and the curvature of a weighted Jacobian, which the exact
+// Hessian of the Riccati constraints needs.
+//
+// A function is given as a generic callable fn(const VectorX<T>& z) -> VectorX<T>, instantiated
+// for the Jet types of capacity Cap (Cap >= z.size()).
+
+#include <vector>
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/AutoDiff>
+
+#include "models/jet.h"
 
 namespace rlc {
 
@@ -13,52 +20,163 @@ using VectorX = Eigen::Matrix<T, Eigen::Dynamic, 1>;
 template <typename T>
 using MatrixX = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
 
-// First order: value and gradient.
-using AD1 = Eigen::AutoDiffScalar<Eigen::VectorXd>;
-// Second order: an AutoDiffScalar whose value and gradient entries are themselves AD1.
-using AD2 = Eigen::AutoDiffScalar<VectorX<AD1>>;
-
-// The plain value of any of the three scalar types.
-inline double ValueOf(double x) { return x; }
-inline double ValueOf(const AD1& x) { return x.value(); }
-inline double ValueOf(const AD2& x) { return x.value().value(); }
-
+// A constant of scalar type T (kept for templated model code written against "a constant like
+// this variable"; with Jets every constant mixes with every variable).
 template <typename T>
-Eigen::VectorXd ValuesOf(const VectorX<T>& v) {
-  Eigen::VectorXd out(v.size());
-  for (Eigen::Index i = 0; i < v.size(); ++i) out[i] = ValueOf(v[i]);
+T ConstantLike(double value, const T& /*like*/) {
+  return T(value);
+}
+
+// A vector function y(z) with its derivatives at one point.
+struct Derivatives {
+  Eigen::VectorXd value;
+  Eigen::MatrixXd jacobian;              // rows: outputs, columns: z
+  std::vector<Eigen::MatrixXd> hessian;  // hessian[i](a, b) = d^2 y_i / dz_a dz_b; order >= 2
+  // third[i][c](a, b) = d^3 y_i / dz_c dz_a dz_b; order 3.
+  std::vector<std::vector<Eigen::MatrixXd>> third;
+};
+
+namespace autodiff_detail {
+
+template <int Cap>
+VectorX<Jet1<Cap>> Seed1(const Eigen::VectorXd& z) {
+  const int n = static_cast<int>(z.size());
+  VectorX<Jet1<Cap>> out(n);
+  for (int i = 0; i < n; ++i) out[i] = Jet1<Cap>(z[i], n, i);
   return out;
 }
 
-// A constant of scalar type T whose derivative vectors have the sizes of `like`'s. Eigen's
-// AutoDiffScalar asserts (and in release builds reads out of bounds) when a constant with empty
-// derivatives meets a variable in a sum or product, so models build constants with this.
-inline double ConstantLike(double value, double /*like*/) { return value; }
-inline AD1 ConstantLike(double value, const AD1& like) {
-  return AD1(value, Eigen::VectorXd::Zero(like.derivatives().size()));
+template <int Cap>
+Jet2<Cap> Seed2(double value, int n, int i) {
+  Jet2<Cap> out(Jet1<Cap>(value, n, i));
+  out.n = n;
+  for (int k = 0; k < n; ++k) out.d[k] = Jet1<Cap>(k == i ? 1.0 : 0.0);
+  return out;
 }
-inline AD2 ConstantLike(double value, const AD2& like) {
-  VectorX<AD1> derivatives(like.derivatives().size());
-  for (Eigen::Index i = 0; i < derivatives.size(); ++i) {
-    derivatives[i] = ConstantLike(0.0, like.value());
+
+template <int Cap>
+VectorX<Jet2<Cap>> Seed2(const Eigen::VectorXd& z) {
+  const int n = static_cast<int>(z.size());
+  VectorX<Jet2<Cap>> out(n);
+  for (int i = 0; i < n; ++i) out[i] = Seed2<Cap>(z[i], n, i);
+  return out;
+}
+
+// Third order along z_c.
+template <int Cap>
+VectorX<Jet3<Cap>> Seed3(const Eigen::VectorXd& z, int c) {
+  const int n = static_cast<int>(z.size());
+  VectorX<Jet3<Cap>> out(n);
+  for (int i = 0; i < n; ++i) {
+    Jet3<Cap> j(Seed2<Cap>(z[i], n, i));
+    j.n = 1;
+    j.d[0] = Jet2<Cap>(i == c ? 1.0 : 0.0);
+    out[i] = j;
   }
-  return AD2(ConstantLike(value, like.value()), derivatives);
+  return out;
 }
 
-// Seeds `values` as the independent variables of a first-order AD evaluation.
-VectorX<AD1> SeedAD1(const Eigen::VectorXd& values);
-// Seeds `values` for second order: both levels differentiate with respect to the same variables.
-VectorX<AD2> SeedAD2(const Eigen::VectorXd& values);
+template <int Cap>
+void Read1(const Jet1<Cap>& y, int n, double* value, double* gradient /* n, or null */) {
+  *value = y.v;
+  if (!gradient) return;
+  for (int k = 0; k < n; ++k) gradient[k] = k < y.n ? y.d[k] : 0.0;
+}
 
-// Jacobian of an AD1 vector (rows: outputs, columns: the seeded variables).
-Eigen::MatrixXd JacobianOf(const VectorX<AD1>& y, int num_variables);
+// The Hessian part of a second-order jet into h (n x n).
+template <int Cap>
+void ReadHessian(const Jet2<Cap>& y, int n, Eigen::MatrixXd* h) {
+  h->setZero(n, n);
+  for (int a = 0; a < y.n; ++a) {
+    const Jet1<Cap>& row = y.d[a];
+    for (int b = 0; b < row.n; ++b) (*h)(a, b) = row.d[b];
+  }
+}
 
-// Value, gradient and Hessian of one AD2 scalar.
-struct SecondOrder {
-  double value;
-  Eigen::VectorXd gradient;
-  Eigen::MatrixXd hessian;
-};
-SecondOrder SecondOrderOf(const AD2& y, int num_variables);
+}  // namespace autodiff_detail
+
+// y and its derivatives up to `order` (1, 2 or 3) at z.
+template <int Cap, typename Fn>
+Derivatives Differentiate(const Eigen::VectorXd& z, int order, const Fn& fn) {
+  using namespace autodiff_detail;
+  const int n = static_cast<int>(z.size());
+  eigen_assert(n <= Cap && order >= 1 && order <= 3);
+  Derivatives out;
+  if (order == 1) {
+    const VectorX<Jet1<Cap>> y = fn(Seed1<Cap>(z));
+    out.value.resize(y.size());
+    out.jacobian.resize(y.size(), n);
+    Eigen::VectorXd gradient(n);
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      Read1<Cap>(y[i], n, &out.value[i], gradient.data());
+      out.jacobian.row(i) = gradient.transpose();
+    }
+    return out;
+  }
+  const auto read2 = [&](const VectorX<Jet2<Cap>>& y) {
+    out.value.resize(y.size());
+    out.jacobian.resize(y.size(), n);
+    out.hessian.resize(y.size());
+    Eigen::VectorXd gradient(n);
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      Read1<Cap>(y[i].v, n, &out.value[i], gradient.data());
+      out.jacobian.row(i) = gradient.transpose();
+      ReadHessian<Cap>(y[i], n, &out.hessian[i]);
+    }
+  };
+  if (order == 2) {
+    read2(fn(Seed2<Cap>(z)));
+    return out;
+  }
+  for (int c = 0; c < n; ++c) {
+    const VectorX<Jet3<Cap>> y = fn(Seed3<Cap>(z, c));
+    if (c == 0) {
+      VectorX<Jet2<Cap>> lower(y.size());
+      for (Eigen::Index i = 0; i < y.size(); ++i) lower[i] = y[i].v;
+      read2(lower);
+      out.third.assign(y.size(), std::vector<Eigen::MatrixXd>(n));
+    }
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      if (y[i].n > 0) {
+        ReadHessian<Cap>(y[i].d[0], n, &out.third[i][c]);
+      } else {
+        out.third[i][c].setZero(n, n);
+      }
+    }
+  }
+  return out;
+}
+
+// The Hessian in z of <m, y(z)> + <K, dy/dz(z)>, i.e. of sum_i m_i y_i + sum_ic K_ic dy_i/dz_c
+// (m: one weight per output, K: outputs x z). Third derivatives along each z_c whose column of K
+// is not zero; second derivatives for m.
+template <int Cap, typename Fn>
+Eigen::MatrixXd WeightedCurvature(const Eigen::VectorXd& z, const Eigen::VectorXd& m,
+                                  const Eigen::MatrixXd& K, const Fn& fn) {
+  using namespace autodiff_detail;
+  const int n = static_cast<int>(z.size());
+  Eigen::MatrixXd total = Eigen::MatrixXd::Zero(n, n), h;
+  bool have_second = m.isZero(0.0);
+  for (int c = 0; c < n; ++c) {
+    if (K.col(c).isZero(0.0)) continue;
+    const VectorX<Jet3<Cap>> y = fn(Seed3<Cap>(z, c));
+    Jet2<Cap> weighted(0.0);
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      if (!have_second && m[i] != 0.0) weighted = weighted + y[i].v * m[i];
+      if (K(i, c) != 0.0 && y[i].n > 0) weighted = weighted + y[i].d[0] * K(i, c);
+    }
+    have_second = true;
+    ReadHessian<Cap>(weighted, n, &h);
+    total += h;
+  }
+  if (!have_second) {  // K was zero: the second-order part alone
+    const VectorX<Jet2<Cap>> y = fn(Seed2<Cap>(z));
+    Jet2<Cap> weighted(0.0);
+    for (Eigen::Index i = 0; i < y.size(); ++i) weighted = weighted + y[i] * m[i];
+    ReadHessian<Cap>(weighted, n, &h);
+    total += h;
+  }
+  return total;
+}
 
 }  // namespace rlc

@@ -123,6 +123,22 @@ VectorX<T> CompassGait::DoReset(const VectorX<T>& x, const VectorX<T>& /*u*/) co
   return x_post;
 }
 
+nlohmann::json CompassGait::DrawingJson() const {
+  // The two-link tree in the planar robots' convention (models/planar_robot.h): each leg's axis
+  // points from its foot to the hip.
+  return {{"type", "links"},
+          {"angles", "absolute"},
+          {"links",
+           {{{"name", "stance_leg"}, {"coordinate", 0}, {"parent", nullptr}, {"joint", {0.0, 0.0}},
+             {"segments", {{{0.0, 0.0}, {l_, 0.0}}}},
+             {"masses", {{a_, 0.0}, {l_, 0.0}}}},
+            {{"name", "swing_leg"}, {"coordinate", 1}, {"parent", 0}, {"joint", {l_, 0.0}},
+             {"segments", {{{0.0, 0.0}, {-l_, 0.0}}}},
+             {"masses", {{-b_, 0.0}}}}}},
+          {"stance_foot", {0, {0.0, 0.0}}},
+          {"swing_foot", {1, {-l_, 0.0}}}};
+}
+
 std::optional<std::string> CompassGait::FallReason(const Eigen::VectorXd& x, double slope) const {
   const double half_pi = std::numbers::pi / 2.0;
   if (std::fabs(x[0]) >= half_pi) return "stance leg passed 90 degrees";
@@ -175,11 +191,13 @@ double CompassGait::AngularMomentumAbout(const Eigen::Vector4d& q, const Eigen::
   return momentum;
 }
 
-template VectorX<double> CompassGait::DoFlow(const VectorX<double>&, const VectorX<double>&) const;
-template VectorX<AD1> CompassGait::DoFlow(const VectorX<AD1>&, const VectorX<AD1>&) const;
-template VectorX<AD2> CompassGait::DoFlow(const VectorX<AD2>&, const VectorX<AD2>&) const;
-template VectorX<double> CompassGait::DoReset(const VectorX<double>&, const VectorX<double>&) const;
-template VectorX<AD1> CompassGait::DoReset(const VectorX<AD1>&, const VectorX<AD1>&) const;
-template VectorX<AD2> CompassGait::DoReset(const VectorX<AD2>&, const VectorX<AD2>&) const;
+#define RLC_COMPASS_GAIT_INSTANTIATE(T)                                              \
+  template VectorX<T> CompassGait::DoFlow(const VectorX<T>&, const VectorX<T>&) const; \
+  template VectorX<T> CompassGait::DoReset(const VectorX<T>&, const VectorX<T>&) const;
+RLC_COMPASS_GAIT_INSTANTIATE(double)
+RLC_COMPASS_GAIT_INSTANTIATE(Jet1<CompassGait::kJetCapacity>)
+RLC_COMPASS_GAIT_INSTANTIATE(Jet2<CompassGait::kJetCapacity>)
+RLC_COMPASS_GAIT_INSTANTIATE(Jet3<CompassGait::kJetCapacity>)
+#undef RLC_COMPASS_GAIT_INSTANTIATE
 
 }  // namespace rlc

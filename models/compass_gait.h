@@ -18,7 +18,7 @@
 
 namespace rlc {
 
-class CompassGait final : public AutoDiffModel<CompassGait> {
+class CompassGait final : public AutoDiffModel<CompassGait, 5> {
  public:
   static constexpr const char* kName = "compass_gait";
   static std::vector<ParameterSpec> ParameterSpecs();
@@ -32,6 +32,9 @@ class CompassGait final : public AutoDiffModel<CompassGait> {
 
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override { return {"hip_torque"}; }
+  std::vector<std::string> StateUnits() const override { return {"rad", "rad", "rad/s", "rad/s"}; }
+  std::vector<std::string> InputUnits() const override { return {"N m"}; }
+  nlohmann::json DrawingJson() const override;
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;

@@ -4,9 +4,11 @@
 // Delta(x-, u-) to the post-impact state, and a scalar phase coordinate used by the projection Pi
 // (post-impact states are matched to the nominal tape point of equal phase).
 //
-// The solver needs first and second derivatives of f, phi, Delta and the phase. Models that can be
-// written in closed form derive from AutoDiffModel (below) and get all of them from automatic
-// differentiation; a model whose reset is itself an integration (SLIP) supplies them directly.
+// The solver needs derivatives of f, phi, Delta and the phase: first and second order for the
+// constraints' Jacobian (the Riccati constraints contain A = df/dx), and one order more for the
+// exact Hessian of the Lagrangian. Models written as templated closed forms (or, like the SLIP's
+// stance, as a templated integration) derive from AutoDiffModel (below) and get all of them from
+// automatic differentiation with Jets (models/autodiff.h).
 
 #include <map>
 #include <memory>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 
 #include "models/autodiff.h"
 
@@ -46,13 +49,6 @@ struct TerrainSpec {
   double upper;
 };
 
-// A vector function y(z) of z = [x; u], with its Jacobian and (when asked) Hessians.
-struct Derivatives {
-  Eigen::VectorXd value;
-  Eigen::MatrixXd jacobian;              // rows: outputs, columns: z = [x; u]
-  std::vector<Eigen::MatrixXd> hessian;  // one (nz x nz) matrix per output; empty below order 2
-};
-
 class HybridModel {
  public:
   HybridModel(std::string name, int num_states, int num_inputs, std::vector<ParameterSpec> specs,
@@ -74,7 +70,13 @@ class HybridModel {
 
   virtual std::vector<std::string> StateNames() const = 0;
   virtual std::vector<std::string> InputNames() const = 0;
+  // The units of the states and inputs ("rad", "m/s", "N m"), for reports and figures.
+  virtual std::vector<std::string> StateUnits() const = 0;
+  virtual std::vector<std::string> InputUnits() const = 0;
   virtual TerrainSpec Terrain() const = 0;
+  // What the viewer needs to draw the model: {"type": "links", ...} (a planar link tree, drawn by
+  // forward kinematics from the state) or {"type": "slip", "rest_length": l0}.
+  virtual nlohmann::json DrawingJson() const = 0;
 
   // Values, on the hot paths of the simulator.
   virtual Eigen::VectorXd Flow(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const = 0;
@@ -82,9 +84,13 @@ class HybridModel {
   virtual Eigen::VectorXd Reset(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const = 0;
   virtual double Phase(const Eigen::VectorXd& x) const = 0;
 
-  // Derivatives with respect to z = [x; u]; `order` is 1 or 2.
+  // Derivatives with respect to z = [x; u]; `order` is 1, 2 or 3.
   virtual Derivatives FlowDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                       int order) const = 0;
+  // The Hessian in z of <m, f(z)> + <K, df/dz(z)> (m: nx weights, K: nx x nz): the curvature of the
+  // flow terms of the Lagrangian (the Riccati defects weigh A and B = df/dz).
+  virtual Eigen::MatrixXd FlowCurvature(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                                        const Eigen::VectorXd& m, const Eigen::MatrixXd& K) const = 0;
   virtual Derivatives GuardDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, double h,
                                        int order) const = 0;
   virtual Derivatives ResetDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
@@ -99,6 +105,12 @@ class HybridModel {
   bool GuardActive(const Eigen::VectorXd& x) const { return GuardActivation(x) > 0.0; }
   // Why the robot has fallen at x during a step on terrain h, or nullopt while it is upright.
   virtual std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const = 0;
+  // Why the impact at pre-impact state x cannot happen physically (the impulse pulls the foot into
+  // the ground, the old stance foot does not leave it), with the values; nullopt when it can, or
+  // when the model does not check.
+  virtual std::optional<std::string> ImpactFault(const Eigen::VectorXd& /*x*/, const Eigen::VectorXd& /*u*/) const {
+    return std::nullopt;
+  }
   // Total mechanical energy (for invariant tests and diagnostics).
   virtual double Energy(const Eigen::VectorXd& x) const = 0;
   // A post-impact state near which an unforced periodic gait on terrain h is to be found (the
@@ -132,10 +144,12 @@ class HybridModel {
 //   template <typename T> VectorX<T> DoReset(const VectorX<T>& x, const VectorX<T>& u) const;
 //   template <typename T> T DoPhase(const VectorX<T>& x) const;
 //   template <typename T> T DoGuardActivation(const VectorX<T>& x) const;
-template <class Derived>
+// each instantiated for double and the Jets of capacity Cap (>= num_states + num_inputs).
+template <class Derived, int Cap>
 class AutoDiffModel : public HybridModel {
  public:
   using HybridModel::HybridModel;
+  static constexpr int kJetCapacity = Cap;
 
   Eigen::VectorXd Flow(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const override {
     return self().template DoFlow<double>(x, u);
@@ -149,81 +163,65 @@ class AutoDiffModel : public HybridModel {
   double Phase(const Eigen::VectorXd& x) const override {
     return self().template DoPhase<double>(x);
   }
+  double GuardActivation(const Eigen::VectorXd& x) const override {
+    return self().template DoGuardActivation<double>(x);
+  }
 
   Derivatives FlowDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                               int order) const override {
-    return Differentiate(x, u, order, [this](const auto& xs, const auto& us) {
-      return self().DoFlow(xs, us);
+    return Differentiate<Cap>(Stack(x, u), order, [this](const auto& z) {
+      return self().DoFlow(StateOf(z), InputOf(z));
+    });
+  }
+  Eigen::MatrixXd FlowCurvature(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                                const Eigen::VectorXd& m, const Eigen::MatrixXd& K) const override {
+    return WeightedCurvature<Cap>(Stack(x, u), m, K, [this](const auto& z) {
+      return self().DoFlow(StateOf(z), InputOf(z));
     });
   }
   Derivatives GuardDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u, double h,
                                int order) const override {
-    return Differentiate(x, u, order, [this, h](const auto& xs, const auto& us) {
-      using T = typename std::decay_t<decltype(xs)>::Scalar;
-      VectorX<T> y(1);
-      y[0] = self().DoGuard(xs, us, h);
-      return y;
+    return Differentiate<Cap>(Stack(x, u), order, [this, h](const auto& z) {
+      return One(self().DoGuard(StateOf(z), InputOf(z), h));
     });
   }
   Derivatives ResetDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
                                int order) const override {
-    return Differentiate(x, u, order, [this](const auto& xs, const auto& us) {
-      return self().DoReset(xs, us);
+    return Differentiate<Cap>(Stack(x, u), order, [this](const auto& z) {
+      return self().DoReset(StateOf(z), InputOf(z));
     });
   }
-  double GuardActivation(const Eigen::VectorXd& x) const override {
-    return self().template DoGuardActivation<double>(x);
-  }
+  // Functions of the state alone are differentiated in z = [x; u] as well (zero in u), so that
+  // every Derivatives has the same columns.
   Derivatives GuardActivationDerivatives(const Eigen::VectorXd& x, int order) const override {
-    const Eigen::VectorXd u = Eigen::VectorXd::Zero(num_inputs());
-    return Differentiate(x, u, order, [this](const auto& xs, const auto& /*us*/) {
-      using T = typename std::decay_t<decltype(xs)>::Scalar;
-      VectorX<T> y(1);
-      y[0] = self().DoGuardActivation(xs);
-      return y;
-    });
+    return Differentiate<Cap>(Stack(x, Eigen::VectorXd::Zero(num_inputs())), order,
+                              [this](const auto& z) { return One(self().DoGuardActivation(StateOf(z))); });
   }
   Derivatives PhaseDerivatives(const Eigen::VectorXd& x, int order) const override {
-    const Eigen::VectorXd u = Eigen::VectorXd::Zero(num_inputs());
-    return Differentiate(x, u, order, [this](const auto& xs, const auto& /*us*/) {
-      using T = typename std::decay_t<decltype(xs)>::Scalar;
-      VectorX<T> y(1);
-      y[0] = self().DoPhase(xs);
-      return y;
-    });
+    return Differentiate<Cap>(Stack(x, Eigen::VectorXd::Zero(num_inputs())), order,
+                              [this](const auto& z) { return One(self().DoPhase(StateOf(z))); });
   }
 
  private:
   const Derived& self() const { return static_cast<const Derived&>(*this); }
-
-  // Evaluates fn(x, u) with AD of the requested order, z = [x; u] as the variables.
-  template <typename Fn>
-  Derivatives Differentiate(const Eigen::VectorXd& x, const Eigen::VectorXd& u, int order,
-                            const Fn& fn) const {
-    const int nx = num_states();
-    const int nz = nx + num_inputs();
-    Eigen::VectorXd z(nz);
+  static Eigen::VectorXd Stack(const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
+    Eigen::VectorXd z(x.size() + u.size());
     z << x, u;
-    Derivatives out;
-    if (order <= 1) {
-      const VectorX<AD1> zs = SeedAD1(z);
-      const VectorX<AD1> y = fn(VectorX<AD1>(zs.head(nx)), VectorX<AD1>(zs.tail(nz - nx)));
-      out.value = ValuesOf(y);
-      out.jacobian = JacobianOf(y, nz);
-      return out;
-    }
-    const VectorX<AD2> zs = SeedAD2(z);
-    const VectorX<AD2> y = fn(VectorX<AD2>(zs.head(nx)), VectorX<AD2>(zs.tail(nz - nx)));
-    out.value.resize(y.size());
-    out.jacobian.resize(y.size(), nz);
-    out.hessian.resize(y.size());
-    for (Eigen::Index i = 0; i < y.size(); ++i) {
-      SecondOrder s = SecondOrderOf(y[i], nz);
-      out.value[i] = s.value;
-      out.jacobian.row(i) = s.gradient.transpose();
-      out.hessian[i] = std::move(s.hessian);
-    }
-    return out;
+    return z;
+  }
+  template <typename T>
+  VectorX<T> StateOf(const VectorX<T>& z) const {
+    return z.head(num_states());
+  }
+  template <typename T>
+  VectorX<T> InputOf(const VectorX<T>& z) const {
+    return z.tail(num_inputs());
+  }
+  template <typename T>
+  static VectorX<T> One(const T& value) {
+    VectorX<T> y(1);
+    y[0] = value;
+    return y;
   }
 };
 

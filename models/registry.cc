@@ -2,53 +2,108 @@
 
 #include "common/json_reader.h"
 #include "models/compass_gait.h"
+#include "models/planar_robot.h"
 #include "models/slip.h"
 
 namespace rlc {
+namespace {
+
+nlohmann::json TerrainJson(const TerrainSpec& t) {
+  return {{"parameter", t.parameter}, {"si_unit", t.si_unit}, {"units", t.units}, {"minimum", t.lower}, {"maximum", t.upper}};
+}
+
+// A family with named parameters and one input's limits: {"name", "parameters", "input_limits"}.
+template <typename Model>
+ModelEntry ParameterFamily(std::string description) {
+  ModelEntry e;
+  e.name = Model::kName;
+  e.description = std::move(description);
+  e.make = [](const nlohmann::json& model, const std::string& pointer) -> std::unique_ptr<HybridModel> {
+    JsonObjectReader reader(model, pointer);
+    reader.String("name");
+    std::map<std::string, double> parameters;
+    if (const nlohmann::json* given = reader.Child("parameters")) {
+      JsonObjectReader params(*given, reader.PointerTo("parameters"));
+      for (const ParameterSpec& spec : Model::ParameterSpecs()) {
+        if (params.Has(spec.name)) parameters[spec.name] = params.Number(spec.name);
+      }
+      params.Finish();
+    }
+    const Eigen::Vector2d defaults = Model::DefaultInputLimits();
+    Eigen::VectorXd lower = Eigen::VectorXd::Constant(1, defaults[0]), upper = Eigen::VectorXd::Constant(1, defaults[1]);
+    if (const auto limits = reader.OptionalNumberArray("input_limits", 2)) {
+      lower[0] = (*limits)[0];
+      upper[0] = (*limits)[1];
+      if (!(lower[0] < upper[0])) {
+        throw InputError(reader.PointerTo("input_limits"), "must be [lower, upper] with lower < upper (got [" +
+                                                               FormatNumber(lower[0]) + ", " + FormatNumber(upper[0]) + "])");
+      }
+    }
+    reader.Finish();
+    // Parameter errors from the model name "/model/parameters/<name>"; re-anchor them at `pointer`.
+    try {
+      return std::make_unique<Model>(parameters, lower, upper);
+    } catch (const InputError& e) {
+      const std::string prefix = "/model";
+      if (pointer != prefix && e.pointer().rfind(prefix, 0) == 0) {
+        throw InputError(pointer + e.pointer().substr(prefix.size()), e.detail());
+      }
+      throw;
+    }
+  };
+  const std::unique_ptr<HybridModel> standard = e.make({{"name", e.name}}, "/model");
+  nlohmann::json params = nlohmann::json::array();
+  for (const ParameterSpec& p : Model::ParameterSpecs()) {
+    params.push_back({{"name", p.name},
+                      {"default", p.default_value},
+                      {"exclusive_minimum", p.lower},
+                      {"exclusive_maximum", p.upper},
+                      {"unit", p.unit},
+                      {"description", p.description}});
+  }
+  e.info = {{"name", e.name},
+            {"kind", "parameters"},
+            {"description", e.description},
+            {"parameters", params},
+            {"state_names", standard->StateNames()},
+            {"state_units", standard->StateUnits()},
+            {"input_names", standard->InputNames()},
+            {"input_units", standard->InputUnits()},
+            {"input_limits", {standard->input_lower()[0], standard->input_upper()[0]}},
+            {"terrain", TerrainJson(standard->Terrain())},
+            {"drawing", standard->DrawingJson()}};
+  return e;
+}
+
+ModelEntry PlanarRobotFamily() {
+  ModelEntry e;
+  e.name = PlanarRobot::kName;
+  e.description =
+      "A planar legged robot described by its links (or a URDF document): revolute joints, point feet, the "
+      "stance foot pinned during a step, rigid plastic impacts of the swing foot, the legs relabelled after.";
+  e.make = [](const nlohmann::json& model, const std::string& pointer) -> std::unique_ptr<HybridModel> {
+    return std::make_unique<PlanarRobot>(ParsePlanarRobot(model, pointer));
+  };
+  e.info = {{"name", e.name},
+            {"kind", "description"},
+            {"description", e.description},
+            {"schema", PlanarRobotSchema()},
+            {"max_coordinates_and_inputs", PlanarRobot::kMaxCoordinatesAndInputs}};
+  return e;
+}
+
+}  // namespace
 
 const std::vector<ModelEntry>& ModelRegistry() {
-  static const std::vector<ModelEntry> registry = [] {
-    std::vector<ModelEntry> entries;
-    {
-      const Eigen::Vector2d limits = CompassGait::DefaultInputLimits();
-      ModelEntry e;
-      e.name = CompassGait::kName;
-      e.description =
-          "Compass gait walker (Drake's convention): point masses at the hip and on each leg, hip "
-          "torque, heel strike on a per-step slope.";
-      e.parameters = CompassGait::ParameterSpecs();
-      e.state_names = {"stance", "swing", "stancedot", "swingdot"};
-      e.input_names = {"hip_torque"};
-      e.default_input_lower = Eigen::VectorXd::Constant(1, limits[0]);
-      e.default_input_upper = Eigen::VectorXd::Constant(1, limits[1]);
-      e.terrain = CompassGait::TerrainParameter();
-      e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
-                  const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
-        return std::make_unique<CompassGait>(p, lo, hi);
-      };
-      entries.push_back(std::move(e));
-    }
-    {
-      const Eigen::Vector2d limits = Slip::DefaultInputLimits();
-      ModelEntry e;
-      e.name = Slip::kName;
-      e.description =
-          "Spring-loaded inverted pendulum runner: point mass on a massless spring leg, the angle of "
-          "attack set in flight, touchdown on a per-step ground height; the reset is the whole stance.";
-      e.parameters = Slip::ParameterSpecs();
-      e.state_names = {"x", "y", "xdot", "ydot"};
-      e.input_names = {"angle_of_attack"};
-      e.default_input_lower = Eigen::VectorXd::Constant(1, limits[0]);
-      e.default_input_upper = Eigen::VectorXd::Constant(1, limits[1]);
-      e.terrain = Slip::TerrainParameter();
-      e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
-                  const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
-        return std::make_unique<Slip>(p, lo, hi);
-      };
-      entries.push_back(std::move(e));
-    }
-    return entries;
-  }();
+  static const std::vector<ModelEntry> registry = {
+      ParameterFamily<CompassGait>(
+          "Compass gait walker (Drake's convention): point masses at the hip and on each leg, hip torque, heel "
+          "strike on a per-step slope."),
+      ParameterFamily<Slip>(
+          "Spring-loaded inverted pendulum runner: point mass on a massless spring leg, the angle of attack set in "
+          "flight, touchdown on a per-step ground height; the reset is the whole stance."),
+      PlanarRobotFamily(),
+  };
   return registry;
 }
 
@@ -68,63 +123,12 @@ std::unique_ptr<HybridModel> MakeModel(const nlohmann::json& model, const std::s
     for (const ModelEntry& e : ModelRegistry()) known += (known.empty() ? "" : ", ") + e.name;
     throw InputError(reader.PointerTo("name"), "must name a registered model (" + known + "); got \"" + name + "\"");
   }
-  std::map<std::string, double> parameters;
-  if (const nlohmann::json* given = reader.Child("parameters")) {
-    JsonObjectReader params(*given, reader.PointerTo("parameters"));
-    for (const ParameterSpec& spec : entry->parameters) {
-      if (params.Has(spec.name)) parameters[spec.name] = params.Number(spec.name);
-    }
-    params.Finish();
-  }
-  Eigen::VectorXd lower = entry->default_input_lower;
-  Eigen::VectorXd upper = entry->default_input_upper;
-  if (const auto limits = reader.OptionalNumberArray("input_limits", 2)) {
-    lower[0] = (*limits)[0];
-    upper[0] = (*limits)[1];
-    if (!(lower[0] < upper[0])) {
-      throw InputError(reader.PointerTo("input_limits"),
-                       "must be [lower, upper] with lower < upper (got [" + FormatNumber(lower[0]) +
-                           ", " + FormatNumber(upper[0]) + "])");
-    }
-  }
-  reader.Finish();
-  // Parameter errors from the model name "/model/parameters/<name>"; re-anchor them at `pointer`.
-  try {
-    return entry->make(parameters, lower, upper);
-  } catch (const InputError& e) {
-    const std::string prefix = "/model";
-    if (pointer != prefix && e.pointer().rfind(prefix, 0) == 0) {
-      throw InputError(pointer + e.pointer().substr(prefix.size()), e.detail());
-    }
-    throw;
-  }
+  return entry->make(model, pointer);
 }
 
 nlohmann::json ModelRegistryJson() {
   nlohmann::json out = nlohmann::json::array();
-  for (const ModelEntry& e : ModelRegistry()) {
-    nlohmann::json params = nlohmann::json::array();
-    for (const ParameterSpec& p : e.parameters) {
-      params.push_back({{"name", p.name},
-                        {"default", p.default_value},
-                        {"exclusive_minimum", p.lower},
-                        {"exclusive_maximum", p.upper},
-                        {"unit", p.unit},
-                        {"description", p.description}});
-    }
-    out.push_back({{"name", e.name},
-                   {"description", e.description},
-                   {"parameters", params},
-                   {"state_names", e.state_names},
-                   {"input_names", e.input_names},
-                   {"input_limits", {e.default_input_lower[0], e.default_input_upper[0]}},
-                   {"terrain",
-                    {{"parameter", e.terrain.parameter},
-                     {"si_unit", e.terrain.si_unit},
-                     {"units", e.terrain.units},
-                     {"minimum", e.terrain.lower},
-                     {"maximum", e.terrain.upper}}}});
-  }
+  for (const ModelEntry& e : ModelRegistry()) out.push_back(e.info);
   return out;
 }
 

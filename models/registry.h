@@ -1,6 +1,9 @@
 #pragma once
-// Models by name. A problem's "model" object names one and overrides its parameters and input
-// limits: {"name": "compass_gait", "parameters": {...}, "input_limits": [lo, hi]}.
+// Models by name. A problem's "model" object names a family and describes the model: the built-in
+// families take parameters and input limits ({"name": "compass_gait", "parameters": {...},
+// "input_limits": [lo, hi]}); planar_robot takes a whole robot (models/planar_robot.h).
+//
+// Adding a family is its own files plus one line in ModelRegistry() (README, "Adding a model").
 
 #include <functional>
 #include <memory>
@@ -16,18 +19,14 @@ namespace rlc {
 struct ModelEntry {
   std::string name;
   std::string description;
-  std::vector<ParameterSpec> parameters;
-  std::vector<std::string> state_names;
-  std::vector<std::string> input_names;
-  Eigen::VectorXd default_input_lower;
-  Eigen::VectorXd default_input_upper;
-  TerrainSpec terrain;
-  std::function<std::unique_ptr<HybridModel>(const std::map<std::string, double>&,
-                                             const Eigen::VectorXd&, const Eigen::VectorXd&)>
-      make;
+  // Builds the model from its JSON object at `pointer` (errors name the field below it).
+  std::function<std::unique_ptr<HybridModel>(const nlohmann::json& model, const std::string& pointer)> make;
+  // What GET /api/v1/models says of the family (its parameters or description schema, names,
+  // units, terrain), for the viewer and for clients.
+  nlohmann::json info;
 };
 
-// Every registered model, in a fixed order.
+// Every registered model family, in a fixed order.
 const std::vector<ModelEntry>& ModelRegistry();
 // The entry named `name`, or nullptr.
 const ModelEntry* FindModel(const std::string& name);

@@ -120,16 +120,16 @@ Slip::StanceTime Slip::FindStanceTime(const Eigen::Vector4d& w0) const {
     r_prev = r;
   }
   // Newton on the discrete stance map F(T) = |p(T)|^2 - l0^2, dF/dT by forward AD in T.
-  using AdT = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
+  using AdT = Jet1<1>;
   const Eigen::Matrix<AdT, 4, 1> w0_ad = w0.cast<AdT>();
   StanceTime out{t, 0.0};
   for (int iteration = 0; iteration < 30; ++iteration) {
-    const AdT T(out.duration, Eigen::Matrix<double, 1, 1>::Ones());
+    const AdT T(out.duration, 1, 0);
     const Eigen::Matrix<AdT, 4, 1> end = IntegrateStance<AdT>(w0_ad, T);
     const AdT F = end[0] * end[0] + end[1] * end[1] - l0_ * l0_;
-    out.slope = F.derivatives()[0];
+    out.slope = F.d[0];
     if (!(out.slope > 0.0)) throw std::runtime_error("the leg does not extend at lift-off");
-    const double step = F.value() / out.slope;
+    const double step = F.v / out.slope;
     out.duration -= step;
     if (std::fabs(step) < 1e-15 * out.duration) return out;
   }
@@ -150,9 +150,9 @@ VectorX<T> Slip::DoReset(const VectorX<T>& x, const VectorX<T>& u) const {
   const StanceTime stance = FindStanceTime(w0_value);
   T duration = ConstantLike(stance.duration, x[0]);
   if constexpr (!std::is_same_v<T, double>) {
-    // Implicit function theorem by Newton steps in the AD type: each step with the exact slope at
-    // the root doubles the order of the correct derivatives (one for first order, two for second).
-    for (int i = 0; i < 2; ++i) {
+    // Implicit function theorem by Newton steps in the AD type with the slope at the root: each
+    // step makes one more order of the duration's derivatives exact.
+    for (int i = 0; i < JetOrder<T>::value; ++i) {
       const Eigen::Matrix<T, 4, 1> end = IntegrateStance<T>(w0, duration);
       duration = duration - (end[0] * end[0] + end[1] * end[1] - l0_ * l0_) / stance.slope;
     }
@@ -261,7 +261,11 @@ double Slip::StanceDuration(const Eigen::VectorXd& x, double alpha) const {
 }
 
 template VectorX<double> Slip::DoReset(const VectorX<double>&, const VectorX<double>&) const;
-template VectorX<AD1> Slip::DoReset(const VectorX<AD1>&, const VectorX<AD1>&) const;
-template VectorX<AD2> Slip::DoReset(const VectorX<AD2>&, const VectorX<AD2>&) const;
+template VectorX<Jet1<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet1<Slip::kJetCapacity>>&,
+                                                         const VectorX<Jet1<Slip::kJetCapacity>>&) const;
+template VectorX<Jet2<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet2<Slip::kJetCapacity>>&,
+                                                         const VectorX<Jet2<Slip::kJetCapacity>>&) const;
+template VectorX<Jet3<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet3<Slip::kJetCapacity>>&,
+                                                         const VectorX<Jet3<Slip::kJetCapacity>>&) const;
 
 }  // namespace rlc

@@ -22,7 +22,7 @@
 
 namespace rlc {
 
-class Slip final : public AutoDiffModel<Slip> {
+class Slip final : public AutoDiffModel<Slip, 5> {
  public:
   static constexpr const char* kName = "slip";
   static constexpr int kStanceSteps = 120;  // RK4 steps per stance (energy drift ~1e-7 of m g l0)
@@ -35,6 +35,9 @@ class Slip final : public AutoDiffModel<Slip> {
 
   std::vector<std::string> StateNames() const override { return {"x", "y", "xdot", "ydot"}; }
   std::vector<std::string> InputNames() const override { return {"angle_of_attack"}; }
+  std::vector<std::string> StateUnits() const override { return {"m", "m", "m/s", "m/s"}; }
+  std::vector<std::string> InputUnits() const override { return {"rad"}; }
+  nlohmann::json DrawingJson() const override { return {{"type", "slip"}, {"rest_length", l0_}}; }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
   double Energy(const Eigen::VectorXd& x) const override;

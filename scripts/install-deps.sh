@@ -8,6 +8,7 @@ packages=(
   # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran): only the
   # -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev libeigen3-dev
+  liburdfdom-dev  # robots described by a URDF document (models/urdf_robot.h)
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
   libpq-dev postgresql  # the PostgreSQL store, and a throwaway server for its tests
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -1,6 +1,7 @@
 #include "solver/ipopt_solver.h"
 
 #include <chrono>
+#include <cmath>
 
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
@@ -11,33 +12,46 @@ namespace {
 using Ipopt::Index;
 using Ipopt::Number;
 
+// Ipopt sees the program scaled: variables divided by their typical magnitudes, rows by their
+// blocks' (NlpProblem's file comment), so that its tolerances and rlc's violation check agree.
 class NlpAdapter : public Ipopt::TNLP {
  public:
-  NlpAdapter(NlpProblem& problem, const ProgressCallback& progress, const Multipliers& warm)
-      : problem_(problem), progress_(progress), warm_(warm), start_(std::chrono::steady_clock::now()) {}
+  NlpAdapter(NlpProblem& problem, const ProgressCallback& progress, const Multipliers& warm, bool exact_hessian)
+      : problem_(problem),
+        progress_(progress),
+        warm_(warm),
+        exact_hessian_(exact_hessian),
+        variable_scale_(problem.variable_scale()),
+        row_scale_(problem.RowScale()),
+        start_(std::chrono::steady_clock::now()) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
     n = problem_.num_variables();
     m = problem_.num_constraints();
     nnz_jac_g = problem_.num_jacobian_entries();
-    nnz_h_lag = 0;
+    nnz_h_lag = exact_hessian_ ? problem_.num_hessian_entries() : 0;
     index_style = C_STYLE;
     return true;
   }
 
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
-    Eigen::Map<Eigen::VectorXd>(x_l, n) = problem_.variable_lower();
-    Eigen::Map<Eigen::VectorXd>(x_u, n) = problem_.variable_upper();
-    Eigen::Map<Eigen::VectorXd>(g_l, m) = problem_.ConstraintLower();
-    Eigen::Map<Eigen::VectorXd>(g_u, m) = problem_.ConstraintUpper();
+    for (Index i = 0; i < n; ++i) {
+      x_l[i] = ScaledBound(problem_.variable_lower()[i], variable_scale_[i]);
+      x_u[i] = ScaledBound(problem_.variable_upper()[i], variable_scale_[i]);
+    }
+    const Eigen::VectorXd lower = problem_.ConstraintLower(), upper = problem_.ConstraintUpper();
+    for (Index r = 0; r < m; ++r) {
+      g_l[r] = ScaledBound(lower[r], row_scale_[r]);
+      g_u[r] = ScaledBound(upper[r], row_scale_[r]);
+    }
     return true;
   }
 
   bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U,
                           Index m, bool init_lambda, Number* lambda) override {
     if ((init_z || init_lambda) && warm_.empty()) return false;
-    if (init_x) Eigen::Map<Eigen::VectorXd>(x, n) = problem_.initial();
+    if (init_x) Eigen::Map<Eigen::VectorXd>(x, n) = problem_.initial().cwiseQuotient(variable_scale_);
     if (init_z) {
       Eigen::Map<Eigen::VectorXd>(z_L, n) = warm_.lower_bounds;
       Eigen::Map<Eigen::VectorXd>(z_U, n) = warm_.upper_bounds;
@@ -46,43 +60,66 @@ class NlpAdapter : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_f(Index, const Number* x, bool, Number& obj_value) override {
-    problem_.Evaluate(x);
+  bool eval_f(Index n, const Number* x, bool, Number& obj_value) override {
+    Evaluate(n, x);
     obj_value = problem_.objective();
     return std::isfinite(obj_value);
   }
 
   bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
-    problem_.Evaluate(x);
-    Eigen::Map<Eigen::VectorXd>(grad_f, n) = problem_.gradient();
+    Evaluate(n, x);
+    Eigen::Map<Eigen::VectorXd>(grad_f, n) = problem_.gradient().cwiseProduct(variable_scale_);
     return problem_.gradient().allFinite();
   }
 
-  bool eval_g(Index, const Number* x, bool, Index m, Number* g) override {
-    problem_.Evaluate(x);
-    Eigen::Map<Eigen::VectorXd>(g, m) = problem_.constraints();
+  bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
+    Evaluate(n, x);
+    Eigen::Map<Eigen::VectorXd>(g, m) = problem_.constraints().cwiseQuotient(row_scale_);
     return problem_.constraints().allFinite();
   }
 
-  bool eval_jac_g(Index, const Number* x, bool, Index, Index nele_jac, Index* iRow, Index* jCol,
+  bool eval_jac_g(Index n, const Number* x, bool, Index, Index nele_jac, Index* iRow, Index* jCol,
                   Number* values) override {
+    const std::vector<int>& rows = problem_.jacobian_rows();
+    const std::vector<int>& cols = problem_.jacobian_cols();
     if (values == nullptr) {
       for (Index k = 0; k < nele_jac; ++k) {
-        iRow[k] = problem_.jacobian_rows()[k];
-        jCol[k] = problem_.jacobian_cols()[k];
+        iRow[k] = rows[k];
+        jCol[k] = cols[k];
       }
       return true;
     }
-    problem_.Evaluate(x);
-    Eigen::Map<Eigen::VectorXd>(values, nele_jac) = problem_.jacobian_values();
-    return problem_.jacobian_values().allFinite();
+    Evaluate(n, x);
+    const Eigen::VectorXd& jacobian = problem_.jacobian_values();
+    for (Index k = 0; k < nele_jac; ++k) values[k] = jacobian[k] * variable_scale_[cols[k]] / row_scale_[rows[k]];
+    return jacobian.allFinite();
+  }
+
+  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index m, const Number* lambda, bool,
+              Index nele_hess, Index* iRow, Index* jCol, Number* values) override {
+    const std::vector<SparseEntry>& entries = problem_.hessian_entries();
+    if (values == nullptr) {
+      for (Index k = 0; k < nele_hess; ++k) {
+        iRow[k] = entries[k].row;
+        jCol[k] = entries[k].col;
+      }
+      return true;
+    }
+    Unscale(n, x);
+    weights_.resize(m);
+    for (Index r = 0; r < m; ++r) weights_[r] = lambda[r] / row_scale_[r];
+    const Eigen::VectorXd& hessian = problem_.EvaluateHessian(unscaled_.data(), obj_factor, weights_.data());
+    for (Index k = 0; k < nele_hess; ++k) {
+      values[k] = hessian[k] * variable_scale_[entries[k].row] * variable_scale_[entries[k].col];
+    }
+    return hessian.allFinite();
   }
 
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L,
                          const Number* z_U, Index m, const Number*, const Number* lambda,
                          Number obj_value, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
-    solution_ = Eigen::Map<const Eigen::VectorXd>(x, n);
+    solution_ = Eigen::Map<const Eigen::VectorXd>(x, n).cwiseProduct(variable_scale_);
     multipliers_.lower_bounds = Eigen::Map<const Eigen::VectorXd>(z_L, n);
     multipliers_.upper_bounds = Eigen::Map<const Eigen::VectorXd>(z_U, n);
     multipliers_.constraints = Eigen::Map<const Eigen::VectorXd>(lambda, m);
@@ -105,14 +142,30 @@ class NlpAdapter : public Ipopt::TNLP {
   }
 
   const Eigen::VectorXd& solution() const { return solution_; }
+  int hessian_evaluations() const { return problem_.hessian_evaluations(); }
   const Multipliers& multipliers() const { return multipliers_; }
   double objective() const { return objective_; }
   int iterations() const { return iterations_; }
 
  private:
+  static double ScaledBound(double bound, double scale) {
+    return std::fabs(bound) >= 1e19 ? bound : bound / scale;  // no bound stays none
+  }
+  void Unscale(Index n, const Number* x) {
+    unscaled_.resize(n);
+    for (Index i = 0; i < n; ++i) unscaled_[i] = x[i] * variable_scale_[i];
+  }
+  void Evaluate(Index n, const Number* x) {
+    Unscale(n, x);
+    problem_.Evaluate(unscaled_.data());
+  }
+
   NlpProblem& problem_;
   const ProgressCallback& progress_;
   const Multipliers& warm_;
+  bool exact_hessian_;
+  Eigen::VectorXd variable_scale_, row_scale_;
+  std::vector<double> unscaled_, weights_;
   Multipliers multipliers_;
   std::chrono::steady_clock::time_point start_;
   Eigen::VectorXd solution_;
@@ -149,7 +202,8 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
                         warm.lower_bounds.size() == problem.num_variables() &&
                         warm.upper_bounds.size() == problem.num_variables();
   const Multipliers none;
-  Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(problem, progress, use_warm ? warm : none);
+  const bool exact = options.hessian_approximation == "exact";
+  Ipopt::SmartPtr<NlpAdapter> adapter = new NlpAdapter(problem, progress, use_warm ? warm : none, exact);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);
   app->Options()->SetNumericValue("tol", options.tolerance);
@@ -159,7 +213,14 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   app->Options()->SetIntegerValue("print_level", options.print_level);
   app->Options()->SetStringValue("hessian_approximation", options.hessian_approximation);
   app->Options()->SetStringValue("linear_solver", options.linear_solver);
+  app->Options()->SetStringValue("mu_strategy", options.mu_strategy);
+  app->Options()->SetStringValue("mu_oracle", options.mu_oracle);
+  app->Options()->SetNumericValue("bound_push", options.bound_push);
+  app->Options()->SetNumericValue("bound_frac", options.bound_push);
   app->Options()->SetIntegerValue("limited_memory_max_history", options.limited_memory_history);
+  // The program is scaled already (NlpAdapter); Ipopt's own gradient-based scaling would make its
+  // violations differ from rlc's.
+  app->Options()->SetStringValue("nlp_scaling_method", "none");
   app->Options()->SetStringValue("sb", "yes");  // no banner
   if (use_warm) {
     app->Options()->SetStringValue("warm_start_init_point", "yes");

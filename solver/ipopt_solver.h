@@ -1,6 +1,7 @@
 #pragma once
-// Solves an NlpProblem with Ipopt (limited-memory Hessian by default), reporting progress per
-// iteration; the callback can stop the solve (cancellation).
+// Solves an NlpProblem with Ipopt (exact Hessian of the Lagrangian by default, or Ipopt's
+// limited-memory approximation), reporting progress per iteration; the callback can stop the
+// solve (cancellation).
 
 #include <functional>
 #include <string>
@@ -17,10 +18,19 @@ struct IpoptOptions {
   double acceptable_tolerance = 1e-4;
   double max_cpu_seconds = 600.0;
   int print_level = 0;  // Ipopt's own output (to stdout); our progress goes through the callback
-  std::string hessian_approximation = "limited-memory";
+  std::string hessian_approximation = "exact";  // or "limited-memory"
   std::string linear_solver = "mumps";
-  // Ipopt's default of 6 L-BFGS pairs stalls on the Riccati constraints' curvature (the paper's
-  // example did not converge in 3,000 iterations); 30 converges it in a few hundred.
+  // The barrier parameter's update (Ipopt's adaptive strategy with the probing oracle) and how far
+  // the starting point is pushed inside its bounds. This program has many local optima (bang-bang
+  // inputs on a discretised cycle); from the paper's passive guess, small rounding differences
+  // (another BLAS) sent the monotone default to poorer ones, these settings to the good one every
+  // time (BENCHMARKS.md, "Which local optimum").
+  std::string mu_strategy = "adaptive";
+  std::string mu_oracle = "probing";
+  double bound_push = 1e-4;
+  // With the limited-memory Hessian: Ipopt's default of 6 L-BFGS pairs stalls on the Riccati
+  // constraints' curvature (the paper's example did not converge in 3,000 iterations); 30
+  // converges it in a few hundred.
   int limited_memory_history = 30;
   nlohmann::json extra = nlohmann::json::object();  // further Ipopt options by name
 };

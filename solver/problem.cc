@@ -111,6 +111,10 @@ std::string ObjectiveName(Objective objective) {
   return "expected_cost_to_go";
 }
 
+std::string HessianName(Hessian hessian) {
+  return hessian == Hessian::kExact ? "exact" : "limited_memory";
+}
+
 std::string TrackingIndexName(TrackingIndex index) {
   return index == TrackingIndex::kTime ? "time" : "phase";
 }
@@ -245,6 +249,14 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("solver")) {
     JsonObjectReader s(*value, "/solver");
     SolverSettings& o = problem.solver;
+    const std::string hessian = s.String("hessian", HessianName(o.hessian));
+    if (hessian == "exact") {
+      o.hessian = Hessian::kExact;
+    } else if (hessian == "limited_memory") {
+      o.hessian = Hessian::kLimitedMemory;
+    } else {
+      throw InputError(s.PointerTo("hessian"), "must be \"exact\" or \"limited_memory\" (got \"" + hessian + "\")");
+    }
     const long long iterations = s.Integer("max_iterations", o.max_iterations, 1, 100000);
     o.max_iterations = static_cast<int>(iterations);
     o.tolerance = s.Number("tolerance", o.tolerance);

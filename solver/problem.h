@@ -58,7 +58,13 @@ struct TranscriptionOptions {
   double input_headroom = 0.0;
 };
 
+// How Ipopt gets the Hessian of the Lagrangian: exactly (the model's third derivatives enter
+// through the Riccati constraints), or by its limited-memory quasi-Newton approximation.
+enum class Hessian { kExact, kLimitedMemory };
+std::string HessianName(Hessian hessian);
+
 struct SolverSettings {
+  Hessian hessian = Hessian::kExact;
   int max_iterations = 3000;
   double tolerance = 1e-6;
   double max_cpu_seconds = 600.0;

@@ -143,6 +143,10 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
         {"seconds", report.ipopt.seconds},
         {"evaluation_seconds", report.evaluation_seconds},
         {"evaluations", report.evaluations},
+        {"hessian", HessianName(problem.solver.hessian)},
+        {"hessian_seconds", report.hessian_seconds},
+        {"hessian_evaluations", report.hessian_evaluations},
+        {"hessian_nonzeros", report.num_hessian_entries},
         {"variables", report.num_variables},
         {"constraints", report.num_constraints},
         {"jacobian_nonzeros", report.num_jacobian_entries},
@@ -183,7 +187,7 @@ LoadedResult LoadResult(const nlohmann::json& result) {
   if (!LooksLikeResult(result)) throw InputError("", "is not a solve result (no \"tape\" and \"problem\")");
   // A result is read back from files and requests, so every field is checked like a problem's:
   // its type, its size and every knot index against the tape, before anything indexes with it.
-  LoadedResult out{ParseEchoedProblem(result.at("problem")), {}, {}};
+  LoadedResult out{ParseEchoedProblem(result.at("problem")), {}, {}, {}, {}};
   const HybridModel& model = *out.problem.model;
   const int nx = model.num_states(), nu = model.num_inputs();
 
@@ -232,7 +236,7 @@ LoadedResult LoadResult(const nlohmann::json& result) {
     c.pre_impact_knot = Knot(Field(s, "pre_impact_knot", at), 1, size - 1, at + "/pre_impact_knot");
     c.projected_knot = Knot(Field(s, "projected_knot", at), 0, size - 2, at + "/projected_knot");
     Vector(Field(s, "pre_impact_state", at), nx, at + "/pre_impact_state");
-    Vector(Field(s, "post_impact_state", at), nx, at + "/post_impact_state");
+    out.post_impact.push_back(Vector(Field(s, "post_impact_state", at), nx, at + "/post_impact_state"));
     if (c.nominal) {
       ++nominals;
       out.layout.nominal_sample = static_cast<int>(out.layout.samples.size());
@@ -243,6 +247,19 @@ LoadedResult LoadResult(const nlohmann::json& result) {
     out.layout.samples.push_back(c);
   }
   if (nominals != 1) throw InputError("/samples", "must hold exactly one nominal sample (got " + std::to_string(nominals) + ")");
+
+  // The multipliers of the solve, for a warm start of a program of the same size (optional).
+  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("multipliers")) {
+    const std::string at = "/solver/multipliers";
+    const nlohmann::json& m = result["solver"]["multipliers"];
+    const auto read = [&](const char* key) {
+      const std::vector<double> v = RequireNumberArray(Field(m, key, at), at + "/" + key);
+      return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+    };
+    out.multipliers.constraints = read("constraints");
+    out.multipliers.lower_bounds = read("lower_bounds");
+    out.multipliers.upper_bounds = read("upper_bounds");
+  }
 
   for (int k = 0; k < out.tape.size(); ++k) {
     out.tape.xdot.push_back(model.Flow(out.tape.x[k], out.tape.u[k]));

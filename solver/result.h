@@ -16,11 +16,14 @@ namespace rlc {
 nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, const Tape& tape,
                           const std::optional<Verification>& verification);
 
-// A stored result, read back: its problem (re-validated), layout and tape with S.
+// A stored result, read back: its problem (re-validated), layout, tape with S, each sample's
+// post-impact state (in the result's order) and the solve's Ipopt multipliers (empty if absent).
 struct LoadedResult {
   Problem problem;
   CycleLayout layout;
   Tape tape;
+  std::vector<Eigen::VectorXd> post_impact;
+  Multipliers multipliers;
 };
 // Throws InputError naming the field when the document is not a result.
 LoadedResult LoadResult(const nlohmann::json& result);

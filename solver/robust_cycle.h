@@ -1,67 +1,28 @@
 #pragma once
 // The robust limit cycle program of the paper (section II-C, eqs. 7-21), transcribed for any
-// registered model and solved with Ipopt.
+// registered model and solved with Ipopt (exact Hessian of the Lagrangian by default).
 //
-// Tape layout (DESIGN section 3): knots 0..N hold, in order, the projected knots p_n of the K
-// samples (ordered by the phase of their post-impact states; the nominal's p0 among them), the body
-// of the cycle, and the pre-impact knots c_n (ordered by impact time; c0 among them), each group on
-// consecutive knots. The nominal terrain is always one of the samples (with probability 0 when the
-// sample rule does not produce it), because its impact closes the cycle.
+// The layout of knots and samples is in solver/cycle_layout.h, the variables in
+// solver/transcription.h, the starting points in solver/initial_guess.h, the blocks in
+// solver/collocation.h (dynamics and cost-to-go), solver/step_blocks.h (impacts, jump, clearance)
+// and solver/cost_blocks.h (objectives).
 
+#include <memory>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "solver/collocation_point.h"
+#include "solver/cycle_layout.h"
+#include "solver/initial_guess.h"
 #include "solver/ipopt_solver.h"
 #include "solver/nlp.h"
 #include "solver/problem.h"
 #include "solver/tape.h"
+#include "solver/transcription.h"
 
 namespace rlc {
 
-struct CycleSample {
-  double value = 0.0;        // terrain, SI
-  double probability = 0.0;
-  bool nominal = false;
-  int pre_impact_knot = 0;   // c_n
-  int projected_knot = 0;    // p_n
-};
-
-// A point of the program: everything the decision variables hold, in plain numbers.
-struct CycleIterate {
-  std::vector<Eigen::VectorXd> x, u;  // knots 0..N
-  std::vector<double> dt;             // intervals 0..N-1
-  std::vector<Eigen::MatrixXd> S;     // knots 0..N, full symmetric
-  std::vector<Eigen::VectorXd> post_impact;  // per sample
-};
-
-struct CycleLayout {
-  int knots = 0;  // N
-  std::vector<CycleSample> samples;
-  int nominal_sample = 0;
-  int post_impact_knot() const { return samples[nominal_sample].projected_knot; }
-  int pre_impact_knot() const { return samples[nominal_sample].pre_impact_knot; }
-  int first_pre_impact_knot() const;
-  // The knot where the guard's activation crosses zero (the compass gait's legs cross), or -1 when
-  // the cycle needs none; the clearance constraints start there.
-  int activation_knot = -1;
-  int clearance_start = 0;
-};
-
-// The samples of the problem's terrain, with the nominal added when missing; unordered knots.
-std::vector<CycleSample> MakeSamples(const Problem& problem);
-
-// The initial guess from the passive cycle, extended on both sides to cover every sample (this
-// also fixes the layout's knot indices). Throws std::runtime_error when the passive cycle does not
-// reach some sample's guard.
-CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
-// A warm start from a previous result with the same number of knots and samples; its multipliers,
-// when it carries them for a program of the same size, go to `multipliers`.
-CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result,
-                                CycleLayout* layout, Multipliers* multipliers);
-
-// The transcribed program over a fixed layout.
+// The transcribed program over a fixed layout, built by named steps.
 class RobustCycleProgram {
  public:
   RobustCycleProgram(const Problem& problem, const CycleLayout& layout, const CycleIterate& initial);
@@ -69,28 +30,38 @@ class RobustCycleProgram {
   NlpProblem& nlp() { return nlp_; }
   const NlpProblem& nlp() const { return nlp_; }
   const CycleLayout& layout() const { return layout_; }
-  Eigen::VectorXd Pack(const CycleIterate& iterate) const;
-  CycleIterate Unpack(const Eigen::VectorXd& z) const;
+  const Transcription& transcription() const { return *transcription_; }
+  Eigen::VectorXd Pack(const CycleIterate& iterate) const { return transcription_->Pack(iterate); }
+  CycleIterate Unpack(const Eigen::VectorXd& z) const { return transcription_->Unpack(z); }
   // Per-sample costs (x+ - x_p)' S_p (x+ - x_p) at an iterate.
   std::vector<double> SampleCosts(const CycleIterate& iterate) const;
   // The objective at an iterate, in the problem's own terms.
   double Objective(const CycleIterate& iterate) const;
 
  private:
-  // The duration variable of interval i (several intervals share one with uniform_body).
-  int DurationIndex(int interval) const { return dt_.offset + duration_of_interval_[interval]; }
+  // The flow at every knot and midpoint, shared by the segments' blocks.
+  void AddCollocationPoints();
+  // Eqs. (8)-(11) per segment, and phase advance and duration ratios.
+  void AddDynamics();
+  // Eqs. (12)-(15) up to c0, S held after it, and the jump (eq. 20).
+  void AddCostToGo();
+  // Eqs. (16)-(19) per sample.
+  void AddImpacts();
+  // Eq. (6) with its margin, and the guard's activation knot.
+  void AddClearance();
+  void AddObjective();
+  std::string SampleName(int sample) const;
 
   const Problem& problem_;
   CycleLayout layout_;
-  std::vector<int> duration_of_interval_;
   NlpProblem nlp_;
-  VariableSet x_, u_, dt_, S_, post_, epigraph_;
+  std::unique_ptr<Transcription> transcription_;
+  std::vector<CollocationPoint*> knot_points_, mid_points_;
 };
 
 // The solution as a tape (t from 0 at knot 0, xdot = f at the knots, S as solved, its rate from
 // the Riccati equation up to c0 and zero after).
-Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& layout,
-            const CycleIterate& iterate);
+Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& layout, const CycleIterate& iterate);
 
 struct SolveReport {
   IpoptOutcome ipopt;
@@ -107,9 +78,11 @@ struct SolveReport {
   int smallest_cost_to_go_eigenvalue_knot = 0;
   bool cost_to_go_definite = false;  // smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo
   bool success = false;  // Ipopt converged, constraints hold (relative 1e-5), S definite
-  double evaluation_seconds = 0.0;  // inside the program's own evaluations
+  double evaluation_seconds = 0.0;  // inside the program's own evaluations (rows, Jacobian)
   int evaluations = 0;
-  int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0;
+  double hessian_seconds = 0.0;     // inside the Hessian's evaluations
+  int hessian_evaluations = 0;
+  int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0, num_hessian_entries = 0;
 };
 
 // A periodic solution of the Riccati equation with an eigenvalue below -kIndefiniteCostToGo times

@@ -443,7 +443,7 @@ TEST(LoadResultTest, AWarmStartWithHugeKnotIndicesIsRejected) {
   EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }), "<accepted>");
   result["samples"][0]["pre_impact_knot"] = 1e300;
   EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }),
-            "/initial_guess/result/samples/pre_impact_knot");
+            "/initial_guess/result/samples/0/pre_impact_knot");
   result = SmallResult();
   result["nominal"]["clearance_start_knot"] = -1e300;
   EXPECT_EQ(RejectedAt([&] { ResultInitialGuess(problem, result, &layout, &multipliers); }),

@@ -1,6 +1,8 @@
 // One finite-difference test run over every registered model (crocoddyl style): the AD Jacobians
-// of flow, guard, reset and phase (order 1 and order 2) against central differences of the value
-// functions, and the AD Hessians (order 2) against central differences of the AD Jacobians.
+// of flow, guard, reset and phase (orders 1 to 3) against central differences of the value
+// functions, the AD Hessians against central differences of the AD Jacobians, the third
+// derivatives against central differences of the AD Hessians, and the flow's weighted curvature
+// (the exact Hessian's model term) against central differences of its AD gradient.
 
 #include <algorithm>
 #include <cmath>
@@ -127,8 +129,7 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
   ASSERT_NE(box_it, SamplingBoxes().end())
       << "add a sampling box of valid states for model " << entry->name;
   const SamplingBox& box = box_it->second;
-  const std::unique_ptr<HybridModel> model =
-      entry->make({}, entry->default_input_lower, entry->default_input_upper);
+  const std::unique_ptr<HybridModel> model = MakeModel({{"name", entry->name}}, "/model");
   const int nx = model->num_states();
   const int nu = model->num_inputs();
   const int nz = nx + nu;
@@ -175,7 +176,7 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
       const Eigen::VectorXd value = fn.value(z);
       ASSERT_TRUE(value.allFinite());
       const Eigen::MatrixXd fd_jacobian = CentralDifferenceJacobian(fn.value, z);
-      for (int order : {1, 2}) {
+      for (int order : {1, 2, 3}) {
         SCOPED_TRACE(::testing::Message() << "order " << order);
         const Derivatives d = fn.derivatives(z, order);
         ASSERT_EQ(d.value.size(), value.size());
@@ -195,7 +196,51 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
                     1e-9 * (1.0 + d.hessian[i].lpNorm<Eigen::Infinity>()))
               << fn.name << " hessian of output " << i << " is not symmetric";
         }
+        if (order == 2) {
+          EXPECT_TRUE(d.third.empty());
+          continue;
+        }
+        // third[i][c] = d hessian[i] / dz_c, against differences of the order-2 Hessians.
+        ASSERT_EQ(d.third.size(), static_cast<std::size_t>(value.size()));
+        for (Eigen::Index c = 0; c < nz; ++c) {
+          Eigen::VectorXd plus = z, minus = z;
+          const double step = StepFor(z[c]);
+          plus[c] += step;
+          minus[c] -= step;
+          const Derivatives up = fn.derivatives(plus, 2), down = fn.derivatives(minus, 2);
+          for (Eigen::Index i = 0; i < value.size(); ++i) {
+            EXPECT_TRUE(MatricesClose(d.third[i][c], (up.hessian[i] - down.hessian[i]) / (2.0 * step),
+                                      fn.name + " third derivative of output " + std::to_string(i) +
+                                          " along z_" + std::to_string(c)));
+          }
+        }
       }
+    }
+
+    // FlowCurvature(m, K) = Hessian of <m, f> + <K, df/dz>: against central differences of that
+    // function's gradient, sum_i m_i grad f_i + sum_ic K_ic grad (df_i/dz_c), built from the AD
+    // Hessians.
+    {
+      Eigen::VectorXd weights(nx);
+      Eigen::MatrixXd K(nx, nz);
+      for (int i = 0; i < nx; ++i) weights[i] = Draw(rng, {-1.0, 1.0});
+      for (int i = 0; i < nx; ++i) {
+        for (int c = 0; c < nz; ++c) K(i, c) = Draw(rng, {-1.0, 1.0});
+      }
+      const auto gradient = [&](const Eigen::VectorXd& zz) {
+        const Derivatives d = m.FlowDerivatives(x_of(zz), u_of(zz), 2);
+        Eigen::VectorXd g = d.jacobian.transpose() * weights;
+        for (int i = 0; i < nx; ++i) g += d.hessian[i] * K.row(i).transpose();
+        return g;
+      };
+      const Eigen::MatrixXd fd = CentralDifferenceJacobian(gradient, z);
+      EXPECT_TRUE(MatricesClose(m.FlowCurvature(x_of(z), u_of(z), weights, K), fd, "flow curvature"));
+      // The second-order part alone (K = 0) is the weighted sum of the Hessians.
+      const Derivatives d = m.FlowDerivatives(x_of(z), u_of(z), 2);
+      Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(nz, nz);
+      for (int i = 0; i < nx; ++i) expected += weights[i] * d.hessian[i];
+      EXPECT_TRUE(MatricesClose(m.FlowCurvature(x_of(z), u_of(z), weights, Eigen::MatrixXd::Zero(nx, nz)),
+                                expected, "flow curvature without K"));
     }
 
     // Linearize is the flow Jacobian split into A and B.
@@ -209,7 +254,9 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
 
 std::vector<std::string> RegisteredModelNames() {
   std::vector<std::string> names;
-  for (const ModelEntry& e : ModelRegistry()) names.push_back(e.name);
+  for (const ModelEntry& e : ModelRegistry()) {
+    if (e.info.at("kind") == "parameters") names.push_back(e.name);
+  }
   return names;
 }
 
@@ -221,7 +268,7 @@ INSTANTIATE_TEST_SUITE_P(EveryRegisteredModel, ModelDerivativesTest,
 TEST(FiniteDifferenceCheckerTest, RejectsAWrongJacobian) {
   const ModelEntry* entry = FindModel("compass_gait");
   ASSERT_NE(entry, nullptr);
-  const auto model = entry->make({}, entry->default_input_lower, entry->default_input_upper);
+  const auto model = MakeModel({{"name", entry->name}}, "/model");
   Eigen::VectorXd x(4), u(1);
   x << 0.1, -0.2, 0.7, -1.1;
   u << 2.0;

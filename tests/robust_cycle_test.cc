@@ -114,6 +114,79 @@ TEST(RobustCycleTest, JacobianMatchesFiniteDifferencesAtTwoPoints) {
   }
 }
 
+// The gradient of the Lagrangian sigma f + lambda' g at z, from the program's own Jacobian.
+Eigen::VectorXd LagrangianGradient(NlpProblem& nlp, const Eigen::VectorXd& z, double sigma,
+                                   const Eigen::VectorXd& lambda) {
+  nlp.Evaluate(z.data());
+  Eigen::VectorXd grad = sigma * nlp.gradient();
+  for (int k = 0; k < nlp.num_jacobian_entries(); ++k) {
+    grad[nlp.jacobian_cols()[k]] += lambda[nlp.jacobian_rows()[k]] * nlp.jacobian_values()[k];
+  }
+  return grad;
+}
+
+// The exact Hessian of the Lagrangian (every block's and every collocation point's part) against
+// central differences of the Lagrangian's AD gradient, at random multipliers; and every entry the
+// differences find lies inside the declared structure.
+void ExpectHessianMatches(NlpProblem& nlp, const Eigen::VectorXd& z, std::mt19937* rng) {
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::VectorXd lambda(nlp.num_constraints());
+  for (int r = 0; r < lambda.size(); ++r) lambda[r] = noise(*rng);
+  const double sigma = 0.7;
+  const Eigen::VectorXd values = nlp.EvaluateHessian(z.data(), sigma, lambda.data());
+  const int n = nlp.num_variables();
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXi in_pattern = Eigen::MatrixXi::Zero(n, n);
+  for (int k = 0; k < nlp.num_hessian_entries(); ++k) {
+    const SparseEntry& e = nlp.hessian_entries()[k];
+    ASSERT_GE(e.row, e.col) << "the Hessian's structure holds its lower triangle";
+    H(e.row, e.col) += values[k];
+    in_pattern(e.row, e.col) = 1;
+  }
+  int checked = 0;
+  for (int j = 0; j < n; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::fabs(z[j]));
+    Eigen::VectorXd plus = z, minus = z;
+    plus[j] += h;
+    minus[j] -= h;
+    const Eigen::VectorXd column =
+        (LagrangianGradient(nlp, plus, sigma, lambda) - LagrangianGradient(nlp, minus, sigma, lambda)) / (2 * h);
+    for (int i = j; i < n; ++i) {
+      const double expected = column[i];
+      const double scale = 1.0 + std::fabs(expected);
+      if (!in_pattern(i, j)) {
+        ASSERT_LT(std::fabs(expected), 1e-5 * scale) << "the Hessian in " << nlp.DescribeVariable(i) << ", "
+                                                     << nlp.DescribeVariable(j) << " is outside the declared structure";
+        continue;
+      }
+      ++checked;
+      ASSERT_NEAR(H(i, j), expected, 1e-4 * scale) << nlp.DescribeVariable(i) << " / " << nlp.DescribeVariable(j);
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(RobustCycleTest, HessianMatchesFiniteDifferencesAtTwoPoints) {
+  for (const std::string objective : {"expected_cost_to_go", "worst_case_cost_to_go", "effort"}) {
+    SCOPED_TRACE(objective);
+    nlohmann::json doc = SmallProblem();
+    doc["objective"] = objective;
+    doc["transcription"]["clearance_margin"] = 0.02;
+    const Problem problem = ParseProblem(doc);
+    CycleLayout layout;
+    const CycleIterate guess = PassiveInitialGuess(problem, &layout);
+    RobustCycleProgram program(problem, layout, guess);
+    NlpProblem& nlp = program.nlp();
+    const Eigen::VectorXd z0 = nlp.initial();
+    std::mt19937 rng(11);
+    ExpectHessianMatches(nlp, z0, &rng);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    Eigen::VectorXd z1 = z0;
+    for (int i = 0; i < z1.size(); ++i) z1[i] += 1e-3 * noise(rng) * (1.0 + std::fabs(z0[i]));
+    ExpectHessianMatches(nlp, z1, &rng);
+  }
+}
+
 TEST(RobustCycleTest, InitialGuessIsNearlyFeasibleAndOrdersTheSamples) {
   const Problem problem = ParseProblem(PaperProblem());
   CycleLayout layout;

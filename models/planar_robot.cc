@@ -1,0 +1,555 @@
+#include "models/planar_robot.h"
+
+#include <cmath>
+#include <numbers>
+#include <set>
+#include <stdexcept>
+
+#include "common/input_error.h"
+#include "common/json_reader.h"
+
+namespace rlc {
+namespace {
+
+Eigen::VectorXd LowerLimits(const PlanarRobotDescription& d) {
+  Eigen::VectorXd v(d.actuators.size());
+  for (std::size_t i = 0; i < d.actuators.size(); ++i) v[static_cast<Eigen::Index>(i)] = d.actuators[i].lower;
+  return v;
+}
+Eigen::VectorXd UpperLimits(const PlanarRobotDescription& d) {
+  Eigen::VectorXd v(d.actuators.size());
+  for (std::size_t i = 0; i < d.actuators.size(); ++i) v[static_cast<Eigen::Index>(i)] = d.actuators[i].upper;
+  return v;
+}
+
+// R(theta) v for a local vector v = (along, across), and its first derivative in theta.
+template <typename T>
+Eigen::Matrix<T, 2, 1> Rotate(const T& s, const T& c, const PlanarVector& v) {
+  Eigen::Matrix<T, 2, 1> out;
+  out << s * v.along + c * v.across, c * v.along - s * v.across;
+  return out;
+}
+template <typename T>
+Eigen::Matrix<T, 2, 1> RotateDerivative(const T& s, const T& c, const PlanarVector& v) {
+  Eigen::Matrix<T, 2, 1> out;
+  out << c * v.along - s * v.across, -s * v.along - c * v.across;
+  return out;
+}
+
+// Solves M y = b for a symmetric positive definite M (Cholesky, templated so that jets pass).
+template <typename T>
+VectorX<T> SolveSpd(MatrixX<T> M, VectorX<T> b) {
+  using std::sqrt;
+  const Eigen::Index n = M.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    T d = M(j, j);
+    for (Eigen::Index k = 0; k < j; ++k) d -= M(j, k) * M(j, k);
+    if (!(d > 0.0)) throw std::runtime_error("the mass matrix is not positive definite");
+    M(j, j) = sqrt(d);
+    for (Eigen::Index i = j + 1; i < n; ++i) {
+      T s = M(i, j);
+      for (Eigen::Index k = 0; k < j; ++k) s -= M(i, k) * M(j, k);
+      M(i, j) = s / M(j, j);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index k = 0; k < i; ++k) b[i] -= M(i, k) * b[k];
+    b[i] = b[i] / M(i, i);
+  }
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    for (Eigen::Index k = i + 1; k < n; ++k) b[i] -= M(k, i) * b[k];
+    b[i] = b[i] / M(i, i);
+  }
+  return b;
+}
+
+template <typename T>
+MatrixX<T> SolveSpd(const MatrixX<T>& M, const MatrixX<T>& B) {
+  MatrixX<T> out(B.rows(), B.cols());
+  for (Eigen::Index c = 0; c < B.cols(); ++c) out.col(c) = SolveSpd<T>(M, VectorX<T>(B.col(c)));
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> PlanarRobotDescription::CoordinateNames() const {
+  std::vector<std::string> names;
+  for (const PlanarLink& l : links) names.push_back(l.coordinate);
+  return names;
+}
+
+std::vector<PlanarRobotDescription::PointRef> PlanarRobotDescription::AllPoints() const {
+  std::vector<PointRef> out;
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    for (const auto& [name, position] : links[k].points) out.push_back({name, static_cast<int>(k), position});
+  }
+  return out;
+}
+
+template <typename T>
+struct PlanarRobot::Kinematics {
+  VectorX<T> s, c;                                // sin and cos of each link's absolute angle
+  std::vector<Eigen::Matrix<T, 2, 1>> joint;      // each link's joint, from the tree's origin
+};
+
+PlanarRobot::PlanarRobot(PlanarRobotDescription description)
+    : AutoDiffModel(kName, 2 * description.num_coordinates(), static_cast<int>(description.actuators.size()), {},
+                    {}, LowerLimits(description), UpperLimits(description)),
+      description_(std::move(description)),
+      n_(description_.num_coordinates()) {
+  const std::vector<PlanarLink>& links = description_.links;
+  theta_by_q_ = Eigen::MatrixXd::Zero(n_, n_);
+  theta_offset_ = Eigen::VectorXd::Zero(n_);
+  slope_terrain_ = description_.terrain == "slope";
+  path_.resize(n_);
+  for (int k = 0; k < n_; ++k) {
+    const int parent = links[k].parent;
+    if (parent >= 0) path_[k] = path_[parent];
+    path_[k].push_back(k);
+    if (description_.relative_angles && parent >= 0) {
+      theta_by_q_.row(k) = theta_by_q_.row(parent);
+      theta_offset_[k] = theta_offset_[parent];
+    }
+    theta_by_q_(k, k) += links[k].coordinate_sign;
+    theta_offset_[k] += links[k].angle_offset;
+  }
+  B_ = Eigen::MatrixXd::Zero(n_, num_inputs());
+  for (int a = 0; a < num_inputs(); ++a) {
+    const int link = description_.actuators[a].link;
+    Eigen::RowVectorXd w = theta_by_q_.row(link);
+    if (links[link].parent >= 0) w -= theta_by_q_.row(links[link].parent);
+    // The virtual work of the joint torque, tau d(theta_link - theta_parent), in the sense of the
+    // link's coordinate.
+    B_.col(a) = links[link].coordinate_sign * w.transpose();
+  }
+}
+
+std::vector<std::string> PlanarRobot::StateNames() const {
+  std::vector<std::string> names = description_.CoordinateNames();
+  for (int k = 0; k < n_; ++k) names.push_back(description_.links[k].coordinate + "dot");
+  return names;
+}
+
+std::vector<std::string> PlanarRobot::InputNames() const {
+  std::vector<std::string> names;
+  for (const PlanarActuator& a : description_.actuators) names.push_back(a.name);
+  return names;
+}
+
+std::vector<std::string> PlanarRobot::StateUnits() const {
+  std::vector<std::string> units(n_, "rad");
+  units.resize(2 * n_, "rad/s");
+  return units;
+}
+
+std::vector<std::string> PlanarRobot::InputUnits() const { return std::vector<std::string>(num_inputs(), "N m"); }
+
+nlohmann::json PlanarRobot::DrawingJson() const {
+  // Per link: its parent, joint, coordinate (with sign and offset), and segments from its joint to
+  // its children's joints and to its points, and its masses: enough for forward kinematics.
+  const PlanarRobotDescription& d = description_;
+  const auto vec = [](const PlanarVector& v) { return nlohmann::json::array({v.along, v.across}); };
+  nlohmann::json links = nlohmann::json::array();
+  for (int k = 0; k < n_; ++k) {
+    const PlanarLink& l = d.links[k];
+    nlohmann::json segments = nlohmann::json::array(), masses = nlohmann::json::array(), points = nlohmann::json::object();
+    for (int c = 0; c < n_; ++c) {
+      if (d.links[c].parent == k) segments.push_back({vec({}), vec(d.links[c].joint)});
+    }
+    for (const auto& [name, p] : l.points) {
+      segments.push_back({vec({}), vec(p)});
+      points[name] = vec(p);
+    }
+    if (l.mass > 0.0) masses.push_back(vec(l.center_of_mass));
+    for (const auto& pm : l.point_masses) masses.push_back(vec(pm.position));
+    links.push_back({{"name", l.name},
+                     {"coordinate", k},
+                     {"coordinate_sign", l.coordinate_sign},
+                     {"angle_offset", l.angle_offset},
+                     {"parent", l.parent < 0 ? nlohmann::json(nullptr) : nlohmann::json(l.parent)},
+                     {"joint", vec(l.joint)},
+                     {"segments", segments},
+                     {"masses", masses},
+                     {"points", points}});
+  }
+  return {{"type", "links"},
+          {"angles", d.relative_angles ? "relative" : "absolute"},
+          {"links", links},
+          {"stance_foot", {d.stance_foot.link, vec(d.stance_foot.position)}},
+          {"swing_foot", {d.swing_foot.link, vec(d.swing_foot.position)}}};
+}
+
+TerrainSpec PlanarRobot::Terrain() const {
+  if (description_.terrain == "slope") {
+    const double limit = 30.0 * std::numbers::pi / 180.0;
+    return {"slope", "rad", {"deg", "rad"}, -limit, limit};
+  }
+  return {"height", "m", {"m"}, -0.5, 0.5};
+}
+
+template <typename T>
+PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const VectorX<T>& q) const {
+  using std::cos;
+  using std::sin;
+  Kinematics<T> k;
+  k.s.resize(n_);
+  k.c.resize(n_);
+  k.joint.resize(n_);
+  for (int j = 0; j < n_; ++j) {
+    T theta(theta_offset_[j]);
+    for (int i = 0; i < n_; ++i) {
+      if (theta_by_q_(j, i) != 0.0) theta += q[i] * theta_by_q_(j, i);
+    }
+    k.s[j] = sin(theta);
+    k.c[j] = cos(theta);
+    const int parent = description_.links[j].parent;
+    if (parent < 0) {
+      k.joint[j] << T(0.0), T(0.0);
+    } else {
+      k.joint[j] = k.joint[parent] + Rotate<T>(k.s[parent], k.c[parent], description_.links[j].joint);
+    }
+  }
+  return k;
+}
+
+template <typename T>
+Eigen::Matrix<T, 2, 1> PlanarRobot::Position(const Kinematics<T>& k, int link, const PlanarVector& local) const {
+  return k.joint[link] + Rotate<T>(k.s[link], k.c[link], local);
+}
+
+template <typename T>
+MatrixX<T> PlanarRobot::PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const {
+  // d position / d theta_j for the links j on the path, then through d theta / d q.
+  MatrixX<T> J = MatrixX<T>::Zero(2, n_);
+  const std::vector<int>& path = path_[link];
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const int j = path[i];
+    const PlanarVector& v = i + 1 < path.size() ? description_.links[path[i + 1]].joint : local;
+    const Eigen::Matrix<T, 2, 1> d = RotateDerivative<T>(k.s[j], k.c[j], v);
+    for (int c = 0; c < n_; ++c) {
+      if (theta_by_q_(j, c) != 0.0) {
+        J(0, c) += d[0] * theta_by_q_(j, c);
+        J(1, c) += d[1] * theta_by_q_(j, c);
+      }
+    }
+  }
+  return J;
+}
+
+template <typename T>
+Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics<T>& k, const VectorX<T>& qdot,
+                                                                int link, const PlanarVector& local) const {
+  // d^2/dt^2 of R(theta_j) v at fixed thetaddot: -thetadot_j^2 R(theta_j) v.
+  Eigen::Matrix<T, 2, 1> a;
+  a << T(0.0), T(0.0);
+  const std::vector<int>& path = path_[link];
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const int j = path[i];
+    T rate(0.0);
+    for (int c = 0; c < n_; ++c) {
+      if (theta_by_q_(j, c) != 0.0) rate += qdot[c] * theta_by_q_(j, c);
+    }
+    const PlanarVector& v = i + 1 < path.size() ? description_.links[path[i + 1]].joint : local;
+    a -= Rotate<T>(k.s[j], k.c[j], v) * (rate * rate);
+  }
+  return a;
+}
+
+template <typename T>
+void PlanarRobot::MassMatrixAndBias(const VectorX<T>& q, const VectorX<T>& qdot, MatrixX<T>* M, VectorX<T>* h) const {
+  const Kinematics<T> k = Kinematic<T>(q);
+  const PlanarRobotDescription::PointRef& foot = description_.stance_foot;
+  const MatrixX<T> J_foot = PositionJacobian<T>(k, foot.link, foot.position);
+  const Eigen::Matrix<T, 2, 1> a_foot = VelocityProductAcceleration<T>(k, qdot, foot.link, foot.position);
+  *M = MatrixX<T>::Zero(n_, n_);
+  *h = VectorX<T>::Zero(n_);
+  const auto add_body = [&](int link, const PlanarVector& at, double mass) {
+    if (mass == 0.0) return;
+    const MatrixX<T> J = PositionJacobian<T>(k, link, at) - J_foot;
+    Eigen::Matrix<T, 2, 1> a = VelocityProductAcceleration<T>(k, qdot, link, at) - a_foot;
+    a[1] += description_.gravity;
+    *M += (J.transpose() * J) * T(mass);
+    *h += (J.transpose() * a) * T(mass);
+  };
+  for (int j = 0; j < n_; ++j) {
+    const PlanarLink& l = description_.links[j];
+    add_body(j, l.center_of_mass, l.mass);
+    for (const PlanarLink::PointMass& p : l.point_masses) add_body(j, p.position, p.mass);
+    if (l.inertia != 0.0) {
+      for (int a = 0; a < n_; ++a) {
+        for (int b = 0; b < n_; ++b) {
+          const double w = l.inertia * theta_by_q_(j, a) * theta_by_q_(j, b);
+          if (w != 0.0) (*M)(a, b) += T(w);
+        }
+      }
+    }
+  }
+}
+
+template <typename T>
+VectorX<T> PlanarRobot::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
+  const VectorX<T> q = x.head(n_), qdot = x.tail(n_);
+  MatrixX<T> M;
+  VectorX<T> h;
+  MassMatrixAndBias<T>(q, qdot, &M, &h);
+  VectorX<T> rhs = -h;
+  for (int i = 0; i < n_; ++i) {
+    for (int a = 0; a < num_inputs(); ++a) {
+      if (B_(i, a) != 0.0) rhs[i] += u[a] * B_(i, a);
+    }
+  }
+  VectorX<T> xdot(2 * n_);
+  xdot.head(n_) = qdot;
+  xdot.tail(n_) = SolveSpd<T>(M, rhs);
+  return xdot;
+}
+
+template <typename T>
+T PlanarRobot::DoGuard(const VectorX<T>& x, const VectorX<T>& /*u*/, double h) const {
+  const PlanarRobotDescription& d = description_;
+  if (d.guard_coefficients.size() > 0) {
+    T g(h);
+    for (int i = 0; i < n_; ++i) {
+      if (d.guard_coefficients[i] != 0.0) g += x[i] * d.guard_coefficients[i];
+    }
+    return g;
+  }
+  const VectorX<T> q = x.head(n_);
+  const Kinematics<T> k = Kinematic<T>(q);
+  const Eigen::Matrix<T, 2, 1> swing =
+      Position<T>(k, d.swing_foot.link, d.swing_foot.position) - Position<T>(k, d.stance_foot.link, d.stance_foot.position);
+  if (slope_terrain_) return swing[1] * std::cos(h) + swing[0] * std::sin(h);  // across the slope
+  return swing[1] - h;
+}
+
+template <typename T>
+T PlanarRobot::DoGuardActivation(const VectorX<T>& x) const {
+  const PlanarRobotDescription& d = description_;
+  if (d.armed_plus >= 0) return x[d.armed_plus] - x[d.armed_minus];
+  const Kinematics<T> k = Kinematic<T>(VectorX<T>(x.head(n_)));
+  return Position<T>(k, d.swing_foot.link, d.swing_foot.position)[0] -
+         Position<T>(k, d.stance_foot.link, d.stance_foot.position)[0];
+}
+
+template <typename T>
+T PlanarRobot::DoPhase(const VectorX<T>& x) const {
+  const PlanarRobotDescription& d = description_;
+  if (d.phase_coordinate >= 0) return x[d.phase_coordinate];
+  const Kinematics<T> k = Kinematic<T>(VectorX<T>(x.head(n_)));
+  return Position<T>(k, d.phase_point->link, d.phase_point->position)[0] -
+         Position<T>(k, d.stance_foot.link, d.stance_foot.position)[0];
+}
+
+template <typename T>
+VectorX<T> PlanarRobot::DoReset(const VectorX<T>& x, const VectorX<T>& /*u*/) const {
+  const VectorX<T> q = x.head(n_), qdot = x.tail(n_);
+  const Kinematics<T> k = Kinematic<T>(q);
+  const PlanarRobotDescription& d = description_;
+  const int ne = n_ + 2;
+  // The floating-base mass matrix over q_e = [p, q], p the stance foot's position: a body at
+  // p + r(q) - r_foot(q) has the velocity Jacobian [I, J - J_foot].
+  const MatrixX<T> J_foot = PositionJacobian<T>(k, d.stance_foot.link, d.stance_foot.position);
+  MatrixX<T> M = MatrixX<T>::Zero(ne, ne);
+  const auto add_body = [&](int link, const PlanarVector& at, double mass) {
+    if (mass == 0.0) return;
+    MatrixX<T> J = MatrixX<T>::Zero(2, ne);
+    J(0, 0) = T(1.0);
+    J(1, 1) = T(1.0);
+    J.rightCols(n_) = PositionJacobian<T>(k, link, at) - J_foot;
+    M += (J.transpose() * J) * T(mass);
+  };
+  for (int j = 0; j < n_; ++j) {
+    const PlanarLink& l = d.links[j];
+    add_body(j, l.center_of_mass, l.mass);
+    for (const PlanarLink::PointMass& p : l.point_masses) add_body(j, p.position, p.mass);
+    for (int a = 0; a < n_; ++a) {
+      for (int b = 0; b < n_; ++b) {
+        const double w = l.inertia * theta_by_q_(j, a) * theta_by_q_(j, b);
+        if (w != 0.0) M(2 + a, 2 + b) += T(w);
+      }
+    }
+  }
+  MatrixX<T> Jc = MatrixX<T>::Zero(2, ne);
+  Jc(0, 0) = T(1.0);
+  Jc(1, 1) = T(1.0);
+  Jc.rightCols(n_) = PositionJacobian<T>(k, d.swing_foot.link, d.swing_foot.position) - J_foot;
+  VectorX<T> v = VectorX<T>::Zero(ne);
+  v.tail(n_) = qdot;
+  // The impulse that stops the swing foot: v+ = v- - M^-1 Jc' (Jc M^-1 Jc')^-1 Jc v-.
+  const MatrixX<T> MinvJt = SolveSpd<T>(M, MatrixX<T>(Jc.transpose()));
+  const MatrixX<T> foot_inertia = Jc * MinvJt;
+  const VectorX<T> foot_velocity = Jc * v;
+  const VectorX<T> impulse = -SolveSpd<T>(foot_inertia, foot_velocity);
+  const VectorX<T> v_post = v + MinvJt * impulse;
+  VectorX<T> out(2 * n_);
+  for (int i = 0; i < n_; ++i) {
+    T qi(0.0), vi(0.0);
+    for (int j = 0; j < n_; ++j) {
+      if (d.relabel(i, j) != 0.0) {
+        qi += q[j] * d.relabel(i, j);
+        vi += v_post[2 + j] * d.relabel(i, j);
+      }
+    }
+    out[i] = qi;
+    out[n_ + i] = vi;
+  }
+  return out;
+}
+
+PlanarRobot::ImpactReport PlanarRobot::Impact(const Eigen::VectorXd& x) const {
+  // The same construction in plain numbers, keeping the impulse and the old foot's velocity.
+  const Eigen::VectorXd q = x.head(n_), qdot = x.tail(n_);
+  const Kinematics<double> k = Kinematic<double>(q);
+  const PlanarRobotDescription& d = description_;
+  const int ne = n_ + 2;
+  const Eigen::MatrixXd J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(ne, ne);
+  for (int j = 0; j < n_; ++j) {
+    const PlanarLink& l = d.links[j];
+    const auto add = [&](const PlanarVector& at, double mass) {
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(2, ne);
+      J.leftCols(2).setIdentity();
+      J.rightCols(n_) = PositionJacobian<double>(k, j, at) - J_foot;
+      M += mass * J.transpose() * J;
+    };
+    add(l.center_of_mass, l.mass);
+    for (const PlanarLink::PointMass& p : l.point_masses) add(p.position, p.mass);
+    M.bottomRightCorner(n_, n_) += l.inertia * theta_by_q_.row(j).transpose() * theta_by_q_.row(j);
+  }
+  Eigen::MatrixXd Jc = Eigen::MatrixXd::Zero(2, ne);
+  Jc.leftCols(2).setIdentity();
+  Jc.rightCols(n_) = PositionJacobian<double>(k, d.swing_foot.link, d.swing_foot.position) - J_foot;
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(ne);
+  v.tail(n_) = qdot;
+  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  const Eigen::MatrixXd MinvJt = llt.solve(Jc.transpose());
+  ImpactReport report;
+  report.impulse = -(Jc * MinvJt).ldlt().solve(Jc * v);
+  const Eigen::VectorXd v_post = v + MinvJt * report.impulse;
+  report.old_stance_foot_velocity = v_post.head(2);
+  report.post_impact_state.resize(2 * n_);
+  report.post_impact_state << q, v_post.tail(n_);
+  return report;
+}
+
+std::optional<std::string> PlanarRobot::ImpactFault(const Eigen::VectorXd& x, const Eigen::VectorXd& /*u*/) const {
+  const ImpactReport r = Impact(x);
+  if (!(r.impulse[1] > 0.0)) {
+    return "impact: the impulse pulls the swing foot into the ground (vertical impulse " + FormatNumber(r.impulse[1]) +
+           " N s)";
+  }
+  if (r.old_stance_foot_velocity[1] < 0.0) {
+    return "impact: the old stance foot does not leave the ground (vertical velocity " +
+           FormatNumber(r.old_stance_foot_velocity[1]) + " m/s)";
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> PlanarRobot::FallReason(const Eigen::VectorXd& x, double h) const {
+  if (!x.allFinite()) return "state is not finite";
+  const Eigen::VectorXd q = x.head(n_);
+  const Kinematics<double> k = Kinematic<double>(q);
+  const PlanarRobotDescription& d = description_;
+  const Eigen::Vector2d foot = Position<double>(k, d.stance_foot.link, d.stance_foot.position);
+  // The ground through the stance foot: a slope descending at angle h, or flat at 0 up to the step
+  // and at h after it; a point below both is below the ground wherever the step begins.
+  const auto below = [&](const Eigen::Vector2d& p) {
+    const Eigen::Vector2d r = p - foot;
+    if (d.terrain == "slope") return r[1] < -r[0] * std::tan(h) - 1e-9;
+    return r[1] < std::min(0.0, h) - 1e-9;
+  };
+  for (const auto& point : d.AllPoints()) {
+    if (point.name == d.swing_foot.name || point.name == d.stance_foot.name) continue;
+    if (below(Position<double>(k, point.link, point.position))) return point.name + " below the ground";
+  }
+  for (int j = 0; j < n_; ++j) {
+    if (d.links[j].parent >= 0 && below(k.joint[j])) return "the joint of " + d.links[j].name + " below the ground";
+  }
+  return std::nullopt;
+}
+
+double PlanarRobot::Energy(const Eigen::VectorXd& x) const {
+  const Eigen::VectorXd q = x.head(n_), qdot = x.tail(n_);
+  const Kinematics<double> k = Kinematic<double>(q);
+  const PlanarRobotDescription& d = description_;
+  const Eigen::Vector2d foot = Position<double>(k, d.stance_foot.link, d.stance_foot.position);
+  double potential = 0.0;
+  for (int j = 0; j < n_; ++j) {
+    const PlanarLink& l = d.links[j];
+    potential += l.mass * d.gravity * (Position<double>(k, j, l.center_of_mass)[1] - foot[1]);
+    for (const PlanarLink::PointMass& p : l.point_masses) {
+      potential += p.mass * d.gravity * (Position<double>(k, j, p.position)[1] - foot[1]);
+    }
+  }
+  return 0.5 * qdot.dot(MassMatrix(q) * qdot) + potential;
+}
+
+Eigen::VectorXd PlanarRobot::GaitGuess(double /*terrain*/) const {
+  if (description_.guess_posture.empty()) {
+    throw std::runtime_error("the robot's description gives no gait_guess (a post-impact state) to search a "
+                             "passive gait from");
+  }
+  return Eigen::Map<const Eigen::VectorXd>(description_.guess_posture.data(),
+                                           static_cast<Eigen::Index>(description_.guess_posture.size()));
+}
+
+Eigen::Vector2d PlanarRobot::PointPosition(const Eigen::VectorXd& q, const std::string& point) const {
+  const Kinematics<double> k = Kinematic<double>(q);
+  const PlanarRobotDescription& d = description_;
+  const Eigen::Vector2d foot = Position<double>(k, d.stance_foot.link, d.stance_foot.position);
+  for (const auto& p : d.AllPoints()) {
+    if (p.name == point) return Position<double>(k, p.link, p.position) - foot;
+  }
+  throw std::invalid_argument("no point named " + point);
+}
+
+Eigen::MatrixXd PlanarRobot::MassMatrix(const Eigen::VectorXd& q) const {
+  Eigen::MatrixXd M;
+  Eigen::VectorXd h;
+  MassMatrixAndBias<double>(q, Eigen::VectorXd::Zero(n_), &M, &h);
+  return M;
+}
+
+Eigen::VectorXd PlanarRobot::Bias(const Eigen::VectorXd& x) const {
+  Eigen::MatrixXd M;
+  Eigen::VectorXd h;
+  MassMatrixAndBias<double>(x.head(n_), x.tail(n_), &M, &h);
+  return h;
+}
+
+double PlanarRobot::AngularMomentumAbout(const Eigen::VectorXd& q_e, const Eigen::VectorXd& v_e,
+                                         const Eigen::Vector2d& point) const {
+  const Eigen::VectorXd q = q_e.tail(n_), qdot = v_e.tail(n_);
+  const Kinematics<double> k = Kinematic<double>(q);
+  const PlanarRobotDescription& d = description_;
+  const Eigen::Vector2d foot = Position<double>(k, d.stance_foot.link, d.stance_foot.position);
+  const Eigen::MatrixXd J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
+  double momentum = 0.0;
+  for (int j = 0; j < n_; ++j) {
+    const PlanarLink& l = d.links[j];
+    const auto add = [&](const PlanarVector& at, double mass) {
+      const Eigen::Vector2d r = q_e.head(2) + Position<double>(k, j, at) - foot - point;
+      const Eigen::Vector2d v = v_e.head(2) + (PositionJacobian<double>(k, j, at) - J_foot) * qdot;
+      momentum += mass * (r.x() * v.y() - r.y() * v.x());
+    };
+    add(l.center_of_mass, l.mass);
+    for (const PlanarLink::PointMass& p : l.point_masses) add(p.position, p.mass);
+    // A body's spin about its centre: clockwise angles, counter-clockwise momentum.
+    momentum -= l.inertia * theta_by_q_.row(j).dot(qdot);
+  }
+  return momentum;
+}
+
+#define RLC_PLANAR_ROBOT_INSTANTIATE(T)                                                       \
+  template VectorX<T> PlanarRobot::DoFlow(const VectorX<T>&, const VectorX<T>&) const;        \
+  template T PlanarRobot::DoGuard(const VectorX<T>&, const VectorX<T>&, double) const;        \
+  template VectorX<T> PlanarRobot::DoReset(const VectorX<T>&, const VectorX<T>&) const;       \
+  template T PlanarRobot::DoPhase(const VectorX<T>&) const;                                   \
+  template T PlanarRobot::DoGuardActivation(const VectorX<T>&) const;
+RLC_PLANAR_ROBOT_INSTANTIATE(double)
+RLC_PLANAR_ROBOT_INSTANTIATE(Jet1<PlanarRobot::kJetCapacity>)
+RLC_PLANAR_ROBOT_INSTANTIATE(Jet2<PlanarRobot::kJetCapacity>)
+RLC_PLANAR_ROBOT_INSTANTIATE(Jet3<PlanarRobot::kJetCapacity>)
+#undef RLC_PLANAR_ROBOT_INSTANTIATE
+
+}  // namespace rlc

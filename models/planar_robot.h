@@ -1,0 +1,193 @@
+#pragma once
+// Planar legged robots described by the user (DESIGN section 2, "Planar legged robots described
+// by the user"): a kinematic tree of rigid links with revolute joints about one axis, walking with
+// point feet.
+//
+// Geometry. Each link has a frame at its joint; its angle theta is that of its axis, clockwise from
+// vertical, so that a point with local coordinates (along, across) sits at
+//   joint + along (sin theta, cos theta) + across (cos theta, -sin theta).
+// The root link's joint is the origin of the tree; every other link's joint is a point of its
+// parent. The coordinates q are the links' angles (`angles: absolute`) or each link's angle
+// relative to its parent's (`relative`, the root's absolute); the state is x = [q, qdot].
+//
+// Dynamics. During a step the stance foot is pinned: positions are taken relative to it, and the
+// mass matrix M(q), the velocity-product and gravity terms h(q, qdot) follow from each body's
+// position Jacobian (Lagrange's equations written by virtual work): M qddot + h = B u, with B from
+// the actuated joints (a joint torque acts on its link and, reversed, on the parent).
+//
+// Impact. With the stance foot's position p as extra coordinates (planar floating base,
+// q_e = [p, q]), the swing foot's velocity J_e qdot_e must vanish after a rigid, plastic impact:
+//   [[M_e, -J_e'], [J_e, 0]] [qdot_e+; Lambda] = [M_e qdot_e-; 0],
+// then the legs are relabelled by the stated linear coordinate map R (x+ = blockdiag(R, R) x).
+// The impulse must push the foot up and the old stance foot must leave the ground (ImpactFault).
+//
+// Guard: the swing foot's height above the next step's ground (terrain `height`, m, the stairs of
+// the paper's Fig. 1, the step's edge taken at the stance foot) or above the slope through the
+// stance foot (terrain `slope`, rad; the height measured across the slope), or a stated linear
+// condition h + sum_i c_i q_i (the compass gait's gamma - (stance + swing) / 2). It is armed once
+// the swing foot is ahead of the stance foot (or on a stated coordinate difference). Phase: a named
+// point's horizontal position relative to the stance foot, or a named coordinate.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/hybrid_model.h"
+
+namespace rlc {
+
+struct PlanarVector {
+  double along = 0.0;
+  double across = 0.0;
+};
+
+struct PlanarLink {
+  std::string name;
+  int parent = -1;             // index into the links; -1 for the root
+  PlanarVector joint;          // the joint's position in the parent's frame
+  std::string coordinate;      // the name of this link's coordinate
+  // theta = coordinate_sign q + angle_offset (absolute angles), or theta_parent + the same
+  // (relative): a joint axis opposite to the common one, or a joint frame turned at zero.
+  double coordinate_sign = 1.0;
+  double angle_offset = 0.0;
+  double mass = 0.0;
+  PlanarVector center_of_mass;
+  double inertia = 0.0;        // about the centre of mass (0: a point mass)
+  struct PointMass {
+    double mass;
+    PlanarVector position;
+  };
+  std::vector<PointMass> point_masses;
+  std::map<std::string, PlanarVector> points;  // named points (feet, hip, knee...)
+};
+
+struct PlanarActuator {
+  std::string name;
+  int link = 0;  // the joint between this link and its parent (the root's: with the ground)
+  double lower = 0.0, upper = 0.0;
+};
+
+// A robot's whole description, validated (ParsePlanarRobot, LoadUrdfRobot).
+struct PlanarRobotDescription {
+  std::vector<PlanarLink> links;  // parents before children
+  bool relative_angles = false;
+  double gravity = 9.81;
+  std::vector<PlanarActuator> actuators;
+  // Named points: the link that carries each.
+  struct PointRef {
+    std::string name;
+    int link = 0;
+    PlanarVector position;
+  };
+  PointRef stance_foot, swing_foot;
+  std::string terrain = "height";  // or "slope"
+  // New coordinate i = sum_j relabel(i, j) old coordinate j.
+  Eigen::MatrixXd relabel;
+  // The guard as a stated linear condition h + guard_coefficients . q (empty: the swing foot's
+  // height).
+  Eigen::VectorXd guard_coefficients;
+  // Armed while: the swing foot is ahead (empty), or coordinate armed_plus - armed_minus > 0.
+  int armed_plus = -1, armed_minus = -1;
+  // The phase: a point's horizontal position (phase_point), or a coordinate (phase_coordinate).
+  std::optional<PointRef> phase_point;
+  int phase_coordinate = -1;
+  // A pre-impact posture and a step duration: where a gait search starts (GaitGuess).
+  std::vector<double> guess_posture;  // empty: none given
+  double guess_step_duration = 0.0;
+
+  int num_coordinates() const { return static_cast<int>(links.size()); }
+  std::vector<std::string> CoordinateNames() const;
+  std::vector<PointRef> AllPoints() const;
+};
+
+// The JSON Schema of the `model` object of family planar_robot (what ParsePlanarRobot accepts).
+nlohmann::json PlanarRobotSchema();
+
+// Parses the `model` object of family planar_robot (errors: InputError naming the field under
+// `pointer`). Inconsistent descriptions are refused: a parent that is no link or a cycle, negative
+// masses or inertias, a robot without mass, feet that name no point, a relabelling that is not a
+// bijection, coordinates that do not match.
+PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::string& pointer);
+
+class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
+ public:
+  static constexpr const char* kName = "planar_robot";
+  // Robots up to 20 coordinates and inputs together (the jets' capacity).
+  static constexpr int kMaxCoordinatesAndInputs = 20;
+
+  explicit PlanarRobot(PlanarRobotDescription description);
+
+  const PlanarRobotDescription& description() const { return description_; }
+  std::vector<std::string> StateNames() const override;
+  std::vector<std::string> InputNames() const override;
+  std::vector<std::string> StateUnits() const override;
+  std::vector<std::string> InputUnits() const override;
+  nlohmann::json DrawingJson() const override;
+  TerrainSpec Terrain() const override;
+  std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
+  std::optional<std::string> ImpactFault(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const override;
+  double Energy(const Eigen::VectorXd& x) const override;
+  Eigen::VectorXd GaitGuess(double terrain) const override;
+
+  // Positions of a named point relative to the stance foot, and every joint's.
+  Eigen::Vector2d PointPosition(const Eigen::VectorXd& q, const std::string& point) const;
+  // The mass matrix and the velocity-product and gravity terms at x (for tests).
+  Eigen::MatrixXd MassMatrix(const Eigen::VectorXd& q) const;
+  Eigen::VectorXd Bias(const Eigen::VectorXd& x) const;
+  Eigen::MatrixXd InputMatrix() const { return B_; }
+  // The impact's impulse on the swing foot (world frame) and the old stance foot's velocity after
+  // it, at pre-impact state x.
+  struct ImpactReport {
+    Eigen::Vector2d impulse;
+    Eigen::Vector2d old_stance_foot_velocity;
+    Eigen::VectorXd post_impact_state;  // before the relabelling
+  };
+  ImpactReport Impact(const Eigen::VectorXd& x) const;
+  // Angular momentum of the whole robot about a point, for x given in the floating-base
+  // coordinates [p, q] with velocities [pdot, qdot].
+  double AngularMomentumAbout(const Eigen::VectorXd& q_e, const Eigen::VectorXd& v_e,
+                              const Eigen::Vector2d& point) const;
+
+  template <typename T>
+  VectorX<T> DoFlow(const VectorX<T>& x, const VectorX<T>& u) const;
+  template <typename T>
+  T DoGuard(const VectorX<T>& x, const VectorX<T>& u, double h) const;
+  template <typename T>
+  VectorX<T> DoReset(const VectorX<T>& x, const VectorX<T>& u) const;
+  template <typename T>
+  T DoPhase(const VectorX<T>& x) const;
+  template <typename T>
+  T DoGuardActivation(const VectorX<T>& x) const;
+
+ private:
+  // Kinematics at q: each link's absolute angle, and each body's position relative to the tree's
+  // origin with its Jacobian and velocity-product acceleration.
+  template <typename T>
+  struct Kinematics;
+  template <typename T>
+  Kinematics<T> Kinematic(const VectorX<T>& q) const;
+  template <typename T>
+  Eigen::Matrix<T, 2, 1> Position(const Kinematics<T>& k, int link, const PlanarVector& local) const;
+  template <typename T>
+  MatrixX<T> PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const;
+  template <typename T>
+  Eigen::Matrix<T, 2, 1> VelocityProductAcceleration(const Kinematics<T>& k, const VectorX<T>& qdot, int link,
+                                                     const PlanarVector& local) const;
+  template <typename T>
+  void MassMatrixAndBias(const VectorX<T>& q, const VectorX<T>& qdot, MatrixX<T>* M, VectorX<T>* h) const;
+
+  PlanarRobotDescription description_;
+  int n_;
+  Eigen::MatrixXd theta_by_q_;  // d theta / d q (constant)
+  Eigen::VectorXd theta_offset_;  // theta = theta_by_q_ q + theta_offset_
+  bool slope_terrain_;
+  Eigen::MatrixXd B_;           // n x inputs
+  // Each link's path from the root: the links whose angles move it, and, per link on the path, the
+  // local vector (in that link's frame) to the next joint along it.
+  std::vector<std::vector<int>> path_;
+};
+
+}  // namespace rlc

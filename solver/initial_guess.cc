@@ -1,0 +1,177 @@
+#include "solver/initial_guess.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "common/input_error.h"
+#include "solver/passive_gait.h"
+#include "solver/periodic_lqr.h"
+#include "solver/result.h"
+
+namespace rlc {
+namespace {
+
+std::vector<int> Ranks(const std::vector<double>& keys) {
+  std::vector<int> order(keys.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return keys[a] < keys[b]; });
+  std::vector<int> rank(keys.size());
+  for (std::size_t r = 0; r < order.size(); ++r) rank[order[r]] = static_cast<int>(r);
+  return rank;
+}
+
+}  // namespace
+
+CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
+  const HybridModel& model = *problem.model;
+  const int N = problem.transcription.knots;
+  const Eigen::VectorXd u0 = model.GaitInput(problem.terrain_nominal);
+  layout->knots = N;
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  if (N - 2 * (K - 1) < 2) {
+    throw InputError("/transcription/knots", "must be at least " + std::to_string(2 * K) +
+                                                 " for " + std::to_string(K) + " samples");
+  }
+  const double h0 = problem.terrain_nominal;
+  const PassiveGait gait = FindPassiveGait(model, h0, PassiveGaitGuess(model, h0));
+  const double T = gait.period;
+  // The passive cycle with generous margins; S from the periodic LQR along it.
+  const double before = 0.5 * T, after = 1.0 * T;
+  Tape dense = PassiveTape(model, gait, before, after);
+  SolvePeriodicLqr(model, h0, problem.lqr, &dense);
+
+  std::vector<double> t_pre(K), t_proj(K);
+  std::vector<Eigen::VectorXd> x_pre(K), x_post(K);
+  for (int n = 0; n < K; ++n) {
+    CycleSample& s = layout->samples[n];
+    if (s.nominal) {
+      layout->nominal_sample = n;
+      t_pre[n] = dense.t[dense.pre_impact_knot];
+      x_pre[n] = dense.x[dense.pre_impact_knot];
+    } else {
+      t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
+      x_pre[n] = dense.State(t_pre[n]);
+    }
+    x_post[n] = s.nominal ? gait.post_impact_state : model.Reset(x_pre[n], u0);
+    const double phase = model.Phase(x_post[n]);
+    if (phase <= dense.phases().front()) {
+      throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
+                               " lies before the extended passive tape; narrow the terrain range");
+    }
+    t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
+  }
+  const std::vector<int> pre_rank = Ranks(t_pre), proj_rank = Ranks(t_proj);
+  double last_proj = -1e300, first_pre = 1e300;
+  for (int n = 0; n < K; ++n) {
+    layout->samples[n].projected_knot = proj_rank[n];
+    layout->samples[n].pre_impact_knot = N - K + 1 + pre_rank[n];
+    last_proj = std::max(last_proj, t_proj[n]);
+    first_pre = std::min(first_pre, t_pre[n]);
+  }
+  if (!(last_proj < first_pre)) {
+    throw std::runtime_error("the terrain range is too wide: some sample projects after another "
+                             "sample's impact");
+  }
+  // Knot times: the projections, the body (uniform on each side of the guard's activation, with a
+  // knot on it), the impacts.
+  std::vector<double> times(N + 1);
+  for (int n = 0; n < K; ++n) {
+    times[layout->samples[n].projected_knot] = t_proj[n];
+    times[layout->samples[n].pre_impact_knot] = t_pre[n];
+  }
+  const int body = N - 2 * (K - 1);
+  const auto activation = [&](double t) { return model.GuardActivation(dense.State(t)); };
+  if (activation(last_proj) <= 0.0 && activation(first_pre) > 0.0) {
+    double lo = last_proj, hi = first_pre;
+    for (int i = 0; i < 100 && hi - lo > 1e-14; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (activation(mid) > 0.0 ? hi : lo) = mid;
+    }
+    const int before_crossing =
+        std::clamp(static_cast<int>(std::lround(body * (hi - last_proj) / (first_pre - last_proj))), 1, body - 1);
+    for (int k = 1; k <= before_crossing; ++k) {
+      times[K - 1 + k] = last_proj + (hi - last_proj) * k / before_crossing;
+    }
+    for (int k = 1; k < body - before_crossing; ++k) {
+      times[K - 1 + before_crossing + k] = hi + (first_pre - hi) * k / (body - before_crossing);
+    }
+    layout->activation_knot = K - 1 + before_crossing;
+    layout->clearance_start = layout->activation_knot;
+  } else {
+    for (int k = 1; k < body; ++k) times[K - 1 + k] = last_proj + (first_pre - last_proj) * k / body;
+    layout->activation_knot = -1;
+    layout->clearance_start = K - 1;
+  }
+
+  CycleIterate guess;
+  for (int k = 0; k <= N; ++k) {
+    guess.x.push_back(dense.State(times[k]));
+    guess.u.push_back(u0);
+    guess.S.push_back(dense.CostToGo(times[k]));
+    if (k < N) guess.dt.push_back(times[k + 1] - times[k]);
+  }
+  for (int n = 0; n < K; ++n) {
+    guess.x[layout->samples[n].pre_impact_knot] = x_pre[n];
+    guess.post_impact.push_back(x_post[n]);
+  }
+  SetMidpoints(model, problem.lqr, *layout, &guess);
+  return guess;
+}
+
+CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,
+                                Multipliers* multipliers) {
+  const std::string where = "/initial_guess/result";
+  LoadedResult loaded;
+  try {
+    loaded = LoadResult(result);
+  } catch (const InputError& e) {
+    throw InputError(where + e.pointer(), e.detail());
+  }
+  const HybridModel& model = *problem.model;
+  if (loaded.problem.model->name() != model.name() ||
+      loaded.problem.model->num_states() != model.num_states() ||
+      loaded.problem.model->num_inputs() != model.num_inputs()) {
+    throw InputError(where + "/problem/model", "must be the same model as the problem's (" + model.name() + ")");
+  }
+  const int N = problem.transcription.knots;
+  if (loaded.tape.size() != N + 1) {
+    throw InputError(where + "/tape/t", "must have knots + 1 = " + std::to_string(N + 1) +
+                                            " entries for a warm start (got " + std::to_string(loaded.tape.size()) + ")");
+  }
+  layout->knots = N;
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  if (static_cast<int>(loaded.layout.samples.size()) != K) {
+    throw InputError(where + "/samples", "must hold " + std::to_string(K) + " samples for a warm start (got " +
+                                             std::to_string(loaded.layout.samples.size()) + ")");
+  }
+  // Samples by rank of value: the new sample set keeps the old one's knots.
+  std::vector<int> old(K);
+  std::iota(old.begin(), old.end(), 0);
+  std::sort(old.begin(), old.end(),
+            [&](int a, int b) { return loaded.layout.samples[a].value < loaded.layout.samples[b].value; });
+  CycleIterate guess;
+  for (int n = 0; n < K; ++n) {
+    CycleSample& s = layout->samples[n];
+    if (s.nominal) layout->nominal_sample = n;
+    s.pre_impact_knot = loaded.layout.samples[old[n]].pre_impact_knot;
+    s.projected_knot = loaded.layout.samples[old[n]].projected_knot;
+    guess.post_impact.push_back(loaded.post_impact[old[n]]);
+  }
+  layout->activation_knot = loaded.layout.activation_knot;
+  layout->clearance_start = loaded.layout.clearance_start;
+  for (int k = 0; k <= N; ++k) {
+    guess.x.push_back(loaded.tape.x[k]);
+    guess.u.push_back(loaded.tape.u[k]);
+    guess.S.push_back(loaded.tape.S[k]);
+    if (k < N) guess.dt.push_back(loaded.tape.t[k + 1] - loaded.tape.t[k]);
+  }
+  SetMidpoints(model, problem.lqr, *layout, &guess);
+  *multipliers = loaded.multipliers;
+  return guess;
+}
+
+}  // namespace rlc

@@ -1,0 +1,23 @@
+#pragma once
+// Starting points of the robust cycle program, each fixing the knot layout as well.
+
+#include <nlohmann/json.hpp>
+
+#include "solver/cycle_layout.h"
+#include "solver/ipopt_solver.h"
+#include "solver/problem.h"
+
+namespace rlc {
+
+// The passive cycle on the nominal terrain, extended on both sides to cover every sample, with S
+// from the periodic LQR along it. Throws std::runtime_error when the passive cycle does not reach
+// some sample's guard.
+CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
+
+// A warm start from a previous result (read by LoadResult, errors under /initial_guess/result)
+// with the same number of knots and samples: the new samples keep the old ones' knots by rank of
+// value. Its Ipopt multipliers go to `multipliers` (used when the program has the same size).
+CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,
+                                Multipliers* multipliers);
+
+}  // namespace rlc
