@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <numbers>
 
 #include "common/json_reader.h"
 #include "models/registry.h"
+#include "solver/ipopt_options.h"
 
 namespace rlc {
 namespace {
@@ -256,22 +256,7 @@ Problem ParseProblem(const nlohmann::json& document) {
     RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
     RequireAtMost(o.max_cpu_seconds, 86400.0, s.PointerTo("max_cpu_seconds"));
     if (const nlohmann::json* ipopt = s.Child("ipopt")) {
-      if (!ipopt->is_object()) throw InputError(s.PointerTo("ipopt"), "must be an object of Ipopt options");
-      for (const auto& [name, option] : ipopt->items()) {
-        const std::string pointer = s.PointerTo("ipopt") + "/" + EscapePointerToken(name);
-        if (!(option.is_string() || option.is_number()) || (option.is_number() && !std::isfinite(option.get<double>()))) {
-          throw InputError(pointer, "must be a string or a finite number");
-        }
-        static const std::set<std::string> reserved = {"max_iter", "tol", "max_cpu_time", "print_level",
-                                                       "hessian_approximation", "linear_solver", "sb"};
-        if (reserved.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
-        // Ipopt would write (output_file) or read (option_file_name) a file the client names,
-        // on the server. The log and progress routes carry Ipopt's output instead.
-        if (name == "output_file" || name == "option_file_name" || name == "file_print_level" ||
-            name == "file_append") {
-          throw InputError(pointer, "names a file on the server, which is not allowed; the job's log has Ipopt's output");
-        }
-      }
+      ValidateIpoptOptions(*ipopt, s.PointerTo("ipopt"));  // an allow-list: clients send these
       o.ipopt = *ipopt;
     }
     s.Finish();
