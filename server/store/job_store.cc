@@ -58,6 +58,8 @@ bool IsFinal(JobState state) {
          state == JobState::kCancelled;
 }
 
+bool JobStore::CheckIntegrity(std::string* reason) { return Healthy(reason); }
+
 bool JobStore::WaitForWork(double timeout_seconds) {
   std::this_thread::sleep_for(std::chrono::duration<double>(timeout_seconds));
   return false;

@@ -79,6 +79,10 @@ struct SubmitRequest {
   std::string idempotency_key;  // may be empty (no idempotency)
   std::string request_hash;     // hash of the canonical body
   int max_attempts = 3;         // values below 1 are stored as 1
+  // Who submitted it ("" = nobody in particular), and how many queued jobs one submitter may
+  // have (0 = no limit): Submit and CreateSweep throw StoreFull beyond it.
+  std::string client;
+  int max_queued_per_client = 0;
 };
 
 struct SubmitResult {
@@ -211,6 +215,10 @@ class JobStore {
   // Whether the store can read and write now (for /readyz); on false, *reason (if given) says
   // why. Never throws.
   virtual bool Healthy(std::string* reason) = 0;
+  // Healthy() and, where the store can, a check of everything it holds (SQLite: PRAGMA
+  // quick_check, which reads every page): for the start and after a failure, when Healthy()'s
+  // quick look may miss a corrupt page. The default is Healthy(). Never throws.
+  virtual bool CheckIntegrity(std::string* reason);
 };
 
 }  // namespace rlc

@@ -104,6 +104,11 @@ CREATE TABLE sweep_points (
   PRIMARY KEY (sweep_id, point)
 );
 )sql",
+    // 3: who submitted a job, for the per-client limit of queued jobs (SQLite's version 4).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN client TEXT NOT NULL DEFAULT '';
+CREATE INDEX jobs_client_queued ON jobs (client) WHERE state = 'queued';
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 
@@ -530,6 +535,7 @@ SubmitResult PostgresJobStore::SubmitLocked(const SubmitRequest& request, int ma
       throw StoreFull("the queue is full: " + std::to_string(queued) + " jobs queued (limit " +
                       std::to_string(max_queued) + ")");
     }
+    RequireClientRoom(request, 1);
   }
   std::string id;
   for (;;) {  // a collision of 64 random bits is all but impossible; never reuse an id anyway
@@ -538,8 +544,8 @@ SubmitResult PostgresJobStore::SubmitLocked(const SubmitRequest& request, int ma
   }
   const QueryResult inserted = db.Exec(
       std::string("INSERT INTO jobs (id, kind, state, model, parent_id, request, idempotency_key, "
-                  "request_hash, max_attempts, created_at) "
-                  "VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8::integer, ") +
+                  "request_hash, max_attempts, client, created_at) "
+                  "VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, $8::integer, $9, ") +
           postgres_detail::kNow + ") RETURNING " + postgres_detail::kJobColumns,
       Params()
           .Text(id)
@@ -549,10 +555,23 @@ SubmitResult PostgresJobStore::SubmitLocked(const SubmitRequest& request, int ma
           .Text(Dump(request.request))
           .TextOrNull(request.idempotency_key)
           .Text(request.request_hash)
-          .Int(std::max(1, request.max_attempts)));
+          .Int(std::max(1, request.max_attempts))
+          .Text(request.client));
   JobRecord job = postgres_detail::ReadJob(inserted, 0);
   postgres_detail::Notify(db);  // delivered at commit
   return {std::move(job), true};
+}
+
+void PostgresJobStore::RequireClientRoom(const SubmitRequest& request, std::int64_t jobs) {
+  if (request.client.empty() || request.max_queued_per_client <= 0) return;
+  const std::int64_t queued =
+      db_->Exec("SELECT COUNT(*) FROM jobs WHERE client = $1::text AND state = 'queued'", Params().Text(request.client))
+          .Int(0, 0);
+  if (queued + jobs > request.max_queued_per_client) {
+    throw StoreFull("this client has " + std::to_string(queued) + " jobs queued, and may have " +
+                    std::to_string(request.max_queued_per_client) + " (" + std::to_string(jobs) +
+                    (jobs == 1 ? " more was asked for)" : " more were asked for)"));
+  }
 }
 
 SweepRecord PostgresJobStore::CreateSweep(const nlohmann::json& request,
@@ -569,6 +588,12 @@ SweepRecord PostgresJobStore::CreateSweep(const nlohmann::json& request,
     if (queued + static_cast<std::int64_t>(solves.size()) > max_queued) {
       throw StoreFull("the queue cannot take " + std::to_string(solves.size()) + " more jobs: " +
                       std::to_string(queued) + " queued (limit " + std::to_string(max_queued) + ")");
+    }
+    for (const auto& solve : solves) {
+      if (solve) {
+        RequireClientRoom(*solve, static_cast<std::int64_t>(solves.size()));
+        break;
+      }
     }
   }
   SweepRecord sweep;

@@ -18,6 +18,7 @@
 // server's message; a lost connection is re-opened on the next call. Other errors (programming
 // errors) throw std::runtime_error.
 
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -87,6 +88,8 @@ class PostgresJobStore : public JobStore {
   std::optional<JobRecord> GetLocked(const std::string& id);
   // Submit inside the caller's transaction (holding the submit lock), with mutex_ held.
   SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
+  // Throws StoreFull when `jobs` more queued jobs of the request's client would exceed its limit.
+  void RequireClientRoom(const SubmitRequest& request, std::int64_t jobs);
 
   const std::string url_;
   std::mutex mutex_;

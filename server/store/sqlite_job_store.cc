@@ -104,6 +104,11 @@ CREATE TABLE sweep_points (
 );
 CREATE INDEX jobs_parent ON jobs (parent_id);
 )sql",
+    // 4: who submitted a job, for the per-client limit of queued jobs.
+    R"sql(
+ALTER TABLE jobs ADD COLUMN client TEXT NOT NULL DEFAULT '';
+CREATE INDEX jobs_client_state ON jobs (client, state);
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 
@@ -335,6 +340,8 @@ std::int64_t PragmaInt(sqlite3* db, std::string_view pragma) {
 // Below this much room (in the size limit or on the disk) the store reports itself full: a
 // solve's result alone takes up to a few hundred kB.
 constexpr std::int64_t kMinFreeBytes = 1 << 20;
+constexpr int kWalCheckpointPages = 128;
+constexpr std::int64_t kWalSizeLimitBytes = 1 << 20;
 
 }  // namespace
 
@@ -373,6 +380,11 @@ void SqliteJobStore::Configure() {
   Exec(db_, "PRAGMA journal_mode = WAL");
   Exec(db_, "PRAGMA foreign_keys = ON");
   Exec(db_, "PRAGMA synchronous = NORMAL");
+  // A small write-ahead log, given back after each checkpoint: the default (checkpoints every
+  // 1000 pages, a log that keeps its largest size) lets the log alone fill a small disk, and then
+  // no checkpoint can make room.
+  sqlite3_wal_autocheckpoint(db_, kWalCheckpointPages);
+  Exec(db_, "PRAGMA journal_size_limit = " + std::to_string(kWalSizeLimitBytes));
   if (max_bytes_ > 0) {
     // Per connection; SQLite never lowers it below the file's current size. Writes beyond it
     // fail with SQLITE_FULL, exactly as on a full disk.
@@ -442,7 +454,9 @@ SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_
       throw StoreFull("the queue is full: " + std::to_string(queued) + " jobs queued (limit " +
                       std::to_string(max_queued) + ")");
     }
+    RequireClientRoom(request, 1);
   }
+  RequireRoomForNewJobs();
   std::string id;
   for (;;) {  // a collision of 64 random bits is all but impossible; never reuse an id anyway
     id = NewJobId();
@@ -452,8 +466,8 @@ SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_
   }
   Statement insert(db_,
                    "INSERT INTO jobs (id, kind, state, model, parent_id, request, idempotency_key, "
-                   "request_hash, max_attempts, created_at) "
-                   "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
+                   "request_hash, max_attempts, created_at, client) "
+                   "VALUES (?1, ?2, 'queued', ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)");
   insert.BindText(1, id)
       .BindText(2, ToString(request.kind))
       .BindText(3, request.model)
@@ -462,11 +476,25 @@ SubmitResult SqliteJobStore::SubmitLocked(const SubmitRequest& request, int max_
       .BindTextOrNull(6, request.idempotency_key)
       .BindText(7, request.request_hash)
       .BindInt(8, std::max(1, request.max_attempts))
-      .BindDouble(9, Now());
+      .BindDouble(9, Now())
+      .BindText(10, request.client);
   insert.Run();
   auto job = GetLocked(id);
   if (!job) ThrowCorrupt("inserted job vanished");
   return {std::move(*job), true};
+}
+
+void SqliteJobStore::RequireClientRoom(const SubmitRequest& request, std::int64_t jobs) {
+  if (request.client.empty() || request.max_queued_per_client <= 0) return;
+  Statement count(db_, "SELECT COUNT(*) FROM jobs WHERE client = ?1 AND state = 'queued'");
+  count.BindText(1, request.client);
+  count.Step();
+  const std::int64_t queued = count.Int(0);
+  if (queued + jobs > request.max_queued_per_client) {
+    throw StoreFull("this client has " + std::to_string(queued) + " jobs queued, and may have " +
+                    std::to_string(request.max_queued_per_client) + " (" + std::to_string(jobs) +
+                    (jobs == 1 ? " more was asked for)" : " more were asked for)"));
+  }
 }
 
 SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
@@ -483,7 +511,14 @@ SweepRecord SqliteJobStore::CreateSweep(const nlohmann::json& request,
       throw StoreFull("the queue cannot take " + std::to_string(solves.size()) + " more jobs: " +
                       std::to_string(queued) + " queued (limit " + std::to_string(max_queued) + ")");
     }
+    for (const auto& solve : solves) {
+      if (solve) {
+        RequireClientRoom(*solve, static_cast<std::int64_t>(solves.size()));
+        break;
+      }
+    }
   }
+  RequireRoomForNewJobs();
   SweepRecord sweep;
   for (;;) {
     sweep.id = NewJobId();
@@ -600,6 +635,7 @@ ListPage SqliteJobStore::List(const ListFilter& filter) {
 std::optional<JobRecord> SqliteJobStore::Claim(const std::string& worker, double lease_seconds) {
   std::lock_guard lock(mutex_);
   WriteTransaction transaction(db_);
+  RequireRoomForNewJobs();  // a job started now could store neither its progress nor its result
   const double now = Now();
   std::string sql =
       "UPDATE jobs SET state = 'running', attempts = attempts + 1, worker = ?1, started_at = ?2, "
@@ -860,6 +896,30 @@ int SqliteJobStore::CountQueued() {
   return static_cast<int>(count.Int(0));
 }
 
+std::string SqliteJobStore::FullReason() {
+  const std::int64_t page_size = PragmaInt(db_, "PRAGMA page_size");
+  const std::int64_t free_pages = PragmaInt(db_, "PRAGMA freelist_count");
+  const std::int64_t room =
+      (PragmaInt(db_, "PRAGMA max_page_count") - PragmaInt(db_, "PRAGMA page_count") + free_pages) * page_size;
+  if (room < kMinFreeBytes) {
+    return "the database is full (its size limit of " + std::to_string(max_bytes_ >> 20) + " MiB is reached)";
+  }
+  const char* file = sqlite3_db_filename(db_, "main");
+  struct statvfs disk {};
+  if (file != nullptr && *file != '\0' && statvfs(file, &disk) == 0 &&
+      static_cast<std::int64_t>(disk.f_bavail) * static_cast<std::int64_t>(disk.f_frsize) + free_pages * page_size <
+          kMinFreeBytes) {
+    return "the disk holding the database is full";
+  }
+  return "";
+}
+
+void SqliteJobStore::RequireRoomForNewJobs() {
+  // The last megabyte is kept for the jobs that run: their progress, logs and results.
+  const std::string full = FullReason();
+  if (!full.empty()) throw StoreUnavailable("job store: " + full);
+}
+
 bool SqliteJobStore::Healthy(std::string* reason) {
   // The reasons name no file: /readyz shows them to clients.
   std::string why;
@@ -872,21 +932,31 @@ bool SqliteJobStore::Healthy(std::string* reason) {
       WriteTransaction transaction(db_);
       Statement read(db_, "SELECT COUNT(*) FROM jobs WHERE state = 'queued'");
       read.Step();
-      const std::int64_t page_size = PragmaInt(db_, "PRAGMA page_size");
-      const std::int64_t free_pages = PragmaInt(db_, "PRAGMA freelist_count");
-      const std::int64_t room = (PragmaInt(db_, "PRAGMA max_page_count") - PragmaInt(db_, "PRAGMA page_count") + free_pages) * page_size;
-      const char* file = sqlite3_db_filename(db_, "main");
-      struct statvfs disk {};
-      if (room < kMinFreeBytes) {
-        why = "the database is full (its size limit of " + std::to_string(max_bytes_ >> 20) + " MiB is reached)";
-      } else if (file != nullptr && *file != '\0' && statvfs(file, &disk) == 0 &&
-                 static_cast<std::int64_t>(disk.f_bavail) * static_cast<std::int64_t>(disk.f_frsize) + free_pages * page_size <
-                     kMinFreeBytes) {
-        why = "the disk holding the database is full";
-      }
+      why = FullReason();
     }
   } catch (const std::exception& error) {
     why = error.what();
+  }
+  if (why.empty()) return true;
+  if (reason != nullptr) *reason = why;
+  return false;
+}
+
+bool SqliteJobStore::CheckIntegrity(std::string* reason) {
+  if (!Healthy(reason)) return false;
+  std::string why;
+  try {
+    std::lock_guard lock(mutex_);
+    // At most 5 problems: the first names the damage; the file is for its administrator.
+    Statement check(db_, "PRAGMA quick_check(5)");
+    while (check.Step()) {
+      std::string line = check.Text(0);
+      std::replace(line.begin(), line.end(), '\n', ' ');
+      if (line != "ok") why += (why.empty() ? "" : "; ") + line;
+    }
+    if (!why.empty()) why = "the database is corrupt (quick_check: " + why + ")";
+  } catch (const std::exception& error) {
+    why = std::string("the database is corrupt or unreadable (") + error.what() + ")";
   }
   if (why.empty()) return true;
   if (reason != nullptr) *reason = why;

@@ -66,6 +66,7 @@ class SqliteJobStore : public JobStore {
   bool SetSweepSimulation(const std::string& sweep_id, int point,
                           const std::string& simulation_id) override;
   bool Healthy(std::string* reason) override;
+  bool CheckIntegrity(std::string* reason) override;
 
  private:
   // Records a job of a sweep point in `column` (solve_id or simulation_id) if it has none yet.
@@ -75,6 +76,13 @@ class SqliteJobStore : public JobStore {
   std::optional<JobRecord> GetLocked(const std::string& id);
   // Submit inside the caller's write transaction, with mutex_ held.
   SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
+  // Throws StoreFull when `jobs` more queued jobs of the request's client would exceed its limit.
+  void RequireClientRoom(const SubmitRequest& request, std::int64_t jobs);
+  // Why the database is full ("" if it is not): less than a megabyte left in its size limit or on
+  // its disk. With mutex_ held.
+  std::string FullReason();
+  // Throws StoreUnavailable when full: new jobs leave the last megabyte to the running ones.
+  void RequireRoomForNewJobs();
 
   std::mutex mutex_;
   sqlite3* db_ = nullptr;

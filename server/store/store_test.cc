@@ -248,7 +248,7 @@ TEST_F(SqliteStoreTest, NewFileHasCurrentSchemaAndWal) {
   { SqliteJobStore store(path_); }
   RawDb db(path_);
   EXPECT_EQ(db.Int("PRAGMA user_version"), SqliteJobStore::SchemaVersion());
-  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 3);
+  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 4);
   EXPECT_EQ(db.Text("PRAGMA journal_mode"), "wal");
   // Reopening an up-to-date file changes nothing.
   { SqliteJobStore again(path_); }
@@ -373,6 +373,35 @@ TEST_P(StoreTest, QueueLimitThrowsStoreFull) {
   EXPECT_THROW(store->Submit(Solve("compass_gait", 4), 3), StoreFull);
   // max_queued <= 0: no limit.
   EXPECT_TRUE(store->Submit(Solve("compass_gait", 4), 0).created);
+}
+
+// One client's queued jobs are bounded by its own limit, in the same transaction as the global
+// one; other clients and jobs without a client are not counted against it.
+TEST_P(StoreTest, PerClientLimitThrowsStoreFullForThatClientOnly) {
+  const auto store = Open();
+  const auto from = [](const std::string& client, int n) {
+    SubmitRequest request = SolveRequest("compass_gait", n);
+    request.client = client;
+    request.max_queued_per_client = 2;
+    return request;
+  };
+  store->Submit(from("a", 0), 100);
+  store->Submit(from("a", 1), 100);
+  EXPECT_THROW(store->Submit(from("a", 2), 100), StoreFull);
+  EXPECT_TRUE(store->Submit(from("b", 3), 100).created);
+  EXPECT_TRUE(store->Submit(SolveRequest("compass_gait", 4), 100).created);  // no client
+  EXPECT_EQ(Int("SELECT COUNT(*) FROM jobs WHERE client = 'a'"), 2);
+  // Follow-ups (max_queued 0) are never refused; a claimed job frees its client's slot.
+  EXPECT_TRUE(store->Submit(from("a", 5), 0).created);
+  EXPECT_THROW(store->Submit(from("a", 6), 100), StoreFull);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(store->Claim("w", 60).has_value());
+  EXPECT_TRUE(store->Submit(from("a", 6), 100).created);
+  // A sweep counts all its points against its client.
+  store->Submit(from("b", 9), 100);
+  std::vector<std::optional<SubmitRequest>> solves = {from("b", 7), from("b", 8)};
+  EXPECT_THROW(store->CreateSweep({{"sweep", 1}}, {json::object(), json::object()}, solves, 100), StoreFull);
+  solves = {from("c", 7), from("c", 8)};
+  EXPECT_EQ(store->CreateSweep({{"sweep", 2}}, {json::object(), json::object()}, solves, 100).points.size(), 2u);
 }
 
 TEST_P(StoreTest, ClaimTakesTheOldestQueuedJobOfAnyKind) {
@@ -1241,7 +1270,7 @@ class PostgresStoreTest : public ::testing::Test {
 
 TEST_F(PostgresStoreTest, NewDatabaseHasCurrentSchemaAndReopeningChangesNothing) {
   { PostgresJobStore store(schema_->Url()); }
-  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 2);
+  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 3);
   EXPECT_EQ(schema_->Int("SELECT version FROM rlc_schema"), PostgresJobStore::SchemaVersion());
   EXPECT_EQ(schema_->Int("SELECT COUNT(*) FROM rlc_schema"), 1);
   // The tables are in the test's schema, not in public.
