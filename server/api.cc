@@ -9,6 +9,7 @@
 #include "common/json_reader.h"
 #include "models/registry.h"
 #include "server/phase_data.h"
+#include "server/problem_details.h"
 #include "server/sweep.h"
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
@@ -24,27 +25,6 @@ struct HttpError : std::runtime_error {
   std::string title;
   std::string pointer;
 };
-
-HttpResponse Json(int status, const nlohmann::json& body) {
-  HttpResponse r;
-  r.status = status;
-  // Paths and parser messages echo bytes from the network, which need not be UTF-8: replace what
-  // is not (dump() would throw, and the problem become a bare 500).
-  r.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  return r;
-}
-
-HttpResponse ProblemResponse(int status, const std::string& title, const std::string& detail,
-                     const std::string& instance, const std::string& pointer = "") {
-  nlohmann::json body = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail},
-                         {"instance", instance}};
-  if (!pointer.empty() || title == "Invalid input") {
-    body["errors"] = {{{"pointer", pointer}, {"detail", detail}}};
-  }
-  HttpResponse r = Json(status, body);
-  r.content_type = "application/problem+json";
-  return r;
-}
 
 nlohmann::json ParseBody(const HttpRequest& request) {
   if (request.body.empty()) throw InputError("", "is empty; send a JSON object");
@@ -150,8 +130,10 @@ nlohmann::json JobJson(const JobRecord& job) {
   return j;
 }
 
-Api::Api(JobStore& store, ApiLimits limits, std::string static_dir)
-    : store_(store), limits_(limits), static_dir_(std::move(static_dir)) {}
+Api::Api(JobStore& store, ApiLimits limits, std::string static_dir, std::ostream* log)
+    : store_(store), limits_(limits), static_dir_(std::move(static_dir)), health_(store, log) {}
+
+bool Api::CheckStore(std::string* reason) const { return health_.CheckNow(reason); }
 
 const std::vector<Api::Route>& Api::Routes() {
   static const std::vector<Route> routes = {
@@ -236,12 +218,11 @@ HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
       HttpResponse r = ProblemResponse(429, "Too many queued jobs", e.what(), request.path);
       r.headers.emplace_back("Retry-After", "30");
       return r;
-    } catch (const StoreUnavailable&) {
-      // SQLite's message may name the file: the client gets the store's own reason instead
-      // (read-only, full), which names none.
-      std::string reason;
-      const std::string detail = store_.Healthy(&reason) ? "the job store cannot be used now"
-                                                         : "the job store cannot be used now: " + reason;
+    } catch (const StoreUnavailable& e) {
+      // SQLite's message may name the file: it goes to the log, and the client gets the store's
+      // own reason instead (read-only, full, corrupt), which names none.
+      const std::string reason = health_.Failed(e.what());
+      const std::string detail = "the job store cannot be used now" + (reason.empty() ? "" : ": " + reason);
       HttpResponse r = ProblemResponse(503, "Store unavailable", detail, request.path);
       r.headers.emplace_back("Retry-After", "10");
       return r;
@@ -252,11 +233,7 @@ HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
       return ProblemResponse(500, "Internal error", "the server could not handle this request", request.path);
     }
   } catch (...) {
-    HttpResponse r;
-    r.status = 500;
-    r.content_type = "application/problem+json";
-    r.body = R"({"type":"about:blank","title":"Internal error","status":500})";
-    return r;
+    return LastResortResponse();
   }
 }
 
@@ -367,9 +344,11 @@ HttpResponse Api::Queue(const HttpRequest& request, const nlohmann::json& body, 
   }
   submit.request_hash = CanonicalHash(body);
   submit.max_attempts = limits_.max_attempts;
+  submit.client = request.client;
+  submit.max_queued_per_client = limits_.max_queued_per_client;
   const SubmitResult stored = store_.Submit(submit, limits_.max_queued);
   const nlohmann::json job = JobJson(stored.job);
-  HttpResponse r = Json(stored.created ? 202 : 200, job);
+  HttpResponse r = JsonResponse(stored.created ? 202 : 200, job);
   r.headers.emplace_back("Location", job["links"]["self"].get<std::string>());
   return r;
 }
@@ -401,7 +380,7 @@ HttpResponse Api::List(const HttpRequest& request, JobKind kind) const {
   const ListPage page = store_.List(filter);
   nlohmann::json items = nlohmann::json::array();
   for (const JobRecord& job : page.jobs) items.push_back(JobJson(job));
-  return Json(200, {{"items", items}, {"next_cursor", page.next_cursor.empty() ? nlohmann::json(nullptr) : nlohmann::json(page.next_cursor)}});
+  return JsonResponse(200, {{"items", items}, {"next_cursor", page.next_cursor.empty() ? nlohmann::json(nullptr) : nlohmann::json(page.next_cursor)}});
 }
 
 HttpResponse Api::ListSolves(const HttpRequest& request, const std::vector<std::string>&) const {
@@ -409,7 +388,7 @@ HttpResponse Api::ListSolves(const HttpRequest& request, const std::vector<std::
 }
 
 HttpResponse Api::GetSolve(const HttpRequest&, const std::vector<std::string>& p) const {
-  return Json(200, JobJson(RequireJob(p[0], JobKind::kSolve)));
+  return JsonResponse(200, JobJson(RequireJob(p[0], JobKind::kSolve)));
 }
 
 HttpResponse Api::Result(const std::string& id, JobKind kind) const {
@@ -417,14 +396,14 @@ HttpResponse Api::Result(const std::string& id, JobKind kind) const {
   if (job.state != JobState::kSucceeded) {
     // A failed solve still has its result (the failed iterate and the violation by name).
     if (job.state == JobState::kFailed) {
-      if (auto result = store_.Result(id)) return Json(200, *result);
+      if (auto result = store_.Result(id)) return JsonResponse(200, *result);
     }
     throw HttpError(409, "Not finished", ToString(kind) + " " + id + " is " + ToString(job.state) +
                                              (job.error.empty() ? "" : ": " + job.error));
   }
   const std::optional<nlohmann::json> result = store_.Result(id);
   if (!result) throw HttpError(404, "Not found", "no result stored for " + id);
-  return Json(200, *result);
+  return JsonResponse(200, *result);
 }
 
 HttpResponse Api::GetSolveResult(const HttpRequest&, const std::vector<std::string>& p) const {
@@ -446,7 +425,7 @@ HttpResponse Api::GetSolveProgress(const HttpRequest&, const std::vector<std::st
     points.push_back({{"iteration", q.iteration}, {"objective", q.objective},
                       {"constraint_violation", q.violation}, {"elapsed_seconds", q.elapsed_seconds}});
   }
-  return Json(200, {{"id", job.id}, {"state", ToString(job.state)}, {"iterations", points}});
+  return JsonResponse(200, {{"id", job.id}, {"state", ToString(job.state)}, {"iterations", points}});
 }
 
 HttpResponse Api::GetSolvePhase(const HttpRequest&, const std::vector<std::string>& p) const {
@@ -456,7 +435,7 @@ HttpResponse Api::GetSolvePhase(const HttpRequest&, const std::vector<std::strin
   }
   const std::optional<nlohmann::json> result = store_.Result(job.id);
   if (!result) throw HttpError(404, "Not found", "no result stored for " + job.id);
-  return Json(200, PhaseData(*result));
+  return JsonResponse(200, PhaseData(*result));
 }
 
 HttpResponse Api::Cancel(const std::string& id, JobKind kind) const {
@@ -464,7 +443,7 @@ HttpResponse Api::Cancel(const std::string& id, JobKind kind) const {
   if (!store_.RequestCancel(id)) {
     throw HttpError(409, "Already finished", ToString(kind) + " " + id + " is " + ToString(job.state));
   }
-  return Json(202, JobJson(*store_.Get(id)));
+  return JsonResponse(202, JobJson(*store_.Get(id)));
 }
 
 HttpResponse Api::Delete(const std::string& id, JobKind kind) const {
@@ -535,7 +514,7 @@ HttpResponse Api::ListSimulations(const HttpRequest& request, const std::vector<
   return List(request, JobKind::kSimulation);
 }
 HttpResponse Api::GetSimulation(const HttpRequest&, const std::vector<std::string>& p) const {
-  return Json(200, JobJson(RequireJob(p[0], JobKind::kSimulation)));
+  return JsonResponse(200, JobJson(RequireJob(p[0], JobKind::kSimulation)));
 }
 HttpResponse Api::GetSimulationResult(const HttpRequest&, const std::vector<std::string>& p) const {
   return Result(p[0], JobKind::kSimulation);
@@ -549,10 +528,15 @@ HttpResponse Api::DeleteSimulation(const HttpRequest&, const std::vector<std::st
 
 HttpResponse Api::SubmitSweep(const HttpRequest& request, const std::vector<std::string>&) const {
   const nlohmann::json body = ParseBody(request);
-  const SweepPlan plan = PlanSweep(body, limits_);
+  SweepPlan plan = PlanSweep(body, limits_);
+  for (auto& solve : plan.solves) {
+    if (!solve) continue;
+    solve->client = request.client;
+    solve->max_queued_per_client = limits_.max_queued_per_client;
+  }
   const SweepRecord sweep = store_.CreateSweep(plan.request, plan.overrides, plan.solves, limits_.max_queued);
   const nlohmann::json status = SweepStatusJson(store_, sweep);
-  HttpResponse r = Json(202, status);
+  HttpResponse r = JsonResponse(202, status);
   r.headers.emplace_back("Location", status["links"]["self"].get<std::string>());
   return r;
 }
@@ -565,31 +549,31 @@ SweepRecord Api::RequireSweep(const std::string& id) const {
 }
 
 HttpResponse Api::GetSweep(const HttpRequest&, const std::vector<std::string>& p) const {
-  return Json(200, SweepStatusJson(store_, RequireSweep(p[0])));
+  return JsonResponse(200, SweepStatusJson(store_, RequireSweep(p[0])));
 }
 
 HttpResponse Api::GetSweepResult(const HttpRequest&, const std::vector<std::string>& p) const {
-  return Json(200, SweepTableJson(store_, RequireSweep(p[0])));
+  return JsonResponse(200, SweepTableJson(store_, RequireSweep(p[0])));
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
-  return Json(200, {{"models", ModelRegistryJson()}});
+  return JsonResponse(200, {{"models", ModelRegistryJson()}});
 }
 
 HttpResponse Api::GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const {
-  return Json(200, OpenApiDocument());
+  return JsonResponse(200, OpenApiDocument());
 }
 
 HttpResponse Api::Healthz(const HttpRequest&, const std::vector<std::string>&) const {
-  return Json(200, {{"status", "ok"}});
+  return JsonResponse(200, {{"status", "ok"}});
 }
 
 HttpResponse Api::Readyz(const HttpRequest&, const std::vector<std::string>&) const {
   std::string reason;
-  if (!store_.Healthy(&reason)) {
+  if (!health_.Ready(&reason)) {
     return ProblemResponse(503, "Not ready", "the job store cannot be used: " + reason, "/readyz");
   }
-  return Json(200, {{"status", "ready"}, {"queued", store_.CountQueued()}});
+  return JsonResponse(200, {{"status", "ready"}, {"queued", store_.CountQueued()}});
 }
 
 }  // namespace rlc

@@ -4,12 +4,14 @@
 // name the offending field.
 
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "server/http_types.h"
+#include "server/store_health.h"
 #include "server/store/job_store.h"
 #include "solver/problem.h"
 
@@ -21,6 +23,7 @@ struct ApiLimits {
   int max_samples = 15;
   double max_cpu_seconds = 900.0;
   int max_queued = 200;
+  int max_queued_per_client = 100;  // per HttpRequest::client (0: no per-client limit)
   int max_walkers = 500;
   long long max_simulated_steps = 5000000;  // walkers x steps per simulation
   int max_attempts = 3;
@@ -28,9 +31,12 @@ struct ApiLimits {
 
 class Api {
  public:
-  Api(JobStore& store, ApiLimits limits, std::string static_dir);
+  // `log` (may be null) gets the store's changes between usable and not (StoreHealth).
+  Api(JobStore& store, ApiLimits limits, std::string static_dir, std::ostream* log = nullptr);
 
   HttpResponse Handle(const HttpRequest& request) const noexcept;
+  // Checks the store in depth now (at start): what /readyz will say until it changes.
+  bool CheckStore(std::string* reason) const;
 
   // The route table: the dispatcher and the OpenAPI document are both made from it.
   struct Route {
@@ -81,6 +87,7 @@ class Api {
   JobStore& store_;
   ApiLimits limits_;
   std::string static_dir_;
+  mutable StoreHealth health_;
 };
 
 // Parses a solve request and checks it against the server's limits (knots, samples, CPU time, a

@@ -51,8 +51,11 @@ constexpr const char* kUsage =
     "  rlc serve [--bind 127.0.0.1] [--port 8080] [--store STORE] [--workers W] [--static DIR]\n"
     "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
     "            [--max-db-mb MB]   (an SQLite database's size limit; 0: none)\n"
+    "            [--max-queued-per-client N] [--allowed-hosts NAME,...] [--request-timeout S]\n"
+    "            [--max-connections N]\n"
     "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_STORE, RLC_WORKERS,\n"
-    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED, RLC_MAX_DB_MB)\n"
+    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED, RLC_MAX_DB_MB,\n"
+    "      RLC_MAX_QUEUED_PER_CLIENT, RLC_ALLOWED_HOSTS, RLC_REQUEST_TIMEOUT, RLC_MAX_CONNECTIONS)\n"
     "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
     "             [--max-db-mb MB]\n"
     "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
@@ -246,7 +249,9 @@ int Worker(const std::vector<std::string>& args) {
 }
 
 int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds", "max-db-mb"});
+  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued",
+                        "max-queued-per-client", "lease-seconds", "max-db-mb", "allowed-hosts", "request-timeout",
+                        "max-connections"});
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
@@ -258,6 +263,13 @@ int Serve(const std::vector<std::string>& args) {
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
+  options.limits.max_queued_per_client =
+      static_cast<int>(flags.IntegerOrEnv("max-queued-per-client", "RLC_MAX_QUEUED_PER_CLIENT", 100, 1, 1000000));
+  options.allowed_hosts = flags.StringOrEnv("allowed-hosts", "RLC_ALLOWED_HOSTS", "");
+  options.connections.request_seconds =
+      static_cast<double>(flags.IntegerOrEnv("request-timeout", "RLC_REQUEST_TIMEOUT", 30, 1, 3600));
+  options.connections.max_connections =
+      static_cast<int>(flags.IntegerOrEnv("max-connections", "RLC_MAX_CONNECTIONS", 256, 1, 10000));
   options.worker.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   options.limits.max_cpu_seconds = options.worker.cpu_seconds_per_job;
   options.self_executable = SelfExecutable();

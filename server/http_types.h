@@ -15,6 +15,10 @@ struct HttpRequest {
   std::map<std::string, std::string> query;
   std::map<std::string, std::string> headers;  // names in lower case
   std::string body;
+  std::string remote_address;  // the peer's IP address ("" in-process)
+  // Who the request counts as for the per-client queue limit (AccessPolicy's ClientOf); "" is
+  // nobody in particular: no per-client limit.
+  std::string client;
 
   std::string Header(const std::string& lower_name) const {
     const auto it = headers.find(lower_name);

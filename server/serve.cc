@@ -11,11 +11,16 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <thread>
 #include <vector>
 
 #include <httplib.h>
 
+#include "common/json_reader.h"
+#include "server/access_policy.h"
+#include "server/http_server.h"
+#include "server/problem_details.h"
 #include "server/store/open_job_store.h"
 
 extern char** environ;
@@ -30,18 +35,6 @@ bool IsLoopback(const std::string& address) {
   return address == "127.0.0.1" || address == "localhost" || address == "::1" || address.rfind("127.", 0) == 0;
 }
 
-// Constant-time comparison: the time taken does not depend on where the strings differ.
-bool SameToken(const std::string& a, const std::string& b) {
-  unsigned char diff = a.size() == b.size() ? 0 : 1;
-  const std::size_t n = std::max(a.size(), b.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? a[i] : 0;
-    const unsigned char y = i < b.size() ? b[i] : 0;
-    diff |= x ^ y;
-  }
-  return diff == 0;
-}
-
 HttpRequest FromHttplib(const httplib::Request& req) {
   HttpRequest r;
   r.method = req.method;
@@ -53,7 +46,46 @@ HttpRequest FromHttplib(const httplib::Request& req) {
     r.headers[name] = v;
   }
   r.body = req.body;
+  r.remote_address = req.remote_addr;  // the peer's, from the socket (httplib's REMOTE_ADDR header can be forged)
   return r;
+}
+
+void CopyResponse(const HttpResponse& out, httplib::Response& res) {
+  res.status = out.status;
+  for (const auto& [k, v] : out.headers) res.set_header(k, v);
+  if (!out.content_type.empty()) res.set_content(out.body, out.content_type.c_str());
+}
+
+bool AnnouncesBody(const httplib::Request& req) {
+  return req.has_header("Transfer-Encoding") ||
+         (req.has_header("Content-Length") && req.get_header_value("Content-Length") != "0");
+}
+
+// The answers httplib gives itself, before any handler runs (a malformed request line: 400; a
+// request that broke a connection limit: 408 or 431), as problem+json like every other error.
+// Responses that already have a body are left alone.
+HttpResponse WireError(int status, const std::string& path, const ConnectionLimits& limits) {
+  const ReadFailure failure = HttpServer::CurrentReadFailure();
+  if (failure == ReadFailure::kDeadline || failure == ReadFailure::kIdle) {
+    return ProblemResponse(408, "Request timeout",
+                           failure == ReadFailure::kDeadline
+                               ? "the request did not arrive within " + FormatNumber(limits.request_seconds) + " s"
+                               : "the request paused for more than " + FormatNumber(limits.read_idle_seconds) + " s",
+                           path);
+  }
+  if (failure == ReadFailure::kHeadTooLarge || failure == ReadFailure::kTooManyHeaderLines) {
+    return ProblemResponse(431, "Request header fields too large",
+                           "the request line and headers must fit in " + std::to_string(limits.max_head_bytes) +
+                               " bytes and " + std::to_string(limits.max_header_lines) + " header lines",
+                           path);
+  }
+  static const std::map<int, std::string> titles = {
+      {400, "Bad request"}, {404, "Not found"}, {405, "Method not allowed"}, {408, "Request timeout"},
+      {413, "Payload too large"}, {414, "URI too long"}, {416, "Range not satisfiable"},
+      {431, "Request header fields too large"}, {500, "Internal error"}, {503, "Service unavailable"}};
+  const auto title = titles.find(status);
+  return ProblemResponse(status, title == titles.end() ? "Error" : title->second,
+                         status == 413 ? "the request body is too large" : "the HTTP layer refused the request", path);
 }
 
 pid_t StartWorker(const ServeOptions& options) {
@@ -100,7 +132,9 @@ int RunServe(const ServeOptions& options) {
     if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
   }
   const std::unique_ptr<JobStore> store = OpenJobStore(options.store, options.worker.max_db_bytes);
-  const Api api(*store, options.limits, options.static_dir);
+  const Api api(*store, options.limits, options.static_dir, &std::cerr);
+  std::string reason;
+  api.CheckStore(&reason);  // logs what is wrong; /readyz says it until the store is usable
 
   struct sigaction action {};
   action.sa_handler = OnSignal;
@@ -113,42 +147,47 @@ int RunServe(const ServeOptions& options) {
   std::map<pid_t, std::chrono::steady_clock::time_point> workers;  // pid -> started
   for (int i = 0; i < worker_count; ++i) workers[StartWorker(options)] = std::chrono::steady_clock::now();
 
-  httplib::Server server;
+  HttpServer server(options.connections);
+  // Within each wait between two reads the connection's own deadline applies (HttpServer); these
+  // are httplib's, for what it still does itself.
+  server.set_read_timeout(static_cast<time_t>(options.connections.read_idle_seconds), 0);
+  server.set_write_timeout(static_cast<time_t>(options.connections.write_seconds), 0);
+  server.set_keep_alive_max_count(static_cast<std::size_t>(options.connections.max_requests_per_connection));
   server.set_payload_max_length(options.limits.max_body_bytes + 1);
-  server.set_read_timeout(10, 0);
-  server.set_write_timeout(30, 0);
-  server.set_keep_alive_max_count(100);
   // Without TCP_NODELAY, the body written after the headers waits for the client's delayed ACK:
   // about 40 ms per request on a kept-alive connection.
   server.set_tcp_nodelay(true);
-  const std::string token = options.token;
-  const auto handler = [&api, token](const httplib::Request& req, httplib::Response& res) {
-    HttpResponse out;
-    // The viewer's files are public (they hold no data) so that a browser can load the page and
-    // then send the token with its API calls; every API route but /healthz needs the token.
-    const bool public_file = (req.method == "GET" || req.method == "HEAD") && req.path.rfind("/api/", 0) != 0 &&
-                             req.path != "/readyz";
-    if (!token.empty() && req.path != "/healthz" && !public_file) {
-      const std::string given = req.get_header_value("Authorization");
-      if (!SameToken(given, "Bearer " + token)) {
-        out.status = 401;
-        out.content_type = "application/problem+json";
-        out.body = R"({"type":"about:blank","title":"Unauthorized","status":401,"detail":"this server needs Authorization: Bearer <token>"})";
-        out.headers.emplace_back("WWW-Authenticate", "Bearer");
-      } else {
-        out = api.Handle(FromHttplib(req));
-      }
-    } else {
-      out = api.Handle(FromHttplib(req));
-    }
-    res.status = out.status;
-    for (const auto& [k, v] : out.headers) res.set_header(k, v);
-    if (!out.content_type.empty()) res.set_content(out.body, out.content_type.c_str());
+  httplib::Headers security;
+  for (const auto& [name, value] : SecurityHeaders()) security.emplace(name, value);
+  server.set_default_headers(security);
+
+  const AccessPolicy policy{AllowedHosts(options.bind, options.allowed_hosts), options.token,
+                            options.limits.max_body_bytes};
+  const auto handler = [&api, &policy](const httplib::Request& req, httplib::Response& res) {
+    HttpRequest request = FromHttplib(req);
+    request.client = ClientOf(policy, request);
+    CopyResponse(api.Handle(request), res);
   };
+  // Every request's head is checked before httplib reads a body (AccessPolicy). A refusal leaves
+  // an announced body unread, so the connection closes after it.
+  const auto refuse = [&policy](const httplib::Request& req, httplib::Response& res) {
+    const std::optional<HttpResponse> refusal = RefuseRequest(policy, FromHttplib(req));
+    if (!refusal) return false;
+    CopyResponse(*refusal, res);
+    if (AnnouncesBody(req)) {
+      res.set_header("Connection", "close");
+      HttpServer::CloseAfterResponse();
+    }
+    return true;
+  };
+  server.set_expect_100_continue_handler([refuse](const httplib::Request& req, httplib::Response& res) {
+    return refuse(req, res) ? res.status : 100;
+  });
   // A POST without Content-Length or Transfer-Encoding (`curl -X POST .../cancel`) has no body
   // (RFC 9112 section 6.3), but httplib 0.11 would read it until the read timeout and then answer
   // 400. Such requests are handled here, before httplib reads a body, with an empty one.
-  server.set_pre_routing_handler([handler](const httplib::Request& req, httplib::Response& res) {
+  server.set_pre_routing_handler([handler, refuse](const httplib::Request& req, httplib::Response& res) {
+    if (refuse(req, res)) return httplib::Server::HandlerResponse::Handled;
     const bool may_have_body = req.method == "POST" || req.method == "PUT" || req.method == "PATCH";
     if (!may_have_body || req.has_header("Content-Length") || req.has_header("Transfer-Encoding")) {
       return httplib::Server::HandlerResponse::Unhandled;
@@ -163,27 +202,14 @@ int RunServe(const ServeOptions& options) {
     server.Put(pattern, handler);
     server.Patch(pattern, handler);
   }
-  server.set_payload_max_length(options.limits.max_body_bytes + 1);
-  // Errors that httplib answers itself, before any handler runs (a body above the payload limit:
-  // 413; a malformed request line: 400; ...), come without a body: give them the same RFC 9457
-  // problem+json as every other error. Responses that already have a body are left alone.
-  server.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+  const ConnectionLimits connections = options.connections;
+  server.set_error_handler(httplib::Server::HandlerWithResponse([connections](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    static const std::map<int, std::string> titles = {
-        {400, "Bad request"}, {404, "Not found"}, {405, "Method not allowed"}, {408, "Request timeout"},
-        {413, "Payload too large"}, {414, "URI too long"}, {416, "Range not satisfiable"},
-        {431, "Request header fields too large"}, {500, "Internal error"}, {503, "Service unavailable"}};
-    const auto title = titles.find(res.status);
-    const nlohmann::json body = {{"type", "about:blank"},
-                                 {"title", title == titles.end() ? "Error" : title->second},
-                                 {"status", res.status},
-                                 {"detail", res.status == 413 ? "the request body is too large"
-                                                              : "the HTTP layer refused the request"},
-                                 {"instance", req.path}};
-    res.set_content(body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), "application/problem+json");
+    CopyResponse(WireError(res.status, req.path, connections), res);
+    if (HttpServer::CurrentReadFailure() != ReadFailure::kNone) res.set_header("Connection", "close");
     return httplib::Server::HandlerResponse::Handled;
   }));
-  if (!server.bind_to_port(options.bind, options.port)) {
+  if (!server.Bind(options.bind, options.port)) {
     std::cerr << "rlc serve: cannot bind " << options.bind << ":" << options.port << "\n";
     g_stop = true;
     for (const auto& [pid, started] : workers) kill(pid, SIGTERM);

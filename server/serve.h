@@ -6,6 +6,7 @@
 #include <string>
 
 #include "server/api.h"
+#include "server/http_server.h"
 #include "server/worker.h"
 
 namespace rlc {
@@ -20,6 +21,10 @@ struct ServeOptions {
   ApiLimits limits;
   WorkerOptions worker;
   std::string token;  // when set, every route but /healthz needs "Authorization: Bearer <token>"
+  // Comma-separated host names to answer to beside the loopback names and the bound address
+  // (AccessPolicy); "*": any.
+  std::string allowed_hosts;
+  ConnectionLimits connections;
 };
 
 int RunServe(const ServeOptions& options);

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <functional>
 #include <cstdio>
 #include <iostream>
 #include <random>
@@ -16,6 +17,7 @@
 #include "common/input_error.h"
 #include "server/job_runner.h"
 #include "server/store/open_job_store.h"
+#include "server/store_health.h"
 #include "server/sweep.h"
 #include "solver/problem.h"
 
@@ -53,6 +55,23 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
   return r;
 }
 
+// Records a job's outcome with `write` (Complete or Fail), trying again every second while the
+// store cannot be used (a full disk, a database restarting), so that a finished job is not lost to
+// a moment's outage; the worker kills a job's process if its lease is lost meanwhile. False when
+// the store refused it (the lease was lost), stayed unusable for the whole patience, or `stop` was
+// set.
+bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* stop = nullptr) {
+  constexpr int kPatienceSeconds = 600;
+  for (int attempt = 0;; ++attempt) {
+    try {
+      return write();
+    } catch (const StoreUnavailable&) {
+      if (attempt >= kPatienceSeconds || (stop != nullptr && *stop)) return false;
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
+  }
+}
+
 // The child: runs the job against its own store connection and records the outcome.
 [[noreturn]] void RunJobInChild(const WorkerOptions& options, const JobRecord& job, const std::string& worker) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the worker that holds the lease
@@ -79,19 +98,25 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
         char line[160];
         std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
                       p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
-        store.AppendLog(job.id, line);
-        lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
+        try {
+          store.AppendLog(job.id, line);
+          lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
+        } catch (const StoreUnavailable&) {
+          // The store is full or away: this iteration's progress is not kept, the solve goes on.
+        }
         return !lost;
       };
       const SolveJobOutcome outcome = RunSolveJob(problem, progress);
       if (lost) _exit(4);
-      if (outcome.success) {
-        store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");
-        if (!store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)) code = 4;
-      } else {
-        store.AppendLog(job.id, outcome.message + "\n");
-        if (!store.Fail(job.id, worker, outcome.message)) code = 4;
-      }
+      const std::string line = outcome.success ? "solved: objective " + std::to_string(outcome.objective_value)
+                                               : outcome.message;
+      const bool recorded = RecordOutcome([&] {
+        store.AppendLog(job.id, line + "\n");
+        return outcome.success
+                   ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)
+                   : store.Fail(job.id, worker, outcome.message);
+      });
+      if (!recorded) code = 4;
     } else {
       const std::optional<nlohmann::json> solve = store.Result(job.parent_id);
       if (!solve) {
@@ -99,8 +124,11 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
       } else {
         std::ostringstream log;
         const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
-        store.AppendLog(job.id, log.str());
-        if (!store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated")) code = 4;
+        const bool recorded = RecordOutcome([&] {
+          store.AppendLog(job.id, log.str());
+          return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated");
+        });
+        if (!recorded) code = 4;
       }
     }
   } catch (const std::bad_alloc&) {
@@ -117,6 +145,49 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     code = 6;
   }
   _exit(code);
+}
+
+// How the job's process ended, as its worker saw it.
+struct ChildEnd {
+  bool cancelled = false;  // the worker killed it on a cancel request
+  bool released = false;   // the worker killed it at shutdown, after the grace period
+  int status = 0;          // wait status
+  rusage usage{};
+};
+
+// What the end of the job's process means for the job, where the process could not record it
+// itself: cancelled, released (back to the queue), or killed (by a CPU limit or from outside:
+// failed, saying which). Retried while the store cannot be used, like the process's own outcome;
+// should that run out, the lease expires and the job is recovered as usual.
+void SettleJob(JobStore& store, const WorkerOptions& options, const JobRecord& job, const std::string& name,
+               const ChildEnd& end, const std::atomic<bool>& stop) {
+  std::function<bool()> write;
+  if (end.cancelled) {
+    write = [&] { return store.MarkCancelled(job.id, name); };
+  } else if (end.released) {
+    write = [&] { return store.Release(job.id, name); };
+  } else if (WIFSIGNALED(end.status)) {
+    const int signal = WTERMSIG(end.status);
+    // SIGXCPU at the soft CPU limit, SIGKILL at the hard one; a SIGKILL before the limit came
+    // from outside (the OOM killer, an operator) and is reported as such.
+    const double cpu = static_cast<double>(end.usage.ru_utime.tv_sec + end.usage.ru_stime.tv_sec) +
+                       1e-6 * static_cast<double>(end.usage.ru_utime.tv_usec + end.usage.ru_stime.tv_usec);
+    const bool cpu_limit = signal == SIGXCPU || (signal == SIGKILL && cpu >= options.cpu_seconds_per_job - 0.5);
+    char used[32];
+    std::snprintf(used, sizeof used, "%.1f", cpu);
+    const std::string reason = cpu_limit ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) + " s exceeded"
+                                         : "the job's process was killed by signal " + std::to_string(signal) + " after " +
+                                               used + " s of CPU time (not by a limit of rlc's)";
+    write = [&store, &job, &name, reason] {
+      store.AppendLog(job.id, reason + "\n");
+      return store.Fail(job.id, name, reason);
+    };
+  } else {
+    return;  // the process recorded the outcome (or lost the lease)
+  }
+  if (!RecordOutcome(write, &stop)) {
+    std::cerr << "rlc worker " << name << ": could not record the end of job " << job.id << "; its lease will expire\n";
+  }
 }
 
 }  // namespace
@@ -136,7 +207,7 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
     } catch (const StoreUnavailable& e) {
       // A database on another host may be restarting, a full disk or a read-only file may be
       // fixed while we run: wait and try again rather than exit, and say so once.
-      if (!unavailable) std::cerr << "rlc worker " << name << ": waiting for the store: " << e.what() << "\n";
+      if (!unavailable) std::cerr << "rlc worker " << name << ": waiting for the store: " << EscapeForLog(e.what()) << "\n";
       unavailable = true;
       std::this_thread::sleep_for(std::chrono::duration<double>(options.retry_seconds));
       continue;
@@ -183,7 +254,7 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
           kill(child, SIGKILL);
         }
       } catch (const StoreUnavailable& e) {
-        std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
+        std::cerr << "rlc worker " << name << ": " << EscapeForLog(e.what()) << "\n";
       }
       if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
       if (stopping_since && !released && Seconds(*stopping_since) > options.grace_seconds) {
@@ -191,37 +262,14 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
         kill(child, SIGKILL);
       }
     }
-    try {
-      if (cancelled) {
-        store.MarkCancelled(job->id, name);
-      } else if (released) {
-        store.Release(job->id, name);
-      } else if (WIFSIGNALED(status)) {
-        const int signal = WTERMSIG(status);
-        // SIGXCPU at the soft CPU limit, SIGKILL at the hard one; a SIGKILL before the limit came
-        // from outside (the OOM killer, an operator) and is reported as such.
-        const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-                           1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-        const bool cpu_limit = signal == SIGXCPU || (signal == SIGKILL && cpu >= options.cpu_seconds_per_job - 0.5);
-        char used[32];
-        std::snprintf(used, sizeof used, "%.1f", cpu);
-        const std::string reason = cpu_limit ? "CPU time limit of " + std::to_string(static_cast<int>(options.cpu_seconds_per_job)) + " s exceeded"
-                                             : "the job's process was killed by signal " + std::to_string(signal) + " after " +
-                                                   used + " s of CPU time (not by a limit of rlc's)";
-        store.AppendLog(job->id, reason + "\n");
-        store.Fail(job->id, name, reason);
-      }
-    } catch (const StoreUnavailable& e) {
-      // The job stays running until its lease expires; then it is retried or failed as usual.
-      std::cerr << "rlc worker " << name << ": " << e.what() << "\n";
-    }
+    SettleJob(store, options, *job, name, {cancelled, released, status, usage}, stop);
     if (job->kind == JobKind::kSolve && !job->parent_id.empty()) {
       // A point of a sweep ended, however: what follows it (its simulation, a point that starts
       // from its result) is queued at once. Should this fail, reading the sweep queues it later.
       try {
         if (const auto sweep = store.GetSweep(job->parent_id)) AdvanceSweep(store, *sweep);
       } catch (const std::exception& e) {
-        std::cerr << "rlc worker " << name << ": could not advance sweep " << job->parent_id << ": " << e.what() << "\n";
+        std::cerr << "rlc worker " << name << ": could not advance sweep " << job->parent_id << ": " << EscapeForLog(e.what()) << "\n";
       }
     }
   }

@@ -55,6 +55,7 @@ rlc_add_test(robust_cycle_test LIBS rlc_solver)
 # The HTTP API in process, over a real SQLite file (the test also reads the file directly).
 find_package(SQLite3 REQUIRED)
 rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
+rlc_add_test(access_policy_test LIBS rlc_api)
 
 # The service end to end: the real binary (serve, worker, solve, simulate) on a free loopback port.
 # On PostgreSQL too (a schema of the server RLC_TEST_POSTGRES_URL names; skipped without one).

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -107,6 +108,25 @@ int CountRows(const std::string& path, const std::string& table) {
   if (at == std::string::npos) return -1;
   const std::size_t rows = dump.find("rows ", at + head.size() - 1);
   return std::stoi(dump.substr(rows + 5));
+}
+
+// Submits jobs of 100 kB, then 10 kB, ... 100 bytes through the store until not even the smallest
+// fits (the store does not check what it stores). Returns how many were stored.
+int FillUntilFull(JobStore& store) {
+  int stored = 0;
+  for (std::size_t size = 100000; size >= 100; size /= 10) {
+    SubmitRequest padding;
+    padding.model = "compass_gait";
+    padding.request = {{"padding", std::string(size, 'a')}};
+    try {
+      for (int n = 0; n < 1000; ++n) {
+        store.Submit(padding, 0);
+        ++stored;
+      }
+    } catch (const StoreUnavailable&) {
+    }
+  }
+  return stored;
 }
 
 HttpRequest Request(std::string method, std::string path, std::string body = "",
@@ -868,20 +888,13 @@ TEST_F(ApiTest, HealthAndReadiness) {
 TEST_F(ApiTest, ReadOnlyOrFullStoreAnswers503AndIsNotReadyButStillReads) {
   const std::string id = SubmitSolve();
   {
-    // Fill a copy of the database up to a size limit (SQLITE_FULL as on a full disk).
+    // Fill a copy of the database up to a size limit (SQLITE_FULL as on a full disk), through the
+    // store: the API takes no padding (every field of a problem is checked and bounded).
     SqliteJobStore full_store(db_path_, 2 << 20);
     const Api api(full_store, ApiLimits{}, (dir_.path() / "static").string());
-    json padded = SmallProblem();
-    int accepted = 0;
-    HttpResponse r;
-    for (int n = 0; n < 100; ++n) {
-      // About 100 kB per job (Ipopt's option values are checked by Ipopt, in the worker).
-      padded["solver"]["ipopt"] = {{"mu_strategy", std::string(100000, 'a')}};
-      r = api.Handle(Request("POST", "/api/v1/solves", padded.dump()));
-      if (r.status != 202) break;
-      ++accepted;
-    }
-    ASSERT_GT(accepted, 0) << r.body;
+    const int accepted = FillUntilFull(full_store);
+    ASSERT_GT(accepted, 0);
+    HttpResponse r = api.Handle(Request("POST", "/api/v1/solves", SmallProblem().dump()));
     SCOPED_TRACE("full");
     json problem = ExpectProblem(r, 503);
     EXPECT_NE(problem.value("detail", "").find("full"), std::string::npos) << r.body;
@@ -892,7 +905,8 @@ TEST_F(ApiTest, ReadOnlyOrFullStoreAnswers503AndIsNotReadyButStillReads) {
     EXPECT_NE(problem.value("detail", "").find("full"), std::string::npos) << r.body;
     EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
     EXPECT_EQ(api.Handle(Request("GET", "/api/v1/solves/" + id)).status, 200);
-    EXPECT_EQ(BodyOf(api.Handle(Request("GET", "/api/v1/solves"))).at("items").size(), 1u + accepted);
+    EXPECT_EQ(BodyOf(api.Handle(Request("GET", "/api/v1/solves", "", {}, {{"limit", "1000"}}))).at("items").size(),
+              1u + accepted);
   }
   {
     SqliteJobStore read_only("file:" + db_path_ + "?mode=ro");
@@ -915,6 +929,127 @@ TEST_F(ApiTest, ReadOnlyOrFullStoreAnswers503AndIsNotReadyButStillReads) {
   }
   // The server's own connection, without a limit, is still ready.
   EXPECT_EQ(Handle(Request("GET", "/readyz")).status, 200);
+}
+
+// One client (by token, else by address; HttpRequest::client) may have at most
+// max_queued_per_client jobs queued: beyond, 429 with Retry-After and nothing stored, while other
+// clients are still served. A sweep counts all its points.
+TEST_F(ApiTest, APerClientQueueLimitAnswers429AndOtherClientsGoOn) {
+  ApiLimits limits;
+  limits.max_queued_per_client = 2;
+  MakeApi(limits);
+  const auto post = [&](const std::string& client) {
+    HttpRequest request = Request("POST", "/api/v1/solves", SmallProblem().dump());
+    request.client = client;
+    return Handle(request);
+  };
+  EXPECT_EQ(post("address:192.0.2.1").status, 202);
+  EXPECT_EQ(post("address:192.0.2.1").status, 202);
+  const std::string before = Dump();
+  const HttpResponse refused = post("address:192.0.2.1");
+  const json problem = ExpectProblem(refused, 429);
+  EXPECT_NE(problem.value("detail", "").find("this client has 2 jobs queued"), std::string::npos) << refused.body;
+  EXPECT_GT(std::stoi(HeaderOf(refused, "Retry-After")), 0);
+  ExpectUnchanged(before);
+  EXPECT_EQ(post("address:192.0.2.2").status, 202) << "another client";
+  EXPECT_EQ(post("").status, 202) << "in-process callers are nobody in particular";
+  // A sweep of two points from a client with one slot left is refused whole.
+  json sweep = {{"base", SmallProblem()}, {"points", {{{"/terrain/distribution/high", 7}}, {{"/terrain/distribution/high", 8}}}}};
+  HttpRequest request = Request("POST", "/api/v1/sweeps", sweep.dump());
+  request.client = "address:192.0.2.2";
+  const std::string before_sweep = Dump();
+  ExpectProblem(Handle(request), 429);
+  ExpectUnchanged(before_sweep);
+  request.client = "address:192.0.2.3";
+  EXPECT_EQ(Handle(request).status, 202);
+  // A job that leaves the queue gives its slot back.
+  const std::optional<JobRecord> claimed = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(claimed.has_value());
+  EXPECT_EQ(post("address:192.0.2.1").status, 202);
+}
+
+// A database with a damaged page: the quick look of Healthy() passes, the deep check at start
+// (PRAGMA quick_check) does not, so /readyz is 503 saying why and the log says so; a route that
+// reads the damaged page answers 503 with the same reason.
+TEST_F(ApiTest, ACorruptDatabaseIsNotReadyWithTheReasonAndTheLog) {
+  const std::string id = SubmitSolve();
+  Succeed(id, {{"fake", std::string(20000, 'r')}});  // a result spanning pages of its own
+  int results_root = 0, page_size = 0;
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    sqlite3_stmt* stmt = nullptr;
+    sqlite3_prepare_v2(db, "SELECT rootpage FROM sqlite_master WHERE name = 'results'", -1, &stmt, nullptr);
+    ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+    results_root = sqlite3_column_int(stmt, 0);
+    sqlite3_finalize(stmt);
+    sqlite3_prepare_v2(db, "PRAGMA page_size", -1, &stmt, nullptr);
+    ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+    page_size = sqlite3_column_int(stmt, 0);
+    sqlite3_finalize(stmt);
+    sqlite3_exec(db, "PRAGMA wal_checkpoint(TRUNCATE)", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  ASSERT_GT(results_root, 1);
+  {
+    // Garbage over the results table's root page (pages are numbered from 1).
+    std::fstream file(db_path_, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(static_cast<std::streamoff>(results_root - 1) * page_size);
+    const std::string garbage(static_cast<std::size_t>(page_size), '\x5a');
+    file.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  SqliteJobStore damaged(db_path_);
+  std::string reason;
+  EXPECT_TRUE(damaged.Healthy(&reason)) << "the quick look reads no damaged page: " << reason;
+  std::ostringstream log;
+  const Api api(damaged, ApiLimits{}, (dir_.path() / "static").string(), &log);
+  EXPECT_FALSE(api.CheckStore(&reason));
+  EXPECT_NE(reason.find("corrupt"), std::string::npos) << reason;
+  EXPECT_NE(log.str().find("the job store cannot be used: the database is corrupt"), std::string::npos) << log.str();
+  HttpResponse r = api.Handle(Request("GET", "/readyz"));
+  json problem = ExpectProblem(r, 503);
+  EXPECT_NE(problem.value("detail", "").find("corrupt"), std::string::npos) << r.body;
+  EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+  r = api.Handle(Request("GET", "/api/v1/solves/" + id + "/result"));
+  problem = ExpectProblem(r, 503);
+  EXPECT_NE(problem.value("detail", "").find("corrupt"), std::string::npos) << r.body;
+  EXPECT_EQ(r.body.find(dir_.path().string()), std::string::npos) << r.body;
+  EXPECT_EQ(api.Handle(Request("GET", "/healthz")).status, 200);
+  // One line per change, not one per request.
+  api.Handle(Request("GET", "/readyz"));
+  const std::string lines = log.str();
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 1) << lines;
+}
+
+// After the store could not be used (full), /readyz is back at once when it can, and logs both
+// changes; a request that failed on the store makes the next check a deep one.
+TEST_F(ApiTest, ReadinessComesBackAsSoonAsTheStoreIsUsableAgain) {
+  const std::string id = SubmitSolve();
+  SqliteJobStore full_store(db_path_, 2 << 20);
+  std::ostringstream log;
+  const Api api(full_store, ApiLimits{}, (dir_.path() / "static").string(), &log);
+  std::string reason;
+  EXPECT_TRUE(api.CheckStore(&reason)) << reason;
+  FillUntilFull(full_store);
+  ExpectProblem(api.Handle(Request("POST", "/api/v1/solves", SmallProblem().dump())), 503);
+  ExpectProblem(api.Handle(Request("GET", "/readyz")), 503);
+  EXPECT_NE(log.str().find("a request failed on the job store"), std::string::npos) << log.str();
+  EXPECT_NE(log.str().find("the job store cannot be used: the database is full"), std::string::npos) << log.str();
+  // Space comes back: the padding is deleted (the file keeps its size, its pages are free).
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    sqlite3_busy_timeout(db, 5000);
+    ASSERT_EQ(sqlite3_exec(db, "DELETE FROM jobs WHERE model = 'compass_gait' AND request LIKE '%padding%'", nullptr,
+                           nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  HttpResponse r = api.Handle(Request("GET", "/readyz"));
+  EXPECT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(log.str().find("the job store is usable again"), std::string::npos) << log.str();
+  EXPECT_EQ(api.Handle(Request("POST", "/api/v1/solves", SmallProblem().dump())).status, 202);
+  EXPECT_EQ(api.Handle(Request("GET", "/api/v1/solves/" + id)).status, 200);
 }
 
 // ------------------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -596,17 +597,17 @@ TEST(ServiceTest, WireLevelErrorsAreProblemJsonAndStaticFilesStayInside) {
   WriteText(dir.path() / "secret.txt", "TOPSECRET\n");
   Server server(dir.path(), {"--workers", "1"});
 
-  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   EXPECT_EQ(a.status, 200) << a.head;
   EXPECT_EQ(a.body, "<!doctype html><title>rlc viewer</title>\n");
-  a = ParseRaw(RawHttp(server.port(), "HEAD /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  a = ParseRaw(RawHttp(server.port(), "HEAD /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   EXPECT_EQ(a.status, 200) << a.head;
   EXPECT_TRUE(a.body.empty());
 
   for (const char* target : {"/../secret.txt", "/%2e%2e/secret.txt", "/a/../../secret.txt", "/..%5csecret.txt",
                              "/%2F..%2Fsecret.txt", "/static/../../secret.txt", "/..%2f..%2fsecret.txt"}) {
     SCOPED_TRACE(target);
-    a = ParseRaw(RawHttp(server.port(), std::string("GET ") + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+    a = ParseRaw(RawHttp(server.port(), std::string("GET ") + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
     EXPECT_TRUE(a.status == 404 || a.status == 400) << a.head;
     EXPECT_EQ(a.body.find("TOPSECRET"), std::string::npos);
   }
@@ -614,7 +615,7 @@ TEST(ServiceTest, WireLevelErrorsAreProblemJsonAndStaticFilesStayInside) {
   // A body well above the limit (4 MiB) is refused by the HTTP layer before any handler sees it:
   // still problem+json.
   const std::string big(5000000, ' ');
-  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n"
                                       "Content-Type: application/json\r\nContent-Length: " +
                                           std::to_string(big.size()) + "\r\n\r\n" + big));
   EXPECT_EQ(a.status, 413) << a.head;
@@ -629,11 +630,11 @@ TEST(ServiceTest, WireLevelErrorsAreProblemJsonAndStaticFilesStayInside) {
   Client submitter = server.client();
   const std::string id = Submit(submitter, SmallProblem());
   const auto sent = Clock::now();
-  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves/" + id + "/cancel HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves/" + id + "/cancel HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   EXPECT_EQ(a.status, 202) << a.head << a.body;
   EXPECT_LT(SecondsSince(sent), 5.0) << "the server waited for a body that was never announced";
   EXPECT_EQ(WaitUntilFinal(submitter, "/api/v1/solves/" + id, 30).value("state", ""), "cancelled");
-  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  a = ParseRaw(RawHttp(server.port(), "POST /api/v1/solves HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   EXPECT_EQ(a.status, 422) << a.head << a.body;
   EXPECT_NE(a.body.find("is empty"), std::string::npos) << a.body;
 
@@ -770,18 +771,23 @@ TEST(ServiceTest, ReadsAreAnsweredDuringABurstOfSubmissionsAndTheQueueLimitHolds
 
 TEST(ServiceTest, AFullDatabaseAnswers503AndIsNotReadyButTheServerGoesOn) {
   TempDir dir;
-  Server server(dir.path(), {"--workers", "1", "--max-db-mb", "2"});
+  Server server(dir.path(), {"--workers", "1", "--max-db-mb", "2", "--max-queued", "5000", "--max-queued-per-client", "5000"});
   Client client = server.client();
   ASSERT_EQ(client.Get("/readyz").status, 200) << client.Get("/readyz").body;
-  // About 100 kB per job (Ipopt checks option values in the worker, which fails the job).
-  json padded = SmallProblem();
-  padded["solver"]["ipopt"] = {{"mu_strategy", std::string(100000, 'a')}};
+  // Jobs until the store refuses one: every field of a problem is checked and bounded, so it
+  // takes several hundred (the last megabyte of the limit is kept for running jobs).
+  json quick = SmallProblem();
+  quick["solver"]["max_iterations"] = 1;  // the worker ends each one at once
   Reply r;
   int accepted = 0;
-  for (int n = 0; n < 60; ++n) {
-    r = client.Post("/api/v1/solves", padded.dump());
+  bool said_full = false;
+  for (int n = 0; n < 2000; ++n) {
+    r = client.Post("/api/v1/solves", quick.dump());
     if (r.status != 202) break;
     ++accepted;
+    // Readiness tells the truth: once /readyz says full, submissions are refused too.
+    EXPECT_FALSE(said_full) << "a submission was accepted after /readyz said the store was full";
+    if (n % 10 == 0) said_full = client.Get("/readyz").status == 503;
   }
   EXPECT_GT(accepted, 0);
   ASSERT_EQ(r.status, 503) << r.body;
@@ -865,17 +871,247 @@ TEST(ServiceTest, AJobProcessKilledFromOutsideFailsSayingSo) {
   EXPECT_EQ(WorkersOf(server.pid()), workers);
 }
 
+// A loopback connection with send and receive timeouts of `seconds`; -1 on failure.
+int Connect(int port, double seconds = 10) {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  timeval timeout{static_cast<time_t>(seconds), static_cast<suseconds_t>(1e6 * (seconds - std::floor(seconds)))};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &timeout, sizeof timeout);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+bool SendAll(int fd, const std::string& text) {
+  for (std::size_t sent = 0; sent < text.size();) {
+    const ssize_t n = send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) return false;
+    sent += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+// Everything until the peer closes (or the socket's receive timeout).
+std::string ReceiveAll(int fd) {
+  std::string answer;
+  char buffer[8192];
+  for (ssize_t n; (n = recv(fd, buffer, sizeof buffer, 0)) > 0;) answer.append(buffer, static_cast<std::size_t>(n));
+  return answer;
+}
+
+// The status codes of the responses in `text`, in order.
+std::vector<int> Statuses(const std::string& text) {
+  std::vector<int> out;
+  for (std::size_t at = text.find("HTTP/1.1 "); at != std::string::npos; at = text.find("HTTP/1.1 ", at + 1)) {
+    out.push_back(std::stoi(text.substr(at + 9, 3)));
+  }
+  return out;
+}
+
+// A page of another site can send a POST without a preflight only as text/plain or a form, and
+// a DNS-rebinding page reaches the server under its own name: both are refused, while the viewer
+// (same origin, JSON) and curl (no Origin, JSON) are served. `curl --data` (a form type) gets 415
+// naming application/json, also for a body above httplib's 8 KiB form limit; with the JSON type
+// the same body is accepted.
+TEST(ServiceTest, OtherSitesAndHostsAreRefusedTheViewerAndCurlAreServed) {
+  TempDir dir;
+  WriteText(dir.path() / "static" / "index.html", "<!doctype html><title>rlc viewer</title>\n");
+  Server server(dir.path(), {"--workers", "1"});
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(server.port()) + "\r\n";
+  const std::string origin = "Origin: http://127.0.0.1:" + std::to_string(server.port()) + "\r\n";
+
+  // The viewer's page, with the headers that keep other pages from framing or scripting it.
+  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET / HTTP/1.1\r\n" + host + "Connection: close\r\n\r\n"));
+  ASSERT_EQ(a.status, 200) << a.head;
+  for (const char* header : {"Content-Security-Policy: default-src 'self'", "frame-ancestors 'none'",
+                             "X-Content-Type-Options: nosniff", "X-Frame-Options: DENY", "Referrer-Policy: no-referrer"}) {
+    EXPECT_NE(a.head.find(header), std::string::npos) << header << "\n" << a.head;
+  }
+  // A DNS-rebinding page: the server's address under another name.
+  a = ParseRaw(RawHttp(server.port(), "GET /api/v1/solves HTTP/1.1\r\nHost: evil.example:" + std::to_string(server.port()) +
+                                          "\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 403) << a.head;
+  EXPECT_NE(a.head.find("application/problem+json"), std::string::npos) << a.head;
+  EXPECT_NE(a.head.find("X-Content-Type-Options: nosniff"), std::string::npos) << a.head;
+  a = ParseRaw(RawHttp(server.port(), "GET /healthz HTTP/1.1\r\nHost: evil.example\r\nConnection: close\r\n\r\n"));
+  EXPECT_EQ(a.status, 200) << "liveness answers any Host";
+
+  const std::string problem = SmallProblem().dump();
+  // About 30 kB, like a warm start: above httplib's 8 KiB limit for form bodies.
+  const std::string padded = std::string(30000, ' ') + problem;
+  const auto post = [&](const std::string& path, const std::string& headers, const std::string& body) {
+    return ParseRaw(RawHttp(server.port(), "POST " + path + " HTTP/1.1\r\n" + host + headers + "Content-Length: " +
+                                               std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body));
+  };
+  struct Case {
+    std::string name, path, headers, body;
+    int status;
+    std::string mentions;
+  };
+  const std::vector<Case> cases = {
+      {"a page's text/plain POST", "/api/v1/solves", "Content-Type: text/plain\r\nOrigin: http://evil.example\r\n", problem,
+       403, "origin"},
+      {"a page's JSON POST (a preflight would stop it first)", "/api/v1/solves",
+       "Content-Type: application/json\r\nOrigin: http://evil.example\r\n", problem, 403, "origin"},
+      {"a form on another site cancelling", "/api/v1/solves/0123456789abcdef/cancel",
+       "Content-Type: application/x-www-form-urlencoded\r\nOrigin: http://evil.example\r\n", "", 403, "origin"},
+      {"a browser saying cross-site", "/api/v1/solves", "Content-Type: application/json\r\nSec-Fetch-Site: cross-site\r\n",
+       problem, 403, "Sec-Fetch-Site"},
+      {"text/plain without an Origin", "/api/v1/solves", "Content-Type: text/plain\r\n", problem, 415, "application/json"},
+      {"curl --data @file (a form type)", "/api/v1/solves", "Content-Type: application/x-www-form-urlencoded\r\n", padded,
+       415, "application/json"},
+      {"no type", "/api/v1/solves", "", problem, 415, "application/json"},
+      {"curl -H 'Content-Type: application/json' --data @file", "/api/v1/solves", "Content-Type: application/json\r\n",
+       padded, 202, ""},
+      {"the viewer", "/api/v1/solves", "Content-Type: application/json\r\n" + origin + "Sec-Fetch-Site: same-origin\r\n",
+       problem, 202, ""},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    a = post(c.path, c.headers, c.body);
+    EXPECT_EQ(a.status, c.status) << a.head << "\n" << a.body;
+    EXPECT_NE(a.body.find(c.mentions), std::string::npos) << a.body;
+    if (c.status == 415) {
+      EXPECT_NE(a.head.find("Accept-Post: application/json"), std::string::npos) << a.head;
+      EXPECT_NE(a.head.find("Connection: close"), std::string::npos) << a.head;
+    }
+  }
+  // Only the two accepted submissions were stored.
+  EXPECT_EQ(server.client().Get("/api/v1/solves").Json().at("items").size(), 2u);
+}
+
+// Requests sent one after another on a connection before any answer (HTTP/1.1 pipelining) are
+// all answered, in order; the connection closes right after the one that asks for it.
+TEST(ServiceTest, PipelinedRequestsAreAnsweredInOrder) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  const std::string host = "Host: 127.0.0.1\r\n";
+  const std::string body = SmallProblem().dump();
+  const int fd = Connect(server.port());
+  ASSERT_GE(fd, 0);
+  const auto start = Clock::now();
+  ASSERT_TRUE(SendAll(fd, "GET /healthz HTTP/1.1\r\n" + host + "\r\n" +
+                              "POST /api/v1/solves HTTP/1.1\r\n" + host + "Content-Type: application/json\r\nContent-Length: " +
+                              std::to_string(body.size()) + "\r\n\r\n" + body +
+                              "GET /api/v1/solves/0123456789abcdef HTTP/1.1\r\n" + host + "\r\n" +
+                              "GET /api/v1/models HTTP/1.1\r\n" + host + "Connection: close\r\n\r\n"));
+  const std::string answer = ReceiveAll(fd);
+  const double seconds = SecondsSince(start);
+  close(fd);
+  EXPECT_EQ(Statuses(answer), (std::vector<int>{200, 202, 404, 200})) << answer.substr(0, 2000);
+  std::cout << "four pipelined requests answered and the connection closed in " << seconds << " s\n";
+}
+
+// Slow clients (64 connections that each send a header line every quarter second) neither keep
+// /healthz from answering nor hold their connections past the request deadline (--request-timeout
+// 3): each gets 408. Heads with too many lines or bytes get 431. Bounded: about 5 s.
+TEST(ServiceTest, SlowClientsDoNotStarveTheServer) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--request-timeout", "3"});
+  constexpr int kSlow = 64;
+  std::vector<int> slow;
+  for (int i = 0; i < kSlow; ++i) {
+    const int fd = Connect(server.port(), 10);
+    ASSERT_GE(fd, 0);
+    ASSERT_TRUE(SendAll(fd, "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n"));
+    slow.push_back(fd);
+  }
+  std::atomic<bool> trickling{true};
+  std::thread trickle([&] {
+    for (int line = 0; trickling; ++line) {
+      for (const int fd : slow) SendAll(fd, "X-Slow-" + std::to_string(line) + ": 1\r\n");
+      Sleep(0.25);
+    }
+  });
+  // Probes on fresh connections, each with a 2 s timeout, while the slow ones trickle.
+  std::vector<double> latencies;
+  int failures = 0;
+  const auto start = Clock::now();
+  while (SecondsSince(start) < 2.5) {
+    httplib::Client probe("127.0.0.1", server.port());
+    probe.set_connection_timeout(2, 0);
+    probe.set_read_timeout(2, 0);
+    const auto sent = Clock::now();
+    const auto r = probe.Get("/healthz");
+    latencies.push_back(SecondsSince(sent));
+    if (!r || r->status != 200) ++failures;
+    Sleep(0.1);
+  }
+  EXPECT_EQ(failures, 0) << "of " << latencies.size() << " probes";
+  std::sort(latencies.begin(), latencies.end());
+  std::cout << latencies.size() << " /healthz probes beside " << kSlow << " slow clients: median "
+            << latencies[latencies.size() / 2] << " s, max " << latencies.back() << " s\n";
+  // The deadline ends each slow request with 408 and closes its connection, although it kept
+  // sending.
+  int timed_out = 0;
+  std::vector<std::thread> readers;
+  std::mutex mutex;
+  for (const int fd : slow) {
+    readers.emplace_back([&, fd] {
+      const std::string answer = ReceiveAll(fd);  // until the server closes (or our 10 s)
+      std::lock_guard lock(mutex);
+      if (answer.rfind("HTTP/1.1 408", 0) == 0) ++timed_out;
+    });
+  }
+  for (std::thread& t : readers) t.join();
+  trickling = false;
+  trickle.join();
+  for (const int fd : slow) close(fd);
+  EXPECT_EQ(timed_out, kSlow);
+  // Too many header lines, and too many bytes in one: 431, the connection closed.
+  std::string many = "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n";
+  for (int i = 0; i < 200; ++i) many += "X-" + std::to_string(i) + ": 1\r\n";
+  RawAnswer a = ParseRaw(RawHttp(server.port(), many + "\r\n"));
+  EXPECT_EQ(a.status, 431) << a.head;
+  EXPECT_NE(a.head.find("application/problem+json"), std::string::npos) << a.head;
+  std::string large = "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n";
+  for (int i = 0; i < 20; ++i) large += "X-" + std::to_string(i) + ": " + std::string(4000, 'v') + "\r\n";
+  a = ParseRaw(RawHttp(server.port(), large + "\r\n"));
+  EXPECT_EQ(a.status, 431) << a.head;
+  EXPECT_EQ(server.client().Get("/healthz").status, 200);
+}
+
+// One client cannot take the whole queue: beyond --max-queued-per-client it gets 429 with
+// Retry-After. With a token, the client is the token (sent here with a lower-case scheme, which
+// RFC 9110 allows).
+TEST(ServiceTest, OneClientCannotTakeTheWholeQueue) {
+  TempDir dir;
+  const std::string token = "s3cret-token";
+  Server server(dir.path(), {"--workers", "1", "--max-queued-per-client", "2"}, token);
+  Client client(server.port());
+  const httplib::Headers bearer = {{"Authorization", "bearer " + token}};
+  std::map<int, int> statuses;
+  std::string retry_after;
+  for (int i = 0; i < 4; ++i) {
+    // The paper's problem runs for a while: the one worker holds at most one of them.
+    const Reply r = client.Post("/api/v1/solves", PaperProblem().dump(), bearer);
+    ++statuses[r.status];
+    if (r.status == 429) retry_after = r.Header("Retry-After");
+  }
+  EXPECT_GE(statuses[202], 2);
+  EXPECT_GE(statuses[429], 1);
+  EXPECT_EQ(statuses[202] + statuses[429], 4);
+  EXPECT_FALSE(retry_after.empty());
+  EXPECT_LE(std::stoi(Db(server.db()).Query("SELECT COUNT(*) FROM jobs WHERE state = 'queued'")[0][0]), 2);
+}
+
 // Slow: it waits out the server's read timeouts (10 s each).
 TEST(ServiceSlowTest, HeaderSizesAndReadTimesAreBounded) {
   TempDir dir;
   Server server(dir.path(), {"--workers", "1"});
   // A header line far above httplib's limit (8 kB): refused, and the server answers on.
-  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + std::string(100000, 'h') +
+  RawAnswer a = ParseRaw(RawHttp(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + std::string(100000, 'h') +
                                                     "\r\nConnection: close\r\n\r\n"));
   EXPECT_TRUE(a.status == 400 || a.status == 431 || a.status == 0) << a.head;
   EXPECT_NE(a.status, 200) << a.head;
   // A request line (URI) far above the limit.
-  a = ParseRaw(RawHttp(server.port(), "GET /" + std::string(100000, 'u') + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  a = ParseRaw(RawHttp(server.port(), "GET /" + std::string(100000, 'u') + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   EXPECT_NE(a.status, 200) << a.head;
   // A client that announces a body and never sends it is dropped after the read timeout, and
   // others are answered meanwhile.
@@ -885,7 +1121,7 @@ TEST(ServiceSlowTest, HeaderSizesAndReadTimesAreBounded) {
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(static_cast<uint16_t>(server.port()));
   ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  const std::string partial = "POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n{\"model\":";
+  const std::string partial = "POST /api/v1/solves HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 1000\r\n\r\n{\"model\":";
   ASSERT_EQ(send(fd, partial.data(), partial.size(), MSG_NOSIGNAL), static_cast<ssize_t>(partial.size()));
   EXPECT_EQ(server.client().Get("/healthz").status, 200);
   timeval timeout{30, 0};

@@ -9,6 +9,8 @@ export function el(tag, attrs = {}, ...children) {
     else if (key === 'dataset') Object.assign(node.dataset, value);
     else if (key.startsWith('on') && typeof value === 'function') node.addEventListener(key.slice(2), value);
     else if (key === 'text') node.textContent = value;
+    // Through the CSSOM: a style attribute would be refused by the page's Content-Security-Policy.
+    else if (key === 'style') node.style.cssText = value;
     else if (value === true) node.setAttribute(key, '');
     else node.setAttribute(key, value);
   }
