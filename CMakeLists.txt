@@ -12,8 +12,16 @@ endif()
 
 option(RLC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RLC_BUILD_TESTS "Build the GoogleTest suites" ON)
-option(RLC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(RLC_BUILD_BENCHMARKS "Build the Google Benchmark programs (libbenchmark-dev)" ON)
+option(RLC_WITH_POSTGRESQL "The PostgreSQL job store (libpq); without it only SQLite stores open" ON)
+option(RLC_BUILD_PYTHON "The Python package in build/<flavour>/python (pybind11)" ON)
 option(RLC_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; scripts/fuzz.sh)" OFF)
+
+# The libraries are static and position-independent: the rlc binary and the Python module link
+# them in whole (nothing to find at run time), and an installed copy serves other projects' static
+# or shared builds alike (cmake/rlcConfig.cmake.in finds what they link).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -47,6 +55,12 @@ add_subdirectory(common)
 add_subdirectory(models)
 add_subdirectory(solver)
 add_subdirectory(server)
+# Not in the instrumented builds: a module built with the sanitizers loads only into a process
+# that has them.
+if(RLC_BUILD_PYTHON AND NOT RLC_SANITIZE AND NOT RLC_FUZZ)
+  add_subdirectory(python)
+endif()
+include(cmake/install.cmake)
 
 if(RLC_BUILD_TESTS)
   add_subdirectory(tests)

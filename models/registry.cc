@@ -6,6 +6,34 @@
 
 namespace rlc {
 
+nlohmann::json ParameterModelSchema(const ModelEntry& entry) {
+  nlohmann::json parameters = nlohmann::json::object();
+  for (const ParameterSpec& p : entry.parameters) {
+    parameters[p.name] = {{"type", "number"},
+                          {"minimum", p.lower},
+                          {"exclusiveMinimum", true},
+                          {"maximum", p.upper},
+                          {"exclusiveMaximum", true},
+                          {"default", p.default_value},
+                          {"description", p.description + " (" + p.unit + ")"}};
+  }
+  return {{"type", "object"},
+          {"description", entry.description},
+          {"required", {"name"}},
+          {"additionalProperties", false},
+          {"properties",
+           {{"name", {{"type", "string"}, {"enum", {entry.name}}}},
+            {"parameters", {{"type", "object"}, {"additionalProperties", false}, {"properties", parameters}}},
+            {"input_limits",
+             {{"type", "array"},
+              {"description", "[lower, upper] of the input, lower < upper (default [" +
+                                  FormatNumber(entry.default_input_lower[0]) + ", " +
+                                  FormatNumber(entry.default_input_upper[0]) + "])"},
+              {"items", {{"type", "number"}}},
+              {"minItems", 2},
+              {"maxItems", 2}}}}}};
+}
+
 const std::vector<ModelEntry>& ModelRegistry() {
   static const std::vector<ModelEntry> registry = [] {
     std::vector<ModelEntry> entries;
@@ -22,6 +50,7 @@ const std::vector<ModelEntry>& ModelRegistry() {
       e.default_input_lower = Eigen::VectorXd::Constant(1, limits[0]);
       e.default_input_upper = Eigen::VectorXd::Constant(1, limits[1]);
       e.terrain = CompassGait::TerrainParameter();
+      e.model_schema = ParameterModelSchema(e);
       e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
                   const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
         return std::make_unique<CompassGait>(p, lo, hi);
@@ -41,6 +70,7 @@ const std::vector<ModelEntry>& ModelRegistry() {
       e.default_input_lower = Eigen::VectorXd::Constant(1, limits[0]);
       e.default_input_upper = Eigen::VectorXd::Constant(1, limits[1]);
       e.terrain = Slip::TerrainParameter();
+      e.model_schema = ParameterModelSchema(e);
       e.make = [](const std::map<std::string, double>& p, const Eigen::VectorXd& lo,
                   const Eigen::VectorXd& hi) -> std::unique_ptr<HybridModel> {
         return std::make_unique<Slip>(p, lo, hi);

@@ -22,10 +22,17 @@ struct ModelEntry {
   Eigen::VectorXd default_input_lower;
   Eigen::VectorXd default_input_upper;
   TerrainSpec terrain;
+  // The JSON Schema (OpenAPI 3.0 dialect) of this model's "model" object in a problem, which the
+  // problem's schema (ProblemSchema) embeds; ParameterModelSchema for models of named parameters.
+  nlohmann::json model_schema;
   std::function<std::unique_ptr<HybridModel>(const std::map<std::string, double>&,
                                              const Eigen::VectorXd&, const Eigen::VectorXd&)>
       make;
 };
+
+// The schema of {"name": ..., "parameters": {...}, "input_limits": [lo, hi]} for an entry whose
+// model is made from named parameters (each in its open interval) and one input's limits.
+nlohmann::json ParameterModelSchema(const ModelEntry& entry);
 
 // Every registered model, in a fixed order.
 const std::vector<ModelEntry>& ModelRegistry();

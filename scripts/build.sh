@@ -7,7 +7,8 @@ flavour="${1:-release}"
 case "$flavour" in
   release)  args=(-DCMAKE_BUILD_TYPE=Release) ;;
   debug)    args=(-DCMAKE_BUILD_TYPE=Debug) ;;
-  sanitize) args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DRLC_SANITIZE=ON -DRLC_BUILD_BENCHMARKS=OFF) ;;
+  # No Python package under the sanitizers: an ASan-built module loads only into an ASan process.
+  sanitize) args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DRLC_SANITIZE=ON -DRLC_BUILD_BENCHMARKS=OFF -DRLC_BUILD_PYTHON=OFF) ;;
   *) echo "build.sh: unknown flavour '$flavour' (release, debug, sanitize)" >&2; exit 2 ;;
 esac
 generator=()

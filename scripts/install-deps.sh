@@ -12,6 +12,10 @@ packages=(
   libpq-dev postgresql  # the PostgreSQL store, and a throwaway server for its tests
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-yaml curl
+  # The Python package (python/): the in-process binding, its tests and the examples' plots;
+  # openapi-specification ships the OpenAPI 3.0 JSON Schema the API document is validated against.
+  python3-dev pybind11-dev pybind11-json-dev python3-numpy python3-pytest python3-matplotlib
+  python3-jsonschema openapi-specification
   chromium  # the viewer's end-to-end test (driven by playwright-core from npm)
   clang-14 libclang-rt-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
 )

@@ -3,11 +3,11 @@ add_subdirectory(store)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # The HTTP layer without sockets (handlers, phase data), testable in-process.
-add_library(rlc_api STATIC api.cc phase_data.cc sweep.cc)
+add_library(rlc_api STATIC api.cc openapi.cc phase_data.cc sweep.cc)
 target_include_directories(rlc_api PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rlc_api PUBLIC rlc_solver rlc_store PRIVATE rlc_warnings)
 
-add_library(rlc_cli STATIC cli.cc job_runner.cc worker.cc serve.cc)
+add_library(rlc_cli STATIC cli.cc worker.cc serve.cc)
 target_include_directories(rlc_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rlc_cli PUBLIC rlc_solver rlc_api rlc_store PkgConfig::HTTPLIB PRIVATE rlc_warnings)
 

@@ -10,8 +10,10 @@
 #include "models/registry.h"
 #include "server/phase_data.h"
 #include "server/sweep.h"
+#include "solver/export.h"
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
+#include "solver/run.h"
 
 namespace rlc {
 namespace {
@@ -155,67 +157,76 @@ Api::Api(JobStore& store, ApiLimits limits, std::string static_dir)
 
 const std::vector<Api::Route>& Api::Routes() {
   static const std::vector<Route> routes = {
-      {"POST", "/api/v1/solves", "Submit a solve (202, Location)", &Api::SubmitSolve},
-      {"GET", "/api/v1/solves", "List solves (cursor pagination; filter by state, model)", &Api::ListSolves},
-      {"GET", "/api/v1/solves/{id}", "A solve's status with live progress", &Api::GetSolve},
-      {"GET", "/api/v1/solves/{id}/result", "A finished solve's result", &Api::GetSolveResult},
-      {"GET", "/api/v1/solves/{id}/log", "A solve's log (text)", &Api::GetSolveLog},
-      {"GET", "/api/v1/solves/{id}/progress", "Every Ipopt iteration of the current attempt", &Api::GetSolveProgress},
-      {"GET", "/api/v1/solves/{id}/phase", "Plot-ready phase-portrait data (Fig. 9)", &Api::GetSolvePhase},
-      {"POST", "/api/v1/solves/{id}/cancel", "Cancel a queued or running solve", &Api::CancelSolve},
-      {"DELETE", "/api/v1/solves/{id}", "Delete a finished or queued solve", &Api::DeleteSolve},
-      {"POST", "/api/v1/simulations", "Run rough-terrain walkers on a stored result (a job)", &Api::SubmitSimulation},
-      {"GET", "/api/v1/simulations", "List simulations (filter by solve_id, state)", &Api::ListSimulations},
-      {"GET", "/api/v1/simulations/{id}", "A simulation's status", &Api::GetSimulation},
-      {"GET", "/api/v1/simulations/{id}/result", "A finished simulation's result", &Api::GetSimulationResult},
-      {"POST", "/api/v1/simulations/{id}/cancel", "Cancel a simulation", &Api::CancelSimulation},
-      {"DELETE", "/api/v1/simulations/{id}", "Delete a simulation", &Api::DeleteSimulation},
-      {"POST", "/api/v1/sweeps", "Submit a sweep: a base problem over a grid or list of overrides by JSON pointer (202, Location)", &Api::SubmitSweep},
-      {"GET", "/api/v1/sweeps/{id}", "A sweep's status: its points counted by state", &Api::GetSweep},
-      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival, iterations, solve time, warm start", &Api::GetSweepResult},
-      {"GET", "/api/v1/models", "The model registry with parameter defaults and bounds", &Api::GetModels},
-      {"GET", "/api/v1/openapi.json", "This document", &Api::GetOpenApi},
-      {"GET", "/healthz", "Liveness", &Api::Healthz},
-      {"GET", "/readyz", "Readiness: the store can read and write", &Api::Readyz},
+      {.method = "POST", .pattern = "/api/v1/solves", .operation_id = "submitSolve", .tag = "solves",
+       .summary = "Submit a solve (202, Location; 200 for a repeat of an Idempotency-Key)", .handler = &Api::SubmitSolve,
+       .request_schema = "Problem", .status = 202, .response_schema = "SolveJob"},
+      {.method = "GET", .pattern = "/api/v1/solves", .operation_id = "listSolves", .tag = "solves",
+       .summary = "List solves (cursor pagination; filter by state, model)", .handler = &Api::ListSolves,
+       .response_schema = "SolveJobList", .query = {"state", "model", "cursor", "limit"}},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}", .operation_id = "getSolve", .tag = "solves",
+       .summary = "A solve's status with live progress", .handler = &Api::GetSolve, .response_schema = "SolveJob"},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}/result", .operation_id = "getSolveResult", .tag = "solves",
+       .summary = "A finished solve's result (also a failed one's)", .handler = &Api::GetSolveResult,
+       .response_schema = "Result"},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}/log", .operation_id = "getSolveLog", .tag = "solves",
+       .summary = "A solve's log (text)", .handler = &Api::GetSolveLog, .response_type = "text/plain"},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}/progress", .operation_id = "getSolveProgress", .tag = "solves",
+       .summary = "Every Ipopt iteration of the current attempt", .handler = &Api::GetSolveProgress,
+       .response_schema = "IterationList"},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}/phase", .operation_id = "getSolvePhase", .tag = "solves",
+       .summary = "Plot-ready phase-portrait data (Fig. 9)", .handler = &Api::GetSolvePhase,
+       .response_schema = "PhaseData"},
+      {.method = "GET", .pattern = "/api/v1/solves/{id}/export", .operation_id = "exportSolve", .tag = "solves",
+       .summary = "A finished solve's tape or samples as CSV, or both as npz (numpy.load)", .handler = &Api::ExportSolve,
+       .response_type = "text/csv|application/zip", .query = {"format", "table"}},
+      {.method = "POST", .pattern = "/api/v1/solves/{id}/cancel", .operation_id = "cancelSolve", .tag = "solves",
+       .summary = "Cancel a queued or running solve", .handler = &Api::CancelSolve, .status = 202,
+       .response_schema = "SolveJob"},
+      {.method = "DELETE", .pattern = "/api/v1/solves/{id}", .operation_id = "deleteSolve", .tag = "solves",
+       .summary = "Delete a finished or queued solve", .handler = &Api::DeleteSolve, .status = 204},
+      {.method = "POST", .pattern = "/api/v1/simulations", .operation_id = "submitSimulation", .tag = "simulations",
+       .summary = "Run rough-terrain walkers on a stored result (a job)", .handler = &Api::SubmitSimulation,
+       .request_schema = "SimulationRequest", .status = 202, .response_schema = "SimulationJob"},
+      {.method = "GET", .pattern = "/api/v1/simulations", .operation_id = "listSimulations", .tag = "simulations",
+       .summary = "List simulations (filter by solve_id, state)", .handler = &Api::ListSimulations,
+       .response_schema = "SimulationJobList", .query = {"solve_id", "state", "model", "cursor", "limit"}},
+      {.method = "GET", .pattern = "/api/v1/simulations/{id}", .operation_id = "getSimulation", .tag = "simulations",
+       .summary = "A simulation's status", .handler = &Api::GetSimulation, .response_schema = "SimulationJob"},
+      {.method = "GET", .pattern = "/api/v1/simulations/{id}/result", .operation_id = "getSimulationResult",
+       .tag = "simulations", .summary = "A finished simulation's result", .handler = &Api::GetSimulationResult,
+       .response_schema = "Simulation"},
+      {.method = "GET", .pattern = "/api/v1/simulations/{id}/export", .operation_id = "exportSimulation",
+       .tag = "simulations", .summary = "A finished simulation's walkers or recorded trajectories as CSV, or both as npz",
+       .handler = &Api::ExportSimulation, .response_type = "text/csv|application/zip",
+       .query = {"format", "table"}},
+      {.method = "POST", .pattern = "/api/v1/simulations/{id}/cancel", .operation_id = "cancelSimulation",
+       .tag = "simulations", .summary = "Cancel a simulation", .handler = &Api::CancelSimulation, .status = 202,
+       .response_schema = "SimulationJob"},
+      {.method = "DELETE", .pattern = "/api/v1/simulations/{id}", .operation_id = "deleteSimulation",
+       .tag = "simulations", .summary = "Delete a simulation", .handler = &Api::DeleteSimulation, .status = 204},
+      {.method = "POST", .pattern = "/api/v1/sweeps", .operation_id = "submitSweep", .tag = "sweeps",
+       .summary = "Submit a sweep: a base problem over a grid or list of overrides by JSON pointer (202, Location)",
+       .handler = &Api::SubmitSweep, .request_schema = "SweepRequest", .status = 202, .response_schema = "Sweep"},
+      {.method = "GET", .pattern = "/api/v1/sweeps/{id}", .operation_id = "getSweep", .tag = "sweeps",
+       .summary = "A sweep's status: its points counted by state", .handler = &Api::GetSweep,
+       .response_schema = "Sweep"},
+      {.method = "GET", .pattern = "/api/v1/sweeps/{id}/result", .operation_id = "getSweepResult", .tag = "sweeps",
+       .summary = "A sweep's table: point, overrides, objective, mean steps, survival, iterations, solve time, warm start",
+       .handler = &Api::GetSweepResult, .response_schema = "SweepTable"},
+      {.method = "GET", .pattern = "/api/v1/models", .operation_id = "listModels", .tag = "models",
+       .summary = "The model registry with parameter defaults and bounds", .handler = &Api::GetModels,
+       .response_schema = "ModelList"},
+      {.method = "GET", .pattern = "/api/v1/schemas/problem", .operation_id = "getProblemSchema", .tag = "models",
+       .summary = "The problem's JSON Schema (OpenAPI 3.0 dialect), as in this document's components",
+       .handler = &Api::GetProblemSchema, .response_schema = "JsonSchema"},
+      {.method = "GET", .pattern = "/api/v1/openapi.json", .operation_id = "getOpenApi", .tag = "service",
+       .summary = "This document", .handler = &Api::GetOpenApi, .response_schema = "JsonObject"},
+      {.method = "GET", .pattern = "/healthz", .operation_id = "getHealth", .tag = "service", .summary = "Liveness",
+       .handler = &Api::Healthz, .response_schema = "Health", .public_route = true},
+      {.method = "GET", .pattern = "/readyz", .operation_id = "getReadiness", .tag = "service",
+       .summary = "Readiness: the store can read and write", .handler = &Api::Readyz, .response_schema = "Readiness"},
   };
   return routes;
-}
-
-nlohmann::json Api::OpenApiDocument() {
-  nlohmann::json paths = nlohmann::json::object();
-  const nlohmann::json problem_ref = {{"$ref", "#/components/schemas/Problem"}};
-  for (const Route& r : Routes()) {
-    std::string method = r.method;
-    std::transform(method.begin(), method.end(), method.begin(), ::tolower);
-    nlohmann::json op = {{"summary", r.summary},
-                         {"responses",
-                          {{"default", {{"description", "RFC 9457 problem details",
-                                         {"content", {{"application/problem+json", {{"schema", problem_ref}}}}}}}},
-                           {r.method == "POST" && r.pattern.find("{id}") == std::string::npos ? "202" : "200",
-                            {{"description", "OK"}}}}}};
-    if (r.pattern.find("{id}") != std::string::npos) {
-      op["parameters"] = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
-    }
-    if (r.method == "POST" && r.pattern == "/api/v1/sweeps") {
-      op["requestBody"] = {{"required", true}, {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}};
-    }
-    if (r.method == "POST" && r.pattern == "/api/v1/solves") {
-      op["parameters"] = {{{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false}, {"schema", {{"type", "string"}}}}};
-      op["requestBody"] = {{"required", true}, {"content", {{"application/json", {{"schema", {{"type", "object"}}}}}}}};
-    }
-    paths[r.pattern][method] = op;
-  }
-  return {{"openapi", "3.1.0"},
-          {"info", {{"title", "rlc: robust limit cycles for legged locomotion"}, {"version", "0.1.0"}}},
-          {"paths", paths},
-          {"components",
-           {{"schemas",
-             {{"Problem",
-               {{"type", "object"},
-                {"properties",
-                 {{"type", {{"type", "string"}}}, {"title", {{"type", "string"}}}, {"status", {{"type", "integer"}}},
-                  {"detail", {{"type", "string"}}}, {"instance", {{"type", "string"}}},
-                  {"errors", {{"type", "array"}}}}}}}}}}}};
 }
 
 HttpResponse Api::Handle(const HttpRequest& request) const noexcept {
@@ -427,6 +438,46 @@ HttpResponse Api::Result(const std::string& id, JobKind kind) const {
   return Json(200, *result);
 }
 
+HttpResponse Api::Export(const HttpRequest& request, const std::string& id, JobKind kind) const {
+  std::string format, table;
+  for (const auto& [name, value] : request.query) {
+    if (name == "format") {
+      format = value;
+    } else if (name == "table") {
+      table = value;
+    } else {
+      throw HttpError(400, "Invalid query parameter", "unknown query parameter " + name, "?" + name);
+    }
+  }
+  if (format != "csv" && format != "npz") {
+    throw HttpError(400, "Invalid query parameter", "query parameter format must be csv or npz (got \"" + format + "\")",
+                    "?format");
+  }
+  if (format == "npz" && !table.empty()) {
+    throw HttpError(400, "Invalid query parameter", "query parameter table is for csv; npz holds every table", "?table");
+  }
+  const HttpResponse stored = Result(id, kind);  // 404, 409 as for the result itself
+  const nlohmann::json document = ParseJsonText(stored.body);
+  HttpResponse r;
+  try {
+    r.body = format == "csv" ? ExportCsv(document, table) : ExportNpz(document);
+  } catch (const InputError& e) {
+    if (e.pointer() == "table") throw HttpError(400, "Invalid query parameter", "query parameter table " + e.detail(), "?table");
+    throw;
+  }
+  r.content_type = format == "csv" ? "text/csv; charset=utf-8" : "application/zip";
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"" + ToString(kind) + "-" + id + "." + format + "\"");
+  return r;
+}
+
+HttpResponse Api::ExportSolve(const HttpRequest& request, const std::vector<std::string>& p) const {
+  return Export(request, p[0], JobKind::kSolve);
+}
+
+HttpResponse Api::ExportSimulation(const HttpRequest& request, const std::vector<std::string>& p) const {
+  return Export(request, p[0], JobKind::kSimulation);
+}
+
 HttpResponse Api::GetSolveResult(const HttpRequest&, const std::vector<std::string>& p) const {
   return Result(p[0], JobKind::kSolve);
 }
@@ -489,27 +540,12 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   const nlohmann::json body = ParseBody(request);
   JsonObjectReader reader(body, "");
   const std::string solve_id = reader.String("solve_id");
-  const long long walkers = reader.Integer("walkers", 20, 1, limits_.max_walkers);
-  const long long steps = reader.Integer("steps", 100);
-  if (steps < 1 || walkers * steps > limits_.max_simulated_steps) {
-    throw InputError("/steps", "must be >= 1 with walkers x steps <= " + std::to_string(limits_.max_simulated_steps));
-  }
-  reader.Integer("seed", 1, 0, 1LL << 62);
-  if (reader.Has("index")) ParseTrackingIndex(reader.String("index"), "/index");
-  std::optional<std::pair<double, double>> terrain_range;  // in the solve's unit
-  if (const nlohmann::json* terrain = reader.Child("terrain")) {
-    JsonObjectReader t(*terrain, "/terrain");
-    const double low = t.Number("low"), high = t.Number("high");
-    if (!(low < high)) throw InputError("/terrain/low", "must be < high");
-    t.Finish();
-    terrain_range.emplace(low, high);
-  }
-  if (const nlohmann::json* record = reader.Child("record")) {
-    JsonObjectReader rec(*record, "/record");
-    rec.Integer("walkers", 1, 0, 20);
-    rec.Integer("steps", 10, 0, 200);
-    rec.Finish();
-  }
+  SimulationLimits limits;
+  limits.max_walkers = limits_.max_walkers;
+  limits.max_simulated_steps = limits_.max_simulated_steps;
+  limits.max_record_walkers = 20;
+  limits.max_record_steps = 200;
+  const SimulationRequest simulation = ReadSimulationRequest(reader, limits);
   reader.Finish();
   const std::optional<JobRecord> solve = store_.Get(solve_id);
   if (!solve || solve->kind != JobKind::kSolve) {
@@ -518,11 +554,11 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   if (solve->state != JobState::kSucceeded) {
     throw HttpError(409, "Not finished", "solve " + solve_id + " is " + ToString(solve->state), "/solve_id");
   }
-  if (terrain_range) {
+  if (simulation.terrain_low) {
     // The worker would refuse a range outside the model's; refuse it before it is queued.
     const Problem solved = ParseProblem(solve->request);
     const TerrainSpec spec = solved.model->Terrain();
-    if (solved.TerrainToSi(terrain_range->first) < spec.lower || solved.TerrainToSi(terrain_range->second) > spec.upper) {
+    if (solved.TerrainToSi(*simulation.terrain_low) < spec.lower || solved.TerrainToSi(*simulation.terrain_high) > spec.upper) {
       throw InputError("/terrain", "must lie in the model's " + spec.parameter + " range [" +
                                        FormatNumber(solved.TerrainFromSi(spec.lower)) + ", " +
                                        FormatNumber(solved.TerrainFromSi(spec.upper)) + "] " + solved.terrain_unit);
@@ -578,6 +614,10 @@ HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&)
 
 HttpResponse Api::GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const {
   return Json(200, OpenApiDocument());
+}
+
+HttpResponse Api::GetProblemSchema(const HttpRequest&, const std::vector<std::string>&) const {
+  return Json(200, ProblemSchema());
 }
 
 HttpResponse Api::Healthz(const HttpRequest&, const std::vector<std::string>&) const {

@@ -32,14 +32,24 @@ class Api {
 
   HttpResponse Handle(const HttpRequest& request) const noexcept;
 
-  // The route table: the dispatcher and the OpenAPI document are both made from it.
+  // The route table: the dispatcher and the OpenAPI document (server/openapi.cc) are both made
+  // from it. Schemas are named by their key in the document's components/schemas.
   struct Route {
     std::string method;
-    std::string pattern;  // "/api/v1/solves/{id}"
+    std::string pattern;       // "/api/v1/solves/{id}"
+    std::string operation_id;  // "getSolve"
+    std::string tag;           // "solves"
     std::string summary;
     HttpResponse (Api::*handler)(const HttpRequest&, const std::vector<std::string>&) const;
+    std::string request_schema = "";   // of the JSON body; "" for none
+    int status = 200;                  // of a success
+    std::string response_schema = "";  // of a success's body; "" for none (or text, or binary)
+    std::string response_type = "application/json";  // or types separated by |
+    std::vector<std::string> query = {};  // query parameters (server/openapi.cc describes them)
+    bool public_route = false;            // answered without the bearer token
   };
   static const std::vector<Route>& Routes();
+  // The OpenAPI 3.0 document of the routes, with the schemas of every body (server/openapi.cc).
   static nlohmann::json OpenApiDocument();
 
  private:
@@ -53,17 +63,20 @@ class Api {
   HttpResponse GetSolvePhase(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse CancelSolve(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse DeleteSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ExportSolve(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse SubmitSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse ListSimulations(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSimulationResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse CancelSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse DeleteSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ExportSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse SubmitSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweepResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetProblemSchema(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Readyz(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse StaticFile(const HttpRequest& request) const;
@@ -77,6 +90,7 @@ class Api {
   HttpResponse Cancel(const std::string& id, JobKind kind) const;
   HttpResponse Delete(const std::string& id, JobKind kind) const;
   HttpResponse Result(const std::string& id, JobKind kind) const;
+  HttpResponse Export(const HttpRequest& request, const std::string& id, JobKind kind) const;
 
   JobStore& store_;
   ApiLimits limits_;

@@ -24,8 +24,8 @@
 #include "solver/problem.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
+#include "solver/run.h"
 #include "solver/verification.h"
-#include "server/job_runner.h"
 #include "server/serve.h"
 #include "server/store/open_job_store.h"
 #include "server/sweep.h"
@@ -33,6 +33,7 @@
 #include "models/slip.h"
 #include "solver/analysis.h"
 #include "solver/deadbeat.h"
+#include "solver/export.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -57,6 +58,9 @@ constexpr const char* kUsage =
     "             [--max-db-mb MB]\n"
     "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
     "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n"
+    "  rlc export FILE --format csv|npz [--table NAME] [-o OUT]\n"
+    "     a result's tape and samples, or a simulation's walkers and recorded trajectories, for\n"
+    "     analysis tools: CSV (one table: tape or samples; walkers or trajectories) or npz (all)\n"
     "  rlc sweep SWEEP.json [--store STORE] [--wait 1] [--max-queued N]\n"
     "     queues a sweep (a base problem over a grid or list of overrides) for the store's workers;\n"
     "     --wait 1 follows it and prints its table (point, overrides, objective, mean steps, survival)\n";
@@ -123,31 +127,9 @@ class Flags {
   std::map<std::string, std::string> values_;
 };
 
-nlohmann::json ComplexListJson(const std::vector<std::complex<double>>& values) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& v : values) out.push_back({{"re", v.real()}, {"im", v.imag()}, {"abs", std::abs(v)}});
-  return out;
-}
-
 int Passive(const std::vector<std::string>& args, std::ostream& out) {
   if (args.size() != 2) throw UsageError("passive takes one PROBLEM.json");
-  const Problem problem = ParseProblem(ReadJsonFile(args[1]));
-  const HybridModel& model = *problem.model;
-  const PassiveGait gait = FindPassiveGait(model, problem.terrain_nominal,
-                                           PassiveGaitGuess(model, problem.terrain_nominal));
-  const Eigen::VectorXd& x = gait.post_impact_state;
-  out << nlohmann::json{{"post_impact_state", std::vector<double>(x.data(), x.data() + x.size())},
-                        {"state_names", model.StateNames()},
-                        {"period", gait.period},
-                        {"return_map_eigenvalues", ComplexListJson(gait.return_map_eigenvalues)},
-                        {"stable", gait.stable},
-                        {"slope", gait.terrain},
-                        {"terrain", problem.TerrainFromSi(gait.terrain)},
-                        {"terrain_unit", problem.terrain_unit},
-                        {"newton_iterations", gait.iterations},
-                        {"residual", gait.residual}}
-                         .dump(2)
-      << "\n";
+  out << RunPassive(ReadJsonFile(args[1])).dump(2) << "\n";
   return 0;
 }
 
@@ -171,18 +153,17 @@ int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream&
   const Flags flags(args, 2, {"output", "warm-start"});
   nlohmann::json document = ReadJsonFile(args[1]);
   if (const std::string warm = flags.String("warm-start", ""); !warm.empty()) {
-    if (!document.is_object()) throw InputError("", "must be an object");
-    document["initial_guess"] = {{"type", "result"}, {"result", ReadJsonFile(warm)}};
+    document = WithWarmStart(std::move(document), ReadJsonFile(warm));
   }
-  const Problem problem = ParseProblem(document);
-  const ProgressCallback progress = [&err](const IterationProgress& p) {
+  SolveOptions options;
+  options.progress = [&err](const IterationProgress& p) {
     char line[160];
     std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
                   p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
     err << line << std::flush;
     return true;
   };
-  const SolveJobOutcome outcome = RunSolveJob(problem, progress);
+  const SolveOutcome outcome = RunSolve(document, options);
   const nlohmann::json& result = outcome.result;
   const std::string output = flags.String("output", "");
   if (!output.empty()) {
@@ -306,6 +287,31 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   return 0;
 }
 
+int Export(const std::vector<std::string>& args, std::ostream& out) {
+  if (args.size() < 2 || args[1].rfind("-", 0) == 0) throw UsageError("export needs a FILE");
+  const Flags flags(args, 2, {"format", "table", "output"});
+  const std::string format = flags.String("format", "");
+  if (format != "csv" && format != "npz") throw UsageError("--format must be csv or npz (got \"" + format + "\")");
+  const std::string table = flags.String("table", "");
+  if (format == "npz" && !table.empty()) throw UsageError("--table is for csv; npz holds every table");
+  const nlohmann::json document = ReadJsonFile(args[1]);
+  std::string bytes;
+  try {
+    bytes = format == "csv" ? ExportCsv(document, table) : ExportNpz(document);
+  } catch (const InputError& e) {
+    if (e.pointer() == "table") throw UsageError("--table " + e.detail());
+    throw;
+  }
+  const std::string output = flags.String("output", "");
+  if (output.empty()) {
+    out << bytes << std::flush;
+    return 0;
+  }
+  std::ofstream file(output, std::ios::binary);
+  if (!file || !(file << bytes) || !file.flush()) throw UsageError("cannot write " + output);
+  return 0;
+}
+
 // Plans a sweep exactly as POST /api/v1/sweeps does, stores it, and with --wait 1 follows it
 // until every point is final, then prints its table. Workers on the same store run it.
 int Sweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -358,6 +364,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (args[0] == "simulate") return Simulate(args, out, err);
     if (args[0] == "analyze") return Analyze(args, out, err);
     if (args[0] == "sweep") return Sweep(args, out, err);
+    if (args[0] == "export") return Export(args, out);
     throw UsageError("unknown command " + args[0]);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";

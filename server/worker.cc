@@ -14,10 +14,11 @@
 #include <thread>
 
 #include "common/input_error.h"
-#include "server/job_runner.h"
 #include "server/store/open_job_store.h"
 #include "server/sweep.h"
+#include "common/json_reader.h"
 #include "solver/problem.h"
+#include "solver/run.h"
 
 namespace rlc {
 namespace {
@@ -35,21 +36,13 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The body was validated at submission (Api::SubmitSimulation, or a sweep's plan).
 SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
-  SimulationRequest r;
-  r.walkers = body.value("walkers", 20);
-  r.steps = body.value("steps", 100);
-  r.seed = body.value("seed", 1ULL);
+  JsonObjectReader reader(body, "");
+  reader.String("solve_id");
+  SimulationRequest r = ReadSimulationRequest(reader);
+  reader.Finish();
   r.threads = 1;  // one core per job: the supervisor runs one worker per core
-  if (body.contains("index")) r.index = ParseTrackingIndex(body["index"].get<std::string>(), "/index");
-  if (body.contains("terrain")) {
-    r.terrain_low = body["terrain"]["low"].get<double>();
-    r.terrain_high = body["terrain"]["high"].get<double>();
-  }
-  if (body.contains("record")) {
-    r.record_walkers = body["record"].value("walkers", 1);
-    r.record_steps = body["record"].value("steps", 10);
-  }
   return r;
 }
 
@@ -71,11 +64,10 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
     const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
     JobStore& store = *opened;
     if (job.kind == JobKind::kSolve) {
-      nlohmann::json request = job.request;
-      Problem problem = ParseProblem(request);
-      problem.solver.max_cpu_seconds = std::min(problem.solver.max_cpu_seconds, options.cpu_seconds_per_job);
       bool lost = false;
-      const ProgressCallback progress = [&](const IterationProgress& p) {
+      SolveOptions solve;
+      solve.max_cpu_seconds = options.cpu_seconds_per_job;
+      solve.progress = [&](const IterationProgress& p) {
         char line[160];
         std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
                       p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
@@ -83,7 +75,7 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
         lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
         return !lost;
       };
-      const SolveJobOutcome outcome = RunSolveJob(problem, progress);
+      const SolveOutcome outcome = RunSolve(job.request, solve);
       if (lost) _exit(4);
       if (outcome.success) {
         store.AppendLog(job.id, "solved: objective " + std::to_string(outcome.objective_value) + "\n");

@@ -4,12 +4,21 @@
 #include <cmath>
 #include <set>
 #include <numbers>
+#include <optional>
 
 #include "common/json_reader.h"
 #include "models/registry.h"
 
 namespace rlc {
 namespace {
+
+// Ipopt options a problem may not set: rlc sets these from the solver fields, and these would
+// make Ipopt write (output_file) or read (option_file_name) a file the client names, on the
+// server (the log and progress routes carry Ipopt's output instead).
+const std::set<std::string> kReservedIpoptOptions = {"max_iter", "tol", "max_cpu_time", "print_level",
+                                                     "hessian_approximation", "linear_solver", "sb"};
+const std::set<std::string> kFileIpoptOptions = {"output_file", "option_file_name", "file_print_level",
+                                                 "file_append"};
 
 double UnitScale(const std::string& unit) { return unit == "deg" ? std::numbers::pi / 180.0 : 1.0; }
 
@@ -262,13 +271,8 @@ Problem ParseProblem(const nlohmann::json& document) {
         if (!(option.is_string() || option.is_number()) || (option.is_number() && !std::isfinite(option.get<double>()))) {
           throw InputError(pointer, "must be a string or a finite number");
         }
-        static const std::set<std::string> reserved = {"max_iter", "tol", "max_cpu_time", "print_level",
-                                                       "hessian_approximation", "linear_solver", "sb"};
-        if (reserved.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
-        // Ipopt would write (output_file) or read (option_file_name) a file the client names,
-        // on the server. The log and progress routes carry Ipopt's output instead.
-        if (name == "output_file" || name == "option_file_name" || name == "file_print_level" ||
-            name == "file_append") {
+        if (kReservedIpoptOptions.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
+        if (kFileIpoptOptions.count(name)) {
           throw InputError(pointer, "names a file on the server, which is not allowed; the job's log has Ipopt's output");
         }
       }
@@ -291,5 +295,189 @@ Problem ParseProblem(const nlohmann::json& document) {
   root.Finish();
   return problem;
 }
+
+// The schema states what ParseProblem above checks field by field: types, enumerations, bounds,
+// required and unknown fields. What relates two fields (low < high, the nominal in the range,
+// probabilities summing to 1, max_duration > min_duration) only the parser checks. The model
+// object and each model's sizes (Q and R lengths, terrain parameter and units, state names)
+// come from the registry. tests/bad_problems.json keeps the two in step.
+namespace {
+
+using Schema = nlohmann::json;
+
+Schema Number(const std::string& description) { return {{"type", "number"}, {"description", description}}; }
+
+Schema Bounded(Schema schema, std::optional<double> minimum, bool exclusive_minimum, std::optional<double> maximum,
+               bool exclusive_maximum) {
+  if (minimum) {
+    schema["minimum"] = *minimum;
+    if (exclusive_minimum) schema["exclusiveMinimum"] = true;
+  }
+  if (maximum) {
+    schema["maximum"] = *maximum;
+    if (exclusive_maximum) schema["exclusiveMaximum"] = true;
+  }
+  return schema;
+}
+
+Schema Integer(long long minimum, long long maximum, long long default_value, const std::string& description) {
+  return {{"type", "integer"}, {"minimum", minimum}, {"maximum", maximum}, {"default", default_value},
+          {"description", description}};
+}
+
+Schema Enum(const std::vector<std::string>& values, const std::string& description) {
+  return {{"type", "string"}, {"enum", values}, {"description", description}};
+}
+
+Schema Object(Schema properties, std::vector<std::string> required, const std::string& description) {
+  Schema schema = {{"type", "object"}, {"additionalProperties", false}, {"properties", std::move(properties)},
+                   {"description", description}};
+  if (!required.empty()) schema["required"] = std::move(required);
+  return schema;
+}
+
+Schema NumberArray(Schema item, const std::string& description) {
+  return {{"type", "array"}, {"items", std::move(item)}, {"minItems", 1}, {"description", description}};
+}
+
+// Q and R (and the discount), as ParseWeights reads them.
+Schema WeightProperties() {
+  return {{"Q", NumberArray(Bounded({{"type", "number"}}, 0.0, false, 1e8, false),
+                            "diagonal of the state weight, one entry per state, each in [0, 1e8]")},
+          {"R", NumberArray(Bounded({{"type", "number"}}, 1e-8, false, 1e8, false),
+                            "diagonal of the input weight, one entry per input, each in [1e-8, 1e8]")},
+          {"discount", Bounded(Number("per-step discount of the cost-to-go at the jump (default 1)"), 0.0, true, 1.0,
+                               false)}};
+}
+
+Schema DistributionSchema() {
+  const Schema low = Number("lower end of the range, in the terrain's unit (< high)");
+  const Schema high = Number("upper end of the range, in the terrain's unit");
+  return {
+      {"description", "the terrain parameter's distribution, in the terrain's unit, within the model's range"},
+      {"oneOf",
+       {Object({{"type", Enum({"uniform"}, "uniform on [low, high]")}, {"low", low}, {"high", high}},
+               {"type", "low", "high"}, "uniform"),
+        Object({{"type", Enum({"discrete"}, "the listed values")},
+                {"values", [] {
+                   Schema values = NumberArray({{"type", "number"}}, "the values (at most 64)");
+                   values["maxItems"] = 64;
+                   return values;
+                 }()},
+                {"probabilities", NumberArray(Bounded({{"type", "number"}}, 0.0, false, std::nullopt, false),
+                                              "one per value, summing to 1 (default: equal)")}},
+               {"type", "values"}, "discrete"),
+        Object({{"type", Enum({"normal"}, "normal, truncated to [low, high]")},
+                {"mean", Number("mean, within 4 stddev of [low, high]")},
+                {"stddev", Bounded(Number("standard deviation"), 0.0, true, std::nullopt, false)},
+                {"low", low},
+                {"high", high}},
+               {"type", "mean", "stddev", "low", "high"}, "normal")}}};
+}
+
+// Each model's sizes and names in the sections outside "model" (ParseProblem reads them from the
+// model the "model" object made).
+Schema PerModelSchema(const ModelEntry& entry) {
+  const int nx = static_cast<int>(entry.state_names.size());
+  const int nu = static_cast<int>(entry.input_names.size());
+  const Schema weights = {{"properties",
+                           {{"Q", {{"minItems", nx}, {"maxItems", nx}}}, {"R", {{"minItems", nu}, {"maxItems", nu}}}}}};
+  return {{"description", "a " + entry.name + " problem"},
+          {"properties",
+           {{"model", {{"properties", {{"name", {{"enum", {entry.name}}}}}}}},
+            {"terrain",
+             {{"properties", {{"parameter", {{"enum", {entry.terrain.parameter}}}}, {"unit", {{"enum", entry.terrain.units}}}}}}},
+            {"lqr", weights},
+            {"tracking", weights},
+            {"transcription", {{"properties", {{"pinned_states", {{"items", {{"enum", entry.state_names}}}}}}}}}}}};
+}
+
+}  // namespace
+
+nlohmann::json ProblemSchema() {
+  std::vector<std::string> parameters, units, states;
+  Schema models = Schema::array(), per_model = Schema::array();
+  const auto add = [](std::vector<std::string>& to, const std::string& value) {
+    if (std::find(to.begin(), to.end(), value) == to.end()) to.push_back(value);
+  };
+  for (const ModelEntry& entry : ModelRegistry()) {
+    models.push_back(entry.model_schema);
+    per_model.push_back(PerModelSchema(entry));
+    add(parameters, entry.terrain.parameter);
+    for (const std::string& unit : entry.terrain.units) add(units, unit);
+    for (const std::string& state : entry.state_names) add(states, state);
+  }
+  const TranscriptionOptions transcription;
+  const SolverSettings solver;
+  Schema tracking = Object(WeightProperties(), {}, "the tracking controller the result is walked with (default: lqr's weights)");
+  tracking["properties"]["index"] = Enum({"time", "phase"}, "the tape's index: reset-then-time (the paper's) or phase");
+  // Q and R together, or neither (and then no discount).
+  const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
+  tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
+  Schema ipopt_options = Schema::array();
+  for (const std::set<std::string>* names : {&kReservedIpoptOptions, &kFileIpoptOptions}) {
+    for (const std::string& name : *names) ipopt_options.push_back({{"required", {name}}});
+  }
+  Schema pinned = {{"type", "array"},
+                   {"items", {{"type", "string"}, {"enum", states}}},
+                   {"uniqueItems", true},
+                   {"description", "names of states held at the initial guess's value at the nominal post-impact knot"}};
+  return {
+      {"title", "Problem"},
+      {"description",
+       "An rlc problem (README \"Problem JSON\"). Relations between fields (low < high, the nominal within the "
+       "range, probabilities summing to 1, max_duration > min_duration, a warm start that fits) are checked by "
+       "the server, which names the field in its error."},
+      {"type", "object"},
+      {"required", {"model", "terrain", "lqr"}},
+      {"additionalProperties", false},
+      {"properties",
+       {{"model", {{"description", "the model by name, its parameters and input limits"}, {"oneOf", models}}},
+        {"terrain",
+         Object({{"parameter", Enum(parameters, "the model's terrain parameter (slope for walkers, height for runners)")},
+                 {"unit", Enum(units, "the unit of every terrain value (default: the model's SI unit)")},
+                 {"nominal", Number("the nominal terrain, in the distribution's range")},
+                 {"distribution", DistributionSchema()},
+                 {"samples", Object({{"count", Integer(1, kMaxSamples, 5, "K, the number of terrain samples")},
+                                     {"rule", Enum({"equally_spaced", "gauss_legendre"}, "where the samples lie")}},
+                                    {}, "the terrain samples of the program")}},
+                {"distribution", "nominal"}, "the terrain the gait must handle")},
+        {"lqr", Object(WeightProperties(), {"Q", "R"}, "the periodic LQR's weights (diagonals)")},
+        {"tracking", tracking},
+        {"objective", Enum({"expected_cost_to_go", "worst_case_cost_to_go", "effort"}, "what the program minimises")},
+        {"transcription",
+         Object({{"knots", Integer(4, kMaxKnots, transcription.knots, "N intervals, knots 0..N")},
+                 {"clearance", {{"type", "boolean"}, {"description", "enforce foot clearance (eq. 6)"}}},
+                 {"clearance_margin", Bounded(Number("clearance margin in mid-swing, in guard units"), 0.0, false, 1.0, false)},
+                 {"max_duration_ratio", Bounded(Number("largest ratio of neighbouring durations"), 1.0, false, 1e3, false)},
+                 {"min_duration", Bounded(Number("shortest interval (s)"), 0.0, true, std::nullopt, false)},
+                 {"max_duration", Bounded(Number("longest interval (s), > min_duration"), 0.0, true, 10.0, false)},
+                 {"durations", Enum({"free", "uniform_body"}, "free durations, or one on each side of the leg crossing")},
+                 {"min_phase_advance", Bounded(Number("smallest phase advance per interval"), 0.0, false, std::nullopt, false)},
+                 {"input_headroom", Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true)},
+                 {"pinned_states", pinned}},
+                {}, "the collocation program")},
+        {"initial_guess",
+         [] {
+           Schema guess = Object({{"type", Enum({"passive", "result"}, "the passive cycle (default) or a warm start")},
+                                  {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}}},
+                                 {}, "where Ipopt starts");
+           guess["anyOf"] = {{{"properties", {{"type", {{"enum", {"result"}}}}}}, {"required", {"type", "result"}}},
+                             {{"properties", {{"type", {{"enum", {"passive"}}}}}}, {"not", {{"required", {"result"}}}}}};
+           return guess;
+         }()},
+        {"solver",
+         Object({{"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
+                 {"tolerance", Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false)},
+                 {"max_cpu_seconds", Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false)},
+                 {"ipopt",
+                  {{"type", "object"},
+                   {"description", "further Ipopt options by name (strings or numbers), for experts"},
+                   {"additionalProperties", {{"anyOf", {{{"type", "string"}}, {{"type", "number"}}}}}},
+                   {"not", {{"anyOf", ipopt_options}}}}}},
+                {}, "Ipopt's settings")}}},
+      {"anyOf", per_model}};
+}
+
 
 }  // namespace rlc

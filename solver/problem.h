@@ -105,4 +105,9 @@ constexpr int kMaxSamples = 25;
 
 Problem ParseProblem(const nlohmann::json& document);
 
+// The problem JSON's JSON Schema (OpenAPI 3.0 dialect: exclusive bounds are booleans), for the
+// API document, GET /api/v1/schemas/problem and the viewer. ParseProblem stays the authority: it
+// also checks what relates fields, which a schema cannot say.
+nlohmann::json ProblemSchema();
+
 }  // namespace rlc

@@ -57,13 +57,23 @@ rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
 
 # The service end to end: the real binary (serve, worker, solve, simulate) on a free loopback port.
 # On PostgreSQL too (a schema of the server RLC_TEST_POSTGRES_URL names; skipped without one).
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-find_package(PostgreSQL REQUIRED)
-rlc_add_test(service_test SLOW_SHARDS 2 LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3
-  PostgreSQL::PostgreSQL Threads::Threads)
-add_dependencies(service_test rlc)
-target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+# Built with PostgreSQL only (its PostgreSQL cases need libpq).
+if(RLC_WITH_POSTGRESQL)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  find_package(PostgreSQL REQUIRED)
+  rlc_add_test(service_test SLOW_SHARDS 2 LIBS PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3
+    PostgreSQL::PostgreSQL Threads::Threads)
+  add_dependencies(service_test rlc)
+  target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+endif()
 rlc_add_test(slip_test LIBS rlc_solver)
+
+# The installed package (cmake --install) built into an outside project with find_package(rlc)
+# and with pkg-config. Not under the sanitizers: the outside project is built without them.
+if(NOT RLC_SANITIZE AND NOT RLC_FUZZ)
+  add_test(NAME install_package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_package)
+endif()
 rlc_add_test(analysis_test LIBS rlc_solver)
 rlc_add_test(survival_test LIBS rlc_solver)
 

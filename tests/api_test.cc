@@ -21,7 +21,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/version.h"
 #include "server/api.h"
+#include "solver/problem.h"
 #include "service_support.h"
 #include "server/store/sqlite_job_store.h"
 
@@ -925,10 +927,12 @@ TEST_F(ApiTest, OpenApiDocumentsExactlyTheRoutesThatExist) {
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.content_type, "application/json");
   const json doc = BodyOf(r);
-  EXPECT_EQ(doc.at("openapi").get<std::string>().rfind("3.1", 0), 0u);
+  // OpenAPI 3.0: the version whose schema Debian ships (python/tests/test_contract.py validates it).
+  EXPECT_EQ(doc.at("openapi").get<std::string>().rfind("3.0", 0), 0u);
   EXPECT_FALSE(doc.at("info").at("title").get<std::string>().empty());
-  EXPECT_FALSE(doc.at("info").at("version").get<std::string>().empty());
-  EXPECT_TRUE(doc.at("components").at("schemas").contains("Problem"));
+  EXPECT_EQ(doc.at("info").at("version"), kVersion);
+  EXPECT_EQ(doc.at("components").at("schemas").at("Problem"), ProblemSchema());
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/schemas/problem"))), ProblemSchema());
 
   std::set<std::pair<std::string, std::string>> documented, routed;
   for (const auto& [path, item] : doc.at("paths").items()) {
@@ -937,6 +941,7 @@ TEST_F(ApiTest, OpenApiDocumentsExactlyTheRoutesThatExist) {
       for (char& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
       documented.emplace(upper, path);
       EXPECT_TRUE(op.contains("responses")) << method << " " << path;
+      EXPECT_TRUE(op.at("responses").at("default").is_object()) << method << " " << path;
       EXPECT_FALSE(op.value("summary", "").empty()) << method << " " << path;
       // A path parameter is declared.
       if (path.find("{id}") != std::string::npos) {

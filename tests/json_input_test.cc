@@ -198,111 +198,28 @@ struct Rejection {
   std::string pointer;
 };
 
+// The table of bad problems that the published schema is checked against too
+// (python/tests/test_schema.py): each case is the rough-terrain example with a JSON Patch.
 TEST(ParseProblemTest, RejectsBadInputNamingTheField) {
+  const json table = ParseJsonText(ReadFile("tests/bad_problems.json"));
+  const json base = ParseJsonText(ReadFile(table.at("base").get<std::string>()));
+  ASSERT_GE(table.at("cases").size(), 40u);
+  for (const json& c : table.at("cases")) {
+    const json doc = base.patch(c.at("patch"));
+    SCOPED_TRACE(c.at("what").get<std::string>() + ": " + doc.dump());
+    EXPECT_EQ(RejectedAt([&] { ParseProblem(doc); }), c.at("pointer").get<std::string>());
+  }
+}
+
+// What JSON text cannot hold (and so no request can send), in memory.
+TEST(ParseProblemTest, RejectsNonFiniteNumbersNamingTheField) {
   const double inf = std::numeric_limits<double>::infinity();
   const std::vector<Rejection> cases = {
-      {"unknown top-level field", [](json& d) { d["colour"] = "red"; }, "/colour"},
-      {"unknown field with a slash", [](json& d) { d["a/b"] = 1; }, "/a~1b"},
-      {"unknown field inside terrain", [](json& d) { d["terrain"]["roughness"] = 1; },
-       "/terrain/roughness"},
-      {"unknown field inside the distribution",
-       [](json& d) { d["terrain"]["distribution"]["mode"] = 5; }, "/terrain/distribution/mode"},
-      {"wrong terrain parameter", [](json& d) { d["terrain"]["parameter"] = "height"; },
-       "/terrain/parameter"},
-      {"unknown unit", [](json& d) { d["terrain"]["unit"] = "grad"; }, "/terrain/unit"},
-      {"metres for a slope", [](json& d) { d["terrain"]["unit"] = "m"; }, "/terrain/unit"},
-      {"low > high",
-       [](json& d) {
-         d["terrain"]["distribution"]["low"] = 9.0;
-       },
-       "/terrain/distribution/low"},
-      {"low == high", [](json& d) { d["terrain"]["distribution"]["low"] = 8.0; },
-       "/terrain/distribution/low"},
-      {"high beyond the model's range", [](json& d) { d["terrain"]["distribution"]["high"] = 45.0; },
-       "/terrain/distribution/high"},
-      {"nominal above the range", [](json& d) { d["terrain"]["nominal"] = 8.5; },
-       "/terrain/nominal"},
-      {"nominal below the range", [](json& d) { d["terrain"]["nominal"] = 1.0; },
-       "/terrain/nominal"},
-      {"nominal missing", [](json& d) { d["terrain"].erase("nominal"); }, "/terrain/nominal"},
-      {"distribution missing", [](json& d) { d["terrain"].erase("distribution"); },
-       "/terrain/distribution"},
-      {"terrain missing", [](json& d) { d.erase("terrain"); }, "/terrain"},
-      {"lqr missing", [](json& d) { d.erase("lqr"); }, "/lqr"},
-      {"model missing", [](json& d) { d.erase("model"); }, "/model"},
-      {"Q too short", [](json& d) { d["lqr"]["Q"] = {10, 10, 1}; }, "/lqr/Q"},
-      {"Q too long", [](json& d) { d["lqr"]["Q"] = {10, 10, 1, 1, 1}; }, "/lqr/Q"},
-      {"Q not an array", [](json& d) { d["lqr"]["Q"] = 10; }, "/lqr/Q"},
-      {"negative Q entry", [](json& d) { d["lqr"]["Q"] = {10, -1, 1, 1}; }, "/lqr/Q/1"},
-      {"R = 0", [](json& d) { d["lqr"]["R"] = {0}; }, "/lqr/R/0"},
-      {"negative R", [](json& d) { d["lqr"]["R"] = {-2}; }, "/lqr/R/0"},
-      {"R of the wrong length", [](json& d) { d["lqr"]["R"] = {1, 1}; }, "/lqr/R"},
-      {"unknown field in lqr", [](json& d) { d["lqr"]["N"] = {0}; }, "/lqr/N"},
-      {"unknown distribution type", [](json& d) { d["terrain"]["distribution"]["type"] = "cauchy"; },
-       "/terrain/distribution/type"},
-      {"probabilities not summing to 1",
-       [](json& d) {
-         d["terrain"]["distribution"] = {{"type", "discrete"},
-                                         {"values", {4.0, 5.0}},
-                                         {"probabilities", {0.5, 0.6}}};
-       },
-       "/terrain/distribution/probabilities"},
-      {"negative probability",
-       [](json& d) {
-         d["terrain"]["distribution"] = {{"type", "discrete"},
-                                         {"values", {4.0, 5.0}},
-                                         {"probabilities", {1.5, -0.5}}};
-       },
-       "/terrain/distribution/probabilities/1"},
-      {"probabilities of the wrong length",
-       [](json& d) {
-         d["terrain"]["distribution"] = {{"type", "discrete"},
-                                         {"values", {4.0, 5.0}},
-                                         {"probabilities", {1.0}}};
-       },
-       "/terrain/distribution/probabilities"},
-      {"discrete value outside the model's range",
-       [](json& d) {
-         d["terrain"]["distribution"] = {{"type", "discrete"}, {"values", {5.0, 40.0}}};
-       },
-       "/terrain/distribution/values/1"},
-      {"no discrete values",
-       [](json& d) {
-         d["terrain"]["distribution"] = {{"type", "discrete"}, {"values", json::array()}};
-       },
-       "/terrain/distribution/values"},
-      {"normal with zero stddev",
-       [](json& d) {
-         d["terrain"]["distribution"] = {
-             {"type", "normal"}, {"mean", 5.0}, {"stddev", 0.0}, {"low", 2.0}, {"high", 8.0}};
-       },
-       "/terrain/distribution/stddev"},
-      {"normal with its mean far outside the range",
-       [](json& d) {
-         d["terrain"]["distribution"] = {
-             {"type", "normal"}, {"mean", 25.0}, {"stddev", 0.5}, {"low", 2.0}, {"high", 8.0}};
-       },
-       "/terrain/distribution/mean"},
-      {"string where a number belongs", [](json& d) { d["terrain"]["nominal"] = "5"; },
-       "/terrain/nominal"},
-      {"string in Q", [](json& d) { d["lqr"]["Q"][0] = "10"; }, "/lqr/Q/0"},
-      {"null low", [](json& d) { d["terrain"]["distribution"]["low"] = nullptr; },
-       "/terrain/distribution/low"},
       {"infinite nominal", [inf](json& d) { d["terrain"]["nominal"] = inf; }, "/terrain/nominal"},
       {"infinite high", [inf](json& d) { d["terrain"]["distribution"]["high"] = inf; },
        "/terrain/distribution/high"},
       {"NaN Q entry",
        [](json& d) { d["lqr"]["Q"][2] = std::numeric_limits<double>::quiet_NaN(); }, "/lqr/Q/2"},
-      {"huge Q entry", [](json& d) { d["lqr"]["Q"][3] = 1e300; }, "/lqr/Q/3"},
-      {"unit not a string", [](json& d) { d["terrain"]["unit"] = 1; }, "/terrain/unit"},
-      {"terrain not an object", [](json& d) { d["terrain"] = {1, 2}; }, "/terrain"},
-      {"bad model parameter", [](json& d) { d["model"]["parameters"] = {{"mass_leg", -5}}; },
-       "/model/parameters/mass_leg"},
-      {"bad tracking index", [](json& d) { d["tracking"] = {{"index", "space"}}; },
-       "/tracking/index"},
-      {"unknown tracking field", [](json& d) { d["tracking"] = {{"gain", 2}}; }, "/tracking/gain"},
-      {"tracking Q without R", [](json& d) { d["tracking"] = {{"Q", {1, 1, 1, 1}}}; },
-       "/tracking/R"},
   };
   for (const Rejection& c : cases) {
     json doc = RoughProblem();
@@ -356,19 +273,8 @@ TEST(ParseJsonTextTest, DeepNestingIsRejectedWithoutRecursion) {
   }
 }
 
-TEST(ParseProblemTest, TinyNumbersThatWouldOverflowInTheSolverAreRejected) {
-  const std::vector<Rejection> cases = {
-      {"tiny R", [](json& d) { d["lqr"]["R"] = {1e-300}; }, "/lqr/R/0"},
-      {"denormal R", [](json& d) { d["lqr"]["R"] = {5e-324}; }, "/lqr/R/0"},
-      {"tiny tracking R", [](json& d) { d["tracking"] = {{"Q", {1, 1, 1, 1}}, {"R", {1e-20}}}; }, "/tracking/R/0"},
-      {"tiny tolerance", [](json& d) { d["solver"] = {{"tolerance", 1e-300}}; }, "/solver/tolerance"},
-  };
-  for (const Rejection& c : cases) {
-    json doc = RoughProblem();
-    c.edit(doc);
-    SCOPED_TRACE(c.what + ": " + doc.dump());
-    EXPECT_EQ(RejectedAt([&] { ParseProblem(doc); }), c.pointer);
-  }
+// (The tiny values that would overflow in the solver are cases of tests/bad_problems.json.)
+TEST(ParseProblemTest, TinyButHarmlessNumbersAreAccepted) {
   // Tiny but harmless values stay accepted.
   json doc = RoughProblem();
   doc["lqr"]["Q"] = {5e-324, 0, 1e-300, 1};

@@ -2,16 +2,22 @@
 # PostgreSQL (libpq) implementations, and the one GoogleTest suite both run.
 
 find_package(SQLite3 REQUIRED)
-find_package(PostgreSQL REQUIRED)
 
-add_library(rlc_store STATIC job_store.cc sqlite_job_store.cc postgres_job_store.cc
-  open_job_store.cc)
+add_library(rlc_store STATIC job_store.cc sqlite_job_store.cc open_job_store.cc)
 target_include_directories(rlc_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rlc_store
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE SQLite::SQLite3 PostgreSQL::PostgreSQL rlc_warnings)
+  PRIVATE SQLite::SQLite3 rlc_warnings)
+if(RLC_WITH_POSTGRESQL)
+  find_package(PostgreSQL REQUIRED)
+  target_sources(rlc_store PRIVATE postgres_job_store.cc)
+  target_link_libraries(rlc_store PRIVATE PostgreSQL::PostgreSQL)
+  target_compile_definitions(rlc_store PRIVATE RLC_WITH_POSTGRESQL=1)
+endif()
 
-if(RLC_BUILD_TESTS)
+# The suite runs on both stores, so it is built with PostgreSQL only (RLC_WITH_POSTGRESQL=OFF
+# leaves the store untested here; the API and CLI suites still run on SQLite).
+if(RLC_BUILD_TESTS AND RLC_WITH_POSTGRESQL)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(store_test store_test.cc)

@@ -1,19 +1,26 @@
-#include "server/job_runner.h"
+#include "solver/run.h"
 
+#include <complex>
 #include <ostream>
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
 #include "solver/gait_reference.h"
+#include "solver/passive_gait.h"
 #include "solver/periodic_lqr.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
+#include "solver/simulator.h"
 #include "solver/verification.h"
 
 namespace rlc {
 
-SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& progress) {
-  const SolveReport report = SolveRobustCycle(problem, progress);
+SolveOutcome RunSolve(const nlohmann::json& document, const SolveOptions& options) {
+  Problem problem = ParseProblem(document);
+  if (options.max_cpu_seconds) {
+    problem.solver.max_cpu_seconds = std::min(problem.solver.max_cpu_seconds, *options.max_cpu_seconds);
+  }
+  const SolveReport report = SolveRobustCycle(problem, options.progress);
   const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
   std::optional<Verification> verification;
   std::string verification_error;
@@ -22,7 +29,7 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   } catch (const std::exception& e) {
     verification_error = e.what();
   }
-  SolveJobOutcome out;
+  SolveOutcome out;
   out.result = ResultJson(problem, report, tape, verification);
   if (!verification_error.empty()) out.result["verification_error"] = verification_error;
   out.success = report.success;
@@ -42,6 +49,66 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
                   " (" + report.largest_violation.description + ")";
   }
   return out;
+}
+
+nlohmann::json WithWarmStart(nlohmann::json problem, const nlohmann::json& result) {
+  if (!problem.is_object()) throw InputError("", "must be an object (got " + JsonTypeName(problem) + ")");
+  if (!result.is_object()) throw InputError("/initial_guess/result", "must be a result object (got " + JsonTypeName(result) + ")");
+  problem["initial_guess"] = {{"type", "result"}, {"result", result}};
+  return problem;
+}
+
+nlohmann::json RunPassive(const nlohmann::json& document) {
+  const Problem problem = ParseProblem(document);
+  const HybridModel& model = *problem.model;
+  const PassiveGait gait = FindPassiveGait(model, problem.terrain_nominal,
+                                           PassiveGaitGuess(model, problem.terrain_nominal));
+  const Eigen::VectorXd& x = gait.post_impact_state;
+  nlohmann::json eigenvalues = nlohmann::json::array();
+  for (const std::complex<double>& v : gait.return_map_eigenvalues) {
+    eigenvalues.push_back({{"re", v.real()}, {"im", v.imag()}, {"abs", std::abs(v)}});
+  }
+  return {{"post_impact_state", std::vector<double>(x.data(), x.data() + x.size())},
+          {"state_names", model.StateNames()},
+          {"period", gait.period},
+          {"return_map_eigenvalues", eigenvalues},
+          {"stable", gait.stable},
+          {"slope", gait.terrain},
+          {"terrain", problem.TerrainFromSi(gait.terrain)},
+          {"terrain_unit", problem.terrain_unit},
+          {"newton_iterations", gait.iterations},
+          {"residual", gait.residual}};
+}
+
+SimulationRequest ReadSimulationRequest(JsonObjectReader& reader, const SimulationLimits& limits) {
+  SimulationRequest r;
+  r.walkers = static_cast<int>(reader.Integer("walkers", r.walkers, 1, limits.max_walkers));
+  const long long steps = reader.Integer("steps", r.steps);
+  if (steps < 1 || steps > limits.max_simulated_steps / r.walkers) {
+    throw InputError(reader.PointerTo("steps"), "must be >= 1 with walkers x steps <= " +
+                                                    std::to_string(limits.max_simulated_steps) + " (got " +
+                                                    std::to_string(steps) + ")");
+  }
+  r.steps = static_cast<int>(steps);
+  r.seed = static_cast<std::uint64_t>(reader.Integer("seed", 1, 0, 1LL << 62));
+  if (reader.Has("index")) r.index = ParseTrackingIndex(reader.String("index"), reader.PointerTo("index"));
+  if (const nlohmann::json* terrain = reader.Child("terrain")) {
+    JsonObjectReader t(*terrain, reader.PointerTo("terrain"));
+    r.terrain_low = t.Number("low");
+    r.terrain_high = t.Number("high");
+    if (!(*r.terrain_low < *r.terrain_high)) {
+      throw InputError(t.PointerTo("low"), "must be < high (got " + FormatNumber(*r.terrain_low) + " >= " +
+                                               FormatNumber(*r.terrain_high) + ")");
+    }
+    t.Finish();
+  }
+  if (const nlohmann::json* record = reader.Child("record")) {
+    JsonObjectReader rec(*record, reader.PointerTo("record"));
+    r.record_walkers = static_cast<int>(rec.Integer("walkers", 1, 0, limits.max_record_walkers));
+    r.record_steps = static_cast<int>(rec.Integer("steps", 10, 0, limits.max_record_steps));
+    rec.Finish();
+  }
+  return r;
 }
 
 TrackedReference LoadTrackedReference(const nlohmann::json& document, std::ostream* log) {
