@@ -1,5 +1,6 @@
 #include "server/api.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -227,6 +228,11 @@ const std::vector<Api::Route>& Api::Routes() {
        .summary = "Readiness: the store can read and write", .handler = &Api::Readyz, .response_schema = "Readiness"},
   };
   return routes;
+}
+
+bool Api::IsPublicRoute(const std::string& path) {
+  return std::any_of(Routes().begin(), Routes().end(),
+                     [&](const Route& r) { return r.public_route && MatchRoute(r.pattern, path); });
 }
 
 HttpResponse Api::Handle(const HttpRequest& request) const noexcept {

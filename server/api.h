@@ -49,6 +49,8 @@ class Api {
     bool public_route = false;            // answered without the bearer token
   };
   static const std::vector<Route>& Routes();
+  // Whether `path` is a route answered without the bearer token (/healthz).
+  static bool IsPublicRoute(const std::string& path);
   // The OpenAPI 3.0 document of the routes, with the schemas of every body (server/openapi.cc).
   static nlohmann::json OpenApiDocument();
 

@@ -210,7 +210,7 @@ Schema SimulationRequestSchema(const ApiLimits& limits) {
 }
 
 Schema SweepRequestSchema(const ApiLimits& limits) {
-  return Closed(
+  Schema schema = Closed(
       {{"base", Ref("Problem")},
        {"grid", {{"type", "array"},
                  {"minItems", 1},
@@ -227,6 +227,10 @@ Schema SweepRequestSchema(const ApiLimits& limits) {
        {"warm_start", Closed({{"along", {{"type", "string"}, {"description", "the pointer of a grid axis"}}}}, {"along"},
                              "start each point from its neighbour's result along a grid axis")}},
       {"base"}, "A sweep: a base problem over a grid or a list of overrides (exactly one of grid and points)");
+  // Exactly one of grid and points; a warm start follows a grid axis.
+  schema["oneOf"] = {{{"required", {"grid"}}}, {{"required", {"points"}}}};
+  schema["anyOf"] = {{{"not", {{"required", {"warm_start"}}}}}, {{"required", {"grid"}}}};
+  return schema;
 }
 
 Schema SweepSchema() {

@@ -128,7 +128,7 @@ int RunServe(const ServeOptions& options) {
     // then send the token with its API calls; every API route but /healthz needs the token.
     const bool public_file = (req.method == "GET" || req.method == "HEAD") && req.path.rfind("/api/", 0) != 0 &&
                              req.path != "/readyz";
-    if (!token.empty() && req.path != "/healthz" && !public_file) {
+    if (!token.empty() && !Api::IsPublicRoute(req.path) && !public_file) {
       const std::string given = req.get_header_value("Authorization");
       if (!SameToken(given, "Bearer " + token)) {
         out.status = 401;

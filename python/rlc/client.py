@@ -98,7 +98,8 @@ class Client:
         """Submits a solve, waits for it, and returns its result (``rlc.Result``; a failed solve's
         result too, with ``.message`` saying why)."""
         job = self.submit_solve(problem, warm_start, idempotency_key)
-        job = self.wait(job, progress=progress)
+        limit = (problem.get("solver") or {}).get("max_iterations", 3000)  # the parser's default
+        job = self.wait(job, progress=progress, max_iterations=limit)
         if job["state"] == "cancelled":
             raise ApiError(409, {"detail": f"solve {job['id']} was cancelled"})
         result = self.result(job["id"])
@@ -207,13 +208,20 @@ class Client:
             if display:
                 display.close()
 
-    def wait(self, job, progress=True, poll_seconds=0.5, timeout=None):
+    def wait(self, job, progress=True, poll_seconds=0.5, timeout=None, max_iterations=None):
         """Polls a job (its status document, or a solve id) until it is final and returns its
         last status. ``progress``: True for a text line on stderr (state, Ipopt iteration,
-        objective, violation, time), a callable to receive every status, False for silence.
-        Past ``timeout`` seconds it raises TimeoutError."""
-        return self._follow(self._self_link(job), lambda s: s["state"] in FINAL_STATES,
-                            lambda s: (job_text(s), None), progress, poll_seconds, timeout)
+        objective, violation, time; with ``max_iterations``, a bar of the iterations against
+        that limit), a callable to receive every status, False for silence. Past ``timeout``
+        seconds it raises TimeoutError."""
+        def text_of(status):
+            iteration = (status.get("progress") or {}).get("iteration")
+            fraction = iteration / max_iterations if max_iterations and iteration is not None else None
+            if status["state"] in FINAL_STATES and max_iterations:
+                fraction = 1.0
+            return job_text(status), fraction
+        return self._follow(self._self_link(job), lambda s: s["state"] in FINAL_STATES, text_of, progress,
+                            poll_seconds, timeout)
 
     # -- sweeps ----------------------------------------------------------------------------
 

@@ -162,6 +162,16 @@ def test_every_reference_resolves_and_every_operation_is_named(document):
     assert "Error" in schemas and schemas["Problem"] == rlc.problem_schema()
 
 
+def test_the_sweep_examples_are_sweep_requests(document):
+    resolver = jsonschema.RefResolver("", draft4(document))
+    check = jsonschema.Draft4Validator(draft4(document["components"]["schemas"]["SweepRequest"]), resolver=resolver)
+    for path in sorted((SOURCE / "examples").glob("sweep_*.json")):
+        sweep = json.loads(path.read_text())
+        assert [f"{pointer_of(e)}: {e.message}" for e in check.iter_errors(sweep)] == [], path.name
+        both = dict(sweep, points=[{"/lqr/R/0": 2}])  # grid and points: refused, as by the server
+        assert list(check.iter_errors(both)), path.name
+
+
 def _operation(document, method, target):
     path = target.split("?")[0].split("://", 1)[1].split("/", 1)[1]
     for pattern, item in document["paths"].items():
@@ -235,9 +245,9 @@ def test_sweep_table(exchanges):
 
 def test_the_default_progress_is_a_text_line(server, exchanges, capsys):
     client = rlc.Client(server)
-    client.wait(exchanges["job"]["id"])  # finished: one poll, one line
+    client.wait(exchanges["job"]["id"], max_iterations=3000)  # finished: one poll, one line, a full bar
     err = capsys.readouterr().err
-    assert "solves/" + exchanges["job"]["id"] in err and "succeeded" in err
+    assert "solves/" + exchanges["job"]["id"] in err and "succeeded" in err and "[" + "#" * 24 + "]" in err
     client.wait_sweep(exchanges["sweep"]["id"])
     err = capsys.readouterr().err
     assert "2/2 points final" in err and "[" in err
