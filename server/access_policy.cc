@@ -71,7 +71,9 @@ HttpResponse Forbidden(const std::string& title, const std::string& detail, cons
 
 std::optional<HttpResponse> RefuseHost(const AccessPolicy& policy, const HttpRequest& head) {
   const auto& allowed = policy.allowed_hosts;
-  if (head.path == "/healthz" || std::find(allowed.begin(), allowed.end(), "*") != allowed.end()) return std::nullopt;
+  if (Api::IsPublicRoute(head.path) || std::find(allowed.begin(), allowed.end(), "*") != allowed.end()) {
+    return std::nullopt;
+  }
   const std::string host = head.Header("host");
   const auto name = SplitHostPort(host);
   if (name && std::find(allowed.begin(), allowed.end(), name->first) != allowed.end()) return std::nullopt;
@@ -100,7 +102,7 @@ std::optional<HttpResponse> RefuseCrossSite(const HttpRequest& head) {
 }
 
 std::optional<HttpResponse> RefuseWithoutToken(const AccessPolicy& policy, const HttpRequest& head) {
-  if (policy.token.empty() || head.path == "/healthz") return std::nullopt;
+  if (policy.token.empty() || Api::IsPublicRoute(head.path)) return std::nullopt;
   // The viewer's files are public (they hold no data), so that a browser can load the page and then
   // send the token with its API calls.
   const bool public_file = (head.method == "GET" || head.method == "HEAD") && head.path.rfind("/api/", 0) != 0 &&

@@ -3,10 +3,11 @@
 //
 // - Host: only the names the server answers to (loopback names and the bound address by default;
 //   more with --allowed-hosts), so that a page of another site whose name a DNS-rebinding attack
-//   points at 127.0.0.1 cannot read or change anything. /healthz answers any Host.
+//   points at 127.0.0.1 cannot read or change anything. The public routes (Api::IsPublicRoute:
+//   /healthz) answer any Host.
 // - Cross-site requests: a state-changing request (POST, PUT, PATCH, DELETE) whose Origin is not
 //   the server's own, or that the browser marks Sec-Fetch-Site cross-site or same-site, is refused.
-// - The token (--token): every route but /healthz and the viewer's static files needs
+// - The token (--token): every route but the public ones and the viewer's static files needs
 //   "Authorization: Bearer <token>" (the scheme in any case, RFC 9110 section 11.1).
 // - Bodies are JSON: a state-changing request with a body must say Content-Type:
 //   application/json. The types a page can send cross-site without a preflight (text/plain, forms)

@@ -49,16 +49,19 @@ class Connection : public httplib::Stream {
       : sock_(sock), limits_(limits), server_socket_(server_socket), buffer_(16 << 10) {}
 
   // Waits for the next request's first byte: true when one is there (or already buffered); false
-  // after the keep-alive time, on EOF, when the server stops, or when `shed()` says to make room.
-  bool WaitForRequest(const std::function<bool()>& shed) {
+  // after the keep-alive time, on EOF, when the server stops, or, for a connection idle after a
+  // request (not a new one), when `shed()` says to make room.
+  bool WaitForRequest(bool idle, const std::function<bool()>& shed) {
     if (begin_ < end_) return true;
     const auto until = Clock::now() + Seconds(limits_.keep_alive_seconds);
-    while (Running() && !shed()) {
+    while (Running()) {
       const auto left = until - Clock::now();
       if (left <= Clock::duration::zero()) return false;
-      const int ready = Poll(POLLIN, std::min<Clock::duration>(left, kSlice));
+      const bool make_room = idle && shed();
+      const int ready = Poll(POLLIN, make_room ? Clock::duration::zero() : std::min<Clock::duration>(left, kSlice));
       if (ready < 0) return false;
       if (ready > 0) return Fill() > 0;
+      if (make_room) return false;
     }
     return false;
   }
@@ -308,7 +311,7 @@ bool HttpServer::process_and_close_socket(socket_t sock) {
   };
   bool ok = true, drain = false;
   for (int served = 0; served < limits_.max_requests_per_connection; ++served) {
-    if (!connection.WaitForRequest(shed)) break;
+    if (!connection.WaitForRequest(served > 0, shed)) break;
     connection.StartRequest();
     bool closed_by_client = false;
     const bool last = served + 1 == limits_.max_requests_per_connection;

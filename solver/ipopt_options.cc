@@ -174,13 +174,17 @@ nlohmann::json IpoptOptionsSchema() {
     if (rule.type == Type::kString) {
       p = {{"type", "string"}, {"enum", rule.values}};
     } else {
-      p = {{"type", rule.type == Type::kInteger ? "integer" : "number"}};
-      p[rule.lower_open ? "exclusiveMinimum" : "minimum"] = rule.lower;
-      p[rule.upper_open ? "exclusiveMaximum" : "maximum"] = rule.upper;
+      // The OpenAPI 3.0 dialect of the problem's schema: exclusive bounds are flags.
+      p = {{"type", rule.type == Type::kInteger ? "integer" : "number"}, {"minimum", rule.lower}, {"maximum", rule.upper}};
+      if (rule.lower_open) p["exclusiveMinimum"] = true;
+      if (rule.upper_open) p["exclusiveMaximum"] = true;
     }
     properties[rule.name] = std::move(p);
   }
-  return {{"type", "object"}, {"properties", properties}, {"additionalProperties", false}};
+  return {{"type", "object"},
+          {"description", "further Ipopt options by name, for experts: only these, which tune the algorithm"},
+          {"properties", properties},
+          {"additionalProperties", false}};
 }
 
 }  // namespace rlc

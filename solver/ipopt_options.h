@@ -30,7 +30,8 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules();
 // option with a value of its type in its range. Throws InputError naming the offending option.
 void ValidateIpoptOptions(const nlohmann::json& options, const std::string& pointer);
 
-// The rules as a JSON Schema (draft 2020-12) of the `solver.ipopt` object, for API documents.
+// The rules as the JSON Schema of the `solver.ipopt` object, in the problem schema's dialect
+// (ProblemSchema, OpenAPI 3.0: exclusive bounds are flags).
 nlohmann::json IpoptOptionsSchema();
 
 }  // namespace rlc

@@ -175,8 +175,10 @@ TEST(IpoptOptionsTest, TheSchemaListsEveryRuleAndNothingElse) {
   EXPECT_EQ(schema.at("additionalProperties"), false);
   EXPECT_EQ(schema.at("properties").size(), IpoptOptionRules().size());
   EXPECT_EQ(schema.at("properties").at("mu_strategy").at("enum"), json::array({"monotone", "adaptive"}));
-  EXPECT_EQ(schema.at("properties").at("mu_init").at("exclusiveMinimum"), 0.0);
+  EXPECT_EQ(schema.at("properties").at("mu_init").at("minimum"), 0.0);
+  EXPECT_EQ(schema.at("properties").at("mu_init").at("exclusiveMinimum"), true);
   EXPECT_EQ(schema.at("properties").at("mu_init").at("maximum"), 1000.0);
+  EXPECT_FALSE(schema.at("properties").at("mu_init").contains("exclusiveMaximum"));
   EXPECT_EQ(schema.at("properties").at("max_soc").at("type"), "integer");
 }
 

@@ -12,6 +12,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <stdlib.h>
@@ -1075,6 +1076,45 @@ TEST(ServiceTest, SlowClientsDoNotStarveTheServer) {
   a = ParseRaw(RawHttp(server.port(), large + "\r\n"));
   EXPECT_EQ(a.status, 431) << a.head;
   EXPECT_EQ(server.client().Get("/healthz").status, 200);
+}
+
+// When every connection thread is taken, a connection idle between two requests is closed to make
+// room for a new one, which is served at once (not after the idle one's 5 s keep-alive); a new
+// connection is never the one closed.
+TEST(ServiceTest, IdleConnectionsMakeRoomWhenEveryThreadIsTaken) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1", "--max-connections", "2"});
+  std::vector<int> idle;
+  for (int i = 0; i < 2; ++i) {
+    const int fd = Connect(server.port());
+    ASSERT_GE(fd, 0);
+    ASSERT_TRUE(SendAll(fd, "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+    std::string answer;
+    char buffer[4096];
+    while (answer.find("{\"status\":\"ok\"}") == std::string::npos) {
+      const ssize_t n = recv(fd, buffer, sizeof buffer, 0);
+      ASSERT_GT(n, 0);
+      answer.append(buffer, static_cast<std::size_t>(n));
+    }
+    idle.push_back(fd);  // kept alive, idle
+  }
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i);
+    const int fd = Connect(server.port(), 2);  // well below the 5 s keep-alive
+    ASSERT_GE(fd, 0);
+    ASSERT_TRUE(SendAll(fd, "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
+    EXPECT_EQ(Statuses(ReceiveAll(fd)), std::vector<int>{200});
+    close(fd);
+  }
+  // At least one idle connection was closed to make that room (the other may wait out its keep-alive).
+  int closed = 0;
+  for (const int fd : idle) {
+    pollfd ready{fd, POLLIN, 0};
+    char byte;
+    if (poll(&ready, 1, 0) == 1 && recv(fd, &byte, 1, 0) == 0) ++closed;
+    close(fd);
+  }
+  EXPECT_GE(closed, 1);
 }
 
 // One client cannot take the whole queue: beyond --max-queued-per-client it gets 429 with
