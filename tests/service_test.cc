@@ -1161,7 +1161,8 @@ TEST(ServiceSlowTest, HeaderSizesAndReadTimesAreBounded) {
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(static_cast<uint16_t>(server.port()));
   ASSERT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  const std::string partial = "POST /api/v1/solves HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 1000\r\n\r\n{\"model\":";
+  const std::string partial =
+      "POST /api/v1/solves HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n{\"model\":";
   ASSERT_EQ(send(fd, partial.data(), partial.size(), MSG_NOSIGNAL), static_cast<ssize_t>(partial.size()));
   EXPECT_EQ(server.client().Get("/healthz").status, 200);
   timeval timeout{30, 0};
