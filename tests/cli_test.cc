@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -133,6 +134,37 @@ TEST(CliTest, SimulatePrintsTheWalkersAsJson) {
   const CliResult again = RunInProcess({"simulate", SourcePath("examples/compass_gait_rough.json"),
                                "--walkers", "2", "--steps", "5", "--seed", "3", "--threads", "1"});
   EXPECT_EQ(json::parse(again.out), out);
+}
+
+// (python/tests/test_export.py reads these files with numpy and checks a result's tables too.)
+TEST(CliTest, ExportWritesASimulationAsCsvAndNpz) {
+  const CliResult walked = RunInProcess({"simulate", SourcePath("examples/compass_gait_rough.json"), "--walkers", "2",
+                                         "--steps", "3", "--seed", "3", "--record-walkers", "1", "--record-steps", "1"});
+  ASSERT_EQ(walked.code, 0) << walked.err;
+  const std::string file = TempPath("walk.json");
+  std::ofstream(file) << walked.out;
+  const json walk = json::parse(walked.out);
+
+  const CliResult walkers = RunInProcess({"export", file, "--format", "csv"});
+  ASSERT_EQ(walkers.code, 0) << walkers.err;
+  EXPECT_EQ(walkers.out.substr(0, walkers.out.find("\r\n")), "walker,steps,survived,fall_reason,max_abs_input");
+  EXPECT_EQ(std::count(walkers.out.begin(), walkers.out.end(), '\n'), 3);  // the header and two walkers
+  const CliResult trajectories = RunInProcess({"export", file, "--format", "csv", "--table", "trajectories"});
+  ASSERT_EQ(trajectories.code, 0) << trajectories.err;
+  const std::size_t states = walk.at("walkers")[0].at("trajectory")[0].at("x").size();
+  EXPECT_EQ(std::count(trajectories.out.begin(), trajectories.out.end(), '\n'), static_cast<long>(1 + states));
+
+  const CliResult npz = RunInProcess({"export", file, "--format", "npz"});
+  ASSERT_EQ(npz.code, 0) << npz.err;
+  EXPECT_EQ(npz.out.substr(0, 4), std::string("PK\x03\x04"));
+  EXPECT_EQ(npz.out.substr(npz.out.size() - 22, 4), std::string("PK\x05\x06"));  // end of central directory
+  EXPECT_NE(npz.out.find("trajectories/x_0.npy"), std::string::npos);
+  EXPECT_NE(npz.out.find("\x93NUMPY\x01"), std::string::npos);
+
+  EXPECT_EQ(RunInProcess({"export", file, "--format", "xml"}).code, 2);
+  EXPECT_EQ(RunInProcess({"export", file, "--format", "csv", "--table", "tape"}).code, 2);  // a simulation has none
+  EXPECT_EQ(RunInProcess({"export", SourcePath("examples/compass_gait_rough.json"), "--format", "csv"}).code, 2);
+  std::remove(file.c_str());
 }
 
 TEST(CliTest, AnalyzePrintsTheCycleMeasures) {

@@ -51,7 +51,8 @@ class Client:
         target = self.url + path
         if query:
             target += "?" + urllib.parse.urlencode({k: v for k, v in query.items() if v is not None})
-        data = None if body is None else json.dumps(body).encode("utf-8")
+        from . import _plain  # numpy arrays and scalars in a body become JSON
+        data = None if body is None else json.dumps(_plain(body)).encode("utf-8")
         all_headers = {"Accept": "application/json"}
         if data is not None:
             all_headers["Content-Type"] = "application/json"
