@@ -12,6 +12,36 @@ nlohmann::json TerrainJson(const TerrainSpec& t) {
   return {{"parameter", t.parameter}, {"si_unit", t.si_unit}, {"units", t.units}, {"minimum", t.lower}, {"maximum", t.upper}};
 }
 
+// The schema of {"name": ..., "parameters": {...}, "input_limits": [lo, hi]}.
+template <typename Model>
+nlohmann::json ParameterModelSchema(const std::string& description) {
+  nlohmann::json parameters = nlohmann::json::object();
+  for (const ParameterSpec& p : Model::ParameterSpecs()) {
+    parameters[p.name] = {{"type", "number"},
+                          {"minimum", p.lower},
+                          {"exclusiveMinimum", true},
+                          {"maximum", p.upper},
+                          {"exclusiveMaximum", true},
+                          {"default", p.default_value},
+                          {"description", p.description + " (" + p.unit + ")"}};
+  }
+  const Eigen::Vector2d limits = Model::DefaultInputLimits();
+  return {{"type", "object"},
+          {"description", description},
+          {"required", {"name"}},
+          {"additionalProperties", false},
+          {"properties",
+           {{"name", {{"type", "string"}, {"enum", {Model::kName}}}},
+            {"parameters", {{"type", "object"}, {"additionalProperties", false}, {"properties", parameters}}},
+            {"input_limits",
+             {{"type", "array"},
+              {"description", "[lower, upper] of the input, lower < upper (default [" + FormatNumber(limits[0]) +
+                                  ", " + FormatNumber(limits[1]) + "])"},
+              {"items", {{"type", "number"}}},
+              {"minItems", 2},
+              {"maxItems", 2}}}}}};
+}
+
 // A family with named parameters and one input's limits: {"name", "parameters", "input_limits"}.
 template <typename Model>
 ModelEntry ParameterFamily(std::string description) {
@@ -51,6 +81,7 @@ ModelEntry ParameterFamily(std::string description) {
       throw;
     }
   };
+  e.model_schema = ParameterModelSchema<Model>(e.description);
   const std::unique_ptr<HybridModel> standard = e.make({{"name", e.name}}, "/model");
   nlohmann::json params = nlohmann::json::array();
   for (const ParameterSpec& p : Model::ParameterSpecs()) {
@@ -84,10 +115,12 @@ ModelEntry PlanarRobotFamily() {
   e.make = [](const nlohmann::json& model, const std::string& pointer) -> std::unique_ptr<HybridModel> {
     return std::make_unique<PlanarRobot>(ParsePlanarRobot(model, pointer));
   };
+  e.model_schema = PlanarRobotSchema();
+  e.model_schema["description"] = e.description;
   e.info = {{"name", e.name},
             {"kind", "description"},
             {"description", e.description},
-            {"schema", PlanarRobotSchema()},
+            {"schema", e.model_schema},
             {"max_coordinates_and_inputs", PlanarRobot::kMaxCoordinatesAndInputs}};
   return e;
 }

@@ -24,6 +24,9 @@ struct ModelEntry {
   // What GET /api/v1/models says of the family (its parameters or description schema, names,
   // units, terrain), for the viewer and for clients.
   nlohmann::json info;
+  // The JSON Schema (OpenAPI 3.0 dialect) of the family's "model" object in a problem, which the
+  // problem's schema (ProblemSchema) embeds.
+  nlohmann::json model_schema;
 };
 
 // Every registered model family, in a fixed order.

@@ -4,12 +4,14 @@
 // name the offending field.
 
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "server/http_types.h"
+#include "server/store_health.h"
 #include "server/store/job_store.h"
 #include "solver/problem.h"
 
@@ -21,6 +23,7 @@ struct ApiLimits {
   int max_samples = 15;
   double max_cpu_seconds = 900.0;
   int max_queued = 200;
+  int max_queued_per_client = 100;  // per HttpRequest::client (0: no per-client limit)
   int max_walkers = 500;
   long long max_simulated_steps = 5000000;  // walkers x steps per simulation
   int max_attempts = 3;
@@ -28,18 +31,33 @@ struct ApiLimits {
 
 class Api {
  public:
-  Api(JobStore& store, ApiLimits limits, std::string static_dir);
+  // `log` (may be null) gets the store's changes between usable and not (StoreHealth).
+  Api(JobStore& store, ApiLimits limits, std::string static_dir, std::ostream* log = nullptr);
 
   HttpResponse Handle(const HttpRequest& request) const noexcept;
+  // Checks the store in depth now (at start): what /readyz will say until it changes.
+  bool CheckStore(std::string* reason) const;
 
-  // The route table: the dispatcher and the OpenAPI document are both made from it.
+  // The route table: the dispatcher and the OpenAPI document (server/openapi.cc) are both made
+  // from it. Schemas are named by their key in the document's components/schemas.
   struct Route {
     std::string method;
-    std::string pattern;  // "/api/v1/solves/{id}"
+    std::string pattern;       // "/api/v1/solves/{id}"
+    std::string operation_id;  // "getSolve"
+    std::string tag;           // "solves"
     std::string summary;
     HttpResponse (Api::*handler)(const HttpRequest&, const std::vector<std::string>&) const;
+    std::string request_schema = "";   // of the JSON body; "" for none
+    int status = 200;                  // of a success
+    std::string response_schema = "";  // of a success's body; "" for none (or text, or binary)
+    std::string response_type = "application/json";  // or types separated by |
+    std::vector<std::string> query = {};  // query parameters (server/openapi.cc describes them)
+    bool public_route = false;            // answered without the bearer token
   };
   static const std::vector<Route>& Routes();
+  // Whether `path` is a route answered without the bearer token (/healthz).
+  static bool IsPublicRoute(const std::string& path);
+  // The OpenAPI 3.0 document of the routes, with the schemas of every body (server/openapi.cc).
   static nlohmann::json OpenApiDocument();
 
  private:
@@ -53,17 +71,20 @@ class Api {
   HttpResponse GetSolvePhase(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse CancelSolve(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse DeleteSolve(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ExportSolve(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse SubmitSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse ListSimulations(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSimulationResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse CancelSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse DeleteSimulation(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse ExportSimulation(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse SubmitSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweepResult(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetProblemSchema(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Readyz(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse StaticFile(const HttpRequest& request) const;
@@ -77,10 +98,12 @@ class Api {
   HttpResponse Cancel(const std::string& id, JobKind kind) const;
   HttpResponse Delete(const std::string& id, JobKind kind) const;
   HttpResponse Result(const std::string& id, JobKind kind) const;
+  HttpResponse Export(const HttpRequest& request, const std::string& id, JobKind kind) const;
 
   JobStore& store_;
   ApiLimits limits_;
   std::string static_dir_;
+  mutable StoreHealth health_;
 };
 
 // Parses a solve request and checks it against the server's limits (knots, samples, CPU time, a
