@@ -1,6 +1,7 @@
 // Foundation benchmarks: simulated walking steps per second (the passive 5-degree reference
-// tracked by LQR, on slopes uniform in [2, 8] degrees and on the constant 5-degree slope), the
-// one-off cost of building that reference, and the compass gait's model evaluations.
+// tracked by LQR, on slopes uniform in [2, 8] degrees and on the constant 5-degree slope; solved
+// results: the survival cycle by phase and the paper's cycle by time), the one-off cost of building
+// that reference, and the compass gait's model evaluations.
 //
 //   build/release/bench/rlc_bench --benchmark_min_time=0.5
 
@@ -17,13 +18,14 @@
 #include "models/compass_gait.h"
 #include "solver/gait_reference.h"
 #include "solver/problem.h"
+#include "solver/result.h"
 #include "solver/simulator.h"
 
 namespace rlc {
 namespace {
 
-nlohmann::json RoughJson() {
-  const std::string path = std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_rough.json";
+nlohmann::json SourceJson(const std::string& relative) {
+  const std::string path = std::string(RLC_SOURCE_DIR) + "/" + relative;
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open " + path);
   std::stringstream buffer;
@@ -31,9 +33,12 @@ nlohmann::json RoughJson() {
   return ParseJsonText(buffer.str());
 }
 
+nlohmann::json RoughJson() { return SourceJson("examples/compass_gait_rough.json"); }
+
 struct Scenario {
   Problem problem;
-  PassiveReference reference;
+  PassiveReference reference;  // for a solved result, only its tape
+  TrackingIndex index = TrackingIndex::kTime;
 };
 
 Scenario MakeScenario(bool constant_slope) {
@@ -54,6 +59,27 @@ const Scenario& Constant() {
   return s;
 }
 
+// A result solved by the build of 8c83171 (tests/data/reference_outcomes), tracked by its own index.
+Scenario SolvedScenario(const std::string& name) {
+  LoadedResult loaded = LoadResult(SourceJson("tests/data/reference_outcomes/" + name));
+  Scenario s{std::move(loaded.problem), {}};
+  s.reference.tape = std::move(loaded.tape);
+  s.index = s.problem.tracking_index;
+  return s;
+}
+
+// The survival cycle (Q = diag(1e4, 1e4, 1e3, 1e3), tracked by phase): walks every step.
+const Scenario& Survival() {
+  static const Scenario s = SolvedScenario("compass_gait_survival.result.json");
+  return s;
+}
+
+// The paper's cycle (Q = diag(10, 10, 1, 1), tracked by time): falls after about 7 steps.
+const Scenario& Paper() {
+  static const Scenario s = SolvedScenario("compass_gait_robust.result.json");
+  return s;
+}
+
 // One walker per thread slot, single-threaded, so that the figure is per core. Items are the
 // steps actually walked (a walker that falls contributes the steps it took before the fall).
 void RunWalkers(benchmark::State& state, const Scenario& s, int walkers, int steps) {
@@ -61,6 +87,7 @@ void RunWalkers(benchmark::State& state, const Scenario& s, int walkers, int ste
   options.walkers = walkers;
   options.steps = steps;
   options.threads = 1;
+  options.index = s.index;
   std::uint64_t seed = 1;
   std::int64_t walked = 0, falls = 0;
   for (auto _ : state) {
@@ -87,6 +114,13 @@ BENCHMARK(BM_SimulateRoughTerrain)->Unit(benchmark::kMillisecond);
 // The constant 5-deg slope: every walker walks all its steps.
 void BM_SimulateConstantSlope(benchmark::State& state) { RunWalkers(state, Constant(), 1, 200); }
 BENCHMARK(BM_SimulateConstantSlope)->Unit(benchmark::kMillisecond);
+
+// Solved results on slopes uniform in [2, 8] deg, as `rlc simulate RESULT` walks them.
+void BM_SimulateSurvivalCycle(benchmark::State& state) { RunWalkers(state, Survival(), 2, 100); }
+BENCHMARK(BM_SimulateSurvivalCycle)->Unit(benchmark::kMillisecond);
+
+void BM_SimulatePaperCycle(benchmark::State& state) { RunWalkers(state, Paper(), 20, 100); }
+BENCHMARK(BM_SimulatePaperCycle)->Unit(benchmark::kMillisecond);
 
 // Newton on the return map, the tape with margins and the periodic LQR sweeps.
 void BM_MakePassiveReference(benchmark::State& state) {

@@ -33,6 +33,8 @@ class CompassGait final : public AutoDiffModel<CompassGait> {
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override { return {"hip_torque"}; }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
+  // M qddot = B u - bias: affine in the hip torque.
+  bool FlowAffineInInput() const override { return true; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // A symmetric step of half inter-leg angle 0.3 rad about the slope: in the basin of the passive

@@ -81,6 +81,14 @@ class HybridModel {
   virtual double Guard(const Eigen::VectorXd& x, const Eigen::VectorXd& u, double h) const = 0;
   virtual Eigen::VectorXd Reset(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const = 0;
   virtual double Phase(const Eigen::VectorXd& x) const = 0;
+  // The simulator's value-only fast path (no derivatives). FlowInto writes f(x, u) into `xdot`
+  // (already sized); a model may override it to allocate nothing. FlowAffineInInput says that
+  // f(x, u) = a(x) + b(x) u, so that B = df/du is exactly a difference of two flows, which the
+  // simulator's controller uses instead of differentiating.
+  virtual void FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const {
+    xdot = Flow(x, u);
+  }
+  virtual bool FlowAffineInInput() const { return false; }
 
   // Derivatives with respect to z = [x; u]; `order` is 1 or 2.
   virtual Derivatives FlowDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,

@@ -36,6 +36,8 @@ class Slip final : public AutoDiffModel<Slip> {
   std::vector<std::string> StateNames() const override { return {"x", "y", "xdot", "ydot"}; }
   std::vector<std::string> InputNames() const override { return {"angle_of_attack"}; }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
+  // Ballistic flight: the angle of attack enters only the guard.
+  bool FlowAffineInInput() const override { return true; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // The post-take-off state of the gait whose apex is (apex_height, apex_speed) on ground h,

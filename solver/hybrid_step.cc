@@ -2,55 +2,97 @@
 
 #include <cmath>
 
+#include "common/input_error.h"
+
 namespace rlc {
+
+std::string ScuffingName(Scuffing scuffing) { return scuffing == Scuffing::kIgnored ? "ignored" : "fall"; }
+
+Scuffing ParseScuffing(const std::string& name, const std::string& pointer) {
+  if (name == "fall") return Scuffing::kFall;
+  if (name == "ignored") return Scuffing::kIgnored;
+  throw InputError(pointer, "must be \"fall\" or \"ignored\" (got \"" + name + "\")");
+}
+
 namespace {
+
+// Buffers of one step's integration, sized once.
+struct StepScratch {
+  explicit StepScratch(const HybridModel& model)
+      : u(model.num_inputs()), x(model.num_states()), x_lo(model.num_states()), x_hi(model.num_states()) {}
+  Eigen::VectorXd u, x, x_lo, x_hi;
+  Dopri5Workspace sub_step;
+};
 
 // Refines the guard's root in [lo, hi] (times inside the accepted step that starts at step.t0)
 // with the Illinois variant of regula falsi, each evaluation a fresh DOPRI5 sub-step from the
 // step's start so that the located state is an integrated one.
-void LocateImpact(const HybridModel& model, const InputLaw& input, const OdeRhs& rhs,
+void LocateImpact(const HybridModel& model, const InputLawInto& input, const OdeRhsInto& rhs,
                   const OdeStep& step, double terrain, double lo, double hi, double tolerance,
-                  StepOutcome* out) {
-  const auto state_at = [&](double t) {
-    return t == step.t0 ? step.x0 : Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0);
+                  StepScratch* s, StepOutcome* out) {
+  const auto state_at = [&](double t, Eigen::VectorXd* x) {
+    if (t == step.t0) {
+      *x = step.x0;
+    } else {
+      Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0, &s->sub_step, x);
+    }
   };
   const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
-    return model.Guard(x, input(t, x), terrain);
+    input(t, x, s->u);
+    return model.Guard(x, s->u, terrain);
   };
-  Eigen::VectorXd x_lo = state_at(lo), x_hi = state_at(hi);
-  double g_lo = guard_at(lo, x_lo), g_hi = guard_at(hi, x_hi);
+  state_at(lo, &s->x_lo);
+  state_at(hi, &s->x_hi);
+  double g_lo = guard_at(lo, s->x_lo), g_hi = guard_at(hi, s->x_hi);
   int side = 0;
   for (int iteration = 0; iteration < 200; ++iteration) {
     if (std::fabs(g_hi) <= tolerance || hi - lo <= 1e-15 * std::max(1.0, std::fabs(hi))) break;
     double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
     if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
-    const Eigen::VectorXd x = state_at(t);
-    const double g = guard_at(t, x);
+    state_at(t, &s->x);
+    const double g = guard_at(t, s->x);
     if (g > 0.0) {
       lo = t;
-      x_lo = x;
+      s->x_lo.swap(s->x);
       g_lo = g;
       if (side == -1) g_hi *= 0.5;
       side = -1;
     } else {
       hi = t;
-      x_hi = x;
+      s->x_hi.swap(s->x);
       g_hi = g;
       if (side == 1) g_lo *= 0.5;
       side = 1;
     }
   }
   out->t_end = hi;
-  out->x_end = x_hi;
-  out->u_end = input(hi, x_hi);
-  out->guard_residual = std::fabs(guard_at(hi, x_hi));
+  out->x_end = s->x_hi;
+  out->u_end.resize(model.num_inputs());
+  input(hi, s->x_hi, out->u_end);
+  out->guard_residual = std::fabs(model.Guard(s->x_hi, out->u_end, terrain));
 }
 
 }  // namespace
 
 StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options) {
-  const OdeRhs rhs = [&](double t, const Eigen::VectorXd& x) { return model.Flow(x, input(t, x)); };
+  const InputLawInto into = [&input](double t, const Eigen::VectorXd& x, Eigen::VectorXd& u) { u = input(t, x); };
+  return IntegrateStep(model, into, t0, x0, terrain, options);
+}
+
+StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options) {
+  Eigen::VectorXd u_rhs(model.num_inputs());
+  const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
+    input(t, x, u_rhs);
+    model.FlowInto(x, u_rhs, xdot);
+  };
+  StepScratch scratch(model);
+  Eigen::VectorXd& u = scratch.u;
+  const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
+    input(t, x, u);
+    return model.Guard(x, u, terrain);
+  };
   Dopri5Integrator integrator(rhs, options.ode);
   integrator.Reset(t0, x0);
   StepOutcome out;
@@ -66,7 +108,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
       out.x_end = x1;
       return out;
     }
-    if (model.GuardActive(x1) && model.Guard(x1, input(step.t1, x1), terrain) <= 0.0) {
+    if (model.GuardActive(x1) && guard_at(step.t1, x1) <= 0.0) {
       // The guard was reached in this step. If the step began with the guard inactive, find where
       // it became active: a foot already below the ground there has tripped, not struck.
       double lo = step.t0;
@@ -78,7 +120,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
         }
         lo = hi;
         const Eigen::VectorXd x_on = step.Interpolate(lo);
-        if (model.Guard(x_on, input(lo, x_on), terrain) <= 0.0) {
+        if (guard_at(lo, x_on) <= 0.0) {
           out.kind = StepOutcome::Kind::kFall;
           out.fall_reason = "swing foot below the ground when the guard became active (trip)";
           out.t_end = lo;
@@ -87,13 +129,13 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
         }
       }
       out.kind = StepOutcome::Kind::kImpact;
-      LocateImpact(model, input, rhs, step, terrain, lo, step.t1, options.guard_tolerance, &out);
+      LocateImpact(model, input, rhs, step, terrain, lo, step.t1, options.guard_tolerance, &scratch, &out);
       if (options.record) {
         // Trim the last recorded step at the impact so that the trajectory ends on the guard.
         OdeStep& last = out.trajectory.back();
         last.t1 = out.t_end;
         last.x1 = out.x_end;
-        last.f1 = rhs(out.t_end, out.x_end);
+        rhs(out.t_end, out.x_end, last.f1);
       }
       return out;
     }

@@ -14,6 +14,19 @@ namespace rlc {
 
 // The input applied at time t in state x (open loop, or a tracking controller).
 using InputLaw = std::function<Eigen::VectorXd(double t, const Eigen::VectorXd& x)>;
+// The same written into `u` (already sized num_inputs), for the simulator's allocation-free path.
+using InputLawInto = std::function<void(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u)>;
+
+// What a swing foot below the ground at the instant the guard is armed (the compass gait's legs
+// crossing, the SLIP's apex) means.
+enum class Scuffing {
+  kFall,     // a trip: the robot has fallen (rlc's default)
+  kIgnored,  // Drake's convention: the impact happens there (Drake's witness max(phi, swing -
+             // stance) turns non-positive at the crossing); no fall
+};
+std::string ScuffingName(Scuffing scuffing);
+// "fall" or "ignored"; InputError at `pointer` otherwise.
+Scuffing ParseScuffing(const std::string& name, const std::string& pointer);
 
 struct StepOutcome {
   enum class Kind { kImpact, kFall, kTimeout };
@@ -23,6 +36,7 @@ struct StepOutcome {
   Eigen::VectorXd x_end;      // pre-impact state
   Eigen::VectorXd u_end;      // input at the impact
   double guard_residual = 0;  // |guard| at the located impact
+  bool scuffed = false;       // the impact is at the arming instant with the foot below the ground
   std::vector<OdeStep> trajectory;  // accepted steps, when recorded
 };
 
@@ -31,8 +45,11 @@ struct StepOptions {
   double max_duration = 5.0;  // no impact by then is a fall ("no heel strike")
   bool record = false;
   double guard_tolerance = 1e-12;
+  Scuffing scuffing = Scuffing::kFall;
 };
 
+StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
 StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
 

@@ -10,6 +10,9 @@
 namespace rlc {
 
 using OdeRhs = std::function<Eigen::VectorXd(double t, const Eigen::VectorXd& x)>;
+// The same right-hand side written into `xdot` (already sized), so that a hot loop allocates
+// nothing (the rough-terrain simulator's path).
+using OdeRhsInto = std::function<void(double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot)>;
 
 struct OdeOptions {
   double relative_tolerance = 1e-10;
@@ -19,11 +22,18 @@ struct OdeOptions {
   long max_steps = 200000;
 };
 
-// One explicit DOPRI5 step of size h from (t, x) with f0 = rhs(t, x); returns x(t + h) and, when
-// asked, the embedded error estimate and f(t + h, x(t + h)).
-Eigen::VectorXd Dopri5Step(const OdeRhs& rhs, double t, const Eigen::VectorXd& x,
-                           const Eigen::VectorXd& f0, double h, Eigen::VectorXd* error = nullptr,
-                           Eigen::VectorXd* f1 = nullptr);
+// The stages of one DOPRI5 step, kept between steps so that stepping allocates nothing.
+struct Dopri5Workspace {
+  Eigen::VectorXd k2, k3, k4, k5, k6, k7, stage;
+  void Resize(Eigen::Index n);
+};
+
+// One explicit DOPRI5 step of size h from (t, x) with f0 = rhs(t, x): x(t + h) into *x1 and, when
+// asked, the embedded error estimate and f(t + h, x(t + h)). x1, error and f1 must not alias x, f0
+// or the workspace.
+void Dopri5Step(const OdeRhsInto& rhs, double t, const Eigen::VectorXd& x, const Eigen::VectorXd& f0,
+                double h, Dopri5Workspace* work, Eigen::VectorXd* x1, Eigen::VectorXd* error = nullptr,
+                Eigen::VectorXd* f1 = nullptr);
 
 // An accepted step, enough for cubic Hermite interpolation inside it.
 struct OdeStep {
@@ -36,7 +46,8 @@ struct OdeStep {
 // events, falls or controller switches between steps). `h` works backward too (t_end < t).
 class Dopri5Integrator {
  public:
-  Dopri5Integrator(OdeRhs rhs, OdeOptions options);
+  Dopri5Integrator(const OdeRhs& rhs, OdeOptions options);
+  Dopri5Integrator(OdeRhsInto rhs, OdeOptions options);
 
   void Reset(double t, const Eigen::VectorXd& x);
   // Takes one accepted step, never past t_end. Throws std::runtime_error if the step size
@@ -44,19 +55,21 @@ class Dopri5Integrator {
   const OdeStep& Advance(double t_end);
   double t() const { return t_; }
   const Eigen::VectorXd& x() const { return x_; }
-  const OdeRhs& rhs() const { return rhs_; }
+  const OdeRhsInto& rhs() const { return rhs_; }
   long steps_taken() const { return steps_; }
 
   // Integrates to t_end and returns the state there.
   Eigen::VectorXd IntegrateTo(double t_end);
 
  private:
-  OdeRhs rhs_;
+  OdeRhsInto rhs_;
   OdeOptions options_;
   double t_ = 0.0;
   double h_ = 0.0;
   Eigen::VectorXd x_, f_;
   OdeStep last_;
+  Dopri5Workspace work_;
+  Eigen::VectorXd x1_, f1_, error_;  // a trial step
   long steps_ = 0;
 };
 

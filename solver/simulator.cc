@@ -10,32 +10,83 @@ TrackingController::TrackingController(const HybridModel& model, const Tape& tap
                                        const Eigen::MatrixXd& R, TrackingIndex index, bool feedback)
     : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback) {}
 
-double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x) const {
-  if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhase(model_, model_.Phase(x));
+TrackingController::Workspace TrackingController::MakeWorkspace() const {
+  const int nx = model_.num_states(), nu = model_.num_inputs();
+  Workspace w;
+  for (Eigen::VectorXd* v : {&w.x_ref, &w.f0, &w.f1, &w.error, &w.s_error, &w.phase_state}) v->resize(nx);
+  for (Eigen::VectorXd* v : {&w.u_ref, &w.u_probe, &w.bt_s_error}) v->resize(nu);
+  w.S.resize(nx, nx);
+  w.A.resize(nx, nx);
+  w.B.resize(nx, nu);
+  return w;
+}
+
+double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
+  if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhase(model_, model_.Phase(x), &work->phase_state);
   return std::min(tau0 + t, tape_.end());
 }
 
+double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x) const {
+  Workspace work = MakeWorkspace();
+  return TapeTime(tau0, t, x, &work);
+}
+
+void TrackingController::InputMatrixAt(Workspace* w) const {
+  if (!model_.FlowAffineInInput()) {
+    model_.Linearize(w->x_ref, w->u_ref, &w->A, &w->B);
+    return;
+  }
+  // f(x, u) = a(x) + b(x) u: each column of b from flows at u = 0 and u = probe e_j. A large
+  // probe (a power of two, so the division is exact) keeps the rounding of the difference at the
+  // level of b's own.
+  constexpr double kProbe = 1024.0;
+  w->u_probe.setZero();
+  model_.FlowInto(w->x_ref, w->u_probe, w->f0);
+  for (Eigen::Index j = 0; j < w->u_probe.size(); ++j) {
+    w->u_probe.setZero();
+    w->u_probe[j] = kProbe;
+    model_.FlowInto(w->x_ref, w->u_probe, w->f1);
+    w->B.col(j) = (w->f1 - w->f0) / kProbe;
+  }
+}
+
+void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
+                                   double* demand) const {
+  tape_.InputInto(tau, &w->u_ref);
+  if (feedback_) {
+    tape_.StateInto(tau, &w->x_ref);
+    tape_.CostToGoInto(tau, &w->S);
+    InputMatrixAt(w);
+    w->error = x - w->x_ref;
+    w->s_error.noalias() = w->S * w->error;
+    w->bt_s_error.noalias() = w->B.transpose() * w->s_error;
+    u = w->u_ref;
+    u.noalias() -= R_inverse_ * w->bt_s_error;
+  } else {
+    u = w->u_ref;
+  }
+  if (demand) *demand = std::max(*demand, u.cwiseAbs().maxCoeff());
+  u = u.cwiseMax(model_.input_lower()).cwiseMin(model_.input_upper());
+}
+
 Eigen::VectorXd TrackingController::Input(double tau, const Eigen::VectorXd& x) const {
-  const Eigen::VectorXd x_ref = tape_.State(tau);
-  const Eigen::VectorXd u_ref = tape_.Input(tau);
-  if (!feedback_) return model_.ClipInput(u_ref);
-  Eigen::MatrixXd A, B;
-  model_.Linearize(x_ref, u_ref, &A, &B);
-  const Eigen::VectorXd u = u_ref - R_inverse_ * B.transpose() * (tape_.CostToGo(tau) * (x - x_ref));
-  return model_.ClipInput(u);
+  Workspace work = MakeWorkspace();
+  Eigen::VectorXd u(model_.num_inputs());
+  InputInto(tau, x, &work, u);
+  return u;
 }
 
 TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& controller,
                             const Eigen::VectorXd& x, double h, const StepOptions& options,
-                            double* max_abs_input) {
+                            double* max_abs_input, double* max_abs_demand) {
   const Tape& tape = controller.tape();
+  TrackingController::Workspace work = controller.MakeWorkspace();
   // The step's tape time starts at the tape point of equal phase (the nominal's own p0 time for
   // the nominal post-impact state).
-  const double tau0 = tape.TimeOfPhase(model, model.Phase(x));
-  const InputLaw law = [&](double t, const Eigen::VectorXd& state) {
-    const Eigen::VectorXd u = controller.Input(controller.TapeTime(tau0, t, state), state);
+  const double tau0 = tape.TimeOfPhase(model, model.Phase(x), &work.phase_state);
+  const InputLawInto law = [&](double t, const Eigen::VectorXd& state, Eigen::VectorXd& u) {
+    controller.InputInto(controller.TapeTime(tau0, t, state, &work), state, &work, u, max_abs_demand);
     if (max_abs_input) *max_abs_input = std::max(*max_abs_input, u.cwiseAbs().maxCoeff());
-    return u;
   };
   TrackedStep out;
   try {
@@ -72,7 +123,8 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
     out.last_terrain.push_back(h);
     if (out.last_terrain.size() > 5) out.last_terrain.erase(out.last_terrain.begin());
     step_options.record = record && step < options.record_steps;
-    const TrackedStep s = TakeTrackedStep(model, controller, x, h, step_options, &out.max_abs_input);
+    const TrackedStep s =
+        TakeTrackedStep(model, controller, x, h, step_options, &out.max_abs_input, &out.max_abs_demand);
     if (step_options.record) {
       RecordedStep r;
       r.terrain = h;
@@ -159,7 +211,8 @@ nlohmann::json SimulationReportJson(const SimulationReport& report, const Proble
                        {"fall_reason", w.survived ? nlohmann::json(nullptr) : nlohmann::json(w.fall_reason)},
                        {"last_terrain", terrain},
                        {"final_state", state},
-                       {"max_abs_input", w.max_abs_input}});
+                       {"max_abs_input", w.max_abs_input},
+                       {"max_abs_demand", w.max_abs_demand}});
   }
   return {{"walkers", walkers},
           {"steps", report.steps},

@@ -48,6 +48,7 @@ struct WalkerOutcome {
   std::vector<double> last_terrain;  // the last (up to) 5 terrain values, SI units, oldest first
   Eigen::VectorXd final_state;
   double max_abs_input = 0.0;        // largest |u| the controller applied (after clipping)
+  double max_abs_demand = 0.0;       // largest |u| it asked for (before clipping)
   std::vector<RecordedStep> recorded;
 };
 
@@ -59,18 +60,35 @@ struct SimulationReport {
   int survivors = 0;
 };
 
-// The controller's input at time t of a step whose tape time started at tau0.
+// The controller's input at time t of a step whose tape time started at tau0. B is the model's
+// df/du at the tape's (x*, u*)(tau): for a flow affine in u, the difference of two flows (exact to
+// rounding, and without differentiation on the hot path); otherwise from Linearize.
 class TrackingController {
  public:
   // Without `feedback` the input is the tape's u*(tau) alone (the open-loop cycle).
   TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
                      TrackingIndex index, bool feedback = true);
+
+  // One caller's scratch (the controller is shared between the walkers' threads).
+  struct Workspace {
+    Eigen::VectorXd x_ref, u_ref, u_probe, f0, f1, error, s_error, bt_s_error, phase_state;
+    Eigen::MatrixXd S, A, B;
+  };
+  Workspace MakeWorkspace() const;
+
+  // u, clipped to the model's limits, into `u` (sized num_inputs); `demand`, when given, gets the
+  // largest |u| before clipping.
+  void InputInto(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
+                 double* demand = nullptr) const;
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
   // Tape time to track at step time t, for a step that began at tape time tau0.
+  double TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const;
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
   const Tape& tape() const { return tape_; }
 
  private:
+  void InputMatrixAt(Workspace* work) const;  // work->B at (work->x_ref, work->u_ref)
+
   const HybridModel& model_;
   const Tape& tape_;
   Eigen::MatrixXd R_inverse_;
@@ -80,7 +98,8 @@ class TrackingController {
 
 // One tracked step from the post-impact state x on terrain h: the step's tape time starts at the
 // tape point of equal phase. `x_post` is the next post-impact state, or empty when the walker fell
-// (`fall_reason` says how). `max_abs_input`, when given, grows to the largest |u| applied.
+// (`fall_reason` says how). `max_abs_input` and `max_abs_demand`, when given, grow to the largest
+// |u| applied and asked for.
 struct TrackedStep {
   std::optional<Eigen::VectorXd> x_post;
   std::string fall_reason;
@@ -88,7 +107,7 @@ struct TrackedStep {
 };
 TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& controller,
                             const Eigen::VectorXd& x, double h, const StepOptions& options,
-                            double* max_abs_input = nullptr);
+                            double* max_abs_input = nullptr, double* max_abs_demand = nullptr);
 
 SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                  const Eigen::MatrixXd& R, const TerrainDistribution& terrain,

@@ -34,12 +34,25 @@ int Tape::Interval(double time) const {
 }
 
 Eigen::VectorXd Tape::State(double time) const {
-  if (size() == 1 || time <= t.front()) return x.front();
-  if (time >= t.back()) return x.back();
-  const int i = Interval(time);
+  Eigen::VectorXd out;
+  StateInto(time, &out);
+  return out;
+}
+
+void Tape::StateInto(double time, Eigen::VectorXd* out) const {
+  if (size() == 1 || time <= t.front()) {
+    *out = x.front();
+  } else if (time >= t.back()) {
+    *out = x.back();
+  } else {
+    StateInInterval(Interval(time), time, out);
+  }
+}
+
+void Tape::StateInInterval(int i, double time, Eigen::VectorXd* out) const {
   const double h = t[i + 1] - t[i];
   const HermiteWeights w = Weights((time - t[i]) / h, h);
-  return w.h00 * x[i] + w.h10 * xdot[i] + w.h01 * x[i + 1] + w.h11 * xdot[i + 1];
+  *out = w.h00 * x[i] + w.h10 * xdot[i] + w.h01 * x[i + 1] + w.h11 * xdot[i + 1];
 }
 
 Eigen::VectorXd Tape::StateRate(double time) const {
@@ -52,20 +65,40 @@ Eigen::VectorXd Tape::StateRate(double time) const {
 }
 
 Eigen::VectorXd Tape::Input(double time) const {
-  if (size() == 1 || time <= t.front()) return u.front();
-  if (time >= t.back()) return u.back();
-  const int i = Interval(time);
-  const double s = (time - t[i]) / (t[i + 1] - t[i]);
-  return (1 - s) * u[i] + s * u[i + 1];
+  Eigen::VectorXd out;
+  InputInto(time, &out);
+  return out;
+}
+
+void Tape::InputInto(double time, Eigen::VectorXd* out) const {
+  if (size() == 1 || time <= t.front()) {
+    *out = u.front();
+  } else if (time >= t.back()) {
+    *out = u.back();
+  } else {
+    const int i = Interval(time);
+    const double s = (time - t[i]) / (t[i + 1] - t[i]);
+    *out = (1 - s) * u[i] + s * u[i + 1];
+  }
 }
 
 Eigen::MatrixXd Tape::CostToGo(double time) const {
-  if (size() == 1 || time <= t.front()) return S.front();
-  if (time >= t.back()) return S.back();
-  const int i = Interval(time);
-  const double h = t[i + 1] - t[i];
-  const HermiteWeights w = Weights((time - t[i]) / h, h);
-  return w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
+  Eigen::MatrixXd out;
+  CostToGoInto(time, &out);
+  return out;
+}
+
+void Tape::CostToGoInto(double time, Eigen::MatrixXd* out) const {
+  if (size() == 1 || time <= t.front()) {
+    *out = S.front();
+  } else if (time >= t.back()) {
+    *out = S.back();
+  } else {
+    const int i = Interval(time);
+    const double h = t[i + 1] - t[i];
+    const HermiteWeights w = Weights((time - t[i]) / h, h);
+    *out = w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
+  }
 }
 
 void Tape::ComputePhases(const HybridModel& model) {
@@ -81,25 +114,37 @@ void Tape::ComputePhases(const HybridModel& model) {
 }
 
 double Tape::TimeOfPhase(const HybridModel& model, double phase) const {
+  Eigen::VectorXd scratch;
+  return TimeOfPhase(model, phase, &scratch);
+}
+
+double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const {
   if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhase before ComputePhases");
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
   const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
-  // Regula falsi inside the interval on the interpolated state's phase (monotone in practice).
+  // Regula falsi inside the interval on the interpolated state's phase (monotone in practice),
+  // Illinois variant: halving the value of an end that stays keeps it superlinear.
   double lo = t[i], hi = t[i + 1];
   double p_lo = phase_[i] - phase, p_hi = phase_[i + 1] - phase;
+  int side = 0;
   for (int iteration = 0; iteration < 60 && hi - lo > 1e-13; ++iteration) {
     double mid = lo - p_lo * (hi - lo) / (p_hi - p_lo);
     if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-    const double p_mid = model.Phase(State(mid)) - phase;
+    StateInInterval(i, mid, scratch);  // mid is inside interval i
+    const double p_mid = model.Phase(*scratch) - phase;
     if (std::fabs(p_mid) < 1e-14) return mid;
     if (p_mid < 0) {
       lo = mid;
       p_lo = p_mid;
+      if (side == -1) p_hi *= 0.5;
+      side = -1;
     } else {
       hi = mid;
       p_hi = p_mid;
+      if (side == 1) p_lo *= 0.5;
+      side = 1;
     }
   }
   return 0.5 * (lo + hi);

@@ -30,10 +30,16 @@ class Tape {
   Eigen::VectorXd StateRate(double time) const;
   Eigen::VectorXd Input(double time) const;
   Eigen::MatrixXd CostToGo(double time) const;
+  // The same into the caller's storage (sized on first use, then reused: the simulator's path).
+  void StateInto(double time, Eigen::VectorXd* out) const;
+  void InputInto(double time, Eigen::VectorXd* out) const;
+  void CostToGoInto(double time, Eigen::MatrixXd* out) const;
 
   // Caches Phase(x) at every knot; throws std::runtime_error unless it strictly increases.
   void ComputePhases(const HybridModel& model);
-  // The time at which the tape's phase equals `phase` (clamped to the tape's ends).
+  // The time at which the tape's phase equals `phase` (clamped to the tape's ends); `scratch` holds
+  // the interpolated states of the search.
+  double TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
   double TimeOfPhase(const HybridModel& model, double phase) const;
   const std::vector<double>& phases() const { return phase_; }
 
@@ -41,6 +47,8 @@ class Tape {
   int Interval(double time) const;
 
  private:
+  void StateInInterval(int i, double time, Eigen::VectorXd* out) const;
+
   std::vector<double> phase_;
 };
 

@@ -14,6 +14,7 @@
 #include "common/json_reader.h"
 #include "solver/gait_reference.h"
 #include "solver/problem.h"
+#include "solver/result.h"
 #include "solver/simulator.h"
 #include "test_support.h"
 
@@ -240,6 +241,100 @@ TEST(SimulatorTest, ControllerIsTheReferenceInputOnTheTape) {
   // The time index advances with time from the step's start and is held at the tape's end.
   EXPECT_DOUBLE_EQ(controller.TapeTime(0.4, 0.1, off), 0.5);
   EXPECT_EQ(controller.TapeTime(tape.end(), 1.0, off), tape.end());
+}
+
+
+// The simulator against the build of 8c83171 (before its allocation-free path): the files in
+// tests/data/reference_outcomes are `rlc simulate` outputs of that build (on results it solved,
+// and on two problems' own passive references). The controller's B now comes from flow
+// differences instead of AD, which changes it by rounding (1e-13 relative), and the arithmetic's
+// order differs, so the integrator can take other steps; states then agree to about its
+// tolerance. Every walker must take the same number of steps and fall for the same reason, except
+// a walker whose outcome the tolerance does not determine: one that changes when the integration
+// is made tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a
+// trip is decided by the last digits). Survivors end in the same state.
+struct ReferenceCase {
+  std::string input;    // a result or a problem, under tests/data/reference_outcomes or examples
+  std::string outcome;  // rlc simulate's output on it (8c83171)
+};
+
+struct Reference {
+  Problem problem;
+  Tape tape;
+};
+
+Reference LoadReference(const std::string& path) {
+  const json input = ParseJsonText(test_support::ReadSourceFile(path));
+  Reference r;
+  if (LooksLikeResult(input)) {
+    LoadedResult loaded = LoadResult(input);
+    r.problem = std::move(loaded.problem);
+    r.tape = std::move(loaded.tape);
+  } else {
+    r.problem = ParseProblem(input);
+    r.tape = MakePassiveReference(r.problem).tape;
+  }
+  return r;
+}
+
+TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
+  const std::string dir = "tests/data/reference_outcomes/";
+  const std::vector<ReferenceCase> cases = {
+      {dir + "compass_gait_survival.result.json", dir + "survival.phase.w3.s20.seed1.json"},
+      {dir + "compass_gait_robust.result.json", dir + "robust.time.w10.s30.seed1.json"},
+      {dir + "compass_gait_robust.result.json", dir + "robust.phase.w6.s30.seed2.json"},
+      {"examples/compass_gait_rough.json", dir + "rough.time.w10.s30.seed3.json"},
+      {"examples/slip_robust.json", dir + "slip.time.w4.s30.seed1.json"},
+  };
+  int walkers = 0, same = 0, undetermined = 0;
+  for (const ReferenceCase& c : cases) {
+    SCOPED_TRACE(c.outcome);
+    const Reference ref = LoadReference(c.input);
+    const json expected = ParseJsonText(test_support::ReadSourceFile(c.outcome));
+    SimulationOptions options;
+    options.walkers = expected.at("walker_count");
+    options.steps = expected.at("steps");
+    options.seed = expected.at("seed");
+    options.index = ParseTrackingIndex(expected.at("index"), "/index");
+    options.threads = 1;
+    const auto simulate = [&](const SimulationOptions& o) {
+      return SimulationReportJson(SimulateWalkers(*ref.problem.model, ref.tape, ref.problem.tracking.R,
+                                                  ref.problem.terrain, o),
+                                  ref.problem, o);
+    };
+    const json got = simulate(options);
+    ASSERT_EQ(got.at("walkers").size(), expected.at("walkers").size());
+    for (std::size_t i = 0; i < got.at("walkers").size(); ++i) {
+      SCOPED_TRACE(::testing::Message() << "walker " << i);
+      const json& g = got.at("walkers")[i];
+      const json& e = expected.at("walkers")[i];
+      ++walkers;
+      EXPECT_EQ(g.at("last_terrain").size(), e.at("last_terrain").size());
+      if (g.at("steps") == e.at("steps") && g.at("fall_reason") == e.at("fall_reason")) {
+        ++same;
+        EXPECT_EQ(g.at("last_terrain"), e.at("last_terrain"));
+        if (e.at("survived")) {
+          for (std::size_t k = 0; k < 4; ++k) {
+            EXPECT_NEAR(g.at("final_state")[k].get<double>(), e.at("final_state")[k].get<double>(), 1e-6) << k;
+          }
+          EXPECT_NEAR(g.at("max_abs_input").get<double>(), e.at("max_abs_input").get<double>(), 1e-6);
+        }
+        continue;
+      }
+      // Not the reference's outcome: only acceptable where the tolerance does not decide it.
+      SimulationOptions tight = options;
+      tight.walkers = static_cast<int>(i) + 1;  // a walker's terrain does not depend on the others
+      tight.ode.relative_tolerance = tight.ode.absolute_tolerance = 1e-10;
+      const json t = simulate(tight).at("walkers")[i];
+      EXPECT_TRUE(t.at("steps") != g.at("steps") || t.at("fall_reason") != g.at("fall_reason"))
+          << "outcome " << g.at("steps") << " " << g.at("fall_reason") << " against the reference's "
+          << e.at("steps") << " " << e.at("fall_reason") << ", and the same at tolerance 1e-10";
+      ++undetermined;
+    }
+  }
+  // The exceptions stay exceptions.
+  EXPECT_EQ(walkers, 33);
+  EXPECT_LE(undetermined, 1) << same << " of " << walkers << " walkers as the reference";
 }
 
 }  // namespace
