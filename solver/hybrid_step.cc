@@ -24,12 +24,14 @@ struct StepScratch {
   Dopri5Workspace sub_step;
 };
 
-// Refines the guard's root in [lo, hi] (times inside the accepted step that starts at step.t0)
-// with the Illinois variant of regula falsi, each evaluation a fresh DOPRI5 sub-step from the
-// step's start so that the located state is an integrated one.
-void LocateImpact(const HybridModel& model, const InputLawInto& input, const OdeRhsInto& rhs,
-                  const OdeStep& step, double terrain, double lo, double hi, double tolerance,
-                  StepScratch* s, StepOutcome* out) {
+// Refines the root of `event` (positive at lo, not at hi; times inside the accepted step that
+// starts at step.t0) with the Illinois variant of regula falsi, each evaluation a fresh DOPRI5
+// sub-step from the step's start so that the located state is an integrated one. The root's time
+// and state go to out->t_end and out->x_end, the input there to out->u_end.
+template <typename Event>
+void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRhsInto& rhs,
+                const OdeStep& step, const Event& event, double lo, double hi, double tolerance,
+                StepScratch* s, StepOutcome* out) {
   const auto state_at = [&](double t, Eigen::VectorXd* x) {
     if (t == step.t0) {
       *x = step.x0;
@@ -37,20 +39,16 @@ void LocateImpact(const HybridModel& model, const InputLawInto& input, const Ode
       Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0, &s->sub_step, x);
     }
   };
-  const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
-    input(t, x, s->u);
-    return model.Guard(x, s->u, terrain);
-  };
   state_at(lo, &s->x_lo);
   state_at(hi, &s->x_hi);
-  double g_lo = guard_at(lo, s->x_lo), g_hi = guard_at(hi, s->x_hi);
+  double g_lo = event(lo, s->x_lo), g_hi = event(hi, s->x_hi);
   int side = 0;
   for (int iteration = 0; iteration < 200; ++iteration) {
     if (std::fabs(g_hi) <= tolerance || hi - lo <= 1e-15 * std::max(1.0, std::fabs(hi))) break;
     double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
     if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
     state_at(t, &s->x);
-    const double g = guard_at(t, s->x);
+    const double g = event(t, s->x);
     if (g > 0.0) {
       lo = t;
       s->x_lo.swap(s->x);
@@ -69,7 +67,15 @@ void LocateImpact(const HybridModel& model, const InputLawInto& input, const Ode
   out->x_end = s->x_hi;
   out->u_end.resize(model.num_inputs());
   input(hi, s->x_hi, out->u_end);
-  out->guard_residual = std::fabs(model.Guard(s->x_hi, out->u_end, terrain));
+}
+
+// Trims the last recorded step at the impact so that the trajectory ends on the guard.
+void TrimRecording(const StepOptions& options, const OdeRhsInto& rhs, StepOutcome* out) {
+  if (!options.record) return;
+  OdeStep& last = out->trajectory.back();
+  last.t1 = out->t_end;
+  last.x1 = out->x_end;
+  rhs(out->t_end, out->x_end, last.f1);
 }
 
 }  // namespace
@@ -108,35 +114,42 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
       out.x_end = x1;
       return out;
     }
-    if (model.GuardActive(x1) && guard_at(step.t1, x1) <= 0.0) {
-      // The guard was reached in this step. If the step began with the guard inactive, find where
-      // it became active: a foot already below the ground there has tripped, not struck.
-      double lo = step.t0;
-      if (!model.GuardActive(step.x0)) {
-        double hi = step.t1;
-        for (int i = 0; i < 60; ++i) {
-          const double mid = 0.5 * (lo + hi);
-          (model.GuardActive(step.Interpolate(mid)) ? hi : lo) = mid;
-        }
-        lo = hi;
-        const Eigen::VectorXd x_on = step.Interpolate(lo);
-        if (guard_at(lo, x_on) <= 0.0) {
+    // Where the guard became armed inside this step (the legs crossed, the apex passed), look at
+    // the foot there on the step's interpolant, whatever the guard does by the step's end: a foot
+    // below the ground that comes back up within one step has tripped all the same.
+    double lo = step.t0;
+    if (!model.GuardActive(step.x0) && model.GuardActive(x1)) {
+      double hi = step.t1;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (model.GuardActive(step.Interpolate(mid)) ? hi : lo) = mid;
+      }
+      lo = hi;
+      const Eigen::VectorXd x_on = step.Interpolate(lo);
+      if (guard_at(lo, x_on) <= 0.0) {
+        if (options.scuffing == Scuffing::kFall) {
           out.kind = StepOutcome::Kind::kFall;
           out.fall_reason = "swing foot below the ground when the guard became active (trip)";
           out.t_end = lo;
           out.x_end = x_on;
           return out;
         }
+        // Drake's witness max(phi, -activation) turns non-positive where the guard is armed: the
+        // impact is there, located on the integrated state.
+        const auto disarmed = [&](double, const Eigen::VectorXd& x) { return -model.GuardActivation(x); };
+        out.kind = StepOutcome::Kind::kImpact;
+        out.scuffed = true;
+        LocateRoot(model, input, rhs, step, disarmed, step.t0, step.t1, options.guard_tolerance, &scratch, &out);
+        out.guard_residual = std::fabs(model.GuardActivation(out.x_end));
+        TrimRecording(options, rhs, &out);
+        return out;
       }
+    }
+    if (model.GuardActive(x1) && guard_at(step.t1, x1) <= 0.0) {
       out.kind = StepOutcome::Kind::kImpact;
-      LocateImpact(model, input, rhs, step, terrain, lo, step.t1, options.guard_tolerance, &scratch, &out);
-      if (options.record) {
-        // Trim the last recorded step at the impact so that the trajectory ends on the guard.
-        OdeStep& last = out.trajectory.back();
-        last.t1 = out.t_end;
-        last.x1 = out.x_end;
-        rhs(out.t_end, out.x_end, last.f1);
-      }
+      LocateRoot(model, input, rhs, step, guard_at, lo, step.t1, options.guard_tolerance, &scratch, &out);
+      out.guard_residual = std::fabs(model.Guard(out.x_end, out.u_end, terrain));
+      TrimRecording(options, rhs, &out);
       return out;
     }
     if (step.t1 >= t_limit) {

@@ -117,7 +117,7 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
   const Tape& tape = controller.tape();
   WalkerOutcome out;
   Eigen::VectorXd x = tape.x[tape.post_impact_knot];
-  StepOptions step_options{options.ode, max_duration, false, 1e-12};
+  StepOptions step_options{options.ode, max_duration, false, 1e-12, options.scuffing};
   for (int step = 0; step < options.steps; ++step) {
     const double h = terrain.Sample(rng);
     out.last_terrain.push_back(h);
@@ -143,6 +143,7 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
     }
     x = *s.x_post;
     out.steps = step + 1;
+    out.scuffs += s.outcome.scuffed ? 1 : 0;
   }
   out.survived = true;
   out.final_state = x;
@@ -212,12 +213,14 @@ nlohmann::json SimulationReportJson(const SimulationReport& report, const Proble
                        {"last_terrain", terrain},
                        {"final_state", state},
                        {"max_abs_input", w.max_abs_input},
-                       {"max_abs_demand", w.max_abs_demand}});
+                       {"max_abs_demand", w.max_abs_demand},
+                       {"scuffs", w.scuffs}});
   }
   return {{"walkers", walkers},
           {"steps", report.steps},
           {"seed", options.seed},
           {"index", TrackingIndexName(options.index)},
+          {"scuffing", ScuffingName(options.scuffing)},
           {"terrain_unit", problem.terrain_unit},
           {"mean_steps", report.mean_steps},
           {"median_steps", report.median_steps},

@@ -26,6 +26,7 @@ struct SimulationOptions {
   int steps = 100;
   std::uint64_t seed = 1;
   TrackingIndex index = TrackingIndex::kTime;
+  Scuffing scuffing = Scuffing::kFall;  // what a foot below the ground where the guard is armed means
   int threads = 0;              // 0: one per core
   double max_step_duration = 0; // 0: three nominal periods
   OdeOptions ode{1e-8, 1e-8, 1e-3, 0.02, 200000};
@@ -49,6 +50,8 @@ struct WalkerOutcome {
   Eigen::VectorXd final_state;
   double max_abs_input = 0.0;        // largest |u| the controller applied (after clipping)
   double max_abs_demand = 0.0;       // largest |u| it asked for (before clipping)
+  int scuffs = 0;                    // impacts where the guard was armed, the foot below the ground
+                                     // (Scuffing::kIgnored; a trip otherwise)
   std::vector<RecordedStep> recorded;
 };
 

@@ -249,10 +249,11 @@ TEST(SimulatorTest, ControllerIsTheReferenceInputOnTheTape) {
 // and on two problems' own passive references). The controller's B now comes from flow
 // differences instead of AD, which changes it by rounding (1e-13 relative), and the arithmetic's
 // order differs, so the integrator can take other steps; states then agree to about its
-// tolerance. Every walker must take the same number of steps and fall for the same reason, except
-// a walker whose outcome the tolerance does not determine: one that changes when the integration
-// is made tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a
-// trip is decided by the last digits). Survivors end in the same state.
+// tolerance. And a trip is now caught inside an integration step. Every walker must take the same
+// number of steps and fall for the same reason, except a walker that trips inside one step, or
+// whose outcome the tolerance does not determine: one that changes when the integration is made
+// tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a trip is
+// decided by the last digits). Survivors end in the same state.
 struct ReferenceCase {
   std::string input;    // a result or a problem, under tests/data/reference_outcomes or examples
   std::string outcome;  // rlc simulate's output on it (8c83171)
@@ -286,7 +287,7 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
       {"examples/compass_gait_rough.json", dir + "rough.time.w10.s30.seed3.json"},
       {"examples/slip_robust.json", dir + "slip.time.w4.s30.seed1.json"},
   };
-  int walkers = 0, same = 0, undetermined = 0;
+  int walkers = 0, same = 0, undetermined = 0, tripped_within_a_step = 0;
   for (const ReferenceCase& c : cases) {
     SCOPED_TRACE(c.outcome);
     const Reference ref = LoadReference(c.input);
@@ -321,9 +322,30 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
         }
         continue;
       }
-      // Not the reference's outcome: only acceptable where the tolerance does not decide it.
+      // Not the reference's outcome. Acceptable for two reasons only. (1) A trip inside one
+      // accepted integration step, which 8c83171 could not see (it looked at the crossing only when
+      // the step ended with the foot below the ground): the fatal step's last accepted state has
+      // the legs crossed and the foot back above the ground.
+      SimulationOptions alone = options;
+      alone.walkers = static_cast<int>(i) + 1;  // a walker's terrain does not depend on the others
+      alone.record_walkers = alone.walkers;
+      alone.record_steps = alone.steps;
+      const SimulationReport recorded = SimulateWalkers(*ref.problem.model, ref.tape, ref.problem.tracking.R,
+                                                        ref.problem.terrain, alone);
+      const WalkerOutcome& w = recorded.walkers[i];
+      ASSERT_EQ(w.steps, g.at("steps").get<int>());
+      if (w.fall_reason.find("(trip)") != std::string::npos) {
+        const RecordedStep& fatal = w.recorded.back();
+        const Eigen::VectorXd& last = fatal.x.back();
+        const Eigen::VectorXd u = Eigen::VectorXd::Zero(ref.problem.model->num_inputs());
+        if (ref.problem.model->GuardActive(last) && ref.problem.model->Guard(last, u, fatal.terrain) > 0.0) {
+          ++tripped_within_a_step;
+          continue;
+        }
+      }
+      // (2) The tolerance does not decide the outcome: it changes when the integration is tighter.
       SimulationOptions tight = options;
-      tight.walkers = static_cast<int>(i) + 1;  // a walker's terrain does not depend on the others
+      tight.walkers = static_cast<int>(i) + 1;
       tight.ode.relative_tolerance = tight.ode.absolute_tolerance = 1e-10;
       const json t = simulate(tight).at("walkers")[i];
       EXPECT_TRUE(t.at("steps") != g.at("steps") || t.at("fall_reason") != g.at("fall_reason"))
@@ -334,7 +356,7 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
   }
   // The exceptions stay exceptions.
   EXPECT_EQ(walkers, 33);
-  EXPECT_LE(undetermined, 1) << same << " of " << walkers << " walkers as the reference";
+  EXPECT_LE(undetermined + tripped_within_a_step, 2) << same << " of " << walkers << " walkers as the reference";
 }
 
 }  // namespace
