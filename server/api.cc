@@ -11,6 +11,7 @@
 #include "server/phase_data.h"
 #include "server/sweep.h"
 #include "solver/problem.h"
+#include "solver/hybrid_step.h"
 #include "solver/robust_cycle.h"
 
 namespace rlc {
@@ -496,6 +497,7 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   }
   reader.Integer("seed", 1, 0, 1LL << 62);
   if (reader.Has("index")) ParseTrackingIndex(reader.String("index"), "/index");
+  if (reader.Has("scuffing")) ParseScuffing(reader.String("scuffing"), "/scuffing");
   std::optional<std::pair<double, double>> terrain_range;  // in the solve's unit
   if (const nlohmann::json* terrain = reader.Child("terrain")) {
     JsonObjectReader t(*terrain, "/terrain");

@@ -44,6 +44,7 @@ constexpr const char* kUsage =
     "  rlc deadbeat PROBLEM.json [--points P]   (slip: the deadbeat leg-angle law over the terrain range)\n"
     "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
     "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
+    "               [--scuffing fall|ignored]   (ignored: a foot below the ground at the crossing is no trip)\n"
     "               [--record-walkers R --record-steps M]   (their trajectories, for plots)\n"
     "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
     "  rlc analyze FILE [--walkers W] [--steps N] [--seed S] [--index time|phase] [--threads T]\n"
@@ -203,7 +204,7 @@ int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream&
   }
   if (!outcome.success) {
     err << "rlc: " << outcome.message << "\n";
-    return 1;
+    return outcome.status == "unverified" ? 3 : 1;
   }
   return 0;
 }
@@ -289,7 +290,7 @@ int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostrea
 
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
-  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps"});
+  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps", "scuffing"});
   SimulationRequest request;
   request.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   request.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
@@ -300,6 +301,12 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   if (const std::string index = flags.String("index", ""); !index.empty()) {
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
     request.index = ParseTrackingIndex(index, "--index");
+  }
+  if (const std::string scuffing = flags.String("scuffing", ""); !scuffing.empty()) {
+    if (scuffing != "fall" && scuffing != "ignored") {
+      throw UsageError("--scuffing must be fall or ignored (got " + scuffing + ")");
+    }
+    request.scuffing = ParseScuffing(scuffing, "--scuffing");
   }
   const nlohmann::json result = RunSimulation(ReadJsonFile(args[1]), request, &err);
   out << result.dump(2) << "\n";

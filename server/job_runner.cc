@@ -25,22 +25,14 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   SolveJobOutcome out;
   out.result = ResultJson(problem, report, tape, verification);
   if (!verification_error.empty()) out.result["verification_error"] = verification_error;
-  out.success = report.success;
+  const Verdict verdict = JudgeSolve(report, verification ? &*verification : nullptr, verification_error);
+  out.result["status"] = verdict.status;
+  out.result["verdict"] = VerdictJson(verdict);
+  out.status = verdict.status;
+  out.success = verdict.status == "solved";
   out.objective_value = report.objective;
   out.solver_status = report.ipopt.status_name;
-  if (report.ipopt.converged && report.largest_violation.relative <= 1e-5 && !report.cost_to_go_definite) {
-    out.message = "the solve failed: Ipopt converged, but to an indefinite S (eigenvalue " +
-                  FormatNumber(report.smallest_cost_to_go_eigenvalue) + " of S's largest at knot " +
-                  std::to_string(report.smallest_cost_to_go_eigenvalue_knot) +
-                  "): a periodic solution of the Riccati equation that is not the LQR cost-to-go, whose "
-                  "negative costs the objective rewards; start from another guess (a warm start from a "
-                  "neighbouring solve) or change Q and R";
-  } else if (!report.success) {
-    out.message = "the solve failed: Ipopt status " + report.ipopt.status_name +
-                  "; largest constraint violation " + FormatNumber(report.largest_violation.amount) +
-                  " (relative " + FormatNumber(report.largest_violation.relative) + ")" +
-                  " (" + report.largest_violation.description + ")";
-  }
+  out.message = verdict.Explanation();
   return out;
 }
 
@@ -89,6 +81,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
   options.seed = request.seed;
   options.threads = request.threads;
   options.index = request.index.value_or(problem.tracking_index);
+  options.scuffing = request.scuffing;
   options.record_walkers = request.record_walkers;
   options.record_steps = request.record_steps;
   if (log) *log << "rlc simulate: " << options.walkers << " walkers x " << options.steps << " steps\n";

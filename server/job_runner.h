@@ -16,7 +16,8 @@ namespace rlc {
 
 struct SolveJobOutcome {
   nlohmann::json result;  // the result JSON (also for a failed solve)
-  bool success = false;
+  std::string status;     // the verdict: solved, unverified or failed (solver/verification.h)
+  bool success = false;   // solved
   std::string message;    // why it failed
   double objective_value = 0.0;
   std::string solver_status;
@@ -31,6 +32,7 @@ struct SimulationRequest {
   int steps = 100;
   std::uint64_t seed = 1;
   std::optional<TrackingIndex> index;  // default: the problem's tracking index
+  Scuffing scuffing = Scuffing::kFall;  // "ignored": a foot below the ground at the crossing is no trip
   int threads = 0;
   // Optional override of the terrain range (in the problem's unit), uniform.
   std::optional<double> terrain_low, terrain_high;

@@ -1,12 +1,14 @@
 #include "server/sweep.h"
 
 #include <map>
+#include <optional>
 #include <set>
 #include <utility>
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
 #include "solver/problem.h"
+#include "solver/hybrid_step.h"
 #include "solver/robust_cycle.h"
 
 namespace rlc {
@@ -167,6 +169,10 @@ SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
                      "must be >= 1 with walkers x steps <= " + std::to_string(limits.max_simulated_steps));
   }
   const long long seed = simulation.Integer("seed", 1, 0, 1LL << 62);
+  std::optional<std::string> scuffing;  // passed on only when given, so that older sweeps' requests stay as they were
+  if (simulation.Has("scuffing")) {
+    scuffing = ScuffingName(ParseScuffing(simulation.String("scuffing"), simulation.PointerTo("scuffing")));
+  }
   simulation.Finish();
   const nlohmann::json* along = nullptr;
   if (const nlohmann::json* warm = reader.Child("warm_start")) {
@@ -178,6 +184,7 @@ SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
   reader.Finish();
   plan.request = body;
   plan.request["simulation"] = {{"walkers", walkers}, {"steps", steps}, {"seed", seed}};
+  if (scuffing) plan.request["simulation"]["scuffing"] = *scuffing;
 
   const auto points = grid ? GridPoints(base, *grid) : ListPoints(base, *list);
   if (along) {

@@ -42,6 +42,7 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
   r.seed = body.value("seed", 1ULL);
   r.threads = 1;  // one core per job: the supervisor runs one worker per core
   if (body.contains("index")) r.index = ParseTrackingIndex(body["index"].get<std::string>(), "/index");
+  if (body.contains("scuffing")) r.scuffing = ParseScuffing(body["scuffing"].get<std::string>(), "/scuffing");
   if (body.contains("terrain")) {
     r.terrain_low = body["terrain"]["low"].get<double>();
     r.terrain_high = body["terrain"]["high"].get<double>();

@@ -23,7 +23,7 @@ struct AnalysisOptions {
   std::uint64_t seed = 1;
   int threads = 0;
   int constant_steps = 200;    // steps per constant-terrain walk
-  double constant_step = 0.0;  // grid spacing of the constant terrain (SI); 0: range / 40
+  double constant_step = 0.0;  // grid spacing of the constant terrain (SI); 0: the range's width / 20
   double finite_difference_step = 1e-6;
 };
 

@@ -103,6 +103,9 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   integrator.Reset(t0, x0);
   StepOutcome out;
   const double t_limit = t0 + options.max_duration;
+  // Whether a guard that is active strikes when it reaches zero; off while a scuffing foot is below
+  // the ground (Scuffing::kIgnored).
+  bool armed = true;
   while (true) {
     const OdeStep& step = integrator.Advance(t_limit);
     if (options.record) out.trajectory.push_back(step);
@@ -114,7 +117,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
       out.x_end = x1;
       return out;
     }
-    // Where the guard became armed inside this step (the legs crossed, the apex passed), look at
+    // Where the guard became active inside this step (the legs crossed, the apex passed), look at
     // the foot there on the step's interpolant, whatever the guard does by the step's end: a foot
     // below the ground that comes back up within one step has tripped all the same.
     double lo = step.t0;
@@ -126,31 +129,27 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
       }
       lo = hi;
       const Eigen::VectorXd x_on = step.Interpolate(lo);
-      if (guard_at(lo, x_on) <= 0.0) {
-        if (options.scuffing == Scuffing::kFall) {
-          out.kind = StepOutcome::Kind::kFall;
-          out.fall_reason = "swing foot below the ground when the guard became active (trip)";
-          out.t_end = lo;
-          out.x_end = x_on;
-          return out;
-        }
-        // Drake's witness max(phi, -activation) turns non-positive where the guard is armed: the
-        // impact is there, located on the integrated state.
-        const auto disarmed = [&](double, const Eigen::VectorXd& x) { return -model.GuardActivation(x); };
+      armed = guard_at(lo, x_on) > 0.0;
+      if (!armed && options.scuffing == Scuffing::kFall) {
+        out.kind = StepOutcome::Kind::kFall;
+        out.fall_reason = "swing foot below the ground when the guard became active (trip)";
+        out.t_end = lo;
+        out.x_end = x_on;
+        return out;
+      }
+      out.scuffed = out.scuffed || !armed;
+    }
+    if (model.GuardActive(x1)) {
+      const bool above = guard_at(step.t1, x1) > 0.0;
+      if (armed && !above) {
         out.kind = StepOutcome::Kind::kImpact;
-        out.scuffed = true;
-        LocateRoot(model, input, rhs, step, disarmed, step.t0, step.t1, options.guard_tolerance, &scratch, &out);
-        out.guard_residual = std::fabs(model.GuardActivation(out.x_end));
+        LocateRoot(model, input, rhs, step, guard_at, lo, step.t1, options.guard_tolerance, &scratch, &out);
+        out.guard_residual = std::fabs(model.Guard(out.x_end, out.u_end, terrain));
         TrimRecording(options, rhs, &out);
         return out;
       }
-    }
-    if (model.GuardActive(x1) && guard_at(step.t1, x1) <= 0.0) {
-      out.kind = StepOutcome::Kind::kImpact;
-      LocateRoot(model, input, rhs, step, guard_at, lo, step.t1, options.guard_tolerance, &scratch, &out);
-      out.guard_residual = std::fabs(model.Guard(out.x_end, out.u_end, terrain));
-      TrimRecording(options, rhs, &out);
-      return out;
+      // A foot that scuffed through the ground strikes once it comes down on it from above.
+      armed = armed || above;
     }
     if (step.t1 >= t_limit) {
       out.kind = StepOutcome::Kind::kTimeout;

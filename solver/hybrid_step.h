@@ -17,12 +17,12 @@ using InputLaw = std::function<Eigen::VectorXd(double t, const Eigen::VectorXd& 
 // The same written into `u` (already sized num_inputs), for the simulator's allocation-free path.
 using InputLawInto = std::function<void(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u)>;
 
-// What a swing foot below the ground at the instant the guard is armed (the compass gait's legs
-// crossing, the SLIP's apex) means.
+// What a swing foot below the ground at the instant the guard becomes active (the compass gait's
+// legs crossing, the SLIP's apex) means.
 enum class Scuffing {
   kFall,     // a trip: the robot has fallen (rlc's default)
-  kIgnored,  // Drake's convention: the impact happens there (Drake's witness max(phi, swing -
-             // stance) turns non-positive at the crossing); no fall
+  kIgnored,  // the foot passes through the ground (scuffing, which analyses of knee-less walkers
+             // ignore); the heel strike is the guard's next zero from above
 };
 std::string ScuffingName(Scuffing scuffing);
 // "fall" or "ignored"; InputError at `pointer` otherwise.
@@ -36,7 +36,7 @@ struct StepOutcome {
   Eigen::VectorXd x_end;      // pre-impact state
   Eigen::VectorXd u_end;      // input at the impact
   double guard_residual = 0;  // |guard| at the located impact
-  bool scuffed = false;       // the impact is at the arming instant with the foot below the ground
+  bool scuffed = false;       // the foot passed below the ground (Scuffing::kIgnored)
   std::vector<OdeStep> trajectory;  // accepted steps, when recorded
 };
 

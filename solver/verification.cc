@@ -5,6 +5,7 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "common/json_reader.h"
 #include "solver/hybrid_step.h"
 #include "solver/periodic_lqr.h"
 
@@ -144,6 +145,82 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
     }
   }
   return v;
+}
+
+}  // namespace rlc
+
+namespace rlc {
+
+std::vector<std::string> Verdict::FailedChecks() const {
+  std::vector<std::string> out;
+  for (const VerdictCheck& c : checks) {
+    if (!c.passed) out.push_back(c.name);
+  }
+  return out;
+}
+
+std::string Verdict::Explanation() const {
+  if (status == "solved") return "";
+  if (status == "failed") return "the solve failed: Ipopt status " + convergence;
+  std::string out = "the solve is unverified: Ipopt converged (" + convergence + "), but";
+  bool first = true;
+  for (const VerdictCheck& c : checks) {
+    if (c.passed) continue;
+    out += (first ? " " : "; ") + c.detail;
+    first = false;
+  }
+  return out;
+}
+
+Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
+                   const std::string& verification_error, const VerdictTolerances& tolerances) {
+  Verdict v;
+  v.convergence = report.ipopt.status_name;
+  const auto check = [&](const std::string& name, double value, double tolerance, bool passed,
+                         const std::string& what) {
+    v.checks.push_back({name, value, tolerance, passed,
+                        passed ? "" : what + " " + FormatNumber(value) + " (tolerance " + FormatNumber(tolerance) + ")"});
+  };
+  check("constraint_violation", report.largest_violation.relative, tolerances.constraint_violation,
+        report.largest_violation.relative <= tolerances.constraint_violation,
+        "the largest constraint violation (" + report.largest_violation.description + ") is, relative,");
+  check("cost_to_go_definite", report.smallest_cost_to_go_eigenvalue, -tolerances.cost_to_go_eigenvalue,
+        report.smallest_cost_to_go_eigenvalue >= -tolerances.cost_to_go_eigenvalue,
+        "S is indefinite (a periodic Riccati solution that is not the LQR cost-to-go; knot " +
+            std::to_string(report.smallest_cost_to_go_eigenvalue_knot) + "): its smallest eigenvalue over its largest is");
+  if (!verification) {
+    v.checks.push_back({"reintegration", 0.0, 0.0, false, "re-integrating the solution failed: " + verification_error});
+  } else {
+    check("closure", verification->closure_error, tolerances.closure,
+          verification->closure_error <= tolerances.closure,
+          "the re-integrated tape does not close across the impact: closure error");
+    const double gap = std::fabs(report.objective - verification->integrated_objective);
+    const double scale = std::max(std::fabs(report.objective), std::fabs(verification->integrated_objective));
+    const double allowed = tolerances.objective_gap * scale + 1e-9 * std::fabs(report.initial_objective);
+    check("objective_gap", scale > 0 ? gap / scale : 0.0, tolerances.objective_gap, gap <= allowed,
+          "the collocated and re-integrated objectives differ (" + FormatNumber(report.objective) + " against " +
+              FormatNumber(verification->integrated_objective) + "), relative");
+    check("riccati_sweep", verification->riccati_sweep_difference, tolerances.riccati_sweep,
+          verification->riccati_sweep_difference <= tolerances.riccati_sweep,
+          "S differs from the independent Riccati sweep by, relative,");
+  }
+  if (!report.ipopt.converged) {
+    v.status = "failed";
+  } else {
+    v.status = v.FailedChecks().empty() ? "solved" : "unverified";
+  }
+  return v;
+}
+
+nlohmann::json VerdictJson(const Verdict& verdict) {
+  nlohmann::json checks = nlohmann::json::array();
+  for (const VerdictCheck& c : verdict.checks) {
+    checks.push_back({{"name", c.name}, {"value", c.value}, {"tolerance", c.tolerance}, {"passed", c.passed}});
+  }
+  return {{"status", verdict.status},
+          {"convergence", verdict.convergence},
+          {"failed_checks", verdict.FailedChecks()},
+          {"checks", checks}};
 }
 
 }  // namespace rlc

@@ -6,7 +6,10 @@
 //  - the objective recomputed on an accurately re-integrated nominal tape, its periodic LQR by
 //    backward sweeps, and each sample's impact located on it.
 
+#include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
@@ -27,6 +30,46 @@ struct Verification {
 
 // Throws std::runtime_error when the re-integrated tape falls or misses a guard.
 Verification VerifySolution(const Problem& problem, const CycleLayout& layout, const Tape& tape);
+
+// What makes a solve `solved`: Ipopt converged (to its tolerance, or only to its acceptable level,
+// which the verdict names), and every check of the solution met its stated tolerance. A solve
+// that converged but failed a check is `unverified`, with the checks it failed; one that did not
+// converge is `failed`.
+struct VerdictTolerances {
+  double constraint_violation = 1e-5;  // largest violation relative to its constraint's scale
+  double cost_to_go_eigenvalue = kIndefiniteCostToGo;  // S's smallest eigenvalue >= -this x largest
+  double closure = 1e-3;               // max |Delta(x-) - x(p0)| of the re-integrated tape
+  // |collocated - integrated objective| <= objective_gap x max(|either|) + 1e-9 x |initial|: the
+  // optimiser can exploit the collocation's error (DESIGN section 3: 0.0106 against 0.0187).
+  double objective_gap = 1e-2;
+  // S against the independent backward sweep, relative: an S that is not the LQR cost-to-go is off
+  // by tens of percent (BENCHMARKS, warm starts: 64-72 %); the collocation's own error is 3e-5 at
+  // the paper's Q and 3.3 % at Q = 1e4 (the survival example).
+  double riccati_sweep = 5e-2;
+};
+
+struct VerdictCheck {
+  std::string name;  // constraint_violation, cost_to_go_definite, reintegration, closure,
+                     // objective_gap, riccati_sweep
+  double value = 0.0;
+  double tolerance = 0.0;
+  bool passed = false;
+  std::string detail;  // for a failed check: what failed, in words
+};
+
+struct Verdict {
+  std::string status;       // "solved", "unverified" or "failed"
+  std::string convergence;  // "solve_succeeded", "solved_to_acceptable_level" or Ipopt's failure
+  std::vector<VerdictCheck> checks;
+  std::vector<std::string> FailedChecks() const;
+  // One line: why the solve is not solved (empty when it is).
+  std::string Explanation() const;
+};
+
+// `verification` is null when re-integrating the solution failed (`verification_error` says why).
+Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
+                   const std::string& verification_error, const VerdictTolerances& tolerances = {});
+nlohmann::json VerdictJson(const Verdict& verdict);
 
 // The accurately re-integrated nominal tape (from x(p0), backward to the tape's start and forward
 // through the nominal impact to its end) with its periodic LQR.

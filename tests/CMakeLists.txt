@@ -45,6 +45,7 @@ rlc_add_test(passive_gait_test LIBS rlc_solver)
 rlc_add_test(periodic_lqr_test LIBS rlc_solver)
 rlc_add_test(simulator_test LIBS rlc_solver)
 rlc_add_test(fall_criteria_test LIBS rlc_solver)
+rlc_add_test(verdict_test LIBS rlc_solver)
 rlc_add_test(cli_test LIBS rlc_cli)
 
 # cli_test also runs the real binary once.

@@ -18,7 +18,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/json_reader.h"
 #include "server/cli.h"
+#include "solver/gait_reference.h"
+#include "solver/problem.h"
+#include "solver/simulator.h"
 #include "test_support.h"
 
 namespace rlc {
@@ -119,11 +123,23 @@ TEST(CliTest, SimulatePrintsTheWalkersAsJson) {
   EXPECT_EQ(out.at("seed"), 3);
   EXPECT_EQ(out.at("reference"), "passive");
   const double mean = out.at("mean_steps");
-  const int survivors = out.at("survivors");
-  EXPECT_GE(mean, 0.0);
-  EXPECT_LE(mean, 5.0);
-  EXPECT_GE(survivors, 0);
-  EXPECT_LE(survivors, 2);
+  // The same walk by the library (the passive reference, seed 3): the CLI prints its walkers.
+  {
+    const Problem problem = ParseProblem(ParseJsonText(test_support::ReadSourceFile("examples/compass_gait_rough.json")));
+    const PassiveReference reference = MakePassiveReference(problem);
+    SimulationOptions options;
+    options.walkers = 2;
+    options.steps = 5;
+    options.seed = 3;
+    options.index = problem.tracking_index;
+    const SimulationReport report =
+        SimulateWalkers(*problem.model, reference.tape, problem.tracking.R, problem.terrain, options);
+    EXPECT_EQ(out.at("survivors"), report.survivors);
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(out.at("walkers")[i].at("steps"), report.walkers[i].steps) << i;
+      EXPECT_EQ(out.at("walkers")[i].at("survived"), report.walkers[i].survived) << i;
+    }
+  }
   double sum = 0;
   for (const json& w : out.at("walkers")) sum += w.at("steps").get<double>();
   EXPECT_DOUBLE_EQ(mean, sum / 2);

@@ -55,18 +55,39 @@ TEST(FallCriteriaTest, TripWithinOneIntegrationStepIsCaught) {
   EXPECT_LT(model.Guard(step.x_end, Eigen::VectorXd::Zero(1), kSlope), -0.05);
 }
 
-TEST(FallCriteriaTest, IgnoredScuffingStrikesWhereTheLegsCross) {
+TEST(FallCriteriaTest, IgnoredScuffingPassesThroughTheGroundAndStrikesFromAbove) {
   const CompassGait model = test_support::DefaultCompassGait();
   StepOptions options = OneLongStep();
   options.scuffing = Scuffing::kIgnored;
   const StepOutcome step = IntegrateStep(model, kNoTorque, 0.0, FlungSwing(), kSlope, options);
-  // Drake's convention: the witness max(phi, swing - stance) turns non-positive at the crossing,
-  // which is then the impact, located on the integrated state.
-  EXPECT_EQ(step.kind, StepOutcome::Kind::kImpact);
+  // No trip: the foot passed below the ground and the step went on past the scuffing
+  // integration step, with the guard disarmed until the foot is above the ground again (this
+  // fling then falls forward: the stance leg passes 90 degrees before any heel strike).
   EXPECT_TRUE(step.scuffed);
-  EXPECT_NEAR(model.GuardActivation(step.x_end), 0.0, 1e-11);
-  EXPECT_LT(model.Guard(step.x_end, step.u_end, kSlope), -0.05);
-  EXPECT_NEAR(step.t_end, step.trajectory.back().t1, 0.0);
+  EXPECT_EQ(step.fall_reason.find("(trip)"), std::string::npos) << step.fall_reason;
+  EXPECT_GT(step.t_end, step.trajectory.front().t1);
+  EXPECT_EQ(step.fall_reason, "stance leg passed 90 degrees");
+}
+
+TEST(FallCriteriaTest, IgnoredScuffingNeverStrikesFromBelow) {
+  // The classic passive gait's step on ground sloping up 0.3 rad: the foot is below it where the
+  // legs cross and stays below (st + sw only grows towards the heel strike), so with scuffing
+  // ignored the guard is never armed and nothing strikes; with scuffing a fall it is a trip.
+  const CompassGait model = test_support::DefaultCompassGait();
+  StepOptions options;
+  options.ode = OdeOptions{1e-10, 1e-10, 1e-3, 0.01, 100000};
+  options.max_duration = 1.0;
+  options.scuffing = Scuffing::kIgnored;
+  const StepOutcome step =
+      IntegrateStep(model, kNoTorque, 0.0, State(-0.21877, 0.32377, 1.09287, 0.37613), -0.3, options);
+  EXPECT_TRUE(step.scuffed);
+  EXPECT_NE(step.kind, StepOutcome::Kind::kImpact);
+  // The same with scuffing a fall: a trip.
+  options.scuffing = Scuffing::kFall;
+  const StepOutcome tripped =
+      IntegrateStep(model, kNoTorque, 0.0, State(-0.21877, 0.32377, 1.09287, 0.37613), -0.3, options);
+  EXPECT_EQ(tripped.kind, StepOutcome::Kind::kFall);
+  EXPECT_NE(tripped.fall_reason.find("(trip)"), std::string::npos) << tripped.fall_reason;
 }
 
 TEST(FallCriteriaTest, FootAboveTheGroundAtTheCrossingStrikesOnTheGuard) {

@@ -95,8 +95,41 @@ TEST_F(PeriodicLqrTest, CostToGoIsSymmetricPositiveSemidefiniteAtEveryKnot) {
   }
 }
 
+// T by finite differences of the hybrid map itself, by another code path: each pre-impact state
+// c0 +- delta e_j integrated (the test's own RK4, unforced as the passive tape is) to the guard,
+// forward or backward, reset, and its deviation from the tape point of equal phase.
+Eigen::MatrixXd FiniteDifferenceImpactMap(const CompassGait& model, const Tape& tape) {
+  const int n = model.num_states();
+  const Eigen::VectorXd x_c0 = tape.x[tape.pre_impact_knot];
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(1);
+  const auto deviation = [&](const Eigen::VectorXd& x_minus) {
+    const bool before = model.Guard(x_minus, u, kSlope) > 0.0;
+    const test_support::GuardCrossing hit =
+        test_support::Rk4ToGuard(model, x_minus, kSlope, before ? 1e-5 : -1e-5, 0.1);
+    const Eigen::VectorXd post = model.Reset(hit.x, u);
+    return Eigen::VectorXd(post - tape.State(tape.TimeOfPhase(model, model.Phase(post))));
+  };
+  Eigen::MatrixXd T(n, n);
+  const double delta = 1e-6;
+  for (int j = 0; j < n; ++j) {
+    Eigen::VectorXd plus = x_c0, minus = x_c0;
+    plus[j] += delta;
+    minus[j] -= delta;
+    T.col(j) = (deviation(plus) - deviation(minus)) / (2 * delta);
+  }
+  return T;
+}
+
 TEST_F(PeriodicLqrTest, JumpConditionHoldsAtTheImpact) {
   const Eigen::MatrixXd T = NominalImpactLinearization(model(), kSlope, tape());
+  // The library's T (saltation and projection, from AD) is the linearised map of the impact.
+  const Eigen::MatrixXd T_fd = FiniteDifferenceImpactMap(model(), tape());
+  EXPECT_LT((T - T_fd).norm() / T_fd.norm(), 1e-5) << "T =\n" << T << "\nfinite differences =\n" << T_fd;
+  // The sweep's S(c0) is the cost-to-go carried back through that map, T' S(p0) T, with T from
+  // the finite differences: not the sweep's own T, so that the test does not check the jump the
+  // sweep imposes by the jump it imposes.
+  const Eigen::MatrixXd carried = T_fd.transpose() * tape().S[p0()] * T_fd;
+  EXPECT_LT(RelativeError(tape().S[c0()], carried), 1e-5) << "S(c0) =\n" << tape().S[c0()] << "\nT' S(p0) T =\n" << carried;
   const Eigen::MatrixXd jump = T.transpose() * tape().S[p0()] * T;
   EXPECT_LT(RelativeError(tape().S[c0()], jump), 1e-6)
       << "S(c0) =\n" << tape().S[c0()] << "\nT' S(p0) T =\n" << jump;

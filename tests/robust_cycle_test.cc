@@ -131,8 +131,17 @@ TEST(RobustCycleTest, InitialGuessIsNearlyFeasibleAndOrdersTheSamples) {
   program.nlp().Evaluate(program.nlp().initial().data());
   // Only the Hermite-Simpson error of the passive tape on 34 intervals remains.
   EXPECT_LT(program.nlp().LargestViolation().amount, 0.05);
-  // The paper's starting cost with Q = diag(10, 10, 1, 1), R = 1: about 5.2.
-  EXPECT_NEAR(program.Objective(guess), 5.19, 0.05);
+  // The starting cost with Q = diag(10, 10, 1, 1), R = 1, recomputed here from its definition
+  // (eq. 7: sum_n p_n e_n' S(p_n) e_n, e_n the post-impact state off its projected knot) rather
+  // than taken from a run of the program. (The paper's own starting cost, 45.1462, is under a Q it
+  // does not state, so it is not comparable.)
+  double expected = 0.0;
+  for (std::size_t n = 0; n < layout.samples.size(); ++n) {
+    const Eigen::VectorXd e = guess.post_impact[n] - guess.x[layout.samples[n].projected_knot];
+    expected += layout.samples[n].probability * e.dot(guess.S[layout.samples[n].projected_knot] * e);
+  }
+  EXPECT_GT(expected, 1.0);
+  EXPECT_NEAR(program.Objective(guess), expected, 1e-12 * expected);
 }
 
 TEST(RobustCycleTest, GaussLegendreAddsTheNominalWithZeroWeight) {
@@ -263,7 +272,9 @@ TEST_F(RobustCycleSlowTest, ReintegratedTapeClosesAcrossTheNominalImpact) {
 TEST_F(RobustCycleSlowTest, ExpectedCostFallsTwentyFoldCollocatedAndIntegrated) {
   EXPECT_GT(report_->initial_objective / report_->objective, 20.0);
   EXPECT_GT(report_->initial_objective / verification_->integrated_objective, 20.0);
-  EXPECT_NEAR(verification_->integrated_objective / report_->objective, 1.0, 0.05);
+  // The two agree to 2e-5 (docs/RESULTS.md); 1e-4 leaves room for the integrator, not for the
+  // loophole of DESIGN section 3 (collocated 0.0106 against 0.0187 re-integrated).
+  EXPECT_NEAR(verification_->integrated_objective / report_->objective, 1.0, 1e-4);
 }
 
 TEST_F(RobustCycleSlowTest, PostImpactStatesLieOnTheirProjections) {

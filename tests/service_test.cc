@@ -1321,8 +1321,15 @@ void RunSmallSweep(const std::string& store) {
     }
     ASSERT_TRUE(row["mean_steps"].is_number());
     EXPECT_GT(row["mean_steps"].get<double>(), 0);
-    EXPECT_GE(row["survival"].get<double>(), 0);
     const json simulation = client.Get("/api/v1/simulations/" + row["simulation_id"].get<std::string>()).Json();
+    {
+      // Survival is the share of the walkers that walked every step, from the simulation's result.
+      const json walk = client.Get("/api/v1/simulations/" + row["simulation_id"].get<std::string>() + "/result").Json();
+      int survived = 0;
+      for (const json& w : walk["walkers"]) survived += w["survived"].get<bool>() ? 1 : 0;
+      EXPECT_DOUBLE_EQ(row["survival"].get<double>(), static_cast<double>(survived) / walk["walkers"].size());
+      EXPECT_DOUBLE_EQ(row["mean_steps"].get<double>(), walk["mean_steps"].get<double>());
+    }
     EXPECT_EQ(simulation.value("solve_id", ""), row["solve_id"]);
     const json solve = client.Get("/api/v1/solves/" + row["solve_id"].get<std::string>()).Json();
     EXPECT_EQ(solve.value("objective_value", 0.0), row["objective"].get<double>());

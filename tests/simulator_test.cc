@@ -88,10 +88,11 @@ void ExpectConsistentReport(const SimulationReport& report, const Scenario& s, i
       EXPECT_LT(w.steps, steps);
       EXPECT_FALSE(w.fall_reason.empty()) << "a fall without a reason after " << w.steps << " steps";
     }
-    // The controller's input stays within the model's limits, and it acts.
+    // The controller's input stays within the model's limits, and it acts; what it asked for is
+    // at least what it applied.
     EXPECT_LE(w.max_abs_input, s.problem.model->input_upper()[0]);
-    EXPECT_LE(w.max_abs_input, 30.0);
     EXPECT_GT(w.max_abs_input, 0.0);
+    EXPECT_GE(w.max_abs_demand, w.max_abs_input);
     // The last terrain values: one per attempted step (the fatal one included), at most 5, each
     // a possible value of the distribution.
     const std::size_t attempted = static_cast<std::size_t>(w.survived ? steps : w.steps + 1);
@@ -134,10 +135,15 @@ TEST(SimulatorTest, PassiveCycleWithLqrFallsQuicklyOnRoughTerrain) {
   int stepped = 0;
   for (const WalkerOutcome& w : report.walkers) stepped += w.steps >= 1 ? 1 : 0;
   EXPECT_GE(stepped, 10);
-  // The input limits are reached on rough terrain: the controller saturates.
-  double largest = 0.0;
-  for (const WalkerOutcome& w : report.walkers) largest = std::max(largest, w.max_abs_input);
+  // The input limits are reached on rough terrain: the controller asks for more than 30 N m and
+  // the clip holds it there (without the clip the applied torque would be the demand).
+  double largest = 0.0, demand = 0.0;
+  for (const WalkerOutcome& w : report.walkers) {
+    largest = std::max(largest, w.max_abs_input);
+    demand = std::max(demand, w.max_abs_demand);
+  }
   EXPECT_EQ(largest, 30.0);
+  EXPECT_GT(demand, 30.0);
 }
 
 TEST(SimulatorTest, WalksAThousandStepsOnItsOwnSlope) {

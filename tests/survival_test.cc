@@ -4,6 +4,8 @@
 // [2, 8] degrees with the torque clipped at 30 N m (docs/RESULTS.md; scripts/reproduce-results.sh
 // runs the full length). This pins it on fixed seeds at 1,000 steps, the length CI can afford.
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "common/json_reader.h"
@@ -34,10 +36,15 @@ TEST(SurvivalSlowTest, BestVariantWalksTwentyOfTwentyWithClippedTorque) {
   options.index = TrackingIndex::kPhase;
   const SimulationReport walk = SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
   EXPECT_EQ(walk.survivors, 20);
+  double largest_demand = 0.0;
   for (const WalkerOutcome& w : walk.walkers) {
-    EXPECT_LE(w.max_abs_input, 30.0 + 1e-9);  // the problem's input limits, clipped
+    // The torque applied stays within the limits while the controller asks for more: the clip
+    // acts (without it the applied torque would be the demand).
+    EXPECT_LE(w.max_abs_input, 30.0);
+    largest_demand = std::max(largest_demand, w.max_abs_demand);
     EXPECT_TRUE(w.survived) << w.fall_reason;
   }
+  EXPECT_GT(largest_demand, 30.0);
   // The same cycle tracked the paper's way (time index) falls within tens of steps: the index
   // matters as much as the cycle.
   options.index = TrackingIndex::kTime;

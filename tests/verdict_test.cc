@@ -1,0 +1,130 @@
+// The verdict on a solve (solver/verification.h): `solved` only when Ipopt converged and every
+// check met its tolerance; `unverified`, naming the checks, when Ipopt converged and one did not;
+// `failed` when Ipopt did not converge. Each check is failed on its own here.
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "solver/verification.h"
+
+namespace rlc {
+namespace {
+
+// A report and verification that pass every check (the paper's example's figures).
+SolveReport GoodReport() {
+  SolveReport r;
+  r.ipopt.converged = true;
+  r.ipopt.status_name = "solve_succeeded";
+  r.objective = 0.016566;
+  r.initial_objective = 5.19;
+  r.largest_violation.amount = 3.6e-7;
+  r.largest_violation.relative = 3.6e-8;
+  r.largest_violation.description = "Riccati defect";
+  r.smallest_cost_to_go_eigenvalue = -1e-15;
+  return r;
+}
+
+Verification GoodVerification() {
+  Verification v;
+  v.closure_error = 5.5e-6;
+  v.riccati_sweep_difference = 3.2e-5;
+  v.integrated_objective = 0.0165663;
+  return v;
+}
+
+std::vector<std::string> Failed(const Verdict& v) { return v.FailedChecks(); }
+
+TEST(VerdictTest, SolvedWhenConvergedAndEveryCheckPasses) {
+  const Verification v = GoodVerification();
+  const Verdict verdict = JudgeSolve(GoodReport(), &v, "");
+  EXPECT_EQ(verdict.status, "solved");
+  EXPECT_EQ(verdict.convergence, "solve_succeeded");
+  EXPECT_TRUE(Failed(verdict).empty());
+  EXPECT_EQ(verdict.checks.size(), 5u);
+  EXPECT_EQ(verdict.Explanation(), "");
+  const nlohmann::json j = VerdictJson(verdict);
+  EXPECT_EQ(j.at("status"), "solved");
+  EXPECT_EQ(j.at("failed_checks").size(), 0u);
+}
+
+TEST(VerdictTest, AcceptableLevelIsNamed) {
+  SolveReport r = GoodReport();
+  r.ipopt.status_name = "solved_to_acceptable_level";
+  const Verification v = GoodVerification();
+  const Verdict verdict = JudgeSolve(r, &v, "");
+  EXPECT_EQ(verdict.status, "solved");
+  EXPECT_EQ(verdict.convergence, "solved_to_acceptable_level");
+}
+
+TEST(VerdictTest, EachCheckFailsOnItsOwn) {
+  struct Case {
+    std::string check;
+    void (*spoil)(SolveReport*, Verification*);
+  };
+  const std::vector<Case> cases = {
+      {"constraint_violation", [](SolveReport* r, Verification*) { r->largest_violation.relative = 2e-5; }},
+      {"cost_to_go_definite", [](SolveReport* r, Verification*) { r->smallest_cost_to_go_eigenvalue = -0.23; }},
+      {"closure", [](SolveReport*, Verification* v) { v->closure_error = 2e-3; }},
+      // The loophole of DESIGN section 3: collocated 0.0106, re-integrated 0.0187.
+      {"objective_gap", [](SolveReport* r, Verification* v) { r->objective = 0.0106; v->integrated_objective = 0.0187; }},
+      {"riccati_sweep", [](SolveReport*, Verification* v) { v->riccati_sweep_difference = 0.64; }},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.check);
+    SolveReport r = GoodReport();
+    Verification v = GoodVerification();
+    c.spoil(&r, &v);
+    const Verdict verdict = JudgeSolve(r, &v, "");
+    EXPECT_EQ(verdict.status, "unverified");
+    EXPECT_EQ(Failed(verdict), std::vector<std::string>{c.check});
+    EXPECT_NE(verdict.Explanation().find("unverified"), std::string::npos);
+    EXPECT_NE(verdict.Explanation().find("tolerance"), std::string::npos) << verdict.Explanation();
+  }
+}
+
+TEST(VerdictTest, JustInsideEachToleranceStillPasses) {
+  SolveReport r = GoodReport();
+  Verification v = GoodVerification();
+  r.largest_violation.relative = 0.9e-5;
+  r.smallest_cost_to_go_eigenvalue = -0.9e-4;
+  v.closure_error = 0.9e-3;
+  v.riccati_sweep_difference = 0.049;  // the survival example is at 3.3 %
+  r.objective = 1.0;
+  v.integrated_objective = 1.009;
+  EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
+}
+
+TEST(VerdictTest, TinyObjectivesCompareAgainstTheInitialOne) {
+  // The SLIP example: 2.2e-14 collocated, re-integrated alike; from 0.0371.
+  SolveReport r = GoodReport();
+  Verification v = GoodVerification();
+  r.initial_objective = 0.0371;
+  r.objective = 2.2e-14;
+  v.integrated_objective = 2.6e-14;
+  EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
+  v.integrated_objective = 1e-9;  // above 1e-9 of the initial: a real gap
+  EXPECT_EQ(Failed(JudgeSolve(r, &v, "")), std::vector<std::string>{"objective_gap"});
+}
+
+TEST(VerdictTest, ReintegrationThatFailsIsACheckThatFails) {
+  const Verdict verdict = JudgeSolve(GoodReport(), nullptr, "the nominal step did not reach its impact");
+  EXPECT_EQ(verdict.status, "unverified");
+  EXPECT_EQ(Failed(verdict), std::vector<std::string>{"reintegration"});
+  EXPECT_NE(verdict.Explanation().find("did not reach its impact"), std::string::npos);
+}
+
+TEST(VerdictTest, FailedWhenIpoptDidNotConverge) {
+  SolveReport r = GoodReport();
+  r.ipopt.converged = false;
+  r.ipopt.status_name = "maximum_iterations_exceeded";
+  const Verification v = GoodVerification();
+  const Verdict verdict = JudgeSolve(r, &v, "");
+  EXPECT_EQ(verdict.status, "failed");
+  EXPECT_EQ(verdict.Explanation(), "the solve failed: Ipopt status maximum_iterations_exceeded");
+}
+
+}  // namespace
+}  // namespace rlc
