@@ -124,11 +124,11 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   if (phase >= phase_.back()) return t.back();
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
   const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
-  // Regula falsi inside the interval on the interpolated state's phase (monotone in practice),
-  // Illinois variant: halving the value of an end that stays keeps it superlinear.
+  // Regula falsi inside the interval on the interpolated state's phase (monotone in practice).
+  // (Not Illinois: the solver's initial guess projects through this search, and Ipopt's path from
+  // a guess changed by rounding ended on another optimum of the paper's program.)
   double lo = t[i], hi = t[i + 1];
   double p_lo = phase_[i] - phase, p_hi = phase_[i + 1] - phase;
-  int side = 0;
   for (int iteration = 0; iteration < 60 && hi - lo > 1e-13; ++iteration) {
     double mid = lo - p_lo * (hi - lo) / (p_hi - p_lo);
     if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
@@ -138,13 +138,9 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
     if (p_mid < 0) {
       lo = mid;
       p_lo = p_mid;
-      if (side == -1) p_hi *= 0.5;
-      side = -1;
     } else {
       hi = mid;
       p_hi = p_mid;
-      if (side == 1) p_lo *= 0.5;
-      side = 1;
     }
   }
   return 0.5 * (lo + hi);
