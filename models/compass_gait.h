@@ -36,6 +36,8 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
   std::vector<std::string> InputUnits() const override { return {"N m"}; }
   nlohmann::json DrawingJson() const override;
   TerrainSpec Terrain() const override { return TerrainParameter(); }
+  // M qddot = B u - bias: affine in the hip torque.
+  bool FlowAffineInInput() const override { return true; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // A symmetric step of half inter-leg angle 0.3 rad about the slope: in the basin of the passive

@@ -39,6 +39,8 @@ class Slip final : public AutoDiffModel<Slip, 5> {
   std::vector<std::string> InputUnits() const override { return {"rad"}; }
   nlohmann::json DrawingJson() const override { return {{"type", "slip"}, {"rest_length", l0_}}; }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
+  // Ballistic flight: the angle of attack enters only the guard.
+  bool FlowAffineInInput() const override { return true; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // The post-take-off state of the gait whose apex is (apex_height, apex_speed) on ground h,

@@ -115,7 +115,15 @@ Schema ResultSchema() {
                           {"integrated_cost", Type("number")}},
                          {"initial_cost", "integrated_cost"});
   return Record(
-      {{"status", Enum({"solved", "failed"})},
+      {{"status", {{"type", "string"}, {"enum", {"solved", "unverified", "failed"}},
+                   {"description", "solved: Ipopt converged and every check of verdict passed; unverified: it converged and a check failed; failed: it did not converge"}}},
+       {"verdict", Record({{"status", Enum({"solved", "unverified", "failed"})},
+                           {"convergence", {{"type", "string"}, {"description", "solve_succeeded, solved_to_acceptable_level, or Ipopt's failure"}}},
+                           {"failed_checks", Strings()},
+                           {"checks", ArrayOf(Record({{"name", Type("string")},
+                                                      {"value", Type("number")},
+                                                      {"tolerance", Type("number")},
+                                                      {"passed", Type("boolean")}}))}})},
        {"objective", Enum({"expected_cost_to_go", "worst_case_cost_to_go", "effort"})},
        {"objective_value", Type("number")},
        {"initial_objective_value", Type("number")},
@@ -170,7 +178,7 @@ Schema ResultSchema() {
                                 {"integrated_period", Type("number")}})},
        {"verification_error", Type("string")},
        {"deadbeat", {{"type", "object"}, {"description", "the SLIP's optimised leg-angle law against the deadbeat law (Fig. 7)"}}}},
-      {"verification", "verification_error", "deadbeat"}, "A solve's result (README \"Result JSON\")");
+      {"verification", "verification_error", "deadbeat", "verdict"}, "A solve's result (README \"Result JSON\")");
 }
 
 Schema SimulationSchema() {
@@ -180,11 +188,15 @@ Schema SimulationSchema() {
                                 {"last_terrain", Numbers()},
                                 {"final_state", Numbers()},
                                 {"max_abs_input", Type("number")},
-                                {"trajectory", ArrayOf(Record({{"terrain", Type("number")}, {"t", Numbers()}, {"x", Matrix()}}))}});
+                                {"max_abs_demand", Type("number")},
+                                {"scuffs", Type("integer")},
+                                {"trajectory", ArrayOf(Record({{"terrain", Type("number")}, {"t", Numbers()}, {"x", Matrix()}}))}},
+                               {"max_abs_demand", "scuffs"});
   return Record({{"walkers", ArrayOf(walker)},
                  {"steps", Type("integer")},
                  {"seed", Type("integer")},
                  {"index", Enum({"time", "phase"})},
+                 {"scuffing", Enum({"fall", "ignored"})},
                  {"terrain_unit", Type("string")},
                  {"mean_steps", Type("number")},
                  {"median_steps", Type("number")},
@@ -192,7 +204,7 @@ Schema SimulationSchema() {
                  {"walker_count", Type("integer")},
                  {"reference", Enum({"result", "passive"})},
                  {"terrain", Record({{"distribution", Type("string")}, {"low", Type("number")}, {"high", Type("number")}, {"unit", Type("string")}})}},
-                {}, "Rough-terrain walkers of a result's tape");
+                {"scuffing"}, "Rough-terrain walkers of a result's tape");
 }
 
 Schema SimulationRequestSchema(const ApiLimits& limits) {
@@ -202,6 +214,8 @@ Schema SimulationRequestSchema(const ApiLimits& limits) {
        {"steps", {{"type", "integer"}, {"minimum", 1}, {"description", "per walker; walkers x steps <= " + std::to_string(limits.max_simulated_steps)}}},
        {"seed", Integer(0, 1LL << 62)},
        {"index", Enum({"time", "phase"})},
+       {"scuffing", {{"type", "string"}, {"enum", {"fall", "ignored"}},
+                     {"description", "fall (default): a swing foot below the ground where the legs cross is a trip; ignored: it passes through"}}},
        {"terrain", Closed({{"low", Type("number")}, {"high", Type("number")}}, {"low", "high"},
                           "a uniform terrain range in the solve's unit (low < high) instead of the problem's")},
        {"record", Closed({{"walkers", Integer(0, 20)}, {"steps", Integer(0, 200)}}, {},
@@ -222,7 +236,8 @@ Schema SweepRequestSchema(const ApiLimits& limits) {
                    {"minItems", 1},
                    {"description", "a list of points, each {JSON pointer: value}"},
                    {"items", {{"type", "object"}, {"minProperties", 1}}}}},
-       {"simulation", Closed({{"walkers", Integer(1, limits.max_walkers)}, {"steps", {{"type", "integer"}, {"minimum", 1}}}, {"seed", Integer(0, 1LL << 62)}},
+       {"simulation", Closed({{"walkers", Integer(1, limits.max_walkers)}, {"steps", {{"type", "integer"}, {"minimum", 1}}}, {"seed", Integer(0, 1LL << 62)},
+                              {"scuffing", Enum({"fall", "ignored"})}},
                              {}, "how each solved point is walked")},
        {"warm_start", Closed({{"along", {{"type", "string"}, {"description", "the pointer of a grid axis"}}}}, {"along"},
                              "start each point from its neighbour's result along a grid axis")}},

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/json_reader.h"
+#include "solver/hybrid_step.h"
 #include "solver/ipopt_solver.h"
 #include "solver/problem.h"
 #include "solver/tape.h"
@@ -27,7 +28,8 @@ struct SolveOptions {
 
 struct SolveOutcome {
   nlohmann::json result;  // the result JSON (also for a failed solve)
-  bool success = false;
+  std::string status;     // the verdict: solved, unverified or failed (solver/verification.h)
+  bool success = false;   // solved
   std::string message;    // why it failed
   double objective_value = 0.0;
   std::string solver_status;
@@ -50,6 +52,7 @@ struct SimulationRequest {
   int steps = 100;
   std::uint64_t seed = 1;
   std::optional<TrackingIndex> index;  // default: the problem's tracking index
+  Scuffing scuffing = Scuffing::kFall;  // "ignored": a foot below the ground at the crossing is no trip
   int threads = 0;                     // 0: one per core
   // Optional override of the terrain range (in the problem's unit), uniform.
   std::optional<double> terrain_low, terrain_high;
@@ -64,8 +67,8 @@ struct SimulationLimits {
   long long max_record_steps = 100000;
 };
 
-// Reads the fields of a simulation request from `reader` (walkers, steps, seed, index, terrain
-// {low, high}, record {walkers, steps}), leaving reader.Finish() to the caller, whose body may hold
+// Reads the fields of a simulation request from `reader` (walkers, steps, seed, index, scuffing,
+// terrain {low, high}, record {walkers, steps}), leaving reader.Finish() to the caller, whose body may hold
 // more (the API's solve_id). Threads are not part of a request: the caller sets them.
 SimulationRequest ReadSimulationRequest(JsonObjectReader& reader, const SimulationLimits& limits = {});
 
