@@ -123,6 +123,7 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   const PlanarRobotDescription& description() const { return description_; }
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override;
+  bool FlowAffineInInput() const override { return true; }  // M qddot + h = B u
   std::vector<std::string> StateUnits() const override;
   std::vector<std::string> InputUnits() const override;
   nlohmann::json DrawingJson() const override;

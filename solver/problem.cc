@@ -370,20 +370,32 @@ Schema DistributionSchema() {
 }
 
 // Each model's sizes and names in the sections outside "model" (ParseProblem reads them from the
-// model the "model" object made).
+// model the "model" object made). A family described by the problem itself (planar_robot) has
+// its sizes in that description, which a schema cannot relate to the other sections: only its
+// name and terrain are constrained here.
 Schema PerModelSchema(const ModelEntry& entry) {
-  const int nx = static_cast<int>(entry.state_names.size());
-  const int nu = static_cast<int>(entry.input_names.size());
+  const nlohmann::json& info = entry.info;
+  if (info.at("kind") != "parameters") {
+    return {{"description", "a " + entry.name + " problem"},
+            {"properties",
+             {{"model", {{"properties", {{"name", {{"enum", {entry.name}}}}}}}},
+              {"terrain",
+               {{"properties", {{"parameter", {{"enum", {"height", "slope"}}}}, {"unit", {{"enum", {"m", "deg", "rad"}}}}}}}}}}};
+  }
+  const std::vector<std::string> states = info.at("state_names");
+  const int nx = static_cast<int>(states.size());
+  const int nu = static_cast<int>(info.at("input_names").size());
   const Schema weights = {{"properties",
                            {{"Q", {{"minItems", nx}, {"maxItems", nx}}}, {"R", {{"minItems", nu}, {"maxItems", nu}}}}}};
   return {{"description", "a " + entry.name + " problem"},
           {"properties",
            {{"model", {{"properties", {{"name", {{"enum", {entry.name}}}}}}}},
             {"terrain",
-             {{"properties", {{"parameter", {{"enum", {entry.terrain.parameter}}}}, {"unit", {{"enum", entry.terrain.units}}}}}}},
+             {{"properties",
+               {{"parameter", {{"enum", {info.at("terrain").at("parameter")}}}}, {"unit", {{"enum", info.at("terrain").at("units")}}}}}}},
             {"lqr", weights},
             {"tracking", weights},
-            {"transcription", {{"properties", {{"pinned_states", {{"items", {{"enum", entry.state_names}}}}}}}}}}}};
+            {"transcription", {{"properties", {{"pinned_states", {{"items", {{"enum", states}}}}}}}}}}}};
 }
 
 }  // namespace
@@ -397,9 +409,14 @@ nlohmann::json ProblemSchema() {
   for (const ModelEntry& entry : ModelRegistry()) {
     models.push_back(entry.model_schema);
     per_model.push_back(PerModelSchema(entry));
-    add(parameters, entry.terrain.parameter);
-    for (const std::string& unit : entry.terrain.units) add(units, unit);
-    for (const std::string& state : entry.state_names) add(states, state);
+    if (entry.info.at("kind") == "parameters") {
+      add(parameters, entry.info.at("terrain").at("parameter"));
+      for (const std::string& unit : entry.info.at("terrain").at("units")) add(units, unit);
+      for (const std::string& state : entry.info.at("state_names")) add(states, state);
+    } else {
+      for (const char* p : {"height", "slope"}) add(parameters, p);
+      for (const char* u : {"m", "deg", "rad"}) add(units, u);
+    }
   }
   const TranscriptionOptions transcription;
   const SolverSettings solver;
@@ -409,7 +426,7 @@ nlohmann::json ProblemSchema() {
   const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
   tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
   Schema pinned = {{"type", "array"},
-                   {"items", {{"type", "string"}, {"enum", states}}},
+                   {"items", {{"type", "string"}}},
                    {"uniqueItems", true},
                    {"description", "names of states held at the initial guess's value at the nominal post-impact knot"}};
   return {
@@ -457,7 +474,8 @@ nlohmann::json ProblemSchema() {
            return guess;
          }()},
         {"solver",
-         Object({{"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
+         Object({{"hessian", Enum({"exact", "limited_memory"}, "the Hessian of the Lagrangian: exact (default) or Ipopt's limited-memory approximation")},
+                 {"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
                  {"tolerance", Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false)},
                  {"max_cpu_seconds", Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false)},
                  {"ipopt", IpoptOptionsSchema()}},
