@@ -72,6 +72,7 @@ struct PlanarActuator {
 
 // A robot's whole description, validated (ParsePlanarRobot, LoadUrdfRobot).
 struct PlanarRobotDescription {
+  std::string source;             // where the parameters come from (free text)
   std::vector<PlanarLink> links;  // parents before children
   bool relative_angles = false;
   double gravity = 9.81;

@@ -279,6 +279,7 @@ nlohmann::json PlanarRobotSchema() {
       {"properties",
        {{"name", {{"type", "string"}, {"enum", {PlanarRobot::kName}}}},
         {"angles", {{"type", "string"}, {"enum", {"absolute", "relative"}}}},
+        {"source", {{"type", "string"}, {"maxLength", 1000}, {"description", "where the parameters come from (a citation)"}}},
         {"gravity", {{"type", "number"}, {"minimum", 0}, {"exclusiveMinimum", true}, {"maximum", 100}}},
         {"links", {{"type", "array"}, {"items", link}, {"minItems", 1}, {"maxItems", kMaxLinks}}},
         {"actuators", {{"type", "array"}, {"items", actuator}, {"minItems", 1}}},
@@ -315,6 +316,8 @@ PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::
   JsonObjectReader root(model, pointer);
   root.String("name");
   PlanarRobotDescription d;
+  d.source = root.String("source", "");
+  if (d.source.size() > 1000) throw InputError(root.PointerTo("source"), "must be at most 1000 characters");
   if (root.Has("urdf")) {
     if (root.Has("links")) throw InputError(root.PointerTo("links"), "cannot be given beside a urdf document");
     ReadUrdfLinks(root, &d);

@@ -333,7 +333,7 @@ Problem ValidateSolveRequest(const nlohmann::json& body, const ApiLimits& limits
     throw InputError("/solver/max_cpu_seconds", "must be <= " + FormatNumber(limits.max_cpu_seconds) +
                                                     " on this server (got " + FormatNumber(problem.solver.max_cpu_seconds) + ")");
   }
-  if (problem.initial_guess.type == "result") {
+  if (problem.initial_guess.type == InitialGuessType::kResult) {
     // A warm start that does not fit the problem would only fail in the worker: refuse it now.
     CycleLayout layout;
     Multipliers multipliers;

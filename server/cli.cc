@@ -182,6 +182,7 @@ int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream&
                               {"solver", result["solver"]},
                               {"result_file", output}};
     if (result.contains("verification")) summary["verification"] = result["verification"];
+    summary["solver"].erase("multipliers");  // thousands of numbers: in the result file only
     out << summary.dump(2) << "\n";
   } else {
     out << result.dump(1) << "\n";

@@ -175,7 +175,8 @@ Schema ResultSchema() {
                                 {"riccati_sweeps", Type("integer")},
                                 {"integrated_expected_cost_to_go", Type("number")},
                                 {"integrated_worst_case_cost_to_go", Type("number")},
-                                {"integrated_period", Type("number")}})},
+                                {"integrated_period", Type("number")},
+                                {"feedback_correction", Type("number")}})},
        {"verification_error", Type("string")},
        {"deadbeat", {{"type", "object"}, {"description", "the SLIP's optimised leg-angle law against the deadbeat law (Fig. 7)"}}}},
       {"verification", "verification_error", "deadbeat", "verdict"}, "A solve's result (README \"Result JSON\")");

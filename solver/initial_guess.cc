@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/input_error.h"
+#include "solver/nominal_gait.h"
 #include "solver/passive_gait.h"
 #include "solver/periodic_lqr.h"
 #include "solver/result.h"
@@ -24,24 +25,25 @@ std::vector<int> Ranks(const std::vector<double>& keys) {
 
 }  // namespace
 
-CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
-  const HybridModel& model = *problem.model;
+void RequireKnotsForSamples(const Problem& problem, int K) {
   const int N = problem.transcription.knots;
-  const Eigen::VectorXd u0 = model.GaitInput(problem.terrain_nominal);
-  layout->knots = N;
-  layout->samples = MakeSamples(problem);
-  const int K = static_cast<int>(layout->samples.size());
   if (N - 2 * (K - 1) < 2) {
     throw InputError("/transcription/knots", "must be at least " + std::to_string(2 * K) +
                                                  " for " + std::to_string(K) + " samples");
   }
-  const double h0 = problem.terrain_nominal;
-  const PassiveGait gait = FindPassiveGait(model, h0, PassiveGaitGuess(model, h0));
-  const double T = gait.period;
-  // The passive cycle with generous margins; S from the periodic LQR along it.
-  const double before = 0.5 * T, after = 1.0 * T;
-  Tape dense = PassiveTape(model, gait, before, after);
-  SolvePeriodicLqr(model, h0, problem.lqr, &dense);
+}
+
+// The program's starting point from a cycle's dense tape (with S, extended on both sides to cover
+// every sample) whose nominal post-impact state is `post_impact`: each sample's impact located on
+// the tape, its reset projected back onto it, and the knots laid out between.
+CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const Eigen::VectorXd& post_impact,
+                                CycleLayout* layout) {
+  const HybridModel& model = *problem.model;
+  const int N = problem.transcription.knots;
+  layout->knots = N;
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  RequireKnotsForSamples(problem, K);
 
   std::vector<double> t_pre(K), t_proj(K);
   std::vector<Eigen::VectorXd> x_pre(K), x_post(K);
@@ -55,7 +57,7 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
       t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
       x_pre[n] = dense.State(t_pre[n]);
     }
-    x_post[n] = s.nominal ? gait.post_impact_state : model.Reset(x_pre[n], u0);
+    x_post[n] = s.nominal ? post_impact : model.Reset(x_pre[n], dense.Input(t_pre[n]));
     const double phase = model.Phase(x_post[n]);
     if (phase <= dense.phases().front()) {
       throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
@@ -109,7 +111,7 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
   CycleIterate guess;
   for (int k = 0; k <= N; ++k) {
     guess.x.push_back(dense.State(times[k]));
-    guess.u.push_back(u0);
+    guess.u.push_back(dense.Input(times[k]));
     guess.S.push_back(dense.CostToGo(times[k]));
     if (k < N) guess.dt.push_back(times[k + 1] - times[k]);
   }
@@ -119,6 +121,28 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
   }
   SetMidpoints(model, problem.lqr, *layout, &guess);
   return guess;
+}
+
+CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
+  const HybridModel& model = *problem.model;
+  RequireKnotsForSamples(problem, static_cast<int>(MakeSamples(problem).size()));
+  const double h0 = problem.terrain_nominal;
+  const PassiveGait gait = FindPassiveGait(model, h0, PassiveGaitGuess(model, h0));
+  // The passive cycle with generous margins; S from the periodic LQR along it.
+  const double T = gait.period;
+  Tape dense = PassiveTape(model, gait, 0.5 * T, 1.0 * T);
+  SolvePeriodicLqr(model, h0, problem.lqr, &dense);
+  return GuessFromCycleTape(problem, dense, gait.post_impact_state, layout);
+}
+
+CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallback& progress, CycleLayout* layout) {
+  const HybridModel& model = *problem.model;
+  RequireKnotsForSamples(problem, static_cast<int>(MakeSamples(problem).size()));
+  const NominalGait gait = FindNominalGait(problem, progress);
+  // The gait's own tape, extended on both sides with its end inputs held; S from the periodic LQR.
+  Tape dense = ExtendedTape(model, gait.tape, 0.5 * gait.period, 1.0 * gait.period);
+  SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &dense);
+  return GuessFromCycleTape(problem, dense, gait.post_impact_state, layout);
 }
 
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,

@@ -14,6 +14,11 @@ namespace rlc {
 // some sample's guard.
 CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
 
+// The nominal stage's gait (solver/nominal_gait.h) for robots without a passive gait, extended on
+// both sides with its end inputs held, with S from the periodic LQR along it. `progress` sees the
+// nominal stage's iterations.
+CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallback& progress, CycleLayout* layout);
+
 // A warm start from a previous result (read by LoadResult, errors under /initial_guess/result)
 // with the same number of knots and samples: the new samples keep the old ones' knots by rank of
 // value. Its Ipopt multipliers go to `multipliers` (used when the program has the same size).

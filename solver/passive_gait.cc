@@ -162,4 +162,46 @@ Tape PassiveTape(const HybridModel& model, const PassiveGait& gait, double margi
   return tape;
 }
 
+Tape ExtendedTape(const HybridModel& model, const Tape& cycle, double margin_before, double margin_after) {
+  const OdeOptions ode{1e-11, 1e-11, 1e-3, 0.01, 200000};
+  const auto integrate = [&](const Eigen::VectorXd& x0, const Eigen::VectorXd& u, double from, double to) {
+    const OdeRhs rhs = [&](double, const Eigen::VectorXd& x) { return model.Flow(x, u); };
+    Dopri5Integrator integrator(rhs, ode);
+    integrator.Reset(from, x0);
+    std::vector<std::pair<double, Eigen::VectorXd>> out;
+    // A powered gait with its inputs held soon stops moving forward: the tape ends where its phase
+    // would stop advancing (away from the cycle), since projections need a monotone phase.
+    const double sign = to > from ? 1.0 : -1.0;
+    double last_phase = model.Phase(x0);
+    while (sign * (to - integrator.t()) > 0.0) {
+      const OdeStep& s = integrator.Advance(to);
+      const double phase = model.Phase(s.x1);
+      if (!(sign * (phase - last_phase) > 0.0)) break;
+      last_phase = phase;
+      out.emplace_back(s.t1, s.x1);
+    }
+    return out;
+  };
+  const std::vector<std::pair<double, Eigen::VectorXd>> before =
+      integrate(cycle.x.front(), cycle.u.front(), cycle.t.front(), cycle.t.front() - margin_before);
+  const std::vector<std::pair<double, Eigen::VectorXd>> after =
+      integrate(cycle.x.back(), cycle.u.back(), cycle.t.back(), cycle.t.back() + margin_after);
+  Tape tape;
+  const auto add = [&](double t, const Eigen::VectorXd& x, const Eigen::VectorXd& u) {
+    tape.t.push_back(t);
+    tape.x.push_back(x);
+    tape.u.push_back(u);
+    tape.xdot.push_back(model.Flow(x, u));
+  };
+  for (auto it = before.rbegin(); it != before.rend(); ++it) add(it->first, it->second, cycle.u.front());
+  tape.post_impact_knot = static_cast<int>(tape.t.size());
+  for (int k = 0; k < cycle.size(); ++k) add(cycle.t[k], cycle.x[k], cycle.u[k]);
+  tape.pre_impact_knot = static_cast<int>(tape.t.size()) - 1;
+  for (const auto& [t, x] : after) add(t, x, cycle.u.back());
+  const double t0 = tape.t.front();
+  for (double& t : tape.t) t -= t0;
+  tape.ComputePhases(model);
+  return tape;
+}
+
 }  // namespace rlc

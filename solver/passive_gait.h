@@ -50,4 +50,10 @@ Eigen::VectorXd PassiveGaitGuess(const HybridModel& model, double terrain);
 Tape PassiveTape(const HybridModel& model, const PassiveGait& gait, double margin_before,
                  double margin_after);
 
+// A cycle's tape (knots from its post-impact knot 0 to its impact at the last knot, with xdot and
+// u) extended by `margin_before` seconds integrated backward from its start and `margin_after`
+// continued past its impact (the guard ignored), the inputs held at the cycle's end values, each side ending
+// early where the phase would stop advancing. t[0] = 0.
+Tape ExtendedTape(const HybridModel& model, const Tape& cycle, double margin_before, double margin_after);
+
 }  // namespace rlc

@@ -112,6 +112,15 @@ std::string ObjectiveName(Objective objective) {
   return "expected_cost_to_go";
 }
 
+std::string InitialGuessTypeName(InitialGuessType type) {
+  switch (type) {
+    case InitialGuessType::kPassive: return "passive";
+    case InitialGuessType::kResult: return "result";
+    case InitialGuessType::kNominalGait: return "nominal_gait";
+  }
+  return "passive";
+}
+
 std::string HessianName(Hessian hessian) {
   return hessian == Hessian::kExact ? "exact" : "limited_memory";
 }
@@ -276,13 +285,45 @@ Problem ParseProblem(const nlohmann::json& document) {
   }
   if (const nlohmann::json* value = root.Child("initial_guess")) {
     JsonObjectReader g(*value, "/initial_guess");
-    problem.initial_guess.type = g.String("type", "passive");
-    if (problem.initial_guess.type == "result") {
+    InitialGuessSettings& guess = problem.initial_guess;
+    const std::string type = g.String("type", "passive");
+    if (type == "result") {
+      guess.type = InitialGuessType::kResult;
       const nlohmann::json& result = g.RequiredChild("result");
       if (!result.is_object()) throw InputError(g.PointerTo("result"), "must be a result object");
-      problem.initial_guess.result = result;
-    } else if (problem.initial_guess.type != "passive") {
-      throw InputError(g.PointerTo("type"), "must be \"passive\" or \"result\" (got \"" + problem.initial_guess.type + "\")");
+      guess.result = result;
+    } else if (type == "nominal_gait") {
+      guess.type = InitialGuessType::kNominalGait;
+      // The posture by coordinate name: every one of the state's first half.
+      const std::vector<std::string> names = model.StateNames();
+      const int n = model.num_states() / 2;
+      const nlohmann::json& posture = g.RequiredChild("pre_impact_posture");
+      const std::string at = g.PointerTo("pre_impact_posture");
+      if (!posture.is_object()) throw InputError(at, "must be an object {coordinate: value} of the posture at the impact");
+      guess.nominal.pre_impact_posture = Eigen::VectorXd::Zero(n);
+      std::set<std::string> given;
+      for (const auto& [name, v] : posture.items()) {
+        const std::string item = at + "/" + EscapePointerToken(name);
+        const auto it = std::find(names.begin(), names.begin() + n, name);
+        if (it == names.begin() + n) {
+          std::string known;
+          for (int i = 0; i < n; ++i) known += (known.empty() ? "" : ", ") + names[i];
+          throw InputError(item, "names no coordinate of the model (" + known + ")");
+        }
+        guess.nominal.pre_impact_posture[it - names.begin()] = RequireFiniteNumber(v, item);
+        given.insert(name);
+      }
+      for (int i = 0; i < n; ++i) {
+        if (!given.count(names[i])) throw InputError(at, "must give coordinate \"" + names[i] + "\"");
+      }
+      guess.nominal.step_duration = g.Number("step_duration");
+      RequireAbove(guess.nominal.step_duration, 0.0, g.PointerTo("step_duration"));
+      RequireAtMost(guess.nominal.step_duration, 10.0, g.PointerTo("step_duration"));
+      guess.nominal.knots = static_cast<int>(g.Integer("knots", guess.nominal.knots, 6, kMaxKnots));
+      guess.nominal.max_iterations = static_cast<int>(g.Integer("max_iterations", guess.nominal.max_iterations, 1, 100000));
+      guess.nominal.clearance_from_lift_off = g.Bool("clearance_from_lift_off", true);
+    } else if (type != "passive") {
+      throw InputError(g.PointerTo("type"), "must be \"passive\", \"result\" or \"nominal_gait\" (got \"" + type + "\")");
     }
     g.Finish();
   }
@@ -466,10 +507,21 @@ nlohmann::json ProblemSchema() {
                 {}, "the collocation program")},
         {"initial_guess",
          [] {
-           Schema guess = Object({{"type", Enum({"passive", "result"}, "the passive cycle (default) or a warm start")},
-                                  {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}}},
+           Schema guess = Object({{"type", Enum({"passive", "result", "nominal_gait"},
+                                                "the passive cycle (default), a warm start, or the nominal stage's gait")},
+                                  {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}},
+                                  {"pre_impact_posture", {{"type", "object"},
+                                                          {"additionalProperties", {{"type", "number"}}},
+                                                          {"description", "nominal_gait: every coordinate's value at the impact (rad)"}}},
+                                  {"step_duration", Bounded(Number("nominal_gait: the step's duration (s)"), 0.0, true, 10.0, false)},
+                                  {"knots", Integer(6, kMaxKnots, 24, "nominal_gait: the stage's intervals")},
+                                  {"max_iterations", Integer(1, 100000, 1000, "nominal_gait: the stage's Ipopt iteration limit")},
+                                  {"clearance_from_lift_off", {{"type", "boolean"}, {"default", true},
+                                                               {"description", "nominal_gait: the swing foot above the ground from the step's start (else once the guard is armed)"}}}},
                                  {}, "where Ipopt starts");
            guess["anyOf"] = {{{"properties", {{"type", {{"enum", {"result"}}}}}}, {"required", {"type", "result"}}},
+                             {{"properties", {{"type", {{"enum", {"nominal_gait"}}}}}},
+                              {"required", {"type", "pre_impact_posture", "step_duration"}}},
                              {{"properties", {{"type", {{"enum", {"passive"}}}}}}, {"not", {{"required", {"result"}}}}}};
            return guess;
          }()},

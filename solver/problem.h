@@ -78,9 +78,25 @@ struct SampleSettings {
   std::string rule = "equally_spaced";  // or "gauss_legendre"
 };
 
+// Where the program starts: the passive cycle, a previous result (a warm start), or the nominal
+// stage's periodic gait for robots without a passive one (solver/nominal_gait.h).
+enum class InitialGuessType { kPassive, kResult, kNominalGait };
+std::string InitialGuessTypeName(InitialGuessType type);
+
+struct NominalGaitSettings {
+  Eigen::VectorXd pre_impact_posture;  // the coordinates (the state's first half) at the impact
+  double step_duration = 0.0;          // s
+  int knots = 24;                      // the stage's intervals
+  int max_iterations = 1000;
+  // The swing foot above the ground from the step's start (robots with knees), or only once the
+  // guard is armed (straight legs, which scuff mid-step).
+  bool clearance_from_lift_off = true;
+};
+
 struct InitialGuessSettings {
-  std::string type = "passive";  // or "result" (warm start from a previous result)
-  nlohmann::json result;         // the previous result, for "result"
+  InitialGuessType type = InitialGuessType::kPassive;
+  nlohmann::json result;  // the previous result, for kResult
+  NominalGaitSettings nominal;
 };
 
 struct Problem {

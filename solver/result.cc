@@ -96,8 +96,8 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
   // A warm start embeds a whole previous result; echoing it would nest results without end, so
   // the echoed problem drops it and the result says where it started instead.
   nlohmann::json echoed = problem.source;
-  nlohmann::json started_from = {{"type", problem.initial_guess.type}};
-  if (problem.initial_guess.type == "result" && echoed.is_object()) {
+  nlohmann::json started_from = {{"type", InitialGuessTypeName(problem.initial_guess.type)}};
+  if (problem.initial_guess.type == InitialGuessType::kResult && echoed.is_object()) {
     echoed.erase("initial_guess");
     started_from["objective_value"] = problem.initial_guess.result.value("objective_value", nlohmann::json(nullptr));
   }
@@ -167,7 +167,8 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
                            {"riccati_sweeps", verification->riccati_sweeps},
                            {"integrated_expected_cost_to_go", verification->integrated_expected_cost},
                            {"integrated_worst_case_cost_to_go", verification->integrated_worst_cost},
-                           {"integrated_period", verification->integrated_period}};
+                           {"integrated_period", verification->integrated_period},
+                           {"feedback_correction", verification->feedback_correction}};
   } else {
     out["integrated_objective_value"] = nullptr;
   }

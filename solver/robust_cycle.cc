@@ -267,9 +267,17 @@ double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* kn
 SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress) {
   SolveReport report;
   Multipliers warm;
-  report.initial = problem.initial_guess.type == "result"
-                       ? ResultInitialGuess(problem, problem.initial_guess.result, &report.layout, &warm)
-                       : PassiveInitialGuess(problem, &report.layout);
+  switch (problem.initial_guess.type) {
+    case InitialGuessType::kResult:
+      report.initial = ResultInitialGuess(problem, problem.initial_guess.result, &report.layout, &warm);
+      break;
+    case InitialGuessType::kNominalGait:
+      report.initial = NominalGaitInitialGuess(problem, progress, &report.layout);
+      break;
+    case InitialGuessType::kPassive:
+      report.initial = PassiveInitialGuess(problem, &report.layout);
+      break;
+  }
   RobustCycleProgram program(problem, report.layout, report.initial);
   report.initial_objective = program.Objective(report.initial);
   report.initial_sample_costs = program.SampleCosts(report.initial);

@@ -434,6 +434,15 @@ std::unique_ptr<NlpBlock> Projection(const HybridModel& model, const std::string
                                            Eigen::MatrixXd::Zero(1, 2 * nx), 0.0, 0.0);
 }
 
+std::unique_ptr<NlpBlock> PhaseAt(const HybridModel& model, double value, const std::string& name, VariableGroup x) {
+  const std::string what = "phase, " + name;
+  const int nx = model.num_states(), nu = model.num_inputs();
+  RequireSize(x, nx, "x", what);
+  const ModelTerm phase{ModelFunction::kPhase, 0.0, 0, 1.0, ZMap(nx, nu, 0, {})};
+  return std::make_unique<ModelTermsBlock>(model, what, Concat({x}), 1, std::vector<ModelTerm>{phase},
+                                           Eigen::MatrixXd::Zero(1, nx), value, value);
+}
+
 std::unique_ptr<NlpBlock> Periodicity(const HybridModel& model, VariableGroup x_plus, VariableGroup x_p) {
   const std::string what = "periodicity of the nominal post-impact state";
   const int nx = model.num_states();

@@ -22,6 +22,8 @@ std::unique_ptr<NlpBlock> ImpactReset(const HybridModel& model, const std::strin
 // Eq. (18): phase(x+) - phase(x_p) = 0.
 std::unique_ptr<NlpBlock> Projection(const HybridModel& model, const std::string& name, VariableGroup x_plus,
                                      VariableGroup x_p);
+// phase(x) = value (the nominal stage holds the phase at its impact).
+std::unique_ptr<NlpBlock> PhaseAt(const HybridModel& model, double value, const std::string& name, VariableGroup x);
 // Eq. (19): x+_0 - x_p0 = 0 in the model's PeriodicStates components.
 std::unique_ptr<NlpBlock> Periodicity(const HybridModel& model, VariableGroup x_plus, VariableGroup x_p);
 

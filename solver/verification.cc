@@ -8,6 +8,7 @@
 #include "common/json_reader.h"
 #include "solver/hybrid_step.h"
 #include "solver/periodic_lqr.h"
+#include "solver/simulator.h"
 
 namespace rlc {
 namespace {
@@ -22,11 +23,26 @@ InputLaw OpenLoop(const Tape& tape) {
 
 }  // namespace
 
-Tape ReintegratedTape(const Problem& problem, const Tape& tape) {
+Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction) {
   const HybridModel& model = *problem.model;
-  const InputLaw input = OpenLoop(tape);
-  const OdeRhs rhs = [&](double t, const Eigen::VectorXd& x) { return model.Flow(x, input(t, x)); };
+  // Forward along the tape, the tape's own LQR feedback holds the integration to it: an open-loop
+  // unstable robot (a five-link biped's torso) would otherwise amplify the collocation's small
+  // error by the cycle's instability, and the check would measure the robot, not the tape. The
+  // feedback's largest correction, relative to the input limits, says how consistent the tape is
+  // (VerdictTolerances::feedback_correction). Backward (the short margin before the post-impact
+  // knot) and past the tape's end, open loop: feedback is unstable in reverse time.
+  const TrackingController controller(model, tape, problem.lqr.R, TrackingIndex::kTime);
+  const InputLaw open_loop = OpenLoop(tape);
+  const Eigen::VectorXd range = (model.input_upper() - model.input_lower()).cwiseMax(1e-12);
+  double largest_correction = 0.0;
   const double t_p0 = tape.t[tape.post_impact_knot];
+  const InputLaw input = [&](double t, const Eigen::VectorXd& x) -> Eigen::VectorXd {
+    if (t <= t_p0 || t >= tape.end()) return open_loop(t, x);
+    Eigen::VectorXd u = controller.Input(t, x);
+    largest_correction = std::max(largest_correction, ((u - tape.Input(t)).cwiseQuotient(range)).cwiseAbs().maxCoeff());
+    return u;
+  };
+  const OdeRhs rhs = [&](double t, const Eigen::VectorXd& x) { return model.Flow(x, input(t, x)); };
   const Eigen::VectorXd& x_p0 = tape.x[tape.post_impact_knot];
 
   std::vector<std::pair<double, Eigen::VectorXd>> points;
@@ -73,8 +89,8 @@ Tape ReintegratedTape(const Problem& problem, const Tape& tape) {
   for (const auto& [t, x] : points) {
     integrated.t.push_back(t);
     integrated.x.push_back(x);
-    integrated.u.push_back(tape.Input(t));
-    integrated.xdot.push_back(model.Flow(x, tape.Input(t)));
+    integrated.u.push_back(input(t, x));
+    integrated.xdot.push_back(model.Flow(x, integrated.u.back()));
   }
   for (const double t : tape.t) {
     if (t <= points.front().first || t >= points.back().first) continue;
@@ -88,10 +104,11 @@ Tape ReintegratedTape(const Problem& problem, const Tape& tape) {
     if (t == t_c0) out.pre_impact_knot = static_cast<int>(out.t.size());
     out.t.push_back(t);
     out.x.push_back(x);
-    out.u.push_back(tape.Input(t));
-    out.xdot.push_back(model.Flow(x, tape.Input(t)));
+    out.u.push_back(input(t, x));
+    out.xdot.push_back(model.Flow(x, out.u.back()));
   }
   out.ComputePhases(model);
+  if (feedback_correction) *feedback_correction = largest_correction;
   SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &out, kSweeps);
   return out;
 }
@@ -101,7 +118,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   Verification v;
 
   // Closure across the nominal impact.
-  const Tape integrated = ReintegratedTape(problem, tape);
+  const Tape integrated = ReintegratedTape(problem, tape, &v.feedback_correction);
   const int c0 = integrated.pre_impact_knot;
   const Eigen::VectorXd x_post = model.Reset(integrated.x[c0], integrated.u[c0]);
   v.closure_error = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().maxCoeff();
@@ -200,6 +217,9 @@ Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
     check("objective_gap", scale > 0 ? gap / scale : 0.0, tolerances.objective_gap, gap <= allowed,
           "the collocated and re-integrated objectives differ (" + FormatNumber(report.objective) + " against " +
               FormatNumber(verification->integrated_objective) + "), relative");
+    check("feedback_correction", verification->feedback_correction, tolerances.feedback_correction,
+          verification->feedback_correction <= tolerances.feedback_correction,
+          "the re-integration needed feedback to follow the tape (the tape does not obey the dynamics): its largest correction over the input range is");
     check("riccati_sweep", verification->riccati_sweep_difference, tolerances.riccati_sweep,
           verification->riccati_sweep_difference <= tolerances.riccati_sweep,
           "S differs from the independent Riccati sweep by, relative,");

@@ -26,6 +26,8 @@ struct Verification {
   double integrated_worst_cost = 0.0;
   double integrated_objective = 0.0;     // the problem's objective, recomputed
   double integrated_period = 0.0;
+  // The re-integration's largest feedback correction |u - u*| over the input range (ReintegratedTape).
+  double feedback_correction = 0.0;
 };
 
 // Throws std::runtime_error when the re-integrated tape falls or misses a guard.
@@ -46,11 +48,14 @@ struct VerdictTolerances {
   // by tens of percent (BENCHMARKS, warm starts: 64-72 %); the collocation's own error is 3e-5 at
   // the paper's Q and 3.3 % at Q = 1e4 (the survival example).
   double riccati_sweep = 5e-2;
+  // The feedback that holds the re-integration to the tape, relative to the input range: a tape
+  // that obeys the dynamics needs next to none (the paper's example: see RESULTS).
+  double feedback_correction = 1e-2;
 };
 
 struct VerdictCheck {
   std::string name;  // constraint_violation, cost_to_go_definite, reintegration, closure,
-                     // objective_gap, riccati_sweep
+                     // objective_gap, riccati_sweep, feedback_correction
   double value = 0.0;
   double tolerance = 0.0;
   bool passed = false;
@@ -72,7 +77,8 @@ Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
 nlohmann::json VerdictJson(const Verdict& verdict);
 
 // The accurately re-integrated nominal tape (from x(p0), backward to the tape's start and forward
-// through the nominal impact to its end) with its periodic LQR.
-Tape ReintegratedTape(const Problem& problem, const Tape& tape);
+// through the nominal impact to its end, tracked by the tape's own LQR feedback) with its periodic
+// LQR. `feedback_correction`, when given, gets the feedback's largest |u - u*| over the input range.
+Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction = nullptr);
 
 }  // namespace rlc

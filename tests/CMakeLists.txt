@@ -38,6 +38,7 @@ function(rlc_add_test name)
 endfunction()
 
 rlc_add_test(model_derivatives_test LIBS rlc_solver)
+rlc_add_test(planar_robot_test LIBS rlc_solver)
 rlc_add_test(compass_gait_test LIBS rlc_solver)
 rlc_add_test(json_input_test LIBS rlc_solver)
 rlc_add_test(ipopt_options_test LIBS rlc_solver)

@@ -5,6 +5,7 @@
 // (the exact Hessian's model term) against central differences of its AD gradient.
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "models/registry.h"
+#include "test_support.h"
 #include "solver/terrain.h"
 
 namespace rlc {
@@ -23,7 +25,6 @@ namespace {
 constexpr double kRelativeTolerance = 1e-6;
 constexpr double kAbsoluteTolerance = 1e-6;
 constexpr double kStep = 1e-5;  // central differences: truncation ~1e-10, round-off ~1e-11
-constexpr int kStatesPerModel = 12;
 
 // Where a state of each model may be sampled: [lo, hi] per state coordinate, then per input.
 // A newly registered model fails the test until it says which states are valid for it.
@@ -33,14 +34,33 @@ struct SamplingBox {
 };
 
 const std::map<std::string, SamplingBox>& SamplingBoxes() {
+  // Walking postures of the five-link biped: torso, stance hip and knee, swing hip and knee.
+  static const SamplingBox five_link = {
+      {{-0.2, 0.3}, {-0.4, 0.5}, {0.0, 0.5}, {-0.6, 0.3}, {0.0, 0.8},
+       {-2.0, 2.0}, {-2.0, 2.0}, {-2.0, 2.0}, {-2.0, 2.0}, {-2.0, 2.0}},
+      {{-50.0, 50.0}, {-50.0, 50.0}, {-50.0, 50.0}, {-50.0, 50.0}}};
   static const std::map<std::string, SamplingBox> boxes = {
       {"compass_gait",
        {{{-0.4, 0.4}, {-0.5, 0.5}, {-2.0, 2.0}, {-2.0, 2.0}}, {{-5.0, 5.0}}}},
       // Descending flight states that touch down and run through a full stance.
       {"slip", {{{-0.5, 0.5}, {0.8, 1.0}, {3.0, 6.0}, {-2.0, -0.5}}, {{0.25, 0.5}}}},
+      {"examples/compass_gait_links.json",
+       {{{-0.4, 0.4}, {-0.5, 0.5}, {-2.0, 2.0}, {-2.0, 2.0}}, {{-5.0, 5.0}}}},
+      {"examples/five_link_biped_stairs.json", five_link},
+      {"examples/five_link_biped_urdf.json", five_link},
   };
   return boxes;
 }
+
+// A model to check: a registered family with its default parameters, or an example problem's
+// model (the planar robots, which have no default).
+struct ModelCase {
+  std::string label;  // the family's name or the example's path
+  nlohmann::json model;
+  int states = 12;    // sampled states (the five-link biped's third derivatives are costlier)
+};
+
+std::unique_ptr<HybridModel> MakeCaseModel(const ModelCase& c) { return MakeModel(c.model, "/model"); }
 
 double Draw(Rng& rng, const std::pair<double, double>& range) {
   return range.first + (range.second - range.first) * rng.Uniform01();
@@ -120,16 +140,15 @@ struct Checked {
   std::function<Derivatives(const Eigen::VectorXd& z, int order)> derivatives;
 };
 
-class ModelDerivativesTest : public ::testing::TestWithParam<std::string> {};
+class ModelDerivativesTest : public ::testing::TestWithParam<ModelCase> {};
 
 TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
-  const ModelEntry* entry = FindModel(GetParam());
-  ASSERT_NE(entry, nullptr);
-  const auto box_it = SamplingBoxes().find(entry->name);
+  const ModelCase& model_case = GetParam();
+  const auto box_it = SamplingBoxes().find(model_case.label);
   ASSERT_NE(box_it, SamplingBoxes().end())
-      << "add a sampling box of valid states for model " << entry->name;
+      << "add a sampling box of valid states for model " << model_case.label;
   const SamplingBox& box = box_it->second;
-  const std::unique_ptr<HybridModel> model = MakeModel({{"name", entry->name}}, "/model");
+  const std::unique_ptr<HybridModel> model = MakeCaseModel(model_case);
   const int nx = model->num_states();
   const int nu = model->num_inputs();
   const int nz = nx + nu;
@@ -137,14 +156,14 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
   ASSERT_EQ(static_cast<int>(box.input.size()), nu);
 
   Rng rng(20120101);
-  for (int sample = 0; sample < kStatesPerModel; ++sample) {
+  for (int sample = 0; sample < model_case.states; ++sample) {
     Eigen::VectorXd z(nz);
     for (int i = 0; i < nx; ++i) z[i] = Draw(rng, box.state[i]);
     for (int i = 0; i < nu; ++i) z[nx + i] = Draw(rng, box.input[i]);
     // The terrain parameter within the middle third of the model's meaningful range.
     const TerrainSpec terrain = model->Terrain();
     const double h = terrain.lower / 3.0 + (terrain.upper - terrain.lower) / 3.0 * rng.Uniform01();
-    SCOPED_TRACE(::testing::Message() << entry->name << " at z = [" << z.transpose()
+    SCOPED_TRACE(::testing::Message() << model_case.label << " at z = [" << z.transpose()
                                       << "], terrain " << h);
 
     const auto x_of = [nx](const Eigen::VectorXd& zz) -> Eigen::VectorXd { return zz.head(nx); };
@@ -252,17 +271,26 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
   }
 }
 
-std::vector<std::string> RegisteredModelNames() {
-  std::vector<std::string> names;
+// Every family with default parameters, and every example whose model is a described robot.
+std::vector<ModelCase> ModelCases() {
+  std::vector<ModelCase> cases;
   for (const ModelEntry& e : ModelRegistry()) {
-    if (e.info.at("kind") == "parameters") names.push_back(e.name);
+    if (e.info.at("kind") == "parameters") cases.push_back({e.name, {{"name", e.name}}});
   }
-  return names;
+  for (const char* example : {"examples/compass_gait_links.json", "examples/five_link_biped_stairs.json",
+                              "examples/five_link_biped_urdf.json"}) {
+    const nlohmann::json problem = nlohmann::json::parse(test_support::ReadSourceFile(example));
+    cases.push_back({example, problem.at("model"), 4});
+  }
+  return cases;
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryRegisteredModel, ModelDerivativesTest,
-                         ::testing::ValuesIn(RegisteredModelNames()),
-                         [](const ::testing::TestParamInfo<std::string>& param_info) { return param_info.param; });
+INSTANTIATE_TEST_SUITE_P(EveryModel, ModelDerivativesTest, ::testing::ValuesIn(ModelCases()),
+                         [](const ::testing::TestParamInfo<ModelCase>& info) {
+                           std::string name;
+                           for (const char c : info.param.label) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return name;
+                         });
 
 // The checker itself must be able to fail: a deliberately wrong Jacobian is caught.
 TEST(FiniteDifferenceCheckerTest, RejectsAWrongJacobian) {

@@ -1,0 +1,287 @@
+// The planar robots described by the user (models/planar_robot.h): the compass gait as a link
+// description against the built-in compass gait, physical invariants of every example robot,
+// the URDF and JSON descriptions of the five-link biped against each other, and the errors of
+// inconsistent descriptions.
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/input_error.h"
+#include "models/planar_robot.h"
+#include "models/registry.h"
+#include "solver/passive_gait.h"
+#include "solver/problem.h"
+#include "solver/terrain.h"
+#include "test_support.h"
+
+namespace rlc {
+namespace {
+
+using test_support::ReadSourceFile;
+
+nlohmann::json ExampleProblem(const std::string& path) { return nlohmann::json::parse(ReadSourceFile(path)); }
+
+std::unique_ptr<HybridModel> ExampleModel(const std::string& path) {
+  return MakeModel(ExampleProblem(path).at("model"), "/model");
+}
+
+const PlanarRobot& AsPlanar(const HybridModel& model) {
+  const auto* robot = dynamic_cast<const PlanarRobot*>(&model);
+  if (!robot) throw std::runtime_error("not a planar robot");
+  return *robot;
+}
+
+double Uniform(Rng& rng, double lo, double hi) { return lo + (hi - lo) * rng.Uniform01(); }
+
+// A walking posture of the five-link biped (torso, stance hip, knee, swing hip, knee) and rates.
+Eigen::VectorXd FiveLinkState(Rng& rng) {
+  Eigen::VectorXd x(10);
+  x << Uniform(rng, -0.2, 0.3), Uniform(rng, -0.4, 0.5), Uniform(rng, 0.0, 0.5), Uniform(rng, -0.6, 0.3),
+      Uniform(rng, 0.0, 0.8);
+  for (int i = 5; i < 10; ++i) x[i] = Uniform(rng, -2.0, 2.0);
+  return x;
+}
+
+double MaxAbs(const Eigen::MatrixXd& m) { return m.cwiseAbs().maxCoeff(); }
+
+TEST(PlanarRobotTest, CompassGaitLinksReproduceTheCompassGait) {
+  const std::unique_ptr<HybridModel> links = ExampleModel("examples/compass_gait_links.json");
+  const std::unique_ptr<HybridModel> built_in = MakeModel({{"name", "compass_gait"}}, "/model");
+  ASSERT_EQ(links->num_states(), 4);
+  ASSERT_EQ(links->num_inputs(), 1);
+  Rng rng(7);
+  const double slope = 5.0 * M_PI / 180.0;
+  for (int sample = 0; sample < 20; ++sample) {
+    Eigen::VectorXd x(4), u(1);
+    x << Uniform(rng, -0.4, 0.4), Uniform(rng, -0.5, 0.5), Uniform(rng, -2, 2), Uniform(rng, -2, 2);
+    u << Uniform(rng, -10, 10);
+    SCOPED_TRACE(::testing::Message() << "x = " << x.transpose() << ", u = " << u);
+    EXPECT_LE(MaxAbs(links->Flow(x, u) - built_in->Flow(x, u)), 1e-10);
+    EXPECT_LE(MaxAbs(links->Reset(x, u) - built_in->Reset(x, u)), 1e-10);
+    EXPECT_NEAR(links->Guard(x, u, slope), built_in->Guard(x, u, slope), 1e-10);
+    EXPECT_NEAR(links->Phase(x), built_in->Phase(x), 1e-12);
+    EXPECT_NEAR(links->Energy(x), built_in->Energy(x), 1e-9);
+    for (int order : {1, 2}) {
+      const Derivatives a = links->FlowDerivatives(x, u, order), b = built_in->FlowDerivatives(x, u, order);
+      EXPECT_LE(MaxAbs(a.jacobian - b.jacobian), 1e-10) << "flow jacobian";
+      const Derivatives ra = links->ResetDerivatives(x, u, order), rb = built_in->ResetDerivatives(x, u, order);
+      EXPECT_LE(MaxAbs(ra.jacobian - rb.jacobian), 1e-10) << "reset jacobian";
+      if (order == 2) {
+        for (int i = 0; i < 4; ++i) {
+          EXPECT_LE(MaxAbs(a.hessian[i] - b.hessian[i]), 1e-9) << "flow hessian " << i;
+          EXPECT_LE(MaxAbs(ra.hessian[i] - rb.hessian[i]), 1e-9) << "reset hessian " << i;
+        }
+      }
+    }
+  }
+  // The passive cycle on the paper's slope.
+  const PassiveGait a = FindPassiveGait(*links, slope, PassiveGaitGuess(*links, slope));
+  const PassiveGait b = FindPassiveGait(*built_in, slope, PassiveGaitGuess(*built_in, slope));
+  EXPECT_LE(MaxAbs(a.post_impact_state - b.post_impact_state), 1e-9);
+  EXPECT_NEAR(a.period, b.period, 1e-9);
+}
+
+const std::vector<std::string>& ExampleRobots() {
+  static const std::vector<std::string> paths = {"examples/compass_gait_links.json",
+                                                 "examples/five_link_biped_stairs.json",
+                                                 "examples/five_link_biped_urdf.json"};
+  return paths;
+}
+
+Eigen::VectorXd ExampleState(const HybridModel& model, Rng& rng) {
+  if (model.num_states() == 10) return FiveLinkState(rng);
+  Eigen::VectorXd x(4);
+  x << Uniform(rng, -0.4, 0.4), Uniform(rng, -0.5, 0.5), Uniform(rng, -2, 2), Uniform(rng, -2, 2);
+  return x;
+}
+
+TEST(PlanarRobotTest, TheMassMatrixIsSymmetricPositiveDefinite) {
+  for (const std::string& path : ExampleRobots()) {
+    SCOPED_TRACE(path);
+    const std::unique_ptr<HybridModel> model = ExampleModel(path);
+    const PlanarRobot& robot = AsPlanar(*model);
+    Rng rng(11);
+    for (int sample = 0; sample < 20; ++sample) {
+      const Eigen::VectorXd q = ExampleState(*model, rng).head(model->num_states() / 2);
+      const Eigen::MatrixXd M = robot.MassMatrix(q);
+      EXPECT_LE(MaxAbs(M - M.transpose()), 1e-12 * MaxAbs(M));
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M);
+      EXPECT_GT(eig.eigenvalues().minCoeff(), 1e-6 * eig.eigenvalues().maxCoeff()) << "q = " << q.transpose();
+    }
+  }
+}
+
+// Without inputs the swing conserves energy: fixed-step RK4 over 0.3 s.
+TEST(PlanarRobotTest, UnforcedSwingConservesEnergy) {
+  for (const std::string& path : ExampleRobots()) {
+    SCOPED_TRACE(path);
+    const std::unique_ptr<HybridModel> model = ExampleModel(path);
+    const Eigen::VectorXd u = Eigen::VectorXd::Zero(model->num_inputs());
+    Rng rng(13);
+    for (int sample = 0; sample < 3; ++sample) {
+      Eigen::VectorXd x = ExampleState(*model, rng);
+      const double e0 = model->Energy(x);
+      double kinetic_scale = std::fabs(e0);
+      for (int step = 0; step < 3000; ++step) {
+        x = test_support::Rk4Step(*model, x, u, 1e-4);
+        kinetic_scale = std::max(kinetic_scale, std::fabs(model->Energy(x)));
+      }
+      EXPECT_LE(std::fabs(model->Energy(x) - e0), 1e-9 * kinetic_scale) << "from energy " << e0;
+    }
+  }
+}
+
+// The impact is a plastic collision at the swing foot: the angular momentum about that foot (the
+// new stance foot) is the same just before and just after it, and the foot stops.
+TEST(PlanarRobotTest, TheImpactConservesAngularMomentumAboutTheNewStanceFoot) {
+  for (const std::string& path : ExampleRobots()) {
+    SCOPED_TRACE(path);
+    const std::unique_ptr<HybridModel> model = ExampleModel(path);
+    const PlanarRobot& robot = AsPlanar(*model);
+    const int n = model->num_states() / 2;
+    Rng rng(17);
+    for (int sample = 0; sample < 10; ++sample) {
+      const Eigen::VectorXd x = ExampleState(*model, rng);
+      const PlanarRobot::ImpactReport impact = robot.Impact(x);
+      const Eigen::Vector2d swing_foot = robot.PointPosition(x.head(n), robot.description().swing_foot.name);
+      Eigen::VectorXd q_e(n + 2), v_before(n + 2), v_after(n + 2);
+      q_e << 0.0, 0.0, x.head(n);
+      v_before << 0.0, 0.0, x.tail(n);
+      v_after << impact.old_stance_foot_velocity, impact.post_impact_state.tail(n);
+      const double before = robot.AngularMomentumAbout(q_e, v_before, swing_foot);
+      const double after = robot.AngularMomentumAbout(q_e, v_after, swing_foot);
+      EXPECT_NEAR(after, before, 1e-10 * std::max(1.0, std::fabs(before)));
+      // The new stance foot's velocity after the impact: zero (positions are relative to the old
+      // stance foot, which moves with v_after's first two entries).
+      const std::string& swing = robot.description().swing_foot.name;
+      const double eps = 1e-7;
+      const Eigen::Vector2d foot_velocity =
+          v_after.head(2) + (robot.PointPosition(x.head(n) + eps * v_after.tail(n), swing) - swing_foot) / eps;
+      EXPECT_LE(foot_velocity.norm(), 1e-5);
+    }
+  }
+}
+
+TEST(PlanarRobotTest, TheUrdfAndJsonFiveLinkBipedsAreTheSameRobot) {
+  const std::unique_ptr<HybridModel> json = ExampleModel("examples/five_link_biped_stairs.json");
+  const std::unique_ptr<HybridModel> urdf = ExampleModel("examples/five_link_biped_urdf.json");
+  EXPECT_EQ(json->StateNames(), urdf->StateNames());
+  EXPECT_EQ(json->InputNames(), urdf->InputNames());
+  EXPECT_EQ(json->input_lower(), urdf->input_lower());
+  EXPECT_EQ(json->input_upper(), urdf->input_upper());
+  Rng rng(19);
+  for (int sample = 0; sample < 20; ++sample) {
+    const Eigen::VectorXd x = FiveLinkState(rng);
+    Eigen::VectorXd u(4);
+    for (int i = 0; i < 4; ++i) u[i] = Uniform(rng, -100, 100);
+    SCOPED_TRACE(::testing::Message() << "x = " << x.transpose());
+    EXPECT_LE(MaxAbs(json->Flow(x, u) - urdf->Flow(x, u)), 1e-10);
+    EXPECT_LE(MaxAbs(json->Reset(x, u) - urdf->Reset(x, u)), 1e-10);
+    EXPECT_NEAR(json->Guard(x, u, 0.02), urdf->Guard(x, u, 0.02), 1e-12);
+    EXPECT_NEAR(json->Phase(x), urdf->Phase(x), 1e-12);
+    EXPECT_NEAR(json->Energy(x), urdf->Energy(x), 1e-9);
+  }
+}
+
+// The problem file carries examples/five_link_biped.urdf verbatim, so that the two never drift.
+TEST(PlanarRobotTest, TheUrdfProblemEmbedsTheUrdfFile) {
+  EXPECT_EQ(ExampleProblem("examples/five_link_biped_urdf.json").at("model").at("urdf").get<std::string>(),
+            ReadSourceFile("examples/five_link_biped.urdf"));
+}
+
+// The nominal five-link gait's guess: the relabelling swaps the legs and keeps the torso.
+TEST(PlanarRobotTest, TheFiveLinkRelabellingSwapsTheLegs) {
+  const std::unique_ptr<HybridModel> model = ExampleModel("examples/five_link_biped_stairs.json");
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(10);
+  x.head(5) << 0.1, 0.15, 0.05, -0.35, 0.2;  // at rest: the impact only relabels
+  const Eigen::VectorXd post = model->Reset(x, Eigen::VectorXd::Zero(4));
+  Eigen::VectorXd expected(5);
+  expected << 0.1, -0.35, 0.2, 0.15, 0.05;
+  EXPECT_LE(MaxAbs(post.head(5) - expected), 1e-12);
+  EXPECT_LE(MaxAbs(post.tail(5)), 1e-12);
+}
+
+struct BadDescription {
+  std::string what;
+  std::function<void(nlohmann::json& model)> change;
+  std::string pointer;  // the field the error must name
+};
+
+TEST(PlanarRobotTest, InconsistentDescriptionsAreRefusedNamingTheField) {
+  const nlohmann::json good = ExampleProblem("examples/five_link_biped_stairs.json").at("model");
+  const std::vector<BadDescription> cases = {
+      {"a parent that is no link", [](nlohmann::json& m) { m["links"][2]["parent"] = "femur"; }, "/model/links/2/parent"},
+      {"a cycle", [](nlohmann::json& m) {
+         m["links"][1]["parent"] = "stance_shin";
+       }, "/model/links/1/parent"},
+      {"a negative mass", [](nlohmann::json& m) { m["links"][0]["mass"] = -1.0; }, "/model/links/0/mass"},
+      {"a negative inertia", [](nlohmann::json& m) { m["links"][3]["inertia"] = -0.1; }, "/model/links/3/inertia"},
+      {"no mass", [](nlohmann::json& m) {
+         for (auto& l : m["links"]) { l["mass"] = 0.0; l["inertia"] = 0.0; }
+       }, "/model/links"},
+      {"a foot that names no point", [](nlohmann::json& m) { m["stance_foot"] = "toe"; }, "/model/stance_foot"},
+      {"a relabelling that is no bijection", [](nlohmann::json& m) {
+         m["relabel"]["swing_hip"] = {{"swing_hip", 1.0}};
+       }, "/model/relabel"},
+      {"a relabelling of an unknown coordinate", [](nlohmann::json& m) {
+         m["relabel"]["ankle"] = {{"torso", 1.0}};
+       }, "/model/relabel/ankle"},
+      {"a gait guess of the wrong size", [](nlohmann::json& m) { m["gait_guess"] = {0.1, 0.2}; }, "/model/gait_guess"},
+      {"an actuator on no link", [](nlohmann::json& m) { m["actuators"][0]["joint"] = "ankle"; }, "/model/actuators/0/joint"},
+      {"an unknown field", [](nlohmann::json& m) { m["links"][0]["colour"] = "red"; }, "/model/links/0/colour"},
+  };
+  for (const BadDescription& c : cases) {
+    SCOPED_TRACE(c.what);
+    nlohmann::json model = good;
+    c.change(model);
+    try {
+      MakeModel(model, "/model");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.pointer(), c.pointer) << e.what();
+    }
+  }
+}
+
+TEST(PlanarRobotTest, AUrdfOutsideThePlanarSubsetIsRefusedNamingTheJoint) {
+  nlohmann::json model = ExampleProblem("examples/five_link_biped_urdf.json").at("model");
+  std::string urdf = model["urdf"];
+  const std::string revolute = "<joint name=\"swing_knee\" type=\"revolute\">";
+  ASSERT_NE(urdf.find(revolute), std::string::npos);
+  urdf.replace(urdf.find(revolute), revolute.size(), "<joint name=\"swing_knee\" type=\"prismatic\">");
+  model["urdf"] = urdf;
+  try {
+    MakeModel(model, "/model");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/model/urdf");
+    EXPECT_NE(std::string(e.what()).find("swing_knee"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlanarRobotTest, ANominalGuessMustGiveEveryCoordinate) {
+  nlohmann::json problem = ExampleProblem("examples/five_link_biped_stairs.json");
+  problem["initial_guess"]["pre_impact_posture"].erase("swing_knee");
+  try {
+    ParseProblem(problem);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/initial_guess/pre_impact_posture");
+    EXPECT_NE(std::string(e.what()).find("swing_knee"), std::string::npos) << e.what();
+  }
+  problem = ExampleProblem("examples/five_link_biped_stairs.json");
+  problem["initial_guess"]["pre_impact_posture"]["ankle"] = 0.0;
+  try {
+    ParseProblem(problem);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/initial_guess/pre_impact_posture/ankle");
+  }
+}
+
+}  // namespace
+}  // namespace rlc
