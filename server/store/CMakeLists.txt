@@ -3,7 +3,7 @@
 
 find_package(SQLite3 REQUIRED)
 
-add_library(rlc_store STATIC job_store.cc sqlite_job_store.cc open_job_store.cc)
+add_library(rlc_store STATIC job_store.cc sql_database.cc sql_job_store.cc sqlite_job_store.cc open_job_store.cc)
 target_include_directories(rlc_store PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rlc_store
   PUBLIC nlohmann_json::nlohmann_json

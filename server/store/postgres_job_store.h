@@ -25,15 +25,16 @@
 #include <string>
 #include <vector>
 
-#include "server/store/job_store.h"
+#include "server/store/sql_job_store.h"
 
 namespace rlc {
 
 namespace postgres_detail {
 class Connection;
-}
+class PostgresDatabase;
+}  // namespace postgres_detail
 
-class PostgresJobStore : public JobStore {
+class PostgresJobStore : public SqlJobStore {
  public:
   // `url` is a libpq connection URI (postgres://user:password@host:port/database?...) or a
   // key=value connection string. Throws StoreUnavailable if the server cannot be reached or the
@@ -48,52 +49,20 @@ class PostgresJobStore : public JobStore {
   // The URL with any password replaced by "***", for logs and error messages.
   static std::string Redact(const std::string& url);
 
-  SubmitResult Submit(const SubmitRequest& request, int max_queued) override;
-  std::optional<JobRecord> Get(const std::string& id) override;
-  ListPage List(const ListFilter& filter) override;
-  std::optional<JobRecord> Claim(const std::string& worker, double lease_seconds) override;
-  bool ExtendLease(const std::string& id, const std::string& worker,
-                   double lease_seconds) override;
-  bool AppendProgress(const std::string& id, const std::string& worker,
-                      const ProgressPoint& point) override;
-  std::vector<ProgressPoint> Progress(const std::string& id) override;
-  void AppendLog(const std::string& id, const std::string& text) override;
-  std::string Log(const std::string& id) override;
-  bool Complete(const std::string& id, const std::string& worker, const nlohmann::json& result,
-                std::optional<double> objective_value, const std::string& solver_status) override;
-  bool Fail(const std::string& id, const std::string& worker, const std::string& error) override;
-  bool RequestCancel(const std::string& id) override;
-  bool MarkCancelled(const std::string& id, const std::string& worker) override;
-  bool Release(const std::string& id, const std::string& worker) override;
-  bool Delete(const std::string& id) override;
-  int RecoverExpiredLeases() override;
-  std::optional<nlohmann::json> Result(const std::string& id) override;
-  int CountQueued() override;
-  SweepRecord CreateSweep(const nlohmann::json& request, const std::vector<nlohmann::json>& overrides,
-                          const std::vector<std::optional<SubmitRequest>>& solves, int max_queued) override;
-  std::optional<SweepRecord> GetSweep(const std::string& id) override;
-  bool SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) override;
-  bool SetSweepSimulation(const std::string& sweep_id, int point,
-                          const std::string& simulation_id) override;
   // LISTEN rlc_jobs_<schema> on the second connection; falls back to sleeping when it cannot listen.
   bool WaitForWork(double timeout_seconds) override;
   bool Healthy(std::string* reason) override;
 
+ protected:
+  // The connection, re-opened if it was lost.
+  store_detail::SqlDatabase& Db() override;
+
  private:
-  // Records a job of a sweep point in `column` (solve_id or simulation_id) if it has none yet.
-  bool SetSweepPointJob(const char* column, const std::string& sweep_id, int point, const std::string& job_id);
   void Migrate();
-  // The connection, re-opened if it was lost. Call with mutex_ held.
-  postgres_detail::Connection& Db();
-  std::optional<JobRecord> GetLocked(const std::string& id);
-  // Submit inside the caller's transaction (holding the submit lock), with mutex_ held.
-  SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
-  // Throws StoreFull when `jobs` more queued jobs of the request's client would exceed its limit.
-  void RequireClientRoom(const SubmitRequest& request, std::int64_t jobs);
 
   const std::string url_;
-  std::mutex mutex_;
-  std::unique_ptr<postgres_detail::Connection> db_;
+  std::unique_ptr<postgres_detail::Connection> connection_;
+  std::unique_ptr<postgres_detail::PostgresDatabase> db_;
   std::mutex listen_mutex_;
   std::unique_ptr<postgres_detail::Connection> listener_;
 };

@@ -12,18 +12,22 @@
 // SQLite's message; other SQLite errors (programming errors) throw std::runtime_error.
 
 #include <cstdint>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "server/store/job_store.h"
+#include "server/store/sql_job_store.h"
 
 struct sqlite3;
 
 namespace rlc {
 
-class SqliteJobStore : public JobStore {
+namespace store_detail {
+class SqliteDatabase;
+}
+
+class SqliteJobStore : public SqlJobStore {
  public:
   // `path` is a file name or an SQLite URI ("file:/path/jobs.db?mode=ro"). The file is created
   // if missing (unless the URI says mode=ro). Throws StoreUnavailable if the file cannot be
@@ -38,54 +42,19 @@ class SqliteJobStore : public JobStore {
   // The schema version this binary writes (PRAGMA user_version after opening).
   static int SchemaVersion();
 
-  SubmitResult Submit(const SubmitRequest& request, int max_queued) override;
-  std::optional<JobRecord> Get(const std::string& id) override;
-  ListPage List(const ListFilter& filter) override;
-  std::optional<JobRecord> Claim(const std::string& worker, double lease_seconds) override;
-  bool ExtendLease(const std::string& id, const std::string& worker,
-                   double lease_seconds) override;
-  bool AppendProgress(const std::string& id, const std::string& worker,
-                      const ProgressPoint& point) override;
-  std::vector<ProgressPoint> Progress(const std::string& id) override;
-  void AppendLog(const std::string& id, const std::string& text) override;
-  std::string Log(const std::string& id) override;
-  bool Complete(const std::string& id, const std::string& worker, const nlohmann::json& result,
-                std::optional<double> objective_value, const std::string& solver_status) override;
-  bool Fail(const std::string& id, const std::string& worker, const std::string& error) override;
-  bool RequestCancel(const std::string& id) override;
-  bool MarkCancelled(const std::string& id, const std::string& worker) override;
-  bool Release(const std::string& id, const std::string& worker) override;
-  bool Delete(const std::string& id) override;
-  int RecoverExpiredLeases() override;
-  std::optional<nlohmann::json> Result(const std::string& id) override;
-  int CountQueued() override;
-  SweepRecord CreateSweep(const nlohmann::json& request, const std::vector<nlohmann::json>& overrides,
-                          const std::vector<std::optional<SubmitRequest>>& solves, int max_queued) override;
-  std::optional<SweepRecord> GetSweep(const std::string& id) override;
-  bool SetSweepSolve(const std::string& sweep_id, int point, const std::string& solve_id) override;
-  bool SetSweepSimulation(const std::string& sweep_id, int point,
-                          const std::string& simulation_id) override;
   bool Healthy(std::string* reason) override;
+  // Healthy(), then PRAGMA quick_check.
   bool CheckIntegrity(std::string* reason) override;
 
+ protected:
+  store_detail::SqlDatabase& Db() override;
+
  private:
-  // Records a job of a sweep point in `column` (solve_id or simulation_id) if it has none yet.
-  bool SetSweepPointJob(const char* column, const std::string& sweep_id, int point, const std::string& job_id);
   void Configure();
   void Migrate();
-  std::optional<JobRecord> GetLocked(const std::string& id);
-  // Submit inside the caller's write transaction, with mutex_ held.
-  SubmitResult SubmitLocked(const SubmitRequest& request, int max_queued);
-  // Throws StoreFull when `jobs` more queued jobs of the request's client would exceed its limit.
-  void RequireClientRoom(const SubmitRequest& request, std::int64_t jobs);
-  // Why the database is full ("" if it is not): less than a megabyte left in its size limit or on
-  // its disk. With mutex_ held.
-  std::string FullReason();
-  // Throws StoreUnavailable when full: new jobs leave the last megabyte to the running ones.
-  void RequireRoomForNewJobs();
 
-  std::mutex mutex_;
-  sqlite3* db_ = nullptr;
+  sqlite3* raw_ = nullptr;
+  std::unique_ptr<store_detail::SqliteDatabase> db_;
   std::string path_;
   std::int64_t max_bytes_ = 0;
 };
