@@ -84,9 +84,12 @@ def main():
     parser.add_argument("--binary", default=str(ROOT / "build" / "release" / "server" / "rlc"))
     parser.add_argument("--size-mb", type=int, default=2)
     parser.add_argument("--full-seconds", type=float, default=10.0, help="how long the disk stays full")
+    parser.add_argument("--end-seconds", type=float, default=300.0, help="how long to wait for every job to end")
     args = parser.parse_args()
     if os.geteuid() != 0:
         sys.exit("full-disk-drill: needs root (it mounts a tmpfs)")
+    # A timeout's SIGTERM still unmounts and stops the server (the finally below).
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(1))
     mount = pathlib.Path(tempfile.mkdtemp(prefix="rlc-full-disk-"))
     subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={args.size_mb}m", "tmpfs", str(mount)], check=True)
     server = None
@@ -129,7 +132,7 @@ def main():
             time.sleep(0.05)
         print(f"after the filler was deleted: /readyz 200 after {ready_after} s, a submission accepted after {accepted_after} s")
         # Every job must end; none may stay running.
-        deadline = time.monotonic() + 300
+        deadline = time.monotonic() + args.end_seconds
         while time.monotonic() < deadline:
             status, page = service.request("GET", "/api/v1/solves?limit=1000")
             states = [j["state"] for j in page["items"]] if status == 200 else []

@@ -319,6 +319,15 @@ JobRecord Api::RequireJob(const std::string& id, JobKind kind) const {
   return *job;
 }
 
+SimulationLimits SimulationLimitsOf(const ApiLimits& limits) {
+  SimulationLimits simulation;
+  simulation.max_walkers = limits.max_walkers;
+  simulation.max_simulated_steps = limits.max_simulated_steps;
+  simulation.max_record_walkers = limits.max_record_walkers;
+  simulation.max_record_steps = limits.max_record_steps;
+  return simulation;
+}
+
 Problem ValidateSolveRequest(const nlohmann::json& body, const ApiLimits& limits) {
   rlc::Problem problem = ParseProblem(body);
   if (problem.transcription.knots > limits.max_knots) {
@@ -525,12 +534,7 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   const nlohmann::json body = ParseBody(request);
   JsonObjectReader reader(body, "");
   const std::string solve_id = reader.String("solve_id");
-  SimulationLimits limits;
-  limits.max_walkers = limits_.max_walkers;
-  limits.max_simulated_steps = limits_.max_simulated_steps;
-  limits.max_record_walkers = 20;
-  limits.max_record_steps = 200;
-  const SimulationRequest simulation = ReadSimulationRequest(reader, limits);
+  const SimulationRequest simulation = ReadSimulationRequest(reader, SimulationLimitsOf(limits_));
   reader.Finish();
   const std::optional<JobRecord> solve = store_.Get(solve_id);
   if (!solve || solve->kind != JobKind::kSolve) {
@@ -541,13 +545,8 @@ HttpResponse Api::SubmitSimulation(const HttpRequest& request, const std::vector
   }
   if (simulation.terrain_low) {
     // The worker would refuse a range outside the model's; refuse it before it is queued.
-    const Problem solved = ParseProblem(solve->request);
-    const TerrainSpec spec = solved.model->Terrain();
-    if (solved.TerrainToSi(*simulation.terrain_low) < spec.lower || solved.TerrainToSi(*simulation.terrain_high) > spec.upper) {
-      throw InputError("/terrain", "must lie in the model's " + spec.parameter + " range [" +
-                                       FormatNumber(solved.TerrainFromSi(spec.lower)) + ", " +
-                                       FormatNumber(solved.TerrainFromSi(spec.upper)) + "] " + solved.terrain_unit);
-    }
+    RequireWithinModelTerrain(ParseProblem(solve->request), *simulation.terrain_low, *simulation.terrain_high,
+                              "/terrain");
   }
   return Queue(request, body, JobKind::kSimulation, solve->model, solve_id);
 }

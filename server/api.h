@@ -14,6 +14,7 @@
 #include "server/store_health.h"
 #include "server/store/job_store.h"
 #include "solver/problem.h"
+#include "solver/run.h"
 
 namespace rlc {
 
@@ -26,6 +27,8 @@ struct ApiLimits {
   int max_queued_per_client = 100;  // per HttpRequest::client (0: no per-client limit)
   int max_walkers = 500;
   long long max_simulated_steps = 5000000;  // walkers x steps per simulation
+  int max_record_walkers = 20;              // walkers whose trajectories a simulation returns
+  int max_record_steps = 200;
   int max_attempts = 3;
 };
 
@@ -105,6 +108,9 @@ class Api {
   std::string static_dir_;
   mutable StoreHealth health_;
 };
+
+// The server's limits of a simulation request (ReadSimulationRequest).
+SimulationLimits SimulationLimitsOf(const ApiLimits& limits);
 
 // Parses a solve request and checks it against the server's limits (knots, samples, CPU time, a
 // warm start that fits): what POST /api/v1/solves accepts. Throws InputError naming the field.

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -283,13 +284,16 @@ int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostrea
 int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
   const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps"});
+  // The defaults and bounds of every simulation request (solver/run.h), here from flags.
   SimulationRequest request;
-  request.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
-  request.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
-  request.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
+  const SimulationLimits limits;
+  request.walkers = static_cast<int>(flags.Integer("walkers", request.walkers, 1, limits.max_walkers));
+  request.steps = static_cast<int>(flags.Integer(
+      "steps", request.steps, 1, std::min<long long>(limits.max_simulated_steps / request.walkers, INT_MAX)));
+  request.seed = static_cast<std::uint64_t>(flags.Integer("seed", static_cast<long long>(request.seed), 0, (1LL << 62)));
   request.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
-  request.record_walkers = static_cast<int>(flags.Integer("record-walkers", 0, 0, 100));
-  request.record_steps = static_cast<int>(flags.Integer("record-steps", 0, 0, 100000));
+  request.record_walkers = static_cast<int>(flags.Integer("record-walkers", 0, 0, limits.max_record_walkers));
+  request.record_steps = static_cast<int>(flags.Integer("record-steps", 0, 0, limits.max_record_steps));
   if (const std::string index = flags.String("index", ""); !index.empty()) {
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
     request.index = ParseTrackingIndex(index, "--index");

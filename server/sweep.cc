@@ -8,6 +8,7 @@
 #include "common/json_reader.h"
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
+#include "solver/run.h"
 
 namespace rlc {
 namespace {
@@ -147,6 +148,57 @@ void RequireWarmStartable(const Problem& point, const Problem& neighbour, std::s
 
 }  // namespace
 
+namespace {
+
+// The sweep's "simulation": a simulation request (ReadSimulationRequest, the same as POST
+// /api/v1/simulations takes) without a solve, every default filled in.
+SimulationRequest ReadSweepSimulation(const nlohmann::json* given, const ApiLimits& limits) {
+  const nlohmann::json body = given ? *given : nlohmann::json::object();
+  JsonObjectReader reader(body, "/simulation");
+  const SimulationRequest simulation = ReadSimulationRequest(reader, SimulationLimitsOf(limits));
+  reader.Finish();
+  return simulation;
+}
+
+// The warm start's axis (nullptr without one); checked against the grid once its axes are.
+const nlohmann::json* ReadWarmStart(JsonObjectReader& reader, const nlohmann::json* grid) {
+  const nlohmann::json* warm = reader.Child("warm_start");
+  if (!warm) return nullptr;
+  JsonObjectReader warm_start(*warm, "/warm_start");
+  const nlohmann::json* along = &warm_start.RequiredChild("along");
+  warm_start.Finish();
+  if (!grid) throw InputError("/warm_start", "needs /grid: a warm start follows one of its axes");
+  return along;
+}
+
+void RequireGridAxis(const nlohmann::json& grid, const nlohmann::json& along) {
+  for (const nlohmann::json& axis : grid) {
+    if (axis.at("pointer") == along) return;
+  }
+  throw InputError("/warm_start/along", "must be the pointer of one of /grid's axes (got " + along.dump() + ")");
+}
+
+// Point i's overrides and its solve job (none yet for a point that waits for its neighbour).
+void PlanPoint(SweepPlan& plan, const Problem& problem, const std::vector<Override>& point, int from,
+               const ApiLimits& limits) {
+  nlohmann::json overrides = nlohmann::json::object();
+  for (const Override& o : point) overrides[o.pointer] = o.value;
+  plan.overrides.push_back(std::move(overrides));
+  if (from >= 0) {
+    plan.solves.emplace_back();  // AdvanceSweep submits it once its neighbour has ended
+    return;
+  }
+  SubmitRequest solve;
+  solve.kind = JobKind::kSolve;
+  solve.model = problem.model->name();
+  solve.request = problem.source;
+  solve.request_hash = CanonicalHash(solve.request);
+  solve.max_attempts = limits.max_attempts;
+  plan.solves.push_back(std::move(solve));
+}
+
+}  // namespace
+
 SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
   JsonObjectReader reader(body, "");
   const nlohmann::json& base = reader.RequiredChild("base");
@@ -156,56 +208,24 @@ SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits) {
   if ((grid == nullptr) == (list == nullptr)) {
     throw InputError(grid ? "/points" : "", grid ? "cannot be given with /grid" : "needs /grid or /points");
   }
-  SweepPlan plan;
-  const nlohmann::json* given = reader.Child("simulation");
-  const nlohmann::json simulation_body = given ? *given : nlohmann::json::object();
-  JsonObjectReader simulation(simulation_body, "/simulation");
-  const long long walkers = simulation.Integer("walkers", 20, 1, limits.max_walkers);
-  const long long steps = simulation.Integer("steps", 100);
-  if (steps < 1 || walkers * steps > limits.max_simulated_steps) {
-    throw InputError("/simulation/steps",
-                     "must be >= 1 with walkers x steps <= " + std::to_string(limits.max_simulated_steps));
-  }
-  const long long seed = simulation.Integer("seed", 1, 0, 1LL << 62);
-  simulation.Finish();
-  const nlohmann::json* along = nullptr;
-  if (const nlohmann::json* warm = reader.Child("warm_start")) {
-    JsonObjectReader warm_start(*warm, "/warm_start");
-    along = &warm_start.RequiredChild("along");
-    warm_start.Finish();
-    if (!grid) throw InputError("/warm_start", "needs /grid: a warm start follows one of its axes");
-  }
+  const SimulationRequest simulation = ReadSweepSimulation(reader.Child("simulation"), limits);
+  const nlohmann::json* along = ReadWarmStart(reader, grid);
   reader.Finish();
+  SweepPlan plan;
   plan.request = body;
-  plan.request["simulation"] = {{"walkers", walkers}, {"steps", steps}, {"seed", seed}};
+  plan.request["simulation"] = SimulationRequestJson(simulation);
 
   const auto points = grid ? GridPoints(base, *grid) : ListPoints(base, *list);
-  if (along) {
-    bool is_axis = false;
-    for (const nlohmann::json& axis : *grid) is_axis = is_axis || axis.at("pointer") == *along;
-    if (!is_axis) {
-      throw InputError("/warm_start/along", "must be the pointer of one of /grid's axes (got " + along->dump() + ")");
-    }
-  }
+  if (along) RequireGridAxis(*grid, *along);
   const std::vector<int> from = WarmStartNeighbours(plan.request);
   std::vector<Problem> problems;
   for (std::size_t i = 0; i < points.size(); ++i) {
     problems.push_back(PointProblem(base, points[i], i, limits));
     if (from[i] >= 0) RequireWarmStartable(problems[i], problems[from[i]], i, from[i]);
-    nlohmann::json overrides = nlohmann::json::object();
-    for (const Override& o : points[i]) overrides[o.pointer] = o.value;
-    plan.overrides.push_back(std::move(overrides));
-    if (from[i] >= 0) {
-      plan.solves.emplace_back();  // AdvanceSweep submits it once its neighbour has ended
-      continue;
+    if (simulation.terrain_low) {
+      RequireWithinModelTerrain(problems[i], *simulation.terrain_low, *simulation.terrain_high, "/simulation/terrain");
     }
-    SubmitRequest solve;
-    solve.kind = JobKind::kSolve;
-    solve.model = problems[i].model->name();
-    solve.request = problems[i].source;
-    solve.request_hash = CanonicalHash(solve.request);
-    solve.max_attempts = limits.max_attempts;
-    plan.solves.push_back(std::move(solve));
+    PlanPoint(plan, problems[i], points[i], from[i], limits);
   }
   return plan;
 }

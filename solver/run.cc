@@ -1,6 +1,7 @@
 #include "solver/run.h"
 
 #include <complex>
+#include <climits>
 #include <ostream>
 
 #include "common/input_error.h"
@@ -80,11 +81,33 @@ nlohmann::json RunPassive(const nlohmann::json& document) {
           {"residual", gait.residual}};
 }
 
+nlohmann::json SimulationRequestJson(const SimulationRequest& request) {
+  nlohmann::json body = {{"walkers", request.walkers}, {"steps", request.steps}, {"seed", request.seed}};
+  if (request.index) body["index"] = TrackingIndexName(*request.index);
+  if (request.terrain_low && request.terrain_high) {
+    body["terrain"] = {{"low", *request.terrain_low}, {"high", *request.terrain_high}};
+  }
+  if (request.record_walkers > 0 || request.record_steps > 0) {
+    body["record"] = {{"walkers", request.record_walkers}, {"steps", request.record_steps}};
+  }
+  return body;
+}
+
+void RequireWithinModelTerrain(const Problem& problem, double low, double high, const std::string& pointer) {
+  const TerrainSpec spec = problem.model->Terrain();
+  if (problem.TerrainToSi(low) < spec.lower || problem.TerrainToSi(high) > spec.upper) {
+    throw InputError(pointer, "must lie in the model's " + spec.parameter + " range [" +
+                                  FormatNumber(problem.TerrainFromSi(spec.lower)) + ", " +
+                                  FormatNumber(problem.TerrainFromSi(spec.upper)) + "] " + problem.terrain_unit);
+  }
+}
+
 SimulationRequest ReadSimulationRequest(JsonObjectReader& reader, const SimulationLimits& limits) {
   SimulationRequest r;
   r.walkers = static_cast<int>(reader.Integer("walkers", r.walkers, 1, limits.max_walkers));
   const long long steps = reader.Integer("steps", r.steps);
-  if (steps < 1 || steps > limits.max_simulated_steps / r.walkers) {
+  // Steps are an int: beyond it a cast would wrap, whatever the product limit allows.
+  if (steps < 1 || steps > limits.max_simulated_steps / r.walkers || steps > INT_MAX) {
     throw InputError(reader.PointerTo("steps"), "must be >= 1 with walkers x steps <= " +
                                                     std::to_string(limits.max_simulated_steps) + " (got " +
                                                     std::to_string(steps) + ")");
@@ -144,10 +167,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
     const double low = problem.TerrainToSi(request.terrain_low.value_or(problem.TerrainFromSi(problem.terrain.low())));
     const double high = problem.TerrainToSi(request.terrain_high.value_or(problem.TerrainFromSi(problem.terrain.high())));
     if (!(low < high)) throw InputError("/terrain/low", "must be < high");
-    const TerrainSpec spec = problem.model->Terrain();
-    if (low < spec.lower || high > spec.upper) {
-      throw InputError("/terrain", "must lie in the model's " + spec.parameter + " range");
-    }
+    RequireWithinModelTerrain(problem, problem.TerrainFromSi(low), problem.TerrainFromSi(high), "/terrain");
     problem.terrain = TerrainDistribution::Uniform(low, high);
   }
   SimulationOptions options;

@@ -68,6 +68,12 @@ struct SimulationLimits {
 // {low, high}, record {walkers, steps}), leaving reader.Finish() to the caller, whose body may hold
 // more (the API's solve_id). Threads are not part of a request: the caller sets them.
 SimulationRequest ReadSimulationRequest(JsonObjectReader& reader, const SimulationLimits& limits = {});
+// The request as the JSON ReadSimulationRequest reads (threads left out): what a simulation job
+// stores.
+nlohmann::json SimulationRequestJson(const SimulationRequest& request);
+// Throws InputError at `pointer` unless [low, high] (in the problem's terrain unit) lies in the
+// model's terrain range.
+void RequireWithinModelTerrain(const Problem& problem, double low, double high, const std::string& pointer);
 
 // What a walker tracks: a result's tape (with S for the problem's tracking weights) or, for a
 // problem, its passive cycle with the periodic LQR. Throws InputError on a bad document.

@@ -1312,6 +1312,15 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
        422, "/grid", "more than 200 points"},
       {"simulation walkers", with([](json& s) { s["simulation"]["walkers"] = 0; }), 422, "/simulation/walkers", ""},
       {"simulation unknown field", with([](json& s) { s["simulation"]["speed"] = 1; }), 422, "/simulation/speed", ""},
+      // The same simulation request as POST /api/v1/simulations takes (ReadSimulationRequest).
+      {"simulation index", with([](json& s) { s["simulation"]["index"] = "speed"; }), 422, "/simulation/index", ""},
+      {"simulation terrain reversed", with([](json& s) { s["simulation"]["terrain"] = {{"low", 5}, {"high", 4}}; }), 422,
+       "/simulation/terrain/low", "must be < high"},
+      {"simulation terrain beyond the model's range",
+       with([](json& s) { s["simulation"]["terrain"] = {{"low", -80}, {"high", 80}}; }), 422, "/simulation/terrain",
+       "range"},
+      {"simulation records too many walkers", with([](json& s) { s["simulation"]["record"] = {{"walkers", 21}}; }), 422,
+       "/simulation/record/walkers", ""},
   };
   for (const BadInput& c : cases) {
     SCOPED_TRACE(c.name);
