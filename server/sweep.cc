@@ -1,6 +1,7 @@
 #include "server/sweep.h"
 
 #include <map>
+#include <optional>
 #include <set>
 #include <utility>
 
