@@ -15,17 +15,23 @@ import { mountCompare } from './compare.js';
 import { mountSweeps } from './sweeps.js';
 
 let cleanup = null;
-let modelsPromise = null;
-
-export function models() {
-  if (!modelsPromise) {
-    modelsPromise = api.models().then((body) => body.models).catch((e) => {
-      modelsPromise = null;
-      throw e;
-    });
-  }
-  return modelsPromise;
+// What the server says once per page: fetched on first use, again after a failure.
+function once(load) {
+  let promise = null;
+  return () => {
+    if (!promise) {
+      promise = load().catch((e) => {
+        promise = null;
+        throw e;
+      });
+    }
+    return promise;
+  };
 }
+
+export const models = once(() => api.models().then((body) => body.models));
+// The problem's JSON Schema, which the form checks against (validate.js).
+export const problemSchema = once(() => api.problemSchema());
 
 function parseHash() {
   const raw = location.hash.replace(/^#/, '') || '/';
@@ -47,7 +53,7 @@ async function route() {
   clear(view);
   const { parts, params } = parseHash();
   let name = 'list';
-  const ctx = { models, navigate };
+  const ctx = { models, problemSchema, navigate };
   try {
     if (parts.length === 0 || parts[0] === 'solves' && parts.length === 1) {
       cleanup = mountList(view, ctx);

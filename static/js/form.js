@@ -1,7 +1,7 @@
 // The submit form: the common fields of a problem (model and its parameters, terrain
 // distribution, samples, knots, objective, Q and R), an "edit as JSON" view of the same problem,
-// client-side checks that mirror the server's (validate.js), and the server's problem+json
-// errors shown next to the field that errors[0].pointer names.
+// client-side checks against the problem schema the server publishes (validate.js), and the
+// server's problem+json errors shown next to the field that errors[0].pointer names.
 
 import { api, ApiError } from './api.js';
 import { clear, el } from './dom.js';
@@ -11,7 +11,7 @@ import { fmt, validateProblem } from './validate.js';
 const DEG = 180 / Math.PI;
 
 export async function mountForm(view, ctx, params) {
-  const models = await ctx.models();
+  const [models, schema] = await Promise.all([ctx.models(), ctx.problemSchema()]);
   if (models.length === 0) throw new Error('the server has no registered models');
 
   let base = null;        // the problem the form edits; keeps fields the form does not show
@@ -369,7 +369,7 @@ export async function mountForm(view, ctx, params) {
 
   function liveCheck() {
     clearErrors();
-    const errors = validateProblem(build(), models);
+    const errors = validateProblem(build(), models, schema);
     showErrors(errors, 'client', { only: submitted ? null : touched });
   }
 
@@ -457,7 +457,7 @@ export async function mountForm(view, ctx, params) {
       showErrors([{ pointer: '', message: `is not valid JSON: ${parseError}` }], 'client');
       return null;
     }
-    const errors = validateProblem(problem, models);
+    const errors = validateProblem(problem, models, schema);
     if (errors.length > 0) {
       const f = showErrors(errors, 'client');
       if (f && f.input) f.input.focus();

@@ -266,8 +266,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
   });
 
   it('checks problems on the client as the server does (static/js/validate.js)', async () => {
-    const { validateProblem } = await import(pathToFileURL(path.join(repo, 'static/js/validate.js')).href);
+    const { validateProblem: validate } = await import(pathToFileURL(path.join(repo, 'static/js/validate.js')).href);
     const { models } = await getJson('/api/v1/models');
+    // The client checks against the schema the server publishes, as the viewer does.
+    const schema = await getJson('/api/v1/schemas/problem');
+    const validateProblem = (problem, list) => validate(problem, list, schema);
     assert.deepEqual(validateProblem(smallExample(), models), [], 'the example passes');
     const cases = {
       'model.name = "nope"': (p) => { p.model.name = 'nope'; },
