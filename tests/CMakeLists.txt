@@ -39,6 +39,7 @@ endfunction()
 
 rlc_add_test(model_derivatives_test LIBS rlc_solver)
 rlc_add_test(planar_robot_test LIBS rlc_solver)
+rlc_add_test(nominal_gait_test LIBS rlc_solver)
 rlc_add_test(compass_gait_test LIBS rlc_solver)
 rlc_add_test(json_input_test LIBS rlc_solver)
 rlc_add_test(ipopt_options_test LIBS rlc_solver)

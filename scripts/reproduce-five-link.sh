@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Reproduces the five-link biped's rows of docs/RESULTS.md: solves the robust program and the
+# effort-minimal one (the nominal cycle) on stairs of uniform height, both from the nominal stage,
+# re-checks each (a solve that is not `solved` makes no row and fails the script), and walks each
+# with LQR tracking and torque limits on random stairs. Prints a markdown table. The solves take
+# minutes each on 2 cores (about 10 to 15 min at N = 50 on an idle machine, more under load).
+#   scripts/reproduce-five-link.sh [STEPS] [WALKERS]    (defaults 1000 and 20)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+steps="${1:-1000}"
+walkers="${2:-20}"
+rlc=build/release/server/rlc
+[ -x "$rlc" ] || scripts/build.sh release >&2
+out="${RLC_RESULTS_DIR:-build/results}"
+mkdir -p "$out"
+printf '| cycle | status | objective | collocated | integrated | iterations | solve s | mean steps | median | reached %s | falls |\n' "$steps"
+printf '|---|---|---|---|---|---|---|---|---|---|---|\n'
+not_solved=0
+for name in stairs effort; do
+  code=0
+  "$rlc" solve "examples/five_link_biped_$name.json" -o "$out/five_link_$name.json" 2>"$out/five_link_$name.log" \
+    > "$out/five_link_$name-summary.json" || code=$?
+  if [ ! -s "$out/five_link_$name.json" ]; then
+    echo "reproduce-five-link: rlc solve examples/five_link_biped_$name.json wrote no result (exit $code); see $out/five_link_$name.log" >&2
+    exit 1
+  fi
+  if [ "$code" -ne 0 ]; then
+    echo "reproduce-five-link: examples/five_link_biped_$name.json was not solved (exit $code; see $out/five_link_$name.log)" >&2
+    not_solved=$((not_solved + 1))
+    continue
+  fi
+  "$rlc" simulate "$out/five_link_$name.json" --walkers "$walkers" --steps "$steps" --seed 1 2>/dev/null \
+    > "$out/five_link_$name-sim.json"
+  python3 - "$out/five_link_$name.json" "$out/five_link_$name-sim.json" "$name" "$walkers" <<'PY'
+import collections, json, sys
+r = json.load(open(sys.argv[1]))
+d = json.load(open(sys.argv[2]))
+name, walkers = sys.argv[3], sys.argv[4]
+falls = collections.Counter((w.get("fall_reason") or "").split(":")[0] for w in d["walkers"] if not w["survived"])
+falls_text = "; ".join(f"{n} x {reason}" for reason, n in falls.most_common()) or "none"
+print(f"| {'robust' if name == 'stairs' else 'effort (nominal)'} | {r['status']} | {r['objective']} | {r['objective_value']:.5g} | "
+      f"{r['integrated_objective_value']:.5g} | {r['solver']['iterations']} | {r['solver']['seconds']:.0f} | "
+      f"{d['mean_steps']:.1f} | {d['median_steps']:.1f} | {d['survivors']}/{walkers} | {falls_text} |")
+PY
+done
+if [ "$not_solved" -gt 0 ]; then
+  echo "reproduce-five-link: $not_solved solve(s) not solved; the table leaves them out" >&2
+  exit 1
+fi
