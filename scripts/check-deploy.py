@@ -6,7 +6,14 @@ YAML whose service builds this Dockerfile and keeps the database on a named volu
 "postgres" profile holds PostgreSQL (data on a named volume, a health check), an API server and a
 worker service that `docker compose up --scale worker=N` can start N times (no published ports,
 no container_name), both on a postgres:// store naming the database service; the runtime image
-installs the client libraries the binary links (SQLite, libpq)."""
+installs the client libraries the binary links (SQLite, libpq). Also: a .dockerignore keeps a
+developer's build/, data/, node_modules and .git out of the context; a `# syntax=` line, if any, is
+the very first; the build stage installs only install-deps.sh's groups for building and testing
+(not Chromium, Node, a PostgreSQL server or clang); the health check asks the port RLC_PORT names.
+
+    scripts/check-deploy.py [--root DIR]   (default: this repository)"""
+import argparse
+import fnmatch
 import os
 import re
 import sys
@@ -14,6 +21,11 @@ import sys
 import yaml
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# What the build context must not bring (a developer's build/ breaks the image's CMake cache), as
+# paths a .dockerignore pattern must match.
+IGNORED = ("build", "data", ".git", "node_modules", "tests/browser/node_modules")
+# install-deps.sh's groups the image's build stage may install.
+BUILD_GROUPS = {"build", "check"}
 INSTRUCTIONS = {"FROM", "RUN", "CMD", "LABEL", "EXPOSE", "ENV", "ADD", "COPY", "ENTRYPOINT", "VOLUME",
                 "USER", "WORKDIR", "ARG", "ONBUILD", "STOPSIGNAL", "HEALTHCHECK", "SHELL"}
 
@@ -39,8 +51,46 @@ def dockerfile_instructions(path):
     return logical
 
 
+def check_dockerignore():
+    path = os.path.join(ROOT, ".dockerignore")
+    if not os.path.exists(path):
+        fail(".dockerignore is missing: `COPY . .` would bring build/ (its CMake cache breaks the image's build), "
+             "data/, node_modules and .git")
+    patterns = [line.strip().rstrip("/") for line in open(path, encoding="utf-8")
+                if line.strip() and not line.lstrip().startswith("#")]
+    for name in IGNORED:
+        if not any(fnmatch.fnmatch(name, p) or fnmatch.fnmatch(name, p.removeprefix("**/")) for p in patterns
+                   if not p.startswith("!")):
+            fail(f".dockerignore does not exclude {name}")
+
+
+def check_build_stage(instructions, lines):
+    syntax = [i for i, line in enumerate(lines) if re.match(r"#\s*syntax\s*=", line.strip(), re.I)]
+    if syntax and syntax != [0]:
+        fail("the Dockerfile's `# syntax=` line must be its very first line (a parser directive after a comment "
+             "is an ordinary comment)")
+    for line in instructions:
+        if line.split()[0].upper() == "RUN" and "install-deps.sh" in line:
+            groups = re.search(r"install-deps\.sh([^&|;]*)", line).group(1).split()
+            if not groups:
+                fail("the build stage runs install-deps.sh without groups: it would install Chromium, Node, "
+                     "a PostgreSQL server and clang (name the groups: build check)")
+            extra = set(groups) - BUILD_GROUPS
+            if extra:
+                fail(f"the build stage installs the groups {sorted(extra)}, which building rlc does not need")
+    health = [line for line in instructions if line.split()[0].upper() == "HEALTHCHECK"]
+    if not health or "RLC_PORT" not in health[-1] or re.search(r"\bCMD\s*\[", health[-1]):
+        fail("the HEALTHCHECK must ask the port RLC_PORT names (shell form, e.g. ${RLC_PORT:-8080})")
+
+
 def main():
+    global ROOT
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--root", default=ROOT)
+    ROOT = os.path.abspath(parser.parse_args().root)
+    check_dockerignore()
     instructions = dockerfile_instructions(os.path.join(ROOT, "Dockerfile"))
+    check_build_stage(instructions, open(os.path.join(ROOT, "Dockerfile"), encoding="utf-8").read().splitlines())
     if not instructions or not instructions[0].split()[0].upper() == "FROM":
         fail("Dockerfile must start with FROM")
     scripts_run = set()

@@ -1,23 +1,56 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package rlc needs to build, test and serve.
+# Installs the Debian 12 packages rlc needs, by group:
+#   scripts/install-deps.sh                 every group (what scripts/run.sh and scripts/test.sh use)
+#   scripts/install-deps.sh build check     only these groups (the Dockerfile's build stage)
+# Groups:
+#   build    compile and link everything `scripts/build.sh` builds (rlc, the tests, the benchmarks)
+#   check    what `ctest` runs besides the built programs (Python, curl)
+#   postgres a throwaway PostgreSQL server for the PostgreSQL store's tests (scripts/test.sh)
+#   browser  the viewer's end-to-end test (scripts/test-browser.sh): Chromium and Node.js
+#   fuzz     the libFuzzer targets (scripts/fuzz.sh): clang
+#   fresh    scripts/check-fresh-machine.sh: debootstrap (not in the default set)
 # Idempotent: packages already present are skipped, so a warm machine spends no time here.
 set -euo pipefail
 
-packages=(
+# Each package is the Debian package that ships what the build looks for (audited against every
+# find_package, pkg_check_modules and -l flag; README "Two commands").
+group_build=(
   build-essential cmake pkg-config ninja-build
-  # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran): only the
-  # -dev packages ship the unversioned libraries the linker looks for.
-  coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev libeigen3-dev
-  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev sqlite3
-  libpq-dev postgresql  # the PostgreSQL store, and a throwaway server for its tests
-  libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-yaml curl
-  chromium  # the viewer's end-to-end test (driven by playwright-core from npm)
-  clang-14 libclang-rt-14-dev  # the libFuzzer targets (scripts/fuzz.sh)
+  # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran; -lquadmath
+  # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
+  coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
+  libeigen3-dev                  # find_package(Eigen3)
+  nlohmann-json3-dev             # find_package(nlohmann_json)
+  libcpp-httplib-dev             # pkg_check_modules(cpp-httplib)
+  libsqlite3-dev                 # find_package(SQLite3)
+  libpq-dev                      # find_package(PostgreSQL): libpq
+  libgtest-dev libgmock-dev      # find_package(GTest)
+  libbenchmark-dev               # find_package(benchmark)
+  python3                        # find_package(Python3): the README walk-through test
 )
-# Node.js for that test: Debian's nodejs and npm unless a node is already installed (another
-# distribution's nodejs package, e.g. NodeSource's, bundles npm and conflicts with Debian's).
-if ! command -v node >/dev/null 2>&1; then packages+=(nodejs npm); fi
+group_check=(python3-yaml curl sqlite3)
+group_postgres=(postgresql)
+group_browser=(chromium)
+group_fuzz=(clang-14 libclang-rt-14-dev)
+group_fresh=(debootstrap)
+# Node.js for the browser test: Debian's nodejs and npm unless a node is already installed
+# (another distribution's nodejs package, e.g. NodeSource's, bundles npm and conflicts with Debian's).
+if ! command -v node >/dev/null 2>&1; then group_browser+=(nodejs npm); fi
+
+groups=("$@")
+if [ ${#groups[@]} -eq 0 ]; then groups=(build check postgres browser fuzz); fi
+packages=()
+for g in "${groups[@]}"; do
+  case "$g" in
+    build) packages+=("${group_build[@]}") ;;
+    check) packages+=("${group_check[@]}") ;;
+    postgres) packages+=("${group_postgres[@]}") ;;
+    browser) packages+=("${group_browser[@]}") ;;
+    fuzz) packages+=("${group_fuzz[@]}") ;;
+    fresh) packages+=("${group_fresh[@]}") ;;
+    *) echo "install-deps: unknown group '$g' (build, check, postgres, browser, fuzz, fresh)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
@@ -27,7 +60,7 @@ for p in "${packages[@]}"; do
 done
 
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages present" >&2
+  echo "install-deps: all ${#packages[@]} packages of ${groups[*]} present" >&2
   exit 0
 fi
 

@@ -75,3 +75,10 @@ if(NOT TARGET rlc_fuzz_targets)  # tests/fuzz/CMakeLists.txt defines it too
   target_compile_definitions(rlc_fuzz_targets PRIVATE RLC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 rlc_add_test(fuzz_regression_test LIBS rlc_fuzz_targets)
+
+# The README's curl walk-through, run as written against the real server (small examples).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME readme_walkthrough_test
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/readme_walkthrough_test.py --binary $<TARGET_FILE:rlc>)
+# scripts/check-deploy.py catches what it exists to catch (a missing .dockerignore, ...).
+add_test(NAME check_deploy_test COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_deploy_test.py)
