@@ -6,9 +6,11 @@
 # Prints a report with the time of each stage; exits 0 when every check passed. Everything it made
 # (the root, its mounts, the processes in it) is removed on every exit path.
 #
-#   scripts/check-fresh-machine.sh [--test] [--keep]
-#     --test   also run `scripts/test.sh` inside (every test; about as long as CI)
-#     --keep   leave the root in place (its path is printed), for looking around; mounts are undone
+#   scripts/check-fresh-machine.sh [--test] [--keep] [--no-cache]
+#     --test      also run `scripts/test.sh` inside (every test; about as long as CI)
+#     --keep      leave the root in place (its path is printed), for looking around; mounts are undone
+#     --no-cache  download every package; by default the host's /var/cache/apt/archives lends the
+#                 .deb files it has (apt inside still chooses and installs every package itself)
 #
 # Run it (as root; it needs network access to the Debian mirror and ~4 GB in /var/tmp) before
 # resolving anything that touches dependencies, the build or the Dockerfile. Its last run is in
@@ -18,11 +20,13 @@ cd "$(dirname "$0")/.."
 repo="$PWD"
 run_tests=0
 keep=0
+cache=1
 for arg in "$@"; do
   case "$arg" in
     --test) run_tests=1 ;;
     --keep) keep=1 ;;
-    *) echo "check-fresh-machine: unknown option $arg (--test, --keep)" >&2; exit 2 ;;
+    --no-cache) cache=0 ;;
+    *) echo "check-fresh-machine: unknown option $arg (--test, --keep, --no-cache)" >&2; exit 2 ;;
   esac
 done
 [ "$(id -u)" -eq 0 ] || { echo "check-fresh-machine: run as root (debootstrap and chroot)" >&2; exit 2; }
@@ -30,18 +34,22 @@ command -v git >/dev/null || { echo "check-fresh-machine: needs git (to clone HE
 scripts/install-deps.sh fresh
 mirror="${RLC_DEBIAN_MIRROR:-http://deb.debian.org/debian}"
 
-root="$(mktemp -d /var/tmp/rlc-fresh.XXXXXX)"
+work="$(mktemp -d /var/tmp/rlc-fresh.XXXXXX)"
+root="$work/root"
+mkdir "$root"
 server_pid=""
+step_pid=""
 started="$(date +%s)"
 stage_start="$started"
 report=()
 
-# Ends every process whose root directory is the fresh root (the server and what it started), then
-# undoes the mounts innermost first, then removes the root (never crossing into a mount).
+# Ends the step under way and every process whose root directory is the fresh root (the server and
+# what it started), then undoes the mounts innermost first, then removes the root (never crossing
+# into a mount).
 cleanup() {
   local status=$?
   trap - EXIT INT TERM
-  if [ -n "$server_pid" ]; then kill -TERM -- "-$server_pid" 2>/dev/null || true; fi
+  for pid in $step_pid $server_pid; do kill -TERM -- "-$pid" 2>/dev/null || true; done
   for attempt in 1 2 3 4 5 6 7 8 9 10; do
     local pids=()
     for link in /proc/[0-9]*/root; do
@@ -51,13 +59,13 @@ cleanup() {
     if [ "$attempt" -lt 6 ]; then kill -TERM "${pids[@]}" 2>/dev/null || true; else kill -KILL "${pids[@]}" 2>/dev/null || true; fi
     sleep 1
   done
-  for m in dev/pts dev sys proc; do
+  for m in var/cache/apt/archives dev/pts dev sys proc; do
     if mountpoint -q "$root/$m"; then umount "$root/$m" || umount -l "$root/$m"; fi
   done
   if [ "$keep" -eq 1 ]; then
     echo "check-fresh-machine: the root is kept at $root" >&2
   elif ! grep -q " $root/" /proc/mounts; then
-    rm -rf --one-file-system "$root"
+    rm -rf --one-file-system "$work"
   else
     echo "check-fresh-machine: $root still has mounts; not removed" >&2
   fi
@@ -74,13 +82,23 @@ stage() {  # stage NAME: records the time since the previous stage
   echo "check-fresh-machine: $1 done after $((now - stage_start)) s" >&2
   stage_start="$now"
 }
+# A long step in a process group of its own, waited for so that a signal ends it at once.
+step() {
+  setsid "$@" &
+  step_pid=$!
+  local status=0
+  wait "$step_pid" || status=$?
+  step_pid=""
+  return "$status"
+}
 in_root() { chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
   LANG=C.UTF-8 /bin/bash -c "$1"; }
 
 echo "check-fresh-machine: debootstrap --variant=minbase bookworm into $root ($mirror)" >&2
-debootstrap --variant=minbase bookworm "$root" "$mirror" > "$root.debootstrap.log" 2>&1 \
-  || { tail -20 "$root.debootstrap.log" >&2; rm -f "$root.debootstrap.log"; exit 1; }
-rm -f "$root.debootstrap.log"
+cache_args=()
+if [ "$cache" -eq 1 ] && [ -d /var/cache/apt/archives ]; then cache_args=(--cache-dir=/var/cache/apt/archives); fi
+step debootstrap --variant=minbase "${cache_args[@]}" bookworm "$root" "$mirror" > "$work/debootstrap.log" 2>&1 \
+  || { tail -20 "$work/debootstrap.log" >&2; exit 1; }
 stage "debootstrap --variant=minbase bookworm"
 
 # What any machine has that a chroot does not: name resolution, the kernel's file systems; and no
@@ -95,6 +113,9 @@ mount -t proc proc "$root/proc"
 mount -t sysfs sys "$root/sys"
 mount --bind /dev "$root/dev"
 mount --bind /dev/pts "$root/dev/pts"
+if [ "$cache" -eq 1 ] && [ -d /var/cache/apt/archives ]; then
+  mount --bind /var/cache/apt/archives "$root/var/cache/apt/archives"
+fi
 printf '#!/bin/sh\nexit 101\n' > "$root/usr/sbin/policy-rc.d"
 chmod +x "$root/usr/sbin/policy-rc.d"
 
@@ -131,7 +152,8 @@ if [ "$run_tests" -eq 1 ]; then
   kill -TERM -- "-$server_pid" 2>/dev/null || true
   wait "$server_pid" 2>/dev/null || true
   server_pid=""
-  in_root 'cd /root/rlc && scripts/test.sh' > "$root/root/test.log" 2>&1 \
+  step chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
+    LANG=C.UTF-8 /bin/bash -c 'cd /root/rlc && scripts/test.sh' > "$root/root/test.log" 2>&1 \
     || { echo "check-fresh-machine: scripts/test.sh failed; its last lines:" >&2; tail -40 "$root/root/test.log" >&2; exit 1; }
   stage "scripts/test.sh"
 fi
