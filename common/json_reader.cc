@@ -41,7 +41,9 @@ long long RequireInteger(const json& value, const std::string& pointer) {
       return static_cast<long long>(x);
     }
   }
-  throw InputError(pointer, "must be an integer (got " + JsonTypeName(value) + ")");
+  // A number shows its value (2.5), anything else its type.
+  throw InputError(pointer, "must be an integer (got " +
+                                (value.is_number() ? FormatNumber(value.get<double>()) : JsonTypeName(value)) + ")");
 }
 
 std::vector<double> RequireNumberArray(const json& value, const std::string& pointer, int size) {

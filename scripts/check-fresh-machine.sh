@@ -142,7 +142,8 @@ for _ in $(seq 1 7200); do  # up to 2 h for the packages and the build
 done
 [ -n "$healthz" ] || { echo "check-fresh-machine: no /healthz after 2 h" >&2; tail -40 "$log" >&2; exit 1; }
 stage "scripts/run.sh: packages, build, serving"
-installed="$(grep -m1 '^install-deps: installing' "$log" | wc -w)"
+named="$(grep -m1 '^install-deps: installing' "$log" | wc -w)"
+installed="$(grep -m1 -o '[0-9]* newly installed' "$log" | cut -d' ' -f1)"
 
 passive="$(in_root 'cd /root/rlc && build/release/server/rlc passive examples/compass_gait_passive.json')"
 period="$(python3 -c 'import json, sys; g = json.loads(sys.argv[1]); assert g["stable"]; print(round(g["period"], 4))' "$passive")"
@@ -162,6 +163,6 @@ echo
 echo "check-fresh-machine: passed on a fresh Debian 12 (bookworm, minbase) root, commit $commit"
 printf '  %s\n' "${report[@]}"
 echo "  total                                        $(( $(date +%s) - started )) s"
-echo "  packages installed by scripts/install-deps.sh: $((installed - 2))"
+echo "  scripts/install-deps.sh: $((named - 2)) packages named, $installed installed with their dependencies"
 echo "  /healthz: $healthz"
 echo "  rlc passive: stable, period $period s"

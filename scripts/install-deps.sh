@@ -16,6 +16,7 @@ set -euo pipefail
 # find_package, pkg_check_modules and -l flag; README "Two commands").
 group_build=(
   build-essential cmake pkg-config ninja-build
+  git                            # records the source commit in every result (cmake/rlc_version.cmake)
   # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran; -lquadmath
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
@@ -26,6 +27,7 @@ group_build=(
   libpq-dev                      # find_package(PostgreSQL): libpq
   libgtest-dev libgmock-dev      # find_package(GTest)
   libbenchmark-dev               # find_package(benchmark)
+  libcli11-dev                   # find_package(CLI11): the command line
   python3                        # find_package(Python3): the README walk-through test
 )
 group_check=(python3-yaml curl sqlite3)

@@ -1,5 +1,6 @@
 #include "server/api.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -113,6 +114,29 @@ std::string CanonicalHash(const nlohmann::json& value) {
   return buffer;
 }
 
+nlohmann::json ProblemSummaryJson(const nlohmann::json& problem) {
+  // The stored request passed ParseProblem, so only optional fields may be absent.
+  const nlohmann::json& terrain = problem.at("terrain");
+  const nlohmann::json& d = terrain.at("distribution");
+  nlohmann::json low = d.value("low", nlohmann::json()), high = d.value("high", nlohmann::json());
+  if (d.contains("values")) {
+    const auto [min, max] = std::minmax_element(d["values"].begin(), d["values"].end());
+    low = *min;
+    high = *max;
+  }
+  const nlohmann::json* samples = terrain.contains("samples") ? &terrain["samples"] : nullptr;
+  return {{"label", problem.value("label", nlohmann::json())},
+          {"Q", problem.at("lqr").at("Q")},
+          {"R", problem.at("lqr").at("R")},
+          {"samples", samples ? samples->value("count", SampleSettings{}.count) : SampleSettings{}.count},
+          {"terrain", {{"parameter", terrain.value("parameter", "")},
+                       {"unit", terrain.value("unit", "")},
+                       {"nominal", terrain.at("nominal")},
+                       {"distribution", d.at("type")},
+                       {"low", low},
+                       {"high", high}}}};
+}
+
 nlohmann::json JobJson(const JobRecord& job) {
   const std::string base = job.kind == JobKind::kSolve ? "/api/v1/solves/" : "/api/v1/simulations/";
   nlohmann::json j = {{"id", job.id},
@@ -136,6 +160,8 @@ nlohmann::json JobJson(const JobRecord& job) {
     if (!job.parent_id.empty()) j["sweep_id"] = job.parent_id;  // a point of a sweep
     if (job.request.is_object() && job.request.contains("objective")) j["objective"] = job.request["objective"];
     else j["objective"] = "expected_cost_to_go";
+    // What tells solves apart in a list: the user's label, the weights, K and the terrain range.
+    if (job.request.is_object()) j["summary"] = ProblemSummaryJson(job.request);
   } else {
     j["solve_id"] = job.parent_id;
   }
@@ -172,7 +198,9 @@ const std::vector<Api::Route>& Api::Routes() {
       {"DELETE", "/api/v1/simulations/{id}", "Delete a simulation", &Api::DeleteSimulation},
       {"POST", "/api/v1/sweeps", "Submit a sweep: a base problem over a grid or list of overrides by JSON pointer (202, Location)", &Api::SubmitSweep},
       {"GET", "/api/v1/sweeps/{id}", "A sweep's status: its points counted by state", &Api::GetSweep},
-      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival, iterations, solve time, warm start", &Api::GetSweepResult},
+      {"GET", "/api/v1/sweeps/{id}/result", "A sweep's table: point, overrides, objective, mean steps, survival, iterations, solve time, warm start, reason", &Api::GetSweepResult},
+      {"POST", "/api/v1/sweeps/{id}/cancel", "Cancel a sweep: every point's solve and walk that has not ended, and those still to come", &Api::CancelSweep},
+      {"GET", "/api/v1/examples", "The example problems the viewer offers (examples/catalog.json), each with what it shows and what to expect", &Api::GetExamples},
       {"GET", "/api/v1/models", "The model registry with parameter defaults and bounds", &Api::GetModels},
       {"GET", "/api/v1/openapi.json", "This document", &Api::GetOpenApi},
       {"GET", "/healthz", "Liveness", &Api::Healthz},
@@ -570,6 +598,42 @@ HttpResponse Api::GetSweep(const HttpRequest&, const std::vector<std::string>& p
 
 HttpResponse Api::GetSweepResult(const HttpRequest&, const std::vector<std::string>& p) const {
   return Json(200, SweepTableJson(store_, RequireSweep(p[0])));
+}
+
+HttpResponse Api::CancelSweep(const HttpRequest&, const std::vector<std::string>& p) const {
+  const SweepRecord sweep = RequireSweep(p[0]);
+  const std::string state = SweepStatusJson(store_, sweep)["state"];
+  if (state != "running") throw HttpError(409, "Already finished", "sweep " + sweep.id + " is " + state);
+  return Json(202, SweepStatusJson(store_, rlc::CancelSweep(store_, sweep)));
+}
+
+// The examples live beside the viewer's files (static/ and examples/ in the repository,
+// /usr/share/rlc/static and /usr/share/rlc/examples in the image); none there: an empty list.
+HttpResponse Api::GetExamples(const HttpRequest&, const std::vector<std::string>&) const {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::weakly_canonical(fs::path(static_dir_), ec).parent_path() / "examples";
+  const auto read = [](const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return ParseJsonText(text.str());
+  };
+  // Each entry with its file's document: a problem under "problem", a sweep under "sweep".
+  nlohmann::json out = {{"examples", nlohmann::json::array()}, {"sweeps", nlohmann::json::array()}};
+  if (!fs::exists(dir / "catalog.json")) return Json(200, out);
+  const nlohmann::json catalogue = read(dir / "catalog.json");
+  for (const auto& [list, key] : {std::pair{"examples", "problem"}, std::pair{"sweeps", "sweep"}}) {
+    for (nlohmann::json entry : catalogue.value(list, nlohmann::json::array())) {
+      const std::string file = entry.at("file");
+      if (file.find('/') != std::string::npos || !fs::exists(dir / file)) {
+        throw std::runtime_error("examples/catalog.json names a file that is not in " + dir.string() + ": " + file);
+      }
+      entry[key] = read(dir / file);
+      out[list].push_back(std::move(entry));
+    }
+  }
+  return Json(200, out);
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {

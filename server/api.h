@@ -62,6 +62,8 @@ class Api {
   HttpResponse SubmitSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetSweepResult(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse CancelSweep(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse GetExamples(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;
@@ -89,6 +91,9 @@ Problem ValidateSolveRequest(const nlohmann::json& body, const ApiLimits& limits
 
 // The status document of a job (also what workers and the viewer read).
 nlohmann::json JobJson(const JobRecord& job);
+// A solve's problem in a few fields, for lists: label (or null), Q, R, the sample count and the
+// terrain range in the problem's unit ({parameter, unit, nominal, distribution, low, high}).
+nlohmann::json ProblemSummaryJson(const nlohmann::json& problem);
 // A stable 64-bit FNV-1a hash of the canonical JSON text, in hex (idempotency keys).
 std::string CanonicalHash(const nlohmann::json& value);
 

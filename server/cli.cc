@@ -7,24 +7,28 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
-#include <optional>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <thread>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
+#include "common/version.h"
 #include "solver/gait_reference.h"
 #include "solver/problem.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
 #include "solver/verification.h"
+#include "server/api.h"
 #include "server/job_runner.h"
 #include "server/serve.h"
 #include "server/store/open_job_store.h"
@@ -38,32 +42,12 @@
 namespace rlc {
 namespace {
 
-constexpr const char* kUsage =
-    "usage:\n"
-    "  rlc passive PROBLEM.json\n"
-    "  rlc deadbeat PROBLEM.json [--points P]   (slip: the deadbeat leg-angle law over the terrain range)\n"
-    "  rlc solve PROBLEM.json [-o RESULT.json] [--warm-start RESULT.json]\n"
-    "  rlc simulate FILE --walkers W --steps N --seed S [--index time|phase] [--threads T]\n"
-    "               [--record-walkers R --record-steps M]   (their trajectories, for plots)\n"
-    "     FILE: a problem (its passive cycle is walked) or a solve result (its tape and S)\n"
-    "  rlc analyze FILE [--walkers W] [--steps N] [--seed S] [--index time|phase] [--threads T]\n"
-    "               [--constant-steps M]   (return-map eigenvalues, constant-terrain range, falls, MFPT)\n"
-    "  rlc serve [--bind 127.0.0.1] [--port 8080] [--store STORE] [--workers W] [--static DIR]\n"
-    "            [--token T] [--cpu-seconds S] [--memory-mb M] [--max-queued N] [--lease-seconds L]\n"
-    "            [--max-db-mb MB]   (an SQLite database's size limit; 0: none)\n"
-    "     (each flag also from the environment: RLC_BIND, RLC_PORT, RLC_STORE, RLC_WORKERS,\n"
-    "      RLC_STATIC_DIR, RLC_TOKEN, RLC_CPU_SECONDS, RLC_MEMORY_MB, RLC_MAX_QUEUED, RLC_MAX_DB_MB)\n"
-    "  rlc worker --store STORE [--cpu-seconds S] [--memory-mb M] [--lease-seconds L] [--exit-when-idle 1]\n"
-    "             [--max-db-mb MB]\n"
-    "     STORE: an SQLite file (default data/rlc.db; --db PATH and RLC_DB also name it) or a\n"
-    "     PostgreSQL URL, postgres://user:password@host:5432/database, shared by workers on any host\n"
-    "  rlc sweep SWEEP.json [--store STORE] [--wait 1] [--max-queued N]\n"
-    "     queues a sweep (a base problem over a grid or list of overrides) for the store's workers;\n"
-    "     --wait 1 follows it and prints its table (point, overrides, objective, mean steps, survival)\n";
-
-// A command-line usage error (exit 2), like InputError but for flags.
+// A command-line usage error (exit 2), like InputError but for flags; `command` names the command
+// whose --help to point to ("" for the top level).
 struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit UsageError(const std::string& message, std::string command_name = "")
+      : std::runtime_error(message), command(std::move(command_name)) {}
+  std::string command;
 };
 
 nlohmann::json ReadJsonFile(const std::string& path) {
@@ -74,32 +58,25 @@ nlohmann::json ReadJsonFile(const std::string& path) {
   return ParseJsonText(buffer.str());
 }
 
-// Flags of the form --name value; each may appear once and must be known.
+// The flags a command was given (by CLI11, which checked names, counts and values' presence), as
+// text: each command reads and checks its own values, so that a bad one names its flag.
 class Flags {
  public:
-  Flags(const std::vector<std::string>& args, std::size_t first,
-        const std::vector<std::string>& known) {
-    for (std::size_t i = first; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a.rfind("--", 0) != 0 && a != "-o") throw UsageError("unexpected argument " + a);
-      const std::string name = a == "-o" ? "output" : a.substr(2);
-      if (std::find(known.begin(), known.end(), name) == known.end()) {
-        throw UsageError("unknown flag --" + name);
-      }
-      if (i + 1 >= args.size()) throw UsageError("--" + name + " needs a value");
-      if (!values_.emplace(name, args[++i]).second) throw UsageError("--" + name + " given twice");
-    }
-  }
+  Flags(std::string command, std::map<std::string, std::string> values)
+      : command_(std::move(command)), values_(std::move(values)) {}
   long long Integer(const std::string& name, long long fallback, long long lo, long long hi) const {
     const auto it = values_.find(name);
     if (it == values_.end()) return fallback;
     const std::optional<long long> v = ParseIntegerText(it->second, lo, hi);
     if (!v) {
       throw UsageError("--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "] (got " + it->second + ")");
+                           std::to_string(hi) + "] (got " + it->second + ")",
+                       command_);
     }
     return *v;
   }
+  // A switch: absent (false), given alone (true), or given 1/0 (true/false).
+  bool Switch(const std::string& name) const { return Integer(name, 0, 0, 1) == 1; }
   // A flag, else the environment variable, else the fallback.
   std::string StringOrEnv(const std::string& name, const char* env, const std::string& fallback) const {
     const auto it = values_.find(name);
@@ -118,9 +95,17 @@ class Flags {
     const auto it = values_.find(name);
     return it == values_.end() ? fallback : it->second;
   }
+  const std::string& command() const { return command_; }
 
  private:
+  std::string command_;
   std::map<std::string, std::string> values_;
+};
+
+// What a command was given: its positional argument ("" for commands without one) and its flags.
+struct CommandLine {
+  std::string argument;
+  Flags flags;
 };
 
 nlohmann::json ComplexListJson(const std::vector<std::complex<double>>& values) {
@@ -129,9 +114,8 @@ nlohmann::json ComplexListJson(const std::vector<std::complex<double>>& values) 
   return out;
 }
 
-int Passive(const std::vector<std::string>& args, std::ostream& out) {
-  if (args.size() != 2) throw UsageError("passive takes one PROBLEM.json");
-  const Problem problem = ParseProblem(ReadJsonFile(args[1]));
+int Passive(const CommandLine& line, std::ostream& out, std::ostream&) {
+  const Problem problem = ParseProblem(ReadJsonFile(line.argument));
   const HybridModel& model = *problem.model;
   const PassiveGait gait = FindPassiveGait(model, problem.terrain_nominal,
                                            PassiveGaitGuess(model, problem.terrain_nominal));
@@ -153,10 +137,9 @@ int Passive(const std::vector<std::string>& args, std::ostream& out) {
 
 // The deadbeat law of the SLIP's nominal apex (its apex_height and apex_speed parameters) over the
 // problem's terrain range.
-int Deadbeat(const std::vector<std::string>& args, std::ostream& out) {
-  if (args.size() < 2 || args[1].rfind("-", 0) == 0) throw UsageError("deadbeat needs a PROBLEM.json");
-  const Flags flags(args, 2, {"points"});
-  const Problem problem = ParseProblem(ReadJsonFile(args[1]));
+int Deadbeat(const CommandLine& line, std::ostream& out, std::ostream&) {
+  const Flags& flags = line.flags;
+  const Problem problem = ParseProblem(ReadJsonFile(line.argument));
   const auto* slip = dynamic_cast<const Slip*>(problem.model.get());
   if (!slip) throw InputError("/model/name", "the deadbeat law is defined for the slip model (got \"" + problem.model->name() + "\")");
   const int points = static_cast<int>(flags.Integer("points", 21, 2, 10001));
@@ -166,20 +149,19 @@ int Deadbeat(const std::vector<std::string>& args, std::ostream& out) {
   return 0;
 }
 
-int Solve(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  if (args.size() < 2 || args[1].rfind("-", 0) == 0) throw UsageError("solve needs a PROBLEM.json");
-  const Flags flags(args, 2, {"output", "warm-start"});
-  nlohmann::json document = ReadJsonFile(args[1]);
+int Solve(const CommandLine& line, std::ostream& out, std::ostream& err) {
+  const Flags& flags = line.flags;
+  nlohmann::json document = ReadJsonFile(line.argument);
   if (const std::string warm = flags.String("warm-start", ""); !warm.empty()) {
     if (!document.is_object()) throw InputError("", "must be an object");
     document["initial_guess"] = {{"type", "result"}, {"result", ReadJsonFile(warm)}};
   }
   const Problem problem = ParseProblem(document);
   const ProgressCallback progress = [&err](const IterationProgress& p) {
-    char line[160];
-    std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
+    char text[160];
+    std::snprintf(text, sizeof text, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
                   p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
-    err << line << std::flush;
+    err << text << std::flush;
     return true;
   };
   const SolveJobOutcome outcome = RunSolveJob(problem, progress);
@@ -223,20 +205,20 @@ std::string SelfExecutable() {
 std::string StoreLocation(const Flags& flags) {
   const std::string store = flags.String("store", "");
   const std::string db = flags.String("db", "");
-  if (!store.empty() && !db.empty()) throw UsageError("give --store or --db, not both");
+  if (!store.empty() && !db.empty()) throw UsageError("give --store or --db, not both", flags.command());
   if (!store.empty()) return store;
   if (!db.empty()) return db;
   return flags.StringOrEnv("store", "RLC_STORE", flags.StringOrEnv("db", "RLC_DB", "data/rlc.db"));
 }
 
-int Worker(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"store", "db", "cpu-seconds", "memory-mb", "lease-seconds", "exit-when-idle", "max-db-mb"});
+int Worker(const CommandLine& line, std::ostream&, std::ostream&) {
+  Flags flags = line.flags;
   WorkerOptions options;
   options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
-  options.exit_when_idle = flags.Integer("exit-when-idle", 0, 0, 1) == 1;
+  options.exit_when_idle = flags.Switch("exit-when-idle");
   options.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   struct sigaction action {};
   action.sa_handler = StopWorker;
@@ -245,8 +227,8 @@ int Worker(const std::vector<std::string>& args) {
   return RunWorker(options, g_worker_stop);
 }
 
-int Serve(const std::vector<std::string>& args) {
-  Flags flags(args, 1, {"bind", "port", "store", "db", "workers", "static", "token", "cpu-seconds", "memory-mb", "max-queued", "lease-seconds", "max-db-mb"});
+int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
+  Flags flags = line.flags;
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
@@ -264,13 +246,12 @@ int Serve(const std::vector<std::string>& args) {
   return RunServe(options);
 }
 
-int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("analyze needs a FILE");
-  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "constant-steps"});
+int Analyze(const CommandLine& line, std::ostream& out, std::ostream& err) {
+  const Flags& flags = line.flags;
   // Flags first: a bad one is reported before any work.
   const std::string index = flags.String("index", "");
   if (!index.empty() && index != "time" && index != "phase") {
-    throw UsageError("--index must be time or phase (got " + index + ")");
+    throw UsageError("--index must be time or phase (got " + index + ")", "analyze");
   }
   AnalysisOptions options;
   options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
@@ -278,7 +259,7 @@ int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   options.seed = static_cast<std::uint64_t>(flags.Integer("seed", 1, 0, (1LL << 62)));
   options.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
   options.constant_steps = static_cast<int>(flags.Integer("constant-steps", 200, 1, 1000000));
-  const TrackedReference ref = LoadTrackedReference(ReadJsonFile(args[1]), &err);
+  const TrackedReference ref = LoadTrackedReference(ReadJsonFile(line.argument), &err);
   options.index = index.empty() ? ref.problem.tracking_index : ParseTrackingIndex(index, "--index");
   const CycleAnalysis analysis = AnalyzeCycle(ref.problem, ref.tape, options);
   nlohmann::json j = CycleAnalysisJson(analysis, ref.problem, options);
@@ -287,9 +268,8 @@ int Analyze(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   return 0;
 }
 
-int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("simulate needs a FILE");
-  const Flags flags(args, 2, {"walkers", "steps", "seed", "index", "threads", "record-walkers", "record-steps"});
+int Simulate(const CommandLine& line, std::ostream& out, std::ostream& err) {
+  const Flags& flags = line.flags;
   SimulationRequest request;
   request.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   request.steps = static_cast<int>(flags.Integer("steps", 100, 1, 100000000));
@@ -298,24 +278,23 @@ int Simulate(const std::vector<std::string>& args, std::ostream& out, std::ostre
   request.record_walkers = static_cast<int>(flags.Integer("record-walkers", 0, 0, 100));
   request.record_steps = static_cast<int>(flags.Integer("record-steps", 0, 0, 100000));
   if (const std::string index = flags.String("index", ""); !index.empty()) {
-    if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")");
+    if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")", "simulate");
     request.index = ParseTrackingIndex(index, "--index");
   }
-  const nlohmann::json result = RunSimulation(ReadJsonFile(args[1]), request, &err);
+  const nlohmann::json result = RunSimulation(ReadJsonFile(line.argument), request, &err);
   out << result.dump(2) << "\n";
   return 0;
 }
 
 // Plans a sweep exactly as POST /api/v1/sweeps does, stores it, and with --wait 1 follows it
 // until every point is final, then prints its table. Workers on the same store run it.
-int Sweep(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  if (args.size() < 2 || args[1].rfind("--", 0) == 0) throw UsageError("sweep needs a SWEEP.json");
-  const Flags flags(args, 2, {"store", "db", "wait", "max-queued"});
+int Sweep(const CommandLine& line, std::ostream& out, std::ostream& err) {
+  const Flags& flags = line.flags;
   const std::string location = StoreLocation(flags);
-  const bool wait = flags.Integer("wait", 0, 0, 1) == 1;
+  const bool wait = flags.Switch("wait");
   ApiLimits limits;
   limits.max_queued = static_cast<int>(flags.Integer("max-queued", limits.max_queued, 0, 1000000));
-  const SweepPlan plan = PlanSweep(ReadJsonFile(args[1]), limits);
+  const SweepPlan plan = PlanSweep(ReadJsonFile(line.argument), limits);
   const std::unique_ptr<JobStore> store = OpenJobStore(location);
   SweepRecord sweep = store->CreateSweep(plan.request, plan.overrides, plan.solves, limits.max_queued);
   err << "rlc sweep " << sweep.id << ": " << sweep.points.size() << " points queued on " << DescribeLocation(location)
@@ -342,28 +321,214 @@ int Sweep(const std::vector<std::string>& args, std::ostream& out, std::ostream&
   return SweepStatusJson(*store, sweep)["state"] == "succeeded" ? 0 : 1;
 }
 
+// Cancels a sweep (every point that has not ended, and those still to come) or one job, by id.
+int Cancel(const CommandLine& line, std::ostream& out, std::ostream&) {
+  const std::string location = StoreLocation(line.flags);
+  if (!IsPostgresLocation(location) && !std::filesystem::exists(location)) {
+    throw UsageError("no store at " + location, "cancel");
+  }
+  const std::unique_ptr<JobStore> store = OpenJobStore(location);
+  const std::string& id = line.argument;
+  if (const std::optional<SweepRecord> sweep = store->GetSweep(id)) {
+    const std::string state = SweepStatusJson(*store, *sweep)["state"];
+    if (state != "running") throw InputError("", "sweep " + id + " has ended (" + state + "): nothing to cancel");
+    out << SweepStatusJson(*store, CancelSweep(*store, *sweep)).dump(2) << "\n";
+    return 0;
+  }
+  const std::optional<JobRecord> job = store->Get(id);
+  if (!job) throw InputError("", "no sweep or job with id " + id + " in " + DescribeLocation(location));
+  if (!store->RequestCancel(id)) {
+    throw InputError("", ToString(job->kind) + " " + id + " has ended (" + ToString(job->state) + "): nothing to cancel");
+  }
+  out << JobJson(*store->Get(id)).dump(2) << "\n";
+  return 0;
+}
+
+// The commands: name, what it does, its positional argument, its flags (name, value, help;
+// value "" for a switch, which takes no value or 0/1), and the function that runs it.
+struct FlagSpec {
+  std::string name;
+  std::string value;
+  std::string help;
+};
+struct CommandSpec {
+  std::string name;
+  std::string summary;
+  std::string argument;  // "" for none
+  std::string argument_help;
+  std::vector<FlagSpec> flags;
+  int (*run)(const CommandLine&, std::ostream&, std::ostream&);
+};
+
+const std::vector<FlagSpec> kStoreFlags = {
+    {"store", "STORE", "an SQLite file (default data/rlc.db; RLC_STORE) or a PostgreSQL URL, postgres://user:password@host:5432/database"},
+    {"db", "PATH", "the SQLite file (earlier versions' flag; RLC_DB)"}};
+
+std::vector<FlagSpec> WithStore(std::vector<FlagSpec> flags) {
+  flags.insert(flags.begin(), kStoreFlags.begin(), kStoreFlags.end());
+  return flags;
+}
+
+const std::vector<CommandSpec>& Commands() {
+  static const std::vector<FlagSpec> walk = {
+      {"walkers", "W", "walkers (default 20)"},
+      {"steps", "N", "steps each"},
+      {"seed", "S", "the first walker's seed (default 1); the same seed gives the same answer"},
+      {"index", "time|phase", "the tracking index (default: the problem's)"},
+      {"threads", "T", "threads (default: one per core)"}};
+  static const std::vector<FlagSpec> job_limits = {
+      {"cpu-seconds", "S", "CPU seconds per job (default 900; RLC_CPU_SECONDS)"},
+      {"memory-mb", "M", "memory per job in MB (default 4000; RLC_MEMORY_MB)"},
+      {"lease-seconds", "L", "a job's lease, extended while it runs (default 10)"},
+      {"max-db-mb", "MB", "an SQLite database's size limit; 0: none (RLC_MAX_DB_MB)"}};
+  const auto join = [](std::vector<FlagSpec> a, const std::vector<FlagSpec>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
+  static const std::vector<CommandSpec> commands = {
+      {"passive", "Newton on the return map: the passive cycle's state, period and eigenvalues", "PROBLEM.json",
+       "a problem (its model and nominal terrain)", {}, &Passive},
+      {"deadbeat", "the SLIP's deadbeat leg-angle law over the problem's terrain range", "PROBLEM.json",
+       "a slip problem", {{"points", "P", "ground heights (default 21)"}}, &Deadbeat},
+      {"solve", "the robust limit cycle (Ipopt's iterations on stderr)", "PROBLEM.json", "the problem",
+       {{"output", "RESULT.json", "write the result there and print a summary (-o)"},
+        {"warm-start", "RESULT.json", "start from a previous result (same knots and samples)"}},
+       &Solve},
+      {"simulate", "walkers on rough terrain", "FILE",
+       "a problem (its passive cycle is walked) or a solve result (its tape and S)",
+       join(walk, {{"record-walkers", "R", "walkers whose trajectories are returned, for plots"},
+                   {"record-steps", "M", "of those, how many steps"}}),
+       &Simulate},
+      {"analyze", "return-map eigenvalues, constant-terrain range, falls, mean first-passage time", "FILE",
+       "a problem or a solve result", join(walk, {{"constant-steps", "M", "steps per constant terrain value (default 200)"}}),
+       &Analyze},
+      {"sweep", "queues a sweep (a base problem over a grid or list of overrides) for the store's workers", "SWEEP.json",
+       "the sweep",
+       WithStore({{"wait", "", "follow it and print its table (point, overrides, objective, mean steps, survival)"},
+                  {"max-queued", "N", "refuse it when the queue would exceed N jobs"}}),
+       &Sweep},
+      {"cancel", "cancels a sweep (every point not ended, and those still to come) or a job", "ID",
+       "a sweep's or a job's id", WithStore({}), &Cancel},
+      {"serve", "the HTTP service and its workers (each flag also from RLC_<FLAG>, e.g. RLC_PORT)", "", "",
+       WithStore(join({{"bind", "ADDRESS", "default 127.0.0.1; another address needs --token"},
+                       {"port", "PORT", "default 8080"},
+                       {"workers", "W", "worker processes (default: one per core)"},
+                       {"static", "DIR", "the viewer's files (default static; RLC_STATIC_DIR)"},
+                       {"token", "T", "required as Authorization: Bearer T (prefer RLC_TOKEN)"},
+                       {"max-queued", "N", "queued jobs beyond which submissions get 429 (default 200)"}},
+                      job_limits)),
+       &Serve},
+      {"worker", "a worker process beside a running server, on any host that reaches the store", "", "",
+       WithStore(join({{"exit-when-idle", "", "exit once the queue is empty"}}, job_limits)), &Worker},
+  };
+  return commands;
+}
+
+const CommandSpec* FindCommand(const std::string& name) {
+  for (const CommandSpec& c : Commands()) {
+    if (c.name == name) return &c;
+  }
+  return nullptr;
+}
+
+std::string VersionText() {
+  return std::string("rlc ") + RlcVersion() + " (source commit " + RlcSourceCommit() +
+         (RlcSourceDirty() ? ", with local changes" : "") + ")\n";
+}
+
+std::string Overview() {
+  std::ostringstream text;
+  text << "usage: rlc COMMAND [ARGUMENT] [--flag value | --flag=value ...]\n"
+       << "Robust limit cycles for legged locomotion on unknown terrain (Dai & Tedrake, CDC 2012).\n"
+       << "Every command prints JSON on stdout and exits 2 on bad input, 1 when a computation fails.\n\ncommands:\n";
+  for (const CommandSpec& c : Commands()) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  %-10s %-14s %s\n", c.name.c_str(), c.argument.c_str(), c.summary.c_str());
+    text << line;
+  }
+  text << "\n  rlc COMMAND --help (or rlc help COMMAND): the command's flags\n  rlc --version: "
+       << "the version and source commit\n";
+  return text.str();
+}
+
+// A command's parser. Every flag is text here (the command checks its values); a switch takes no
+// value, or 0/1 (--wait, --wait 1, --wait=0).
+std::unique_ptr<CLI::App> MakeParser(const CommandSpec& command, std::string* argument,
+                                     std::map<std::string, std::string>* values) {
+  auto app = std::make_unique<CLI::App>(command.summary, "rlc " + command.name);
+  app->get_formatter()->column_width(30);
+  if (!command.argument.empty()) app->add_option(command.argument, *argument, command.argument_help)->required();
+  for (const FlagSpec& flag : command.flags) {
+    const std::string names = flag.name == "output" ? "-o,--output" : "--" + flag.name;
+    CLI::Option* option = app->add_option(names, (*values)[flag.name], flag.help);
+    if (flag.value.empty()) {
+      option->expected(0, 1)->default_str("1")->type_name("[0|1]");
+    } else {
+      option->type_name(flag.value);
+    }
+  }
+  return app;
+}
+
+// Parses a command's arguments; false when --help was asked for (and printed on `out`).
+bool ParseCommand(const CommandSpec& command, const std::vector<std::string>& args, std::ostream& out,
+                  CommandLine* line) {
+  std::string argument;
+  std::map<std::string, std::string> values;
+  const std::unique_ptr<CLI::App> app = MakeParser(command, &argument, &values);
+  std::vector<std::string> rest(args.rbegin(), args.rend() - 1);  // CLI11 takes them in reverse
+  try {
+    app->parse(rest);
+  } catch (const CLI::CallForHelp&) {
+    out << app->help();
+    return false;
+  } catch (const CLI::ParseError& e) {
+    throw UsageError(command.name + ": " + e.what(), command.name);
+  }
+  std::map<std::string, std::string> given;
+  for (const FlagSpec& flag : command.flags) {
+    if (app->get_option(flag.name == "output" ? "--output" : "--" + flag.name)->count() > 0) {
+      given[flag.name] = values[flag.name];
+    }
+  }
+  *line = CommandLine{argument, Flags(command.name, std::move(given))};
+  return true;
+}
+
 }  // namespace
 
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   try {
-    if (args.empty() || args[0] == "--help" || args[0] == "help") {
-      (args.empty() ? err : out) << kUsage;
-      return args.empty() ? 2 : 0;
+    if (args.empty()) {
+      err << Overview();
+      return 2;
     }
-    if (args[0] == "passive") return Passive(args, out);
-    if (args[0] == "deadbeat") return Deadbeat(args, out);
-    if (args[0] == "solve") return Solve(args, out, err);
-    if (args[0] == "serve") return Serve(args);
-    if (args[0] == "worker") return Worker(args);
-    if (args[0] == "simulate") return Simulate(args, out, err);
-    if (args[0] == "analyze") return Analyze(args, out, err);
-    if (args[0] == "sweep") return Sweep(args, out, err);
-    throw UsageError("unknown command " + args[0]);
+    if (args[0] == "--version" || args[0] == "version") {
+      out << VersionText();
+      return 0;
+    }
+    const bool help = args[0] == "help" || args[0] == "--help" || args[0] == "-h";
+    if (help && args.size() == 1) {
+      out << Overview();
+      return 0;
+    }
+    const std::string name = help ? args[1] : args[0];
+    const CommandSpec* command = FindCommand(name);
+    if (!command) throw UsageError("unknown command " + name);
+    if (help) {
+      std::string argument;
+      std::map<std::string, std::string> values;
+      out << MakeParser(*command, &argument, &values)->help();
+      return 0;
+    }
+    CommandLine line{"", Flags(name, {})};
+    if (!ParseCommand(*command, args, out, &line)) return 0;
+    return command->run(line, out, err);
   } catch (const InputError& e) {
     err << "rlc: " << e.what() << "\n";
     return 2;
   } catch (const UsageError& e) {
-    err << "rlc: " << e.what() << " (see rlc --help)\n";
+    err << "rlc: " << e.what() << " (see rlc " << (e.command.empty() ? "" : e.command + " ") << "--help)\n";
     return 2;
   } catch (const std::exception& e) {
     err << "rlc: " << e.what() << "\n";

@@ -4,6 +4,7 @@
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
+#include "common/version.h"
 #include "solver/gait_reference.h"
 #include "solver/periodic_lqr.h"
 #include "solver/result.h"
@@ -25,6 +26,7 @@ SolveJobOutcome RunSolveJob(const Problem& problem, const ProgressCallback& prog
   SolveJobOutcome out;
   out.result = ResultJson(problem, report, tape, verification);
   if (!verification_error.empty()) out.result["verification_error"] = verification_error;
+  out.result["rlc"] = RlcBuildJson();  // what computed it
   out.success = report.success;
   out.objective_value = report.objective;
   out.solver_status = report.ipopt.status_name;
@@ -100,6 +102,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
                        {"low", problem.TerrainFromSi(problem.terrain.low())},
                        {"high", problem.TerrainFromSi(problem.terrain.high())},
                        {"unit", problem.terrain_unit}};
+  result["rlc"] = RlcBuildJson();  // what computed it
   return result;
 }
 

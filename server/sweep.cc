@@ -1,6 +1,7 @@
 #include "server/sweep.h"
 
 #include <map>
+#include <optional>
 #include <set>
 #include <utility>
 
@@ -107,8 +108,20 @@ nlohmann::json ApplyOverrides(const nlohmann::json& base, const nlohmann::json& 
   return problem;
 }
 
-// The problem of one point, checked as a solve submission would be. An error in a replaced value
-// is named where the sweep body gave it; one elsewhere, in /base.
+// Whether the base with only this one value replaced is a valid problem.
+bool ValidAlone(const nlohmann::json& base, const Override& o, const ApiLimits& limits) {
+  try {
+    ValidateSolveRequest(ApplyOverrides(base, {{o.pointer, o.value}}), limits);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+// The problem of one point, checked as a solve submission would be. An error is named where the
+// sweep body gave the value that caused it: the replaced field itself, or a value that makes
+// another field invalid (a high below the base's low: /grid/0/values/2, not /base/.../low); an
+// error the base has whatever the point replaces, in /base.
 Problem PointProblem(const nlohmann::json& base, const std::vector<Override>& point, std::size_t index,
                      const ApiLimits& limits) {
   nlohmann::json overrides = nlohmann::json::object();
@@ -116,12 +129,34 @@ Problem PointProblem(const nlohmann::json& base, const std::vector<Override>& po
   try {
     return ValidateSolveRequest(ApplyOverrides(base, overrides), limits);
   } catch (const InputError& e) {
+    const std::string at = " (point " + std::to_string(index) + ")";
     for (const Override& o : point) {
       if (e.pointer() == o.pointer || e.pointer().rfind(o.pointer + "/", 0) == 0) {
         throw InputError(o.location, e.detail() + " (at " + e.pointer() + " of point " + std::to_string(index) + ")");
       }
     }
-    throw InputError("/base" + e.pointer(), e.detail() + (index > 0 ? " (at point " + std::to_string(index) + ")" : ""));
+    const auto base_error = [&]() -> std::optional<std::string> {
+      try {
+        ValidateSolveRequest(base, limits);
+        return std::nullopt;
+      } catch (const InputError& b) {
+        return b.pointer();
+      }
+    }();
+    if (base_error && *base_error == e.pointer()) throw InputError("/base" + e.pointer(), e.detail() + at);
+    // The base is fine there: a replaced value made it invalid, alone or with the others.
+    const Override* culprit = &point.back();
+    for (const Override& o : point) {
+      if (!ValidAlone(base, o, limits)) {
+        culprit = &o;
+        break;
+      }
+    }
+    std::string with;
+    for (const Override& o : point) {
+      if (&o != culprit) with += (with.empty() ? " with " : ", ") + o.location;
+    }
+    throw InputError(culprit->location, "makes " + e.pointer() + " invalid" + with + ": " + e.detail() + at);
   }
 }
 
@@ -257,37 +292,86 @@ void SubmitWaitingSolve(JobStore& store, const SweepRecord& sweep, int neighbour
   if (job) solve.max_attempts = job->max_attempts;
   // One solve per point, whoever advances the sweep and however often.
   solve.idempotency_key = "sweep-" + sweep.id + "-solve-" + std::to_string(point.index);
-  const SubmitResult submitted = store.Submit(solve, 0);  // the sweep was accepted whole
-  store.SetSweepSolve(sweep.id, point.index, submitted.job.id);
-  point.solve_id = submitted.job.id;
+  try {
+    const SubmitResult submitted = store.Submit(solve, 0);  // the sweep was accepted whole
+    store.SetSweepSolve(sweep.id, point.index, submitted.job.id);
+    point.solve_id = submitted.job.id;
+  } catch (const StoreConflict&) {
+    // CancelSweep took the key first (its cancelled placeholder has the cold body): use that.
+    const std::optional<SweepRecord> now = store.GetSweep(sweep.id);
+    if (now) point.solve_id = now->points.at(point.index).solve_id;
+  }
+}
+
+// The simulation AdvanceSweep submits for a point whose solve succeeded.
+SubmitRequest PointSimulation(const SweepRecord& sweep, const SweepPoint& point, const JobRecord& solve) {
+  SubmitRequest simulation;
+  simulation.kind = JobKind::kSimulation;
+  simulation.model = solve.model;
+  simulation.parent_id = solve.id;
+  simulation.request = sweep.request.at("simulation");  // PlanSweep filled in the defaults
+  simulation.request["solve_id"] = solve.id;
+  // One simulation per point, whoever advances the sweep and however often.
+  simulation.idempotency_key = "sweep-" + sweep.id + "-point-" + std::to_string(point.index);
+  simulation.request_hash = CanonicalHash(simulation.request);
+  return simulation;
 }
 
 }  // namespace
 
 SweepRecord AdvanceSweep(JobStore& store, const SweepRecord& sweep) {
   SweepRecord advanced = sweep;
-  const nlohmann::json& spec = sweep.request.at("simulation");  // PlanSweep filled in the defaults
   const std::vector<int> from = WarmStartNeighbours(sweep.request);
   for (SweepPoint& point : advanced.points) {
     if (point.solve_id.empty()) SubmitWaitingSolve(store, advanced, from.at(point.index), point);
     if (point.solve_id.empty() || !point.simulation_id.empty()) continue;
     const std::optional<JobRecord> solve = store.Get(point.solve_id);
     if (!solve || solve->state != JobState::kSucceeded) continue;
-    SubmitRequest simulation;
-    simulation.kind = JobKind::kSimulation;
-    simulation.model = solve->model;
-    simulation.parent_id = solve->id;
-    simulation.request = spec;
-    simulation.request["solve_id"] = solve->id;
-    // One simulation per point, whoever advances the sweep and however often.
-    simulation.idempotency_key = "sweep-" + sweep.id + "-point-" + std::to_string(point.index);
-    simulation.request_hash = CanonicalHash(simulation.request);
     // Follow-ups of accepted points are not refused by the queue limit.
-    const SubmitResult submitted = store.Submit(simulation, 0);
+    const SubmitResult submitted = store.Submit(PointSimulation(advanced, point, *solve), 0);
     store.SetSweepSimulation(sweep.id, point.index, submitted.job.id);
     point.simulation_id = submitted.job.id;
   }
   return advanced;
+}
+
+SweepRecord CancelSweep(JobStore& store, const SweepRecord& sweep) {
+  SweepRecord cancelled = sweep;
+  for (SweepPoint& point : cancelled.points) {
+    if (point.solve_id.empty()) {
+      // A point waiting for its neighbour: hold its place with a cancelled solve, so that nothing
+      // submits it later (same key as SubmitWaitingSolve, with the cold body).
+      SubmitRequest solve;
+      solve.kind = JobKind::kSolve;
+      solve.parent_id = sweep.id;
+      solve.request = ApplyOverrides(sweep.request.at("base"), point.overrides);
+      solve.model = ParseProblem(solve.request).model->name();
+      solve.request_hash = CanonicalHash(solve.request);
+      solve.idempotency_key = "sweep-" + sweep.id + "-solve-" + std::to_string(point.index);
+      try {
+        const SubmitResult submitted = store.Submit(solve, 0);
+        store.SetSweepSolve(sweep.id, point.index, submitted.job.id);
+        point.solve_id = submitted.job.id;
+      } catch (const StoreConflict&) {
+        // Its neighbour ended meanwhile and the point was submitted: cancel that one.
+        const std::optional<SweepRecord> now = store.GetSweep(sweep.id);
+        if (now) point.solve_id = now->points.at(point.index).solve_id;
+      }
+    }
+    if (point.solve_id.empty()) continue;
+    store.RequestCancel(point.solve_id);
+    if (point.simulation_id.empty()) {
+      // A succeeded point not yet walked: its simulation, cancelled before it runs.
+      const std::optional<JobRecord> solve = store.Get(point.solve_id);
+      if (solve && solve->state == JobState::kSucceeded) {
+        const SubmitResult submitted = store.Submit(PointSimulation(sweep, point, *solve), 0);
+        store.SetSweepSimulation(sweep.id, point.index, submitted.job.id);
+        point.simulation_id = submitted.job.id;
+      }
+    }
+    if (!point.simulation_id.empty()) store.RequestCancel(point.simulation_id);
+  }
+  return cancelled;
 }
 
 namespace {
@@ -328,7 +412,17 @@ nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
                                        {"succeeded", 0}, {"failed", 0},  {"cancelled", 0}};
   for (const SweepPoint& point : sweep.points) ++counts[ViewPoint(store, point).state];
   const int open = counts["queued"] + counts["solving"] + counts["simulating"];
-  const std::string state = open > 0 ? "running" : counts["succeeded"] == static_cast<int>(sweep.points.size()) ? "succeeded" : "failed";
+  const int n = static_cast<int>(sweep.points.size());
+  std::string state;
+  if (open > 0) {
+    state = "running";
+  } else if (counts["succeeded"] == n) {
+    state = "succeeded";
+  } else if (counts["failed"] > 0) {
+    state = counts["succeeded"] > 0 ? "partly_failed" : "failed";
+  } else {
+    state = "cancelled";  // nothing failed: some points (or all) were cancelled
+  }
   const std::string self = "/api/v1/sweeps/" + sweep.id;
   return {{"id", sweep.id},
           {"state", state},
@@ -352,7 +446,8 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
                           {"simulation_id", id_or_null(point.simulation_id)},
                           {"objective", nullptr},       {"mean_steps", nullptr},
                           {"survival", nullptr},        {"iterations", nullptr},
-                          {"solve_seconds", nullptr},   {"warm_start_from", nullptr}};
+                          {"solve_seconds", nullptr},   {"warm_start_from", nullptr},
+                          {"reason", nullptr}};
     if (view.solve) {
       if (view.solve->objective_value) row["objective"] = *view.solve->objective_value;
       if (IsFinal(view.solve->state) && view.solve->progress_iteration) row["iterations"] = *view.solve->progress_iteration;
@@ -361,6 +456,13 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
       const int neighbour = from.at(point.index);
       const std::optional<JobRecord>* before = neighbour >= 0 ? &views.at(neighbour).solve : nullptr;
       if (before && *before && (*before)->state == JobState::kSucceeded) row["warm_start_from"] = neighbour;
+    }
+    // Why a point failed or was cancelled: its solve's reason, else its simulation's.
+    if ((view.state == "failed" || view.state == "cancelled") && view.solve) {
+      const JobRecord& ended = view.solve->state == JobState::kSucceeded && view.simulation ? *view.simulation : *view.solve;
+      if (!ended.error.empty()) row["reason"] = ended.error;
+    } else if (view.state == "cancelled") {
+      row["reason"] = "its solve was deleted";
     }
     if (view.simulation && view.simulation->state == JobState::kSucceeded) {
       if (const auto result = store.Result(view.simulation->id)) {
@@ -375,7 +477,7 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
   return {{"id", sweep.id},
           {"complete", complete},
           {"columns", {"point", "overrides", "state", "objective", "mean_steps", "survival", "iterations",
-                       "solve_seconds", "warm_start_from"}},
+                       "solve_seconds", "warm_start_from", "reason"}},
           {"rows", rows}};
 }
 

@@ -53,11 +53,19 @@ SweepPlan PlanSweep(const nlohmann::json& body, const ApiLimits& limits);
 // whoever calls it, however often). Returns the sweep as it stands after.
 SweepRecord AdvanceSweep(JobStore& store, const SweepRecord& sweep);
 
+// Cancels every point's solve and simulation that has not ended, and those the sweep would still
+// submit (a point waiting for its neighbour, the walk of a point just solved), so that nothing of
+// it runs afterwards. Returns the sweep as it stands after. Points already final keep their state.
+SweepRecord CancelSweep(JobStore& store, const SweepRecord& sweep);
+
 // The status document: point counts by state (queued, solving, simulating, succeeded, failed,
-// cancelled) and the sweep's state (running until every point is final).
+// cancelled) and the sweep's state: running until every point is final; then succeeded (every
+// point), partly_failed (some succeeded, some failed), failed (some failed, none succeeded) or
+// cancelled (nothing failed, some cancelled).
 nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep);
 // The result table: one row per point (point, overrides, state, objective, mean_steps, survival,
-// and warm_start_from: the point whose result its solve started from, or null).
+// warm_start_from: the point whose result its solve started from, or null; reason: why a failed
+// or cancelled point ended, or null).
 nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep);
 
 }  // namespace rlc

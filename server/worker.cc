@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "common/input_error.h"
+#include "common/version.h"
 #include "server/job_runner.h"
 #include "server/store/open_job_store.h"
 #include "server/sweep.h"
@@ -70,6 +71,9 @@ SimulationRequest ParseSimulationBody(const nlohmann::json& body) {
   try {
     const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
     JobStore& store = *opened;
+    // Every job records what computed it (also when it fails before any result).
+    store.AppendLog(job.id, std::string("rlc ") + RlcVersion() + ", source commit " + RlcSourceCommit() +
+                                (RlcSourceDirty() ? " (with local changes)" : "") + ", worker " + worker + "\n");
     if (job.kind == JobKind::kSolve) {
       nlohmann::json request = job.request;
       Problem problem = ParseProblem(request);

@@ -288,6 +288,15 @@ Problem ParseProblem(const nlohmann::json& document) {
     }
     g.Finish();
   }
+  // An optional name the user gives a solve, echoed in its result and shown in lists.
+  constexpr std::size_t kMaxLabelBytes = 200;  // static/js/validate.js MAX_LABEL_BYTES
+  if (root.Has("label")) {
+    const std::string label = root.String("label");
+    if (label.size() > kMaxLabelBytes) {
+      throw InputError("/label", "must be at most " + std::to_string(kMaxLabelBytes) + " bytes (got " +
+                                     std::to_string(label.size()) + ")");
+    }
+  }
   root.Finish();
   return problem;
 }

@@ -48,7 +48,7 @@ rlc_add_test(cli_test LIBS rlc_cli)
 
 # cli_test also runs the real binary once.
 add_dependencies(cli_test rlc)
-target_compile_definitions(cli_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+target_compile_definitions(cli_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>" RLC_VERSION="${PROJECT_VERSION}")
 rlc_add_test(robust_cycle_test LIBS rlc_solver)
 
 # The HTTP API in process, over a real SQLite file (the test also reads the file directly).

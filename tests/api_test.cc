@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api.h"
+#include "server/sweep.h"
 #include "service_support.h"
 #include "server/store/sqlite_job_store.h"
 
@@ -1151,12 +1152,18 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
          s["points"] = {{{"/terrain/distribution/high", 8}}, {{"/terrain/distribution/high", "wide"}}};
        }),
        422, "/points/1/~1terrain~1distribution~1high", "point 1"},
-      // An error elsewhere that only this point's values cause is named in /base, with the point.
-      {"point that breaks the base", with([](json& s) {
+      // An error elsewhere that only this point's value causes is named where the sweep gave the value.
+      {"list value that breaks another field", with([](json& s) {
          s.erase("grid");
          s["points"] = {{{"/terrain/distribution/high", 8}}, {{"/terrain/distribution/high", 1}}};
        }),
-       422, "/base/terrain/distribution/low", "at point 1"},
+       422, "/points/1/~1terrain~1distribution~1high", "makes /terrain/distribution/low invalid"},
+      // Point 4 (high 1, 3 samples): the value that is invalid alone is named, the point's other mentioned.
+      {"grid value that breaks another field", with([](json& s) { s["grid"][0]["values"] = {6, 7, 1}; }), 422,
+       "/grid/0/values/2", "makes /terrain/distribution/low invalid with /grid/1/values/0"},
+      // An error the base has whatever a point replaces stays in /base.
+      {"base error not replaced", with([](json& s) { s["base"]["terrain"]["nominal"] = 50; }), 422,
+       "/base/terrain/nominal", "(point 0)"},
       {"list point not an object", with([](json& s) {
          s.erase("grid");
          s["points"] = {3};
@@ -1265,14 +1272,23 @@ TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
   EXPECT_EQ(table["rows"][1]["state"], "failed");
   EXPECT_TRUE(table["rows"][1]["mean_steps"].is_null());
 
-  // Every point final: the sweep is final (failed, since one point failed).
-  ASSERT_TRUE(store_.Fail(sweep->points[2].solve_id, "test-worker", "diverged"));
+  // Every point final: the sweep is final, partly failed (one point walked, two failed, one
+  // cancelled), and the table says why each point that did not succeed ended.
+  ASSERT_TRUE(store_.Fail(sweep->points[2].solve_id, "test-worker", "diverged at point 2"));
   ASSERT_TRUE(point3.has_value());
   ASSERT_TRUE(store_.RequestCancel(point3->id));
   ASSERT_TRUE(store_.MarkCancelled(point3->id, "test-worker"));
   status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
-  EXPECT_EQ(status.value("state", ""), "failed") << status.dump();
-  EXPECT_TRUE(BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result"))).value("complete", false));
+  EXPECT_EQ(status.value("state", ""), "partly_failed") << status.dump();
+  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 0}, {"simulating", 0}, {"succeeded", 1}, {"failed", 2},
+                                    {"cancelled", 1}}));
+  const json final_table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_TRUE(final_table.value("complete", false));
+  EXPECT_TRUE(final_table["rows"][0]["reason"].is_null());
+  EXPECT_EQ(final_table["rows"][1]["reason"], "diverged");
+  EXPECT_EQ(final_table["rows"][2]["reason"], "diverged at point 2");
+  EXPECT_FALSE(final_table["rows"][3]["reason"].get<std::string>().empty()) << final_table["rows"][3].dump();
+  EXPECT_EQ(final_table["columns"].back(), "reason");
   ExpectProblem(Handle(Request("GET", "/api/v1/sweeps/ffffffffffffffff")), 404);
 }
 
@@ -1334,6 +1350,145 @@ TEST_F(ApiTest, AWarmStartedSweepQueuesEachPointFromItsNeighboursResult) {
   EXPECT_TRUE(table["rows"][0]["warm_start_from"].is_null());
   EXPECT_EQ(table["rows"][0]["objective"], 1.25);
   EXPECT_EQ(table["rows"][3]["state"], "queued");
+}
+
+// Sweep states: failed when nothing succeeded, cancelled when nothing failed.
+TEST_F(ApiTest, ASweepIsFailedWhenNoPointSucceededAndCancelledWhenNoneFailed) {
+  json body = SmallSweep();
+  body["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", {7, 8}}}};
+  const std::string failed = BodyOf(Handle(Request("POST", "/api/v1/sweeps", body.dump()))).value("id", "");
+  const SweepRecord failing = *store_.GetSweep(failed);
+  for (const SweepPoint& point : failing.points) {
+    ASSERT_TRUE(store_.Claim("test-worker", 60).has_value());
+    ASSERT_TRUE(store_.Fail(point.solve_id, "test-worker", "diverged"));
+  }
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + failed))).value("state", ""), "failed");
+
+  const std::string cancelled = BodyOf(Handle(Request("POST", "/api/v1/sweeps", body.dump()))).value("id", "");
+  Succeed(store_.GetSweep(cancelled)->points[0].solve_id);
+  ASSERT_TRUE(store_.RequestCancel(store_.GetSweep(cancelled)->points[1].solve_id));
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + cancelled)));
+  ASSERT_EQ(status["counts"]["simulating"], 1) << status.dump();
+  const std::string walk = store_.GetSweep(cancelled)->points[0].simulation_id;
+  ASSERT_TRUE(store_.RequestCancel(walk));
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + cancelled))).value("state", ""), "cancelled");
+}
+
+// POST /api/v1/sweeps/{id}/cancel: every point that has not ended, and whatever the sweep would
+// still submit (a waiting point's solve, a solved point's walk), ends cancelled; nothing of the
+// sweep is queued afterwards, however often it is read.
+TEST_F(ApiTest, CancellingASweepCancelsEveryPointAndWhatWouldFollow) {
+  json body = SmallSweep();
+  body["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", {6, 7, 9}}},
+                  {{"pointer", "/lqr/R/0"}, {"values", {1, 2}}}};
+  body["warm_start"] = {{"along", "/terrain/distribution/high"}};
+  const HttpResponse submitted = Handle(Request("POST", "/api/v1/sweeps", body.dump()));
+  ASSERT_EQ(submitted.status, 202) << submitted.body;
+  const std::string id = BodyOf(submitted).value("id", "");
+  SweepRecord sweep = *store_.GetSweep(id);
+  // Point 0 has succeeded (its walk not yet submitted); point 1 runs; points 2-5 wait.
+  const std::optional<JobRecord> first = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(first.has_value());
+  ASSERT_EQ(first->id, sweep.points[0].solve_id);
+  ASSERT_TRUE(store_.Complete(first->id, "test-worker", {{"fake", "result"}}, 1.0, "solve_succeeded"));
+  const std::optional<JobRecord> running = store_.Claim("test-worker", 60);
+  ASSERT_TRUE(running.has_value());
+  ASSERT_EQ(running->id, sweep.points[1].solve_id);
+
+  const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps/" + id + "/cancel"));
+  ASSERT_EQ(r.status, 202) << r.body;
+  sweep = *store_.GetSweep(id);
+  EXPECT_EQ(store_.Get(sweep.points[0].solve_id)->state, JobState::kSucceeded);
+  ASSERT_NE(sweep.points[0].simulation_id, "");
+  EXPECT_EQ(store_.Get(sweep.points[0].simulation_id)->state, JobState::kCancelled);
+  EXPECT_TRUE(store_.Get(running->id)->cancel_requested);
+  for (std::size_t i = 2; i < 6; ++i) {
+    ASSERT_NE(sweep.points[i].solve_id, "") << i;
+    EXPECT_EQ(store_.Get(sweep.points[i].solve_id)->state, JobState::kCancelled) << i;
+  }
+  // The running point stops; then nothing is queued however often the sweep is read.
+  ASSERT_TRUE(store_.MarkCancelled(running->id, "test-worker"));
+  const int jobs = CountRows(db_path_, "jobs");
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_EQ(CountRows(db_path_, "jobs"), jobs);
+  EXPECT_EQ(store_.CountQueued(), 0);
+  EXPECT_EQ(status.value("state", ""), "cancelled") << status.dump();
+  EXPECT_EQ(status["counts"]["cancelled"], 6) << status.dump();
+  // An ended sweep: 409; an unknown one: 404; both change nothing.
+  const std::string before = Dump();
+  ExpectProblem(Handle(Request("POST", "/api/v1/sweeps/" + id + "/cancel")), 409);
+  ExpectProblem(Handle(Request("POST", "/api/v1/sweeps/ffffffffffffffff/cancel")), 404);
+  ExpectUnchanged(before);
+}
+
+// The viewer's examples: the catalogue's entries in order, each with its file's problem, every
+// one a problem this server accepts; a deployment without examples lists none.
+TEST_F(ApiTest, ExamplesListTheCatalogueWithEachProblem) {
+  const json none = BodyOf(Handle(Request("GET", "/api/v1/examples")));
+  EXPECT_EQ(none, (json{{"examples", json::array()}, {"sweeps", json::array()}}));
+
+  const Api repository(store_, ApiLimits{}, std::string(RLC_SOURCE_DIR) + "/static");
+  const HttpResponse r = repository.Handle(Request("GET", "/api/v1/examples"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json catalogue = json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/catalog.json"));
+  const json examples = BodyOf(r)["examples"];
+  ASSERT_EQ(examples.size(), catalogue["examples"].size());
+  ASSERT_GE(examples.size(), 5u);
+  std::set<std::string> models;
+  for (std::size_t i = 0; i < examples.size(); ++i) {
+    const json& e = examples[i];
+    SCOPED_TRACE(e.value("file", "?"));
+    EXPECT_EQ(e["file"], catalogue["examples"][i]["file"]);
+    for (const char* key : {"title", "shows", "expect"}) EXPECT_FALSE(e.value(key, "").empty()) << key;
+    EXPECT_EQ(e["problem"], json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/" + e["file"].get<std::string>())));
+    EXPECT_NO_THROW(ValidateSolveRequest(e["problem"], ApiLimits{}));
+    models.insert(e["problem"]["model"]["name"].get<std::string>());
+  }
+  EXPECT_EQ(models, (std::set<std::string>{"compass_gait", "slip"}));
+  // The sweeps, the Sweeps view's default first: each one this server plans.
+  const json sweeps = BodyOf(r)["sweeps"];
+  ASSERT_EQ(sweeps.size(), catalogue["sweeps"].size());
+  ASSERT_GE(sweeps.size(), 1u);
+  EXPECT_EQ(sweeps[0]["file"], "sweep_survival.json");
+  for (const json& e : sweeps) {
+    SCOPED_TRACE(e.value("file", "?"));
+    for (const char* key : {"title", "shows", "expect"}) EXPECT_FALSE(e.value(key, "").empty()) << key;
+    EXPECT_EQ(e["sweep"], json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/" + e["file"].get<std::string>())));
+    EXPECT_NO_THROW(PlanSweep(e["sweep"], ApiLimits{}));
+  }
+}
+
+// The list tells solves apart: the label given at submission, Q, R, K and the terrain range.
+TEST_F(ApiTest, SolvesCarryTheirLabelWeightsSamplesAndTerrainRange) {
+  json problem = SmallProblem();
+  problem["label"] = "paper, 20 knots";
+  const std::string id = SubmitSolve(problem);
+  const json listed = BodyOf(Handle(Request("GET", "/api/v1/solves")))["items"][0];
+  EXPECT_EQ(listed["summary"], (json{{"label", "paper, 20 knots"},
+                                     {"Q", {10, 10, 1, 1}},
+                                     {"R", {1}},
+                                     {"samples", 3},
+                                     {"terrain", {{"parameter", "slope"}, {"unit", "deg"}, {"nominal", 5.0},
+                                                  {"distribution", "uniform"}, {"low", 2.0}, {"high", 8.0}}}}));
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/solves/" + id)))["summary"], listed["summary"]);
+  json discrete = SmallProblem();
+  discrete["terrain"]["distribution"] = {{"type", "discrete"}, {"values", {6, 2, 5}}};
+  discrete["terrain"].erase("samples");
+  SubmitSolve(discrete);
+  const json second = BodyOf(Handle(Request("GET", "/api/v1/solves")))["items"][0]["summary"];
+  EXPECT_TRUE(second["label"].is_null());
+  EXPECT_EQ(second["samples"], 5);
+  EXPECT_EQ(second["terrain"]["low"], 2);
+  EXPECT_EQ(second["terrain"]["high"], 6);
+
+  const std::string before = Dump();
+  problem["label"] = std::string(201, 'x');
+  const json refused = ExpectProblem(PostSolve(problem), 422);
+  EXPECT_EQ(FirstPointer(refused), "/label");
+  problem["label"] = 7;
+  EXPECT_EQ(FirstPointer(ExpectProblem(PostSolve(problem), 422)), "/label");
+  ExpectUnchanged(before);
 }
 
 }  // namespace

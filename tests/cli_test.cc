@@ -207,9 +207,125 @@ TEST(CliTest, NoArgumentsPrintsUsageAndHelpSucceeds) {
   EXPECT_EQ(none.code, 2);
   EXPECT_TRUE(none.out.empty());
   EXPECT_EQ(none.err.rfind("usage:", 0), 0u);
-  const CliResult help = RunInProcess({"--help"});
-  EXPECT_EQ(help.code, 0);
-  EXPECT_EQ(help.out.rfind("usage:", 0), 0u);
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"--help"}, {"help"}, {"-h"}}) {
+    const CliResult help = RunInProcess(args);
+    EXPECT_EQ(help.code, 0) << args[0];
+    EXPECT_EQ(help.out.rfind("usage:", 0), 0u) << help.out;
+    // The overview names every command.
+    for (const char* command : {"passive", "deadbeat", "solve", "simulate", "analyze", "sweep", "cancel", "serve", "worker"}) {
+      EXPECT_NE(help.out.find(std::string("  ") + command + " "), std::string::npos) << command << " in " << help.out;
+    }
+  }
+}
+
+// `rlc CMD --help` and `rlc help CMD`: the command's arguments and every flag, exit 0.
+TEST(CliTest, EveryCommandHasItsHelp) {
+  const std::vector<std::pair<std::string, std::vector<std::string>>> commands = {
+      {"passive", {"PROBLEM.json"}},
+      {"deadbeat", {"PROBLEM.json", "--points"}},
+      {"solve", {"PROBLEM.json", "-o,--output", "--warm-start"}},
+      {"simulate", {"FILE", "--walkers", "--steps", "--seed", "--index", "--threads", "--record-walkers", "--record-steps"}},
+      {"analyze", {"FILE", "--constant-steps"}},
+      {"sweep", {"SWEEP.json", "--store", "--db", "--wait", "--max-queued"}},
+      {"cancel", {"ID", "--store"}},
+      {"serve", {"--bind", "--port", "--store", "--workers", "--static", "--token", "--cpu-seconds", "--memory-mb",
+                 "--max-queued", "--lease-seconds", "--max-db-mb"}},
+      {"worker", {"--store", "--cpu-seconds", "--memory-mb", "--lease-seconds", "--exit-when-idle", "--max-db-mb"}}};
+  for (const auto& [command, mentions] : commands) {
+    for (const CliResult& r : {RunInProcess({command, "--help"}), RunInProcess({"help", command})}) {
+      EXPECT_EQ(r.code, 0) << command << ": " << r.err;
+      EXPECT_TRUE(r.err.empty()) << r.err;
+      EXPECT_NE(r.out.find("rlc " + command), std::string::npos) << r.out;
+      for (const std::string& m : mentions) EXPECT_NE(r.out.find(m), std::string::npos) << command << " help lacks " << m;
+    }
+  }
+  ExpectBadInput(RunInProcess({"help", "fly"}), "unknown command fly");
+}
+
+// The commit a build records: git's 40 hex digits in a checkout; elsewhere (a tarball, the Docker
+// context) what RLC_SOURCE_COMMIT said at build time, or "unknown".
+void ExpectRecordedCommit(const std::string& commit) {
+  if (std::filesystem::exists(SourcePath(".git"))) {
+    EXPECT_EQ(commit.size(), 40u) << commit;
+    EXPECT_EQ(commit.find_first_not_of("0123456789abcdef"), std::string::npos) << commit;
+  } else {
+    EXPECT_FALSE(commit.empty());
+  }
+}
+
+// `rlc --version`: the version and the commit it was built from (cmake/rlc_version.cmake).
+TEST(CliTest, VersionPrintsTheVersionAndSourceCommit) {
+  for (const char* flag : {"--version", "version"}) {
+    const CliResult r = RunInProcess({flag});
+    EXPECT_EQ(r.code, 0);
+    const std::string prefix = "rlc " RLC_VERSION " (source commit ";
+    ASSERT_EQ(r.out.rfind(prefix, 0), 0u) << r.out;
+    ExpectRecordedCommit(r.out.substr(prefix.size(), r.out.find_first_of(",)", prefix.size()) - prefix.size()));
+  }
+}
+
+// --flag=value is --flag value; a switch needs no value (--wait, --exit-when-idle), and takes 0 or 1.
+TEST(CliTest, FlagsTakeEqualsSignsAndSwitchesTakeNoValue) {
+  const std::string file = SourcePath("examples/compass_gait_rough.json");
+  const CliResult spaced = RunInProcess({"simulate", file, "--walkers", "2", "--steps", "5", "--seed", "3"});
+  const CliResult equals = RunInProcess({"simulate", file, "--walkers=2", "--steps=5", "--seed=3"});
+  ASSERT_EQ(spaced.code, 0) << spaced.err;
+  ASSERT_EQ(equals.code, 0) << equals.err;
+  EXPECT_EQ(json::parse(equals.out), json::parse(spaced.out));
+  ExpectBadInput(RunInProcess({"simulate", file, "--walkers=0"}), "--walkers");
+  ExpectBadInput(RunInProcess({"serve", "--port=99999"}), "--port");
+  ExpectBadInput(RunInProcess({"serve", "--port=abc"}), "--port");
+  ExpectBadInput(RunInProcess({"serve", "--prot=9090"}), "--prot");
+
+  // A worker on an empty store with the switch alone, =1 and 1: it exits at once, 0.
+  const std::string store = TempPath("switch.db");
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"--exit-when-idle"}, {"--exit-when-idle=1"},
+                                               {"--exit-when-idle", "1"}}) {
+    std::vector<std::string> command = {"worker", "--store", store};
+    command.insert(command.end(), args.begin(), args.end());
+    EXPECT_EQ(RunInProcess(command).code, 0) << args[0];
+  }
+  ExpectBadInput(RunInProcess({"worker", "--store", store, "--exit-when-idle=2"}), "--exit-when-idle");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
+}
+
+// `rlc cancel ID`: a queued sweep's every point ends cancelled; a second cancel, an unknown id and
+// a missing store are bad input.
+TEST(CliTest, CancelEndsASweepAndRefusesWhatHasEnded) {
+  const TempFile good("cancel_sweep.json", test_support::ReadSourceFile("examples/sweep_terrain_width.json"));
+  const std::string store = TempPath("cancel.db");
+  const CliResult queued = RunInProcess({"sweep", good.path(), "--store=" + store});
+  ASSERT_EQ(queued.code, 0) << queued.err;
+  const std::string id = json::parse(queued.out).at("id");
+  const CliResult r = RunInProcess({"cancel", id, "--store", store});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json status = json::parse(r.out);
+  EXPECT_EQ(status.at("state"), "cancelled");
+  EXPECT_EQ(status.at("counts").at("cancelled"), 6);
+  ExpectBadInput(RunInProcess({"cancel", id, "--store", store}), "has ended (cancelled)");
+  ExpectBadInput(RunInProcess({"cancel", "ffffffffffffffff", "--store", store}), "no sweep or job");
+  ExpectBadInput(RunInProcess({"cancel", id, "--store", TempPath("none.db")}), "no store at");
+  ExpectBadInput(RunInProcess({"cancel", "--store", store}), "ID");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
+}
+
+// Every result records what computed it: the version and the source commit.
+TEST(CliTest, ResultsRecordTheVersionAndCommit) {
+  const CliResult r = RunInProcess({"simulate", SourcePath("examples/compass_gait_rough.json"), "--walkers", "1", "--steps", "2"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json rlc = json::parse(r.out).at("rlc");
+  EXPECT_EQ(rlc.at("version"), RLC_VERSION);
+  ExpectRecordedCommit(rlc.at("commit"));
+  EXPECT_TRUE(rlc.at("dirty").is_boolean());
+  // A solve too, also when it fails (an iteration limit of 3: exit 1, the result on stdout).
+  json problem = json::parse(test_support::ReadSourceFile("examples/compass_gait_robust.json"));
+  problem["transcription"]["knots"] = 12;
+  problem["terrain"]["samples"]["count"] = 1;
+  problem["solver"]["max_iterations"] = 3;
+  const TempFile file("short_solve.json", problem.dump());
+  const CliResult solve = RunInProcess({"solve", file.path()});
+  EXPECT_EQ(solve.code, 1) << solve.err;
+  EXPECT_EQ(json::parse(solve.out).at("rlc"), rlc);
 }
 
 TEST(CliTest, MissingAndMalformedFilesAreBadInput) {

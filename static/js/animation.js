@@ -12,6 +12,7 @@ import { api, listAll } from './api.js';
 import { COLORS, downloadUrl } from './charts.js';
 import { clear, el, formatNumber } from './dom.js';
 import { drawRunner, heightText, runnerGeometry, runnerPoseAt } from './runner.js';
+import { fallReasonText } from './figures.js';
 
 const SPEEDS = [0.1, 0.25, 0.5, 1, 2];
 
@@ -278,7 +279,7 @@ export function mountAnimation(panel, { id, result, shared }) {
     const walker = sim.walkers[walkerIndex];
     const atEnd = time >= geometry.duration - 1e-9;
     let text = `${scene.who} ${walkerIndex + 1} · step ${pose.step + 1} of ${geometry.steps.length} recorded · ${scene.terrainText(step, sim.terrain_unit, pose)} · t = ${time.toFixed(3)} s`;
-    if (atEnd) text += walker.survived || step.impact ? ' · end of the recorded steps' : ` · fell: ${walker.fall_reason}`;
+    if (atEnd) text += walker.survived || step.impact ? ' · end of the recorded steps' : ` · fell: ${fallReasonText(result.model.name, walker.fall_reason)}`;
     ctx.textAlign = 'left';
     ctx.font = '14px system-ui, sans-serif';
     ctx.fillStyle = COLORS.black;

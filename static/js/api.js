@@ -81,6 +81,8 @@ export const api = {
   submitSweep: (body) => request('POST', '/api/v1/sweeps', body),
   sweep: (id) => request('GET', `/api/v1/sweeps/${encodeURIComponent(id)}`),
   sweepResult: (id) => request('GET', `/api/v1/sweeps/${encodeURIComponent(id)}/result`),
+  cancelSweep: (id) => request('POST', `/api/v1/sweeps/${encodeURIComponent(id)}/cancel`),
+  examples: () => request('GET', '/api/v1/examples'),
 };
 
 function query(params) {

@@ -27,6 +27,19 @@ export function models() {
   return modelsPromise;
 }
 
+// The examples the viewer offers (examples/catalog.json); none when the server has no examples.
+let examplesPromise = null;
+export function examples() {
+  if (!examplesPromise) {
+    examplesPromise = api.examples().catch((e) => {
+      examplesPromise = null;
+      console.warn('no examples:', e.message);
+      return { examples: [], sweeps: [] };
+    });
+  }
+  return examplesPromise;
+}
+
 function parseHash() {
   const raw = location.hash.replace(/^#/, '') || '/';
   const [path, queryText = ''] = raw.split('?');
@@ -47,7 +60,7 @@ async function route() {
   clear(view);
   const { parts, params } = parseHash();
   let name = 'list';
-  const ctx = { models, navigate };
+  const ctx = { models, examples, navigate };
   try {
     if (parts.length === 0 || parts[0] === 'solves' && parts.length === 1) {
       cleanup = mountList(view, ctx);
@@ -62,7 +75,7 @@ async function route() {
       cleanup = await mountCompare(view, ctx, params.ids ? params.ids.split(',').filter(Boolean) : []);
     } else if (parts[0] === 'sweeps') {
       name = 'sweeps';
-      cleanup = mountSweeps(view, ctx, parts[1] || null);
+      cleanup = await mountSweeps(view, ctx, parts[1] || null);
     } else {
       view.append(el('section', { class: 'card' }, el('h2', { text: 'Not found' }),
         el('p', {}, 'No such page. ', el('a', { href: '#/', text: 'Back to the solves' }))));

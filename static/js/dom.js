@@ -90,3 +90,25 @@ export function poll(fn, ms) {
   tick();
   return () => { stopped = true; clearTimeout(timer); };
 }
+
+// A table in a horizontally scrolling box that says so when the table is wider than the box: a
+// hint above it and shaded edges where columns are hidden (data-overflowing, kept current as the
+// box or the table changes size).
+export function tableWrap(...children) {
+  const hint = el('p', { class: 'hint scroll-hint', hidden: true, text: 'Wider than the page: scroll sideways for more columns.' });
+  const box = el('div', { class: 'table-wrap', tabindex: '0' }, ...children);
+  const update = () => {
+    const over = box.scrollWidth > box.clientWidth + 1;
+    hint.hidden = !over;
+    if (over) box.dataset.overflowing = 'true';
+    else delete box.dataset.overflowing;
+  };
+  const observer = new ResizeObserver(update);
+  observer.observe(box);
+  new MutationObserver(() => {
+    for (const child of box.children) observer.observe(child);
+    update();
+  }).observe(box, { childList: true, subtree: true });
+  for (const child of box.children) observer.observe(child);
+  return el('div', { class: 'table-scroll' }, hint, box);
+}

@@ -3,7 +3,7 @@
 // (Fig. 6) and the leg-angle law against the deadbeat law (Fig. 7), and the control against time.
 
 import { axis, chartCard, COLORS, lineDataset, makeChart, pointDataset, xy } from './charts.js';
-import { el, formatNumber } from './dom.js';
+import { el, formatNumber, tableWrap } from './dom.js';
 
 // Units of a state's name, for axis titles (the registry has none): the compass gait's angles
 // and rates, the SLIP's positions and velocities.
@@ -13,11 +13,33 @@ export function stateUnit(model, name) {
   return '';
 }
 
-// The unit of a model's (first) input, for axis titles.
+// The unit of a model's (first) input, for axis titles and form fields.
 export function inputUnit(model) {
   if (model === 'compass_gait') return 'N m';
   if (model === 'slip') return 'rad';
   return '';
+}
+
+// How a model's input is shown: the SLIP's angle of attack in degrees, as in the paper's Fig. 7;
+// other inputs as they are. {unit, scale}: shown value = scale x value.
+export function inputDisplay(model) {
+  if (model === 'slip') return { unit: 'deg', scale: 180 / Math.PI };
+  return { unit: inputUnit(model), scale: 1 };
+}
+
+// A model's events in its own words: the compass gait's impact is the SLIP runner's touchdown,
+// and its post-impact state the runner's lift-off.
+export function eventWords(model) {
+  if (model === 'slip') {
+    return { impact: 'touchdown', pre_impact: 'touchdown', post_impact: 'lift-off', impacts: 'stances' };
+  }
+  return { impact: 'impact', pre_impact: 'pre-impact', post_impact: 'post-impact', impacts: 'impacts' };
+}
+
+// A fall reason of the simulator (which speaks of impacts) in the model's words.
+export function fallReasonText(model, reason) {
+  if (typeof reason !== 'string' || model !== 'slip') return reason;
+  return reason.replace(/\bimpact\b/g, 'touchdown');
 }
 
 
@@ -40,8 +62,10 @@ function sampleTooltip(unit) {
   };
 }
 
-// The datasets of one joint's phase portrait, in a fixed order the test relies on by key.
-// labels renames the series (the SLIP's impact is a touchdown, its post-impact state a take-off).
+// The datasets of one joint's phase portrait, in a fixed order the test relies on by key, with the
+// paper's markers (Fig. 9): pre-impact states red circles, post-impact states black plus signs,
+// the knots they are projected onto green asterisks. labels renames the series (the SLIP's
+// impact is a touchdown, its post-impact state a lift-off).
 export function phaseDatasets(pair, labels = {}) {
   const name = { nominal: 'nominal tape', may_hit_ground: 'may hit the ground', pre_impact: 'pre-impact states',
     post_impact: 'post-impact states', projected: 'projected knots', ...labels };
@@ -54,9 +78,9 @@ export function phaseDatasets(pair, labels = {}) {
     lineDataset('nominal', name.nominal, xy(pair.nominal.x, pair.nominal.y), COLORS.blue, { order: 2 }),
     lineDataset('may_hit_ground', name.may_hit_ground, xy(pair.may_hit_ground.x, pair.may_hit_ground.y),
       'rgba(213, 94, 0, 0.55)', { borderWidth: 7, order: 3 }),
-    pointDataset('pre_impact', name.pre_impact, pair.pre_impact.map((p) => ({ ...p })), COLORS.black, 'crossRot', { order: 0 }),
-    pointDataset('post_impact', name.post_impact, pair.post_impact.map((p) => ({ ...p })), COLORS.green, 'circle', { order: 0 }),
-    pointDataset('projected', name.projected, pair.projected.map((p) => ({ ...p })), COLORS.purple, 'rect', { order: 0, pointRadius: 7 }),
+    pointDataset('pre_impact', name.pre_impact, pair.pre_impact.map((p) => ({ ...p })), COLORS.vermillion, 'circle', { order: 0 }),
+    pointDataset('post_impact', name.post_impact, pair.post_impact.map((p) => ({ ...p })), COLORS.black, 'cross', { order: 0, pointRadius: 8 }),
+    pointDataset('projected', name.projected, pair.projected.map((p) => ({ ...p })), COLORS.green, 'star', { order: 0, pointRadius: 8 }),
     lineDataset('projection', 'projection', projection, COLORS.grey, { borderWidth: 1, borderDash: [4, 3], order: 1 }),
   ];
 }
@@ -116,7 +140,7 @@ export function portrait(phase, a, b) {
 // post-take-off state should sit on the nominal tape, at the knot it is projected onto.
 export const FLIGHT_PORTRAITS = [['ydot', 'y'], ['ydot', 'xdot']];
 const FLIGHT_LABELS = {
-  may_hit_ground: 'may touch down', pre_impact: 'touchdown states', post_impact: 'post-take-off states',
+  may_hit_ground: 'may touch down', pre_impact: 'touchdown states', post_impact: 'lift-off states',
 };
 
 export function renderFlightPortraits(container, phase, idPrefix = 'fig6') {
@@ -126,7 +150,7 @@ export function renderFlightPortraits(container, phase, idPrefix = 'fig6') {
     const pair = portrait(phase, a, b);
     const id = `${idPrefix}-${b}`;
     const { card, canvas } = chartCard(`Flight phase (Fig. 6): ${b} against ${a}`, id, {
-      description: `The nominal flight, the touchdown and post-take-off states of K = ${pair.pre_impact.length} ground heights (m) and the knots the take-offs are projected onto.`,
+      description: `The nominal flight, the touchdown and lift-off states of K = ${pair.pre_impact.length} ground heights (m) and the knots the lift-offs are projected onto.`,
       height: 380,
     });
     card.dataset.figure = id;
@@ -218,7 +242,7 @@ export function renderLegAngleLaw(container, result, id = 'fig7') {
   });
   container.append(el('section', { class: 'card' },
     el('div', { class: 'card-head' }, el('h3', { text: 'Deadbeat points' })),
-    el('div', { class: 'table-wrap' }, el('table', { class: 'jobs', id: 'deadbeat-table' },
+    tableWrap(el('table', { class: 'jobs', id: 'deadbeat-table' },
       el('thead', {}, el('tr', {}, ['ground height (m)', 'time since apex (s)', 'deadbeat angle (deg)']
         .map((h) => el('th', { scope: 'col', class: 'num', text: h })))),
       el('tbody', {}, thin(d.deadbeat.points, 11).map((p) => el('tr', {},
@@ -237,7 +261,7 @@ export function renderSamplesTable(container, result) {
   const unit = result.terrain.unit;
   container.append(el('section', { class: 'card' },
     el('div', { class: 'card-head' }, el('h3', { text: 'Terrain samples' })),
-    el('div', { class: 'table-wrap' }, el('table', { class: 'jobs', id: 'samples-table' },
+    tableWrap(el('table', { class: 'jobs', id: 'samples-table' },
       el('thead', {}, el('tr', {}, ['terrain', 'probability', result.model.name === 'slip' ? 'touchdown knot' : 'pre-impact knot', 'projected knot', 'cost', 'integrated cost']
         .map((h) => el('th', { scope: 'col', class: h === 'terrain' ? '' : 'num', text: h === 'terrain' ? `${result.terrain.parameter} (${unit})` : h })))),
       el('tbody', {}, result.samples.map((s) => el('tr', { class: s.nominal ? 'nominal' : '' },
@@ -251,18 +275,21 @@ export function renderSamplesTable(container, result) {
 
 export function renderControl(container, phase, result, id = 'control') {
   const inputName = result.model.input_names[0] || 'u';
-  const unit = inputUnit(result.model.name);
+  const { unit, scale } = inputDisplay(result.model.name);
+  const words = eventWords(result.model.name);
+  const shown = phase.control.u.map((v) => v * scale);
+  const limits = result.model.input_limits.map((v) => formatNumber(v * scale, 4));
   const { card, canvas } = chartCard(`Control: ${inputName} against time`, id, {
     description: `The tape's control at its knots (linear between them); the nominal cycle runs from ` +
       `${formatNumber(phase.nominal_cycle.start)} s to ${formatNumber(phase.nominal_cycle.end)} s (dashed). ` +
-      `Input limits [${result.model.input_limits.join(', ')}].`,
+      `Input limits [${limits.join(', ')}]${unit ? ` ${unit}` : ''}.`,
     height: 360,
   });
   card.dataset.figure = id;
   container.append(card);
-  const u = xy(phase.control.t, phase.control.u);
+  const u = xy(phase.control.t, shown);
   let lo = Infinity, hi = -Infinity;
-  for (const v of phase.control.u) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  for (const v of shown) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   const pad = 0.05 * (hi - lo || 1);
   const vertical = (t) => [{ x: t, y: lo - pad }, { x: t, y: hi + pad }];
   makeChart(id, canvas, {
@@ -270,8 +297,8 @@ export function renderControl(container, phase, result, id = 'control') {
     data: {
       datasets: [
         lineDataset('u', inputName, u, COLORS.blue, { pointRadius: 3, pointStyle: 'circle' }),
-        lineDataset('cycle_start', 'nominal post-impact', vertical(phase.nominal_cycle.start), COLORS.green, { borderDash: [6, 4], borderWidth: 1.5 }),
-        lineDataset('cycle_end', 'nominal pre-impact', vertical(phase.nominal_cycle.end), COLORS.vermillion, { borderDash: [6, 4], borderWidth: 1.5 }),
+        lineDataset('cycle_start', `nominal ${words.post_impact}`, vertical(phase.nominal_cycle.start), COLORS.green, { borderDash: [6, 4], borderWidth: 1.5 }),
+        lineDataset('cycle_end', `nominal ${words.pre_impact}`, vertical(phase.nominal_cycle.end), COLORS.vermillion, { borderDash: [6, 4], borderWidth: 1.5 }),
       ],
     },
     options: {

@@ -5,14 +5,18 @@
 
 import { api, ApiError } from './api.js';
 import { clear, el } from './dom.js';
-import { defaultProblem, PARSER_DEFAULTS } from './defaults.js';
-import { fmt, validateProblem } from './validate.js';
+import { defaultProblem, exampleProblem, PARSER_DEFAULTS } from './defaults.js';
+import { examplePicker } from './examples.js';
+import { inputUnit } from './figures.js';
+import { fmt, MAX_LABEL_BYTES, validateProblem } from './validate.js';
 
 const DEG = 180 / Math.PI;
 
 export async function mountForm(view, ctx, params) {
   const models = await ctx.models();
   if (models.length === 0) throw new Error('the server has no registered models');
+  // Only examples of models this server has.
+  const examples = (await ctx.examples()).examples.filter((e) => models.some((m) => m.name === e.problem?.model?.name));
 
   let base = null;        // the problem the form edits; keeps fields the form does not show
   let source = 'defaults';
@@ -26,7 +30,9 @@ export async function mountForm(view, ctx, params) {
     }
   }
   const first = base && models.find((m) => m.name === base?.model?.name) ? base.model.name : models[0].name;
-  if (!base) base = defaultProblem(models.find((m) => m.name === first));
+  if (!base) base = defaultProblem(models.find((m) => m.name === first), examples);
+  // The example the form starts from (none when it starts from a solve).
+  let picked = params.from ? null : examples.find((e) => e.problem.model.name === first) || null;
 
   const fields = new Map();   // JSON pointer -> {wrap, input, error}
   let submitted = false;
@@ -92,6 +98,8 @@ export async function mountForm(view, ctx, params) {
     pinnedError);
   fields.set('/transcription/pinned_states', { wrap: pinnedGroup, input: null, error: pinnedError });
   const trackingIndex = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
+  const label = el('input', { type: 'text', name: 'label', maxlength: String(MAX_LABEL_BYTES), spellcheck: 'false',
+    placeholder: 'e.g. paper, K = 5' });
   const maxIterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
   const tolerance = num({ name: 'tolerance' });
   const maxCpu = num({ name: 'max_cpu_seconds' });
@@ -115,7 +123,22 @@ export async function mountForm(view, ctx, params) {
     probabilities: field('/terrain/distribution/probabilities', 'Probabilities', probabilities, 'comma-separated, sum 1; blank for equal'),
   };
 
+  const picker = examplePicker(examples, (entry) => {
+    picked = entry;
+    const model = models.find((m) => m.name === entry.problem.model.name);
+    base = exampleProblem(entry, model);
+    fill(base);
+    if (mode === 'json') jsonText.value = JSON.stringify(build(), null, 2);
+    sourceNote.textContent = `Starting from examples/${entry.file}.`;
+    submitted = false;
+    touched.clear();
+    clearErrors();
+  });
+  const sourceNote = el('span', { class: 'hint', id: 'form-source', text: picked ? `Starting from examples/${picked.file}.` : `Starting from ${source}.` });
+
   const fieldsBox = el('div', { id: 'problem-form-fields', role: 'tabpanel', 'aria-labelledby': 'tab-form' },
+    el('div', { class: 'grid wide' }, field('/label', 'Label (optional)', label,
+      `a name for this solve in the lists and in Compare; up to ${MAX_LABEL_BYTES} bytes, stored with the problem`)),
     el('fieldset', {}, el('legend', { text: 'Model' }),
       el('div', { class: 'grid' }, field('/model/name', 'Model', modelSelect)),
       modelDescription,
@@ -161,13 +184,14 @@ export async function mountForm(view, ctx, params) {
   const form = el('form', { id: 'problem-form', novalidate: true },
     el('div', { class: 'tabs', role: 'tablist', 'aria-label': 'Problem editor' }, formTab, jsonTab),
     generalError, fieldsBox, jsonBox,
-    el('div', { class: 'actions' }, submitButton, checkButton, resetButton, checkStatus,
-      el('span', { class: 'hint', id: 'form-source', text: `Starting from ${source}.` })));
+    el('div', { class: 'actions' }, submitButton, checkButton, resetButton, checkStatus, sourceNote));
 
   view.append(el('section', { class: 'card form-card' },
     el('div', { class: 'card-head' }, el('h2', { text: 'New solve' })),
     el('p', { class: 'hint', text: 'One direct-collocation program for the nominal cycle, K one-step trajectories on sampled terrain and the periodic LQR cost-to-go (the paper, eqs. 7-21).' }),
+    picker.node,
     form));
+  picker.select(picked ? picked.file : '');
 
   // ---- Model-dependent parts ----------------------------------------------------------------
   const currentModel = () => models.find((m) => m.name === modelSelect.value) || models[0];
@@ -197,6 +221,12 @@ export async function mountForm(view, ctx, params) {
     modelDescription.textContent = model.description;
     limitLo.placeholder = String(model.input_limits[0]);
     limitHi.placeholder = String(model.input_limits[1]);
+    // The limits' unit is the input's (N m for a torque, rad for the SLIP's angle of attack).
+    const unit = inputUnit(model.name);
+    for (const [input, which] of [[limitLo, 'lower'], [limitHi, 'upper']]) {
+      const wrap = input.closest('.field');
+      if (wrap) wrap.querySelector('label').textContent = `Input ${which} limit${unit ? ` (${unit})` : ''}`;
+    }
   }
 
   function updateTerrainHints() {
@@ -219,6 +249,7 @@ export async function mountForm(view, ctx, params) {
   });
 
   function fill(problem) {
+    label.value = typeof problem?.label === 'string' ? problem.label : '';
     const name = problem?.model?.name;
     if (models.some((m) => m.name === name)) modelSelect.value = name;
     const model = currentModel();
@@ -306,6 +337,8 @@ export async function mountForm(view, ctx, params) {
       max_iterations: readNum(maxIterations), tolerance: readNum(tolerance), max_cpu_seconds: readNum(maxCpu),
     };
     if (!problem.initial_guess) problem.initial_guess = { type: 'passive' };
+    if (label.value.trim() !== '') problem.label = label.value.trim();
+    else delete problem.label;
     return problem;
   }
 
@@ -417,7 +450,10 @@ export async function mountForm(view, ctx, params) {
 
   // ---- Events ---------------------------------------------------------------------------------
   modelSelect.addEventListener('change', () => {
-    base = defaultProblem(currentModel());
+    base = defaultProblem(currentModel(), examples);
+    picked = examples.find((e) => e.problem.model.name === currentModel().name) || null;
+    picker.select(picked ? picked.file : '');
+    sourceNote.textContent = picked ? `Starting from examples/${picked.file}.` : 'Starting from defaults.';
     fill(base);
     liveCheck();
   });
@@ -433,7 +469,9 @@ export async function mountForm(view, ctx, params) {
     updateTerrainHints();
   });
   resetButton.addEventListener('click', () => {
-    base = defaultProblem(currentModel());
+    // Back to the example picked (or the model's first), as it is in examples/.
+    base = picked && picked.problem.model.name === currentModel().name
+      ? exampleProblem(picked, currentModel()) : defaultProblem(currentModel(), examples);
     fill(base);
     if (mode === 'json') jsonText.value = JSON.stringify(build(), null, 2);
     submitted = false;

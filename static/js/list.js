@@ -1,14 +1,16 @@
-// The live list of solves: state, model, objective, value and times, refreshed by polling.
-// Succeeded solves can be ticked and opened side by side in the compare view.
+// The live list of solves: label, state, model, objective, what tells them apart (Q, R, K, the
+// terrain range), value and times, refreshed by polling. Succeeded solves of one model can be
+// ticked and opened side by side in the compare view.
 
 import { api } from './api.js';
-import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge } from './dom.js';
+import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge, tableWrap } from './dom.js';
+import { labelText, SameModelSelection, terrainRangeText, weightsText } from './summary.js';
 
 const POLL_MS = 2000;
 const PAGE = 50;
 
 export function mountList(view, ctx) {
-  const selected = new Set();
+  const selected = new SameModelSelection();
   let pages = 1;
   let filter = '';
 
@@ -18,7 +20,8 @@ export function mountList(view, ctx) {
     onclick: () => { pages += 1; refresh(); } });
   const compareButton = el('button', { type: 'button', id: 'compare-selected', disabled: true,
     text: 'Compare selected',
-    onclick: () => ctx.navigate(`#/compare?ids=${[...selected].join(',')}`) });
+    onclick: () => ctx.navigate(`#/compare?ids=${selected.ids().join(',')}`) });
+  const refusal = el('p', { class: 'field-error', id: 'compare-refused', role: 'alert', hidden: true });
   const stateFilter = el('select', { id: 'state-filter', 'aria-label': 'Filter by state',
     onchange: () => { filter = stateFilter.value; pages = 1; refresh(); } },
     ['', 'queued', 'running', 'succeeded', 'failed', 'cancelled'].map((s) => el('option', { value: s, text: s || 'all states' })));
@@ -32,6 +35,11 @@ export function mountList(view, ctx) {
       el('th', { scope: 'col', text: 'Model' }),
       el('th', { scope: 'col', text: 'Objective' }),
       el('th', { scope: 'col', class: 'num', text: 'Value' }),
+      el('th', { scope: 'col', text: 'Label' }),
+      el('th', { scope: 'col', text: 'Q' }),
+      el('th', { scope: 'col', text: 'R' }),
+      el('th', { scope: 'col', class: 'num', text: 'K' }),
+      el('th', { scope: 'col', text: 'Terrain' }),
       el('th', { scope: 'col', class: 'num', text: 'Iterations' }),
       el('th', { scope: 'col', text: 'Submitted' }),
       el('th', { scope: 'col', class: 'num', text: 'Time' }))),
@@ -43,13 +51,13 @@ export function mountList(view, ctx) {
         el('h2', { text: 'Solves' }),
         el('div', { class: 'toolbar' }, stateFilter, compareButton,
           el('a', { class: 'button', href: '#/new', text: 'New solve' }))),
-      el('div', { class: 'table-wrap' }, table),
+      refusal, tableWrap(table),
       more, status));
 
   function render(items) {
     clear(body);
     if (items.length === 0) {
-      body.append(el('tr', {}, el('td', { colspan: 9, class: 'empty' },
+      body.append(el('tr', {}, el('td', { colspan: 14, class: 'empty' },
         'No solves yet. ', el('a', { href: '#/new', text: 'Submit one' }), '.')));
     }
     for (const job of items) {
@@ -57,9 +65,15 @@ export function mountList(view, ctx) {
         disabled: job.state !== 'succeeded', dataset: { solveId: job.id } });
       box.checked = selected.has(job.id);
       box.addEventListener('change', () => {
-        if (box.checked) selected.add(job.id); else selected.delete(job.id);
+        let refused = null;
+        if (box.checked) refused = selected.tick(job.id, job.model);
+        else selected.untick(job.id);
+        if (refused) box.checked = false;
+        refusal.textContent = refused || '';
+        refusal.hidden = !refused;
         compareButton.disabled = selected.size < 2;
       });
+      const summary = job.summary || {};
       body.append(el('tr', { dataset: { solveId: job.id, state: job.state } },
         el('td', {}, box),
         el('td', {}, el('a', { href: `#/solves/${job.id}`, class: 'mono', text: job.id })),
@@ -67,6 +81,11 @@ export function mountList(view, ctx) {
         el('td', { text: job.model }),
         el('td', { text: job.objective || '' }),
         el('td', { class: 'num', text: job.objective_value !== null ? formatNumber(job.objective_value, 5) : '—' }),
+        el('td', { dataset: { column: 'label' }, text: labelText(summary) }),
+        el('td', { dataset: { column: 'Q' }, text: weightsText(summary.Q) }),
+        el('td', { dataset: { column: 'R' }, text: weightsText(summary.R) }),
+        el('td', { class: 'num', dataset: { column: 'samples' }, text: summary.samples ?? '—' }),
+        el('td', { dataset: { column: 'terrain' }, text: terrainRangeText(summary) }),
         el('td', { class: 'num', text: job.progress ? job.progress.iteration : '—' }),
         el('td', { text: formatTime(job.created_at) }),
         el('td', { class: 'num', text: formatDuration(jobDuration(job)) })));

@@ -6,7 +6,7 @@ import { api, ApiError, listAll } from './api.js';
 import { axis, chartCard, COLORS, lineDataset, makeChart, SERIES, withAlpha, xy } from './charts.js';
 import { clear, el, formatNumber, formatTime, poll } from './dom.js';
 import { fmt } from './validate.js';
-import { stateUnit } from './figures.js';
+import { fallReasonText, stateUnit } from './figures.js';
 
 // Server limits (server/api.h ApiLimits defaults); the server reports its own if they differ.
 const MAX_WALKERS = 500;
@@ -207,7 +207,12 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     syncForm(sim);
     clear(output);
     const reasons = {};
-    for (const w of sim.walkers) if (!w.survived) reasons[w.fall_reason] = (reasons[w.fall_reason] || 0) + 1;
+    for (const w of sim.walkers) {
+      if (!w.survived) {
+        const reason = fallReasonText(result.model.name, w.fall_reason);
+        reasons[reason] = (reasons[reason] || 0) + 1;
+      }
+    }
     output.append(el('section', { class: 'card', id: 'rollout-summary', dataset: { simulationId: job.id } },
       el('div', { class: 'card-head' }, el('h3', { text: `Simulation ${job.id}` })),
       el('p', {}, `${sim.survivors} of ${sim.walker_count} walkers survived ${sim.steps} steps on ${sim.terrain.distribution} ` +

@@ -126,8 +126,9 @@ export function mountSolve(view, ctx, id, initialTab) {
     chart.data.datasets[1].data = its.map((p) => ({ x: p.iteration, y: positive(p.constraint_violation) }));
     chart.update('none');
     const last = its[its.length - 1];
+    // Ipopt counts iterations from 0: the last one's number is the count the summary shows.
     progressNote.textContent = last
-      ? `${its.length} iterations; last: objective ${formatNumber(last.objective, 6)}, violation ${formatNumber(last.constraint_violation, 3)}, ${formatNumber(last.elapsed_seconds, 3)} s`
+      ? `${last.iteration} iterations; last: objective ${formatNumber(last.objective, 6)}, violation ${formatNumber(last.constraint_violation, 3)}, ${formatNumber(last.elapsed_seconds, 3)} s`
       : 'No iterations yet.';
   }
 
@@ -135,6 +136,7 @@ export function mountSolve(view, ctx, id, initialTab) {
   function renderSummary() {
     clear(badge).append(stateBadge(job.state));
     const rows = [
+      ...(job.summary?.label ? [['Label', job.summary.label]] : []),
       ['Model', job.model],
       ['Objective', job.objective],
       ['Objective value', job.objective_value !== null ? formatNumber(job.objective_value, 6) : '—'],
@@ -197,11 +199,11 @@ export function mountSolve(view, ctx, id, initialTab) {
     built.add(key);
     const panel = panels[key];
     if (key === 'phase' && result.model.name === 'slip') {
-      panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples, their post-take-off states and the knots they are projected onto (by vertical velocity, i.e. the time since the apex). A robust gait puts every take-off on the nominal tape.' }));
+      panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples (red circles), their lift-off states (black plus signs) and the knots they are projected onto (green asterisks; by vertical velocity, i.e. the time since the apex). A robust gait puts every lift-off on the nominal tape.' }));
       renderFlightPortraits(panel, phase);
       renderSamplesTable(panel, result);
     } else if (key === 'phase') {
-      panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 9: the nominal tape, its part that may hit the ground (from the first pre-impact knot), the pre-impact states of the terrain samples, their post-impact states and the knots they are projected onto.' }));
+      panel.append(el('p', { class: 'hint', text: 'Markers as in the paper\'s Fig. 9: the nominal tape, its part that may hit the ground (from the first pre-impact knot), the pre-impact states of the terrain samples (red circles), their post-impact states (black plus signs) and the knots they are projected onto (green asterisks).' }));
       renderPhasePortraits(panel, phase);
       renderSamplesTable(panel, result);
     } else if (key === 'law') {
@@ -258,11 +260,8 @@ export function mountSolve(view, ctx, id, initialTab) {
     updateProgress(await api.progress(id));
     if (FINISHED.has(job.state) && !loadedFinal) {
       loadedFinal = true;
-      if (job.state === 'succeeded') {
-        [result, phase] = await Promise.all([api.result(id), api.phase(id)]);
-      } else if (job.state === 'failed') {
-        try { result = await api.result(id); } catch { result = null; }
-      }
+      // Only a succeeded solve has a result (a failed one says why in job.error).
+      if (job.state === 'succeeded') [result, phase] = await Promise.all([api.result(id), api.phase(id)]);
     }
     renderSummary();
     if (current === null) select(initialTab && TABS.some((t) => t[0] === initialTab) ? initialTab : 'progress');

@@ -5,8 +5,9 @@
 //   #/sweeps/ID       its status (points counted by state, live), its table and its plot
 
 import { api, ApiError } from './api.js';
-import { axis, chartCard, makeChart, SERIES, withAlpha } from './charts.js';
-import { clear, el, formatNumber, formatTime, poll, stateBadge } from './dom.js';
+import { axis, chartCard, downloadText, makeChart, SERIES, withAlpha } from './charts.js';
+import { clear, el, formatNumber, formatTime, poll, stateBadge, tableWrap } from './dom.js';
+import { examplePicker } from './examples.js';
 import { inputUnit } from './figures.js';
 
 const POLL_MS = 1500;
@@ -22,29 +23,6 @@ const Y_COLUMNS = [
   ['solve_seconds', 'solve time (s)'],
 ];
 const MARKERS = ['circle', 'rect', 'triangle', 'rectRot', 'crossRot', 'star', 'rectRounded'];
-
-// examples/sweep_terrain_width.json (the textarea's starting point).
-export const SWEEP_EXAMPLE = {
-  base: {
-    model: { name: 'compass_gait', input_limits: [-30, 30] },
-    terrain: {
-      parameter: 'slope', unit: 'deg', nominal: 5.0,
-      distribution: { type: 'uniform', low: 2.0, high: 8.0 },
-      samples: { count: 3, rule: 'equally_spaced' },
-    },
-    lqr: { Q: [10, 10, 1, 1], R: [1] },
-    tracking: { index: 'time' },
-    objective: 'expected_cost_to_go',
-    transcription: { knots: 20, clearance: true, clearance_margin: 0.0, max_duration_ratio: 1.2 },
-    initial_guess: { type: 'passive' },
-    solver: { max_iterations: 3000, tolerance: 1e-6, max_cpu_seconds: 600 },
-  },
-  grid: [
-    { pointer: '/terrain/distribution/high', values: [6, 7, 8] },
-    { pointer: '/terrain/samples/count', values: [3, 5] },
-  ],
-  simulation: { walkers: 20, steps: 100, seed: 1 },
-};
 
 export function recentSweeps() {
   try {
@@ -141,18 +119,50 @@ export function sweepSeries(table, xPointer, yColumn) {
   return series;
 }
 
-export function mountSweeps(view, ctx, id) {
-  return id ? mountSweep(view, ctx, id) : mountSweepIndex(view, ctx);
+// A sweep's state for people: "partly failed" (some points solved and walked, some not).
+export function sweepStateText(state) {
+  return state === 'partly_failed' ? 'partly failed' : state;
 }
 
-function mountSweepIndex(view, ctx) {
+function sweepBadge(state) {
+  return el('span', { class: `badge state-${state}`, text: sweepStateText(state) });
+}
+
+// The table as CSV: point, one column per override pointer, then the table's columns; the
+// overrides' values as JSON where they are not numbers.
+export function sweepCsv(table) {
+  const pointers = overridePointers(table);
+  const columns = table.columns.filter((c) => c !== 'point' && c !== 'overrides');
+  const cell = (v) => {
+    if (v === null || v === undefined) return '';
+    const text = typeof v === 'string' ? v : JSON.stringify(v);
+    return /[",\n]/.test(text) ? `"${text.replace(/"/g, '""')}"` : text;
+  };
+  const rows = [['point', ...pointers, ...columns].map(cell).join(',')];
+  for (const row of table.rows) {
+    rows.push([row.point, ...pointers.map((p) => row.overrides[p]), ...columns.map((c) => row[c])].map(cell).join(','));
+  }
+  return `${rows.join('\n')}\n`;
+}
+
+export async function mountSweeps(view, ctx, id) {
+  return id ? mountSweep(view, ctx, id) : mountSweepIndex(view, ctx, (await ctx.examples()).sweeps);
+}
+
+function mountSweepIndex(view, ctx, examples) {
   const text = el('textarea', { id: 'sweep-json-text', rows: 24, spellcheck: 'false', 'aria-label': 'Sweep JSON',
     'aria-describedby': 'sweep-json-errors' });
-  text.value = JSON.stringify(SWEEP_EXAMPLE, null, 2);
+  // The textarea starts from the catalogue's first sweep (examples/catalog.json).
+  let picked = examples[0] || null;
+  const show = (entry) => { text.value = entry ? JSON.stringify(entry.sweep, null, 2) : ''; };
+  show(picked);
+  const picker = examplePicker(examples, (entry) => { picked = entry; show(entry); showErrors([]); },
+    { id: 'sweep-example-picker', legend: 'Start from an example sweep' });
+  picker.select(picked ? picked.file : '');
   const errors = el('div', { id: 'sweep-json-errors', class: 'field-error', 'aria-live': 'polite', hidden: true });
   const submit = el('button', { type: 'submit', id: 'submit-sweep', text: 'Submit sweep' });
-  const reset = el('button', { type: 'button', class: 'secondary', text: 'Reset to the example',
-    onclick: () => { text.value = JSON.stringify(SWEEP_EXAMPLE, null, 2); showErrors([]); } });
+  const reset = el('button', { type: 'button', class: 'secondary', text: 'Reset to the example', hidden: !picked,
+    onclick: () => { show(picked); showErrors([]); } });
 
   function showErrors(list) {
     clear(errors);
@@ -222,8 +232,8 @@ function mountSweepIndex(view, ctx) {
     el('section', { class: 'card' },
       el('div', { class: 'card-head' }, el('h2', { text: 'Sweeps' }), openForm),
       el('p', { class: 'hint', text: 'The server keeps no list of sweeps: these are the ones submitted or opened in this browser.' }),
-      el('div', { class: 'table-wrap' }, recentTable)),
-    el('section', { class: 'card form-card' }, el('h2', { text: 'New sweep' }), form));
+      tableWrap(recentTable)),
+    el('section', { class: 'card form-card' }, el('h2', { text: 'New sweep' }), picker.node, form));
 
   async function refreshRecent() {
     const ids = recentSweeps();
@@ -242,7 +252,7 @@ function mountSweepIndex(view, ctx) {
       }
       recentBody.append(el('tr', { dataset: { sweepId: s.id, state: s.state } },
         el('td', {}, el('a', { href: `#/sweeps/${s.id}`, class: 'mono', text: s.id })),
-        el('td', {}, stateBadge(s.state)),
+        el('td', {}, sweepBadge(s.state)),
         el('td', { class: 'num', text: s.point_count }),
         STATES.map((k) => el('td', { class: 'num', text: s.counts[k] })),
         el('td', { text: formatTime(s.created_at) }),
@@ -261,7 +271,9 @@ function mountSweep(view, ctx, id) {
   const counts = el('dl', { class: 'summary', id: 'sweep-counts' });
   const note = el('p', { class: 'hint', role: 'status', 'aria-live': 'polite', id: 'sweep-note' });
   const message = el('div', { class: 'error-box', role: 'alert', hidden: true, id: 'sweep-error' });
-  const tableBox = el('div', { class: 'table-wrap' });
+  const tableBox = el('div');
+  const cancelButton = el('button', { type: 'button', class: 'danger', id: 'cancel-sweep', hidden: true, text: 'Cancel sweep' });
+  const exportCsv = el('button', { type: 'button', class: 'secondary', id: 'export-sweep-csv', disabled: true, text: 'Table CSV' });
   const ySelect = el('select', { id: 'sweep-y' }, Y_COLUMNS.map(([v, t]) => el('option', { value: v, text: t })));
   const xSelect = el('select', { id: 'sweep-x' });
   const { card: plotCard, canvas } = chartCard('Sweep', 'sweep', {
@@ -277,10 +289,12 @@ function mountSweep(view, ctx, id) {
     el('section', { class: 'card' },
       el('div', { class: 'card-head' },
         el('div', { class: 'title-row' }, el('h2', {}, 'Sweep ', el('span', { class: 'mono', text: id })), badge),
-        el('div', { class: 'toolbar' }, el('a', { class: 'button secondary', href: '#/sweeps', text: 'All sweeps' }))),
+        el('div', { class: 'toolbar' }, cancelButton, el('a', { class: 'button secondary', href: '#/sweeps', text: 'All sweeps' }))),
       counts, note, message),
     plotCard,
-    el('section', { class: 'card' }, el('h3', { text: 'Result table' }), tableBox));
+    el('section', { class: 'card' },
+      el('div', { class: 'card-head' }, el('h3', { text: 'Result table' }), el('div', { class: 'toolbar' }, exportCsv)),
+      tableWrap(tableBox)));
 
   let table = null;
   let problem = sweepMeta()[id] || null;  // for units: the base if submitted here, else a solved point's problem
@@ -289,22 +303,44 @@ function mountSweep(view, ctx, id) {
 
   ySelect.addEventListener('change', plot);
   xSelect.addEventListener('change', plot);
+  exportCsv.addEventListener('click', () => {
+    if (table) downloadText(sweepCsv(table), `rlc-sweep-${id}.csv`, 'text/csv');
+  });
+  cancelButton.addEventListener('click', async () => {
+    cancelButton.disabled = true;
+    cancelButton.textContent = 'Cancelling…';
+    try {
+      renderStatus(await api.cancelSweep(id));
+    } catch (e) {
+      message.hidden = false;
+      message.textContent = `Cannot cancel the sweep: ${e.message}`;
+      cancelButton.disabled = false;
+      cancelButton.textContent = 'Cancel sweep';
+    }
+  });
 
   function renderStatus(status) {
-    clear(badge).append(stateBadge(status.state));
+    clear(badge).append(sweepBadge(status.state));
     document.body.dataset.sweepState = status.state;
+    cancelButton.hidden = status.state !== 'running';
     clear(counts);
     counts.append(el('div', { dataset: { count: 'points' } }, el('dt', { text: 'points' }), el('dd', { text: status.point_count })));
     for (const k of STATES) {
       counts.append(el('div', { dataset: { count: k } }, el('dt', { text: k }), el('dd', { text: status.counts[k] })));
     }
-    note.textContent = `Submitted ${formatTime(status.created_at)}` +
+    const notDone = status.counts.failed + status.counts.cancelled;
+    const outcome = status.state === 'partly_failed' || status.state === 'failed'
+      ? ` · ${status.counts.succeeded} of ${status.point_count} points succeeded, ${status.counts.failed} failed` +
+        (status.counts.cancelled ? `, ${status.counts.cancelled} cancelled` : '') + ' (the table says why)'
+      : status.state === 'cancelled' ? ` · cancelled: ${status.counts.succeeded} of ${status.point_count} points had succeeded` : '';
+    note.textContent = `Submitted ${formatTime(status.created_at)}` + outcome +
       (status.state === 'running' ? ` · updating every ${POLL_MS / 1000} s · ${new Date().toLocaleTimeString()}` : '');
+    note.dataset.notDone = notDone;
   }
 
   function renderTable() {
     const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective value', 'mean steps', 'survival',
-      'iterations', 'solve s', 'warm start from', 'solve'];
+      'iterations', 'solve s', 'warm start from', 'solve', 'reason'];
     const numeric = new Set(['point', 'objective value', 'mean steps', 'survival', 'iterations', 'solve s', 'warm start from']);
     const numericPointer = new Set(pointers.filter((p) => table.rows.every((r) => !(p in r.overrides) || typeof r.overrides[p] === 'number')));
     clear(tableBox).append(el('table', { class: 'jobs', id: 'sweep-table' },
@@ -326,7 +362,9 @@ function mountSweep(view, ctx, id) {
         // A point of a warm-started sweep has no solve until its neighbour has ended.
         el('td', {}, row.solve_id
           ? el('a', { href: `#/solves/${row.solve_id}`, class: 'mono', text: row.solve_id })
-          : el('span', { class: 'hint', text: 'waits for its neighbour' })))))));
+          : el('span', { class: 'hint', text: 'waits for its neighbour' })),
+        el('td', { class: 'reason', dataset: { column: 'reason' }, text: row.reason || '' }))))));
+    exportCsv.disabled = false;
   }
 
   function plot() {

@@ -6,6 +6,7 @@
 
 const MAX_KNOTS = 400;    // solver/problem.h kMaxKnots
 const MAX_SAMPLES = 25;   // solver/problem.h kMaxSamples
+export const MAX_LABEL_BYTES = 200;  // solver/problem.cc kMaxLabelBytes
 
 // Constraints between a model's parameters that the registry's bounds cannot express.
 const MODEL_RULES = {
@@ -77,7 +78,7 @@ export function validateProblem(doc, models) {
         }
         const v = value[k];
         if (typeof v !== 'number' || !Number.isInteger(v)) {
-          add(at(k), `must be an integer (got ${typeName(v)})`);
+          add(at(k), `must be an integer (got ${typeof v === 'number' ? fmt(v) : typeName(v)})`);
           return undefined;
         }
         return v;
@@ -374,6 +375,11 @@ export function validateProblem(doc, models) {
       }
       g.finish();
     }
+  }
+  // A name the user gives the solve, shown in the lists (solver/problem.h kMaxLabelBytes).
+  const label = root.string('label', { required: false });
+  if (typeof label === 'string' && new TextEncoder().encode(label).length > MAX_LABEL_BYTES) {
+    add('/label', `must be at most ${MAX_LABEL_BYTES} bytes (got ${new TextEncoder().encode(label).length})`);
   }
   root.finish();
   return errors;

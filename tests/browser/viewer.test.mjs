@@ -8,9 +8,10 @@
 //   RLC_CHROMIUM        the browser (default /usr/bin/chromium)
 //   RLC_SCREENSHOT_DIR  where the screenshots of each view go (default artifacts/screenshots)
 //
-// It submits a small version of the paper's example through the form, waits for it, opens each
-// figure, runs a small simulation, does the same for a small SLIP runner (its Figs. 6 and 7 and
-// its animation), submits a two-point sweep from the Sweeps view, and checks that every plot
+// It picks examples on New solve, submits a small version of the paper's example through the
+// form, waits for it, opens each figure, runs a small simulation, does the same for a small SLIP
+// runner (its Figs. 6 and 7 and its animation), opens a failed solve, submits a three-point sweep
+// (one point fails) from the Sweeps view, cancels another, and checks that every plot
 // holds exactly the data the API returns (read from the Chart.js instances the page exposes as
 // window.rlcCharts), that the page asks nothing of any host but the server, and that the console
 // shows no errors.
@@ -83,7 +84,8 @@ async function chartData(id) {
     return {
       type: chart.config.type,
       labels: chart.data.labels,
-      datasets: chart.data.datasets.map((d) => ({ key: d.rlcKey, label: d.label, data: d.data.map(point), steps: d.rlcSteps, bins: d.rlcBins })),
+      datasets: chart.data.datasets.map((d) => ({ key: d.rlcKey, label: d.label, data: d.data.map(point), steps: d.rlcSteps, bins: d.rlcBins,
+        pointStyle: d.pointStyle, color: d.borderColor })),
       drawn: chart.getDatasetMeta(0).data.length,
       titles: Object.fromEntries(Object.entries(chart.options.scales || {}).map(([k, a]) => [k, a.title && a.title.text])),
       width: chart.width,
@@ -138,15 +140,27 @@ function slipSmall() {
   return example;
 }
 
-// A two-point sweep for the test: the robust and the effort cycle of a small compass gait
+// A three-point sweep for the test: the robust and the effort cycle of a small compass gait
 // (20 knots, 3 samples: at 16 knots the effort cycle fails its Riccati check), each walked by 3
-// walkers for 10 steps; about 25 s on two loaded cores.
+// walkers for 10 steps, and the robust one cut off after 3 iterations (it fails at once, so the
+// sweep is partly failed); about 25 s on two loaded cores.
 function tinySweep() {
   return {
     base: smallExample(),
-    points: [{ '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go' },
-             { '/terrain/distribution/high': 8, '/objective': 'effort' }],
+    points: [{ '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go', '/solver/max_iterations': 3000 },
+             { '/terrain/distribution/high': 8, '/objective': 'effort', '/solver/max_iterations': 3000 },
+             { '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go', '/solver/max_iterations': 3 }],
     simulation: { walkers: 3, steps: 10, seed: 1 },
+  };
+}
+
+// The catalogue of examples as the server serves it (examples/catalog.json with each file).
+function catalogue() {
+  const index = JSON.parse(fs.readFileSync(path.join(repo, 'examples/catalog.json'), 'utf8'));
+  const read = (file) => JSON.parse(fs.readFileSync(path.join(repo, 'examples', file), 'utf8'));
+  return {
+    examples: index.examples.map((e) => ({ ...e, problem: read(e.file) })),
+    sweeps: index.sweeps.map((e) => ({ ...e, sweep: read(e.file) })),
   };
 }
 
@@ -342,9 +356,45 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.equal(await page.locator('#solves-table tbody tr[data-solve-id]').count(), 0);
   });
 
-  it('fills the form from the registry and checks input on the client', async () => {
+  it('offers the examples with what each shows and what to expect, and starts from the paper\'s', async () => {
     await page.click('nav a[data-nav="new"]');
     await page.waitForSelector('#problem-form');
+    const { examples } = catalogue();
+    assert.deepEqual((await getJson('/api/v1/examples')).examples, examples, 'the API serves the catalogue');
+    const shown = await page.$$eval('#example-picker label.example', (labels) => labels.map((l) => ({
+      file: l.dataset.example, title: l.querySelector('strong').textContent,
+      shows: l.querySelector('.example-shows').textContent, expect: l.querySelector('.example-expect').textContent,
+      checked: l.querySelector('input').checked,
+    })));
+    assert.deepEqual(shown.map((e) => e.file), examples.map((e) => e.file));
+    shown.forEach((e, i) => {
+      assert.equal(e.title, examples[i].title);
+      assert.equal(e.shows, examples[i].shows);
+      assert.equal(e.expect, `What to expect: ${examples[i].expect}`);
+      assert.equal(e.checked, i === 0, `${e.file} is ${i === 0 ? '' : 'not '}the starting point`);
+    });
+    assert.match(shown[0].expect, /0 of 20 walkers/, 'the paper\'s example says that its walkers fall');
+    assert.match(await page.textContent('#form-source'), /examples\/compass_gait_robust\.json/);
+    // Each example fills the form with exactly its file (and the registry's parameter defaults).
+    const { models } = await getJson('/api/v1/models');
+    for (const example of [examples[1], examples[4], examples[0]]) {
+      await page.check(`#example-picker input[value="${example.file}"]`);
+      await page.click('#tab-json');
+      const expected = structuredClone(example.problem);
+      const registry = models.find((m) => m.name === expected.model.name);
+      expected.model.parameters = Object.fromEntries(registry.parameters.map((p) => [p.name, p.default]));
+      assert.deepEqual(JSON.parse(await page.inputValue('#problem-json-text')), expected, example.file);
+      await page.click('#tab-form');
+      assert.equal(await page.inputValue('[data-pointer="/model/name"] select'), expected.model.name);
+      // The input limits carry the input's unit.
+      const unit = expected.model.name === 'slip' ? 'rad' : 'N m';
+      assert.equal(await page.textContent('[data-pointer="/model/input_limits/0"] label'), `Input lower limit (${unit})`);
+      assert.equal(await page.textContent('[data-pointer="/model/input_limits/1"] label'), `Input upper limit (${unit})`);
+    }
+    await shot('00-examples');
+  });
+
+  it('fills the form from the registry and checks input on the client', async () => {
     const { models } = await getJson('/api/v1/models');
     const model = models.find((m) => m.name === 'compass_gait');
     for (const p of model.parameters) {
@@ -364,6 +414,15 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.match(await error.textContent(), /must lie in the distribution's range \[2, 8\]/);
     assert.equal(await error.getAttribute('data-origin'), 'client');
     assert.equal(await page.getAttribute('[data-pointer="/terrain/nominal"] input', 'aria-invalid'), 'true');
+    // A number that is not an integer is shown as it was typed.
+    await page.fill('[data-pointer="/terrain/nominal"] input', '5');
+    await page.fill('[data-pointer="/transcription/knots"] input', '20.5');
+    await page.click('#submit-solve');
+    const knots = page.locator('[data-pointer="/transcription/knots"] .field-error');
+    await knots.waitFor({ state: 'visible' });
+    assert.equal(await knots.textContent(), 'must be an integer (got 20.5)');
+    await page.fill('[data-pointer="/transcription/knots"] input', '34');
+    await page.fill('[data-pointer="/terrain/nominal"] input', '50');
     assert.equal(posts, 0, 'nothing was sent');
     page.off('request', countPosts);
     await shot('02-form-client-error');
@@ -390,6 +449,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
   it('submits the paper\'s example (small) through the form and watches it finish', async () => {
     await page.fill('[data-pointer="/transcription/knots"] input', '20');
     await page.fill('[data-pointer="/terrain/samples/count"] input', '3');
+    await page.fill('[data-pointer="/label"] input', 'paper, small');
     await shot('01-form');
     await page.click('#submit-solve');
     await page.waitForFunction(() => /^#\/solves\/[0-9a-f]+/.test(location.hash));
@@ -405,13 +465,17 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const sent = structuredClone(state.result.problem);
     assert.deepEqual(sent.model.parameters, Object.fromEntries(models[0].parameters.map((p) => [p.name, p.default])));
     delete sent.model.parameters;
-    assert.deepEqual(sent, smallExample());
+    assert.deepEqual(sent, { ...smallExample(), label: 'paper, small' });
 
-    // The summary shows the job's numbers.
+    // The summary shows the job's numbers; its iteration count is the progress caption's and Ipopt's.
     const summary = await page.textContent('#solve-summary');
     assert.match(summary, /compass_gait/);
     assert.match(summary, /solve_succeeded/);
-    assert.ok(summary.includes(String(job.progress.iteration)));
+    assert.match(summary, /paper, small/);
+    const iterations = await page.$$eval('#solve-summary div', (rows) => rows.find((r) => r.querySelector('dt').textContent === 'Iterations').querySelector('dd').textContent);
+    assert.equal(Number(iterations), state.result.solver.iterations);
+    assert.equal(Number(iterations), job.progress.iteration);
+    assert.match(await page.textContent('#progress-note'), new RegExp(`^${iterations} iterations;`));
   });
 
   it('plots Ipopt\'s progress per iteration on log scales', async () => {
@@ -440,6 +504,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.deepEqual(dataset(chart, 'pre_impact'), pair.pre_impact);
       assert.deepEqual(dataset(chart, 'post_impact'), pair.post_impact);
       assert.deepEqual(dataset(chart, 'projected'), pair.projected);
+      // The paper's markers: pre-impact red circles, post-impact black plus signs, projected knots green asterisks.
+      const style = (key) => { const d = chart.datasets.find((x) => x.key === key); return [d.pointStyle, d.color]; };
+      assert.deepEqual(style('pre_impact'), ['circle', '#D55E00']);
+      assert.deepEqual(style('post_impact'), ['cross', '#1f2328']);
+      assert.deepEqual(style('projected'), ['star', '#009E73']);
       // The same points, straight from the result: samples and the tape's projected knots.
       const i = result.model.state_names.indexOf(pair.x_label), j = result.model.state_names.indexOf(pair.y_label);
       assert.deepEqual(dataset(chart, 'pre_impact').map((p) => [p.x, p.y]), result.samples.map((s) => [s.pre_impact_state[i], s.pre_impact_state[j]]));
@@ -653,8 +722,17 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const text = await page.textContent('#fig7-max-difference');
     assert.ok(text.includes(`Largest difference: ${Number(d.max_difference_deg.toPrecision(3))} deg`), text);
     await shot('16-slip-leg-angle-law');
+    // The Control tab in degrees, as Fig. 7; the limits too; the runner's events in its words.
     await openTab('control');
-    assert.deepEqual((await chartData('control')).titles, { x: 't (s)', y: 'angle_of_attack (rad)' });
+    const control = await chartData('control');
+    assert.deepEqual(control.titles, { x: 't (s)', y: 'angle_of_attack (deg)' });
+    assert.deepEqual(dataset(control, 'u'), xy(state.slipPhase.control.t, state.slipPhase.control.u.map((u) => u * (180 / Math.PI))));
+    assert.deepEqual(control.datasets.filter((x) => x.key.startsWith('cycle_')).map((x) => x.label), ['nominal lift-off', 'nominal touchdown']);
+    const limits = state.slipResult.model.input_limits.map((v) => Number(deg(v).toPrecision(4)));
+    assert.match(await page.textContent('#panel-control'), new RegExp(`Input limits \\[${limits.join(', ')}\\] deg`));
+    for (const tab of ['phase', 'law', 'control']) {
+      assert.doesNotMatch(await page.textContent(`#panel-${tab}`), /impact/, `no compass-gait wording on the SLIP's ${tab} tab`);
+    }
   });
 
   it('runs a SLIP rollout and animates the runner over its ground heights', async () => {
@@ -756,7 +834,33 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.equal(cells[4], job.objective);
       if (job.objective_value === null) assert.equal(cells[5], '—');
       else assert.ok(Math.abs(Number(cells[5]) - Number(job.objective_value.toPrecision(5))) <= 1e-9 * Math.abs(job.objective_value), `value of ${job.id}: ${cells[5]}`);
+      // What tells the solves apart.
+      const cell = async (column) => row.locator(`td[data-column="${column}"]`).textContent();
+      assert.equal(await cell('label'), job.summary.label || '');
+      assert.equal(await cell('Q'), `[${job.summary.Q.join(', ')}]`);
+      assert.equal(await cell('R'), `[${job.summary.R.join(', ')}]`);
+      assert.equal(await cell('samples'), String(job.summary.samples));
+      const t = job.summary.terrain;
+      assert.equal(await cell('terrain'), `${t.distribution} [${t.low}, ${t.high}] ${t.unit}`);
     }
+    assert.equal(await page.textContent(`#solves-table tr[data-solve-id="${state.solve}"] td[data-column="label"]`), 'paper, small');
+    // Solves of two models are refused as the second is ticked.
+    await page.check(`#solves-table input[data-solve-id="${state.solve}"]`);
+    await page.click(`#solves-table input[data-solve-id="${state.slip}"]`);
+    await page.waitForSelector('#compare-refused:not([hidden])');
+    assert.match(await page.textContent('#compare-refused'), /slip solve and the ticked ones are compass_gait/);
+    assert.equal(await page.isChecked(`#solves-table input[data-solve-id="${state.slip}"]`), false);
+    assert.equal(await page.isDisabled('#compare-selected'), true);
+    await page.uncheck(`#solves-table input[data-solve-id="${state.solve}"]`);
+    // On a narrow window the table scrolls sideways, and says so.
+    await page.setViewportSize({ width: 800, height: 900 });
+    await page.waitForSelector('#solves-table >> xpath=ancestor::div[@data-overflowing]');
+    assert.equal(await page.isVisible('.table-scroll:has(#solves-table) .scroll-hint'), true);
+    await shot('10-list-narrow');
+    await page.setViewportSize({ width: 2560, height: 1440 });
+    await page.waitForSelector('.table-scroll:has(#solves-table) .scroll-hint', { state: 'hidden' });
+    assert.equal(await page.$('#solves-table >> xpath=ancestor::div[@data-overflowing]'), null, 'a wide screen shows every column');
+    await page.setViewportSize(LAPTOP);
     // A solve submitted behind the page's back shows up by polling.
     const queued = await postJson('/api/v1/solves', { ...smallExample(), objective: 'worst_case_cost_to_go' });
     state.third = queued.id;
@@ -767,6 +871,13 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await page.check(`#solves-table input[data-solve-id="${state.effort}"]`);
     await page.click('#compare-selected');
     await page.waitForFunction(() => location.hash.startsWith('#/compare?ids='));
+    await page.waitForSelector('#compare-table');
+    assert.equal(await page.textContent(`#compare-table tr[data-solve-id="${state.solve}"] td[data-column="label"]`), 'paper, small');
+    assert.equal(await page.textContent(`#compare-table tr[data-solve-id="${state.effort}"] td[data-column="Q"]`), '[10, 10, 1, 1]');
+    // The picker refuses a SLIP solve beside the ticked compass gaits, as it is ticked.
+    await page.click(`#compare-picker input[data-solve-id="${state.slip}"]`);
+    await page.waitForSelector('#compare-picker-refused:not([hidden])');
+    assert.equal(await page.isChecked(`#compare-picker input[data-solve-id="${state.slip}"]`), false);
     const ids = [state.solve, state.effort];
     const phases = await Promise.all(ids.map((id) => getJson(`/api/v1/solves/${id}/phase`)));
     for (const [p, pair] of phases[0].pairs.entries()) {
@@ -805,6 +916,23 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.equal(await page.isVisible('#cancel-solve'), false);
   });
 
+  it('shows a failed solve\'s reason without asking for a result it does not have', async () => {
+    const short = smallExample();
+    short.solver.max_iterations = 3;
+    const job = await postJson('/api/v1/solves', short);
+    const asked = [];
+    const record = (request) => { if (request.url().includes(`/solves/${job.id}/result`)) asked.push(request.url()); };
+    page.on('request', record);
+    await page.goto(`${base}/#/solves/${job.id}`);
+    await waitForSolveState(job.id, 'failed', 60000);
+    const failed = await getJson(`/api/v1/solves/${job.id}`);
+    await page.waitForSelector('#solve-error:not([hidden])');
+    assert.equal(await page.textContent('#solve-error'), failed.error);
+    await page.waitForTimeout(1200);  // a poll after the end
+    page.off('request', record);
+    assert.deepEqual(asked, [], 'no request for the result of a failed solve');
+  });
+
   it('is usable by keyboard and on a laptop and a wide screen', async () => {
     await page.goto(`${base}/#/solves/${state.solve}`);
     await waitForSolveState(state.solve, 'succeeded');
@@ -833,9 +961,13 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
   it('submits a tiny sweep from the Sweeps view and plots its table as the API returns it', async () => {
     await page.click('nav a[data-nav="sweeps"]');
     await page.waitForSelector('#sweep-json-text');
-    // The textarea starts from the repository's example.
-    assert.deepEqual(JSON.parse(await page.inputValue('#sweep-json-text')),
-      JSON.parse(fs.readFileSync(path.join(repo, 'examples/sweep_terrain_width.json'), 'utf8')));
+    // The textarea starts from the catalogue's first sweep; the others are a click away.
+    const { sweeps } = catalogue();
+    assert.equal(sweeps[0].file, 'sweep_survival.json');
+    assert.deepEqual(JSON.parse(await page.inputValue('#sweep-json-text')), sweeps[0].sweep);
+    assert.deepEqual(await page.$$eval('#sweep-example-picker label.example', (ls) => ls.map((l) => l.dataset.example)), sweeps.map((e) => e.file));
+    await page.check(`#sweep-example-picker input[value="${sweeps[1].file}"]`);
+    assert.deepEqual(JSON.parse(await page.inputValue('#sweep-json-text')), sweeps[1].sweep);
     // The server's problem+json error is shown naming its JSON pointer.
     const sweep = tinySweep();
     expectedRejections += 1;
@@ -854,17 +986,21 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await page.waitForFunction(() => /^#\/sweeps\/[0-9a-f]+$/.test(location.hash));
     const id = (await page.evaluate(() => location.hash)).split('/')[2];
     await page.waitForFunction(() => document.body.dataset.sweepState === 'running', null, { timeout: 10000 });
-    await page.waitForFunction(() => ['succeeded', 'failed'].includes(document.body.dataset.sweepState), null, { timeout: 120000 });
+    await page.waitForFunction(() => ['succeeded', 'partly_failed', 'failed'].includes(document.body.dataset.sweepState), null, { timeout: 120000 });
     // The last render is of the final status; then the counts shown are the API's.
     await page.waitForFunction(() => document.body.dataset.sweepRendered && !document.body.dataset.sweepRendered.startsWith('running'));
     const status = await getJson(`/api/v1/sweeps/${id}`);
     const table = await getJson(`/api/v1/sweeps/${id}/result`);
-    assert.equal(status.point_count, 2);
-    assert.equal(status.state, 'succeeded', `the sweep's points: ${JSON.stringify(status.counts)}`);
-    assert.equal(table.rows.length, 2);
-    for (const row of table.rows) assert.ok(typeof row.survival === 'number' && typeof row.mean_steps === 'number', `point ${row.point} was walked`);
+    assert.equal(status.point_count, 3);
+    assert.equal(status.state, 'partly_failed', `the sweep's points: ${JSON.stringify(status.counts)}`);
+    assert.equal(table.rows.length, 3);
+    for (const row of table.rows.slice(0, 2)) assert.ok(typeof row.survival === 'number' && typeof row.mean_steps === 'number', `point ${row.point} was walked`);
+    assert.equal(table.rows[2].state, 'failed');
+    assert.match(table.rows[2].reason, /Maximum_Iterations_Exceeded|iteration/i);
     assert.equal(await page.getAttribute('#sweep-state .badge', 'class'), `badge state-${status.state}`);
-    assert.equal(await page.textContent('#sweep-counts [data-count="points"] dd'), '2');
+    assert.equal(await page.textContent('#sweep-state .badge'), 'partly failed');
+    assert.match(await page.textContent('#sweep-note'), /2 of 3 points succeeded, 1 failed/);
+    assert.equal(await page.textContent('#sweep-counts [data-count="points"] dd'), '3');
     for (const [k, n] of Object.entries(status.counts)) {
       assert.equal(await page.textContent(`#sweep-counts [data-count="${k}"] dd`), String(n), `count of ${k}`);
     }
@@ -880,8 +1016,29 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
         if (row[column] === null) assert.equal(text, '—');
         else assert.ok(Math.abs(Number(text) - row[column]) <= 0.5 * 10 ** (1 - digits) * Math.abs(row[column]), `${column} of point ${row.point}: ${text}`);
       }
+      // Why a point failed.
+      assert.equal(await tr.locator('td[data-column="reason"]').textContent(), row.reason || '');
     }
-    // The plot: each column against the terrain's upper bound, one series per objective, exactly the table's values.
+    // The table as CSV: the API's rows, one column per override.
+    const csv = await download(() => page.click('#export-sweep-csv'));
+    assert.match(csv.name, /\.csv$/);
+    const lines = csv.bytes.toString('utf8').trim().split('\n');
+    const pointers = Object.keys(table.rows[0].overrides);
+    const columns = table.columns.filter((c) => c !== 'point' && c !== 'overrides');
+    assert.equal(lines[0], ['point', ...pointers, ...columns].join(','));
+    assert.equal(lines.length, table.rows.length + 1);
+    table.rows.forEach((row, i) => {
+      const cells = lines[i + 1].match(/("([^"]|"")*"|[^,]*)(,|$)/g).map((c) => c.replace(/,$/, '')).slice(0, 1 + pointers.length + columns.length);
+      const unquote = (c) => (c.startsWith('"') ? c.slice(1, -1).replace(/""/g, '"') : c);
+      assert.equal(Number(cells[0]), row.point);
+      pointers.forEach((p, k) => assert.equal(unquote(cells[1 + k]), typeof row.overrides[p] === 'string' ? row.overrides[p] : JSON.stringify(row.overrides[p])));
+      columns.forEach((c, k) => {
+        const v = row[c];
+        assert.equal(unquote(cells[1 + pointers.length + k]), v === null ? '' : typeof v === 'string' ? v : JSON.stringify(v), `${c} of point ${row.point}`);
+      });
+    });
+    // The plot: each column against the terrain's upper bound, one series per value of the other
+    // overrides, exactly the table's values.
     const x = '/terrain/distribution/high';
     for (const column of ['survival', 'mean_steps', 'objective', 'iterations', 'solve_seconds']) {
       await page.selectOption('#sweep-y', column);
@@ -889,14 +1046,14 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.equal(chart.titles.x, 'slope high (deg)');
       const expected = new Map();
       for (const row of table.rows) {
-        const key = row.overrides['/objective'];
+        const key = `objective = ${row.overrides['/objective']}, /solver/max_iterations = ${row.overrides['/solver/max_iterations']}`;
         if (!expected.has(key)) expected.set(key, []);
         expected.get(key).push({ x: row.overrides[x], y: row[column] });
       }
       assert.equal(chart.datasets.length, expected.size);
-      for (const [objective, points] of expected) {
-        const shown = chart.datasets.find((d) => d.label === `objective = ${objective}`);
-        assert.ok(shown, `a series for ${objective} (has ${chart.datasets.map((d) => d.label).join('; ')})`);
+      for (const [label, points] of expected) {
+        const shown = chart.datasets.find((d) => d.label === label);
+        assert.ok(shown, `a series ${label} (has ${chart.datasets.map((d) => d.label).join('; ')})`);
         assert.deepEqual(shown.data, points.sort((a, b) => a.x - b.x));
       }
     }
@@ -914,19 +1071,24 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     state.sweep = id;
   });
 
-  it('opens a sweep by id and draws one series per value of the other override, sorted by x', async () => {
-    // A 2 x 2 grid whose solves are cancelled at once (no solving time): its rows have no values,
-    // but the series and their x values are the grid's.
+  it('opens a sweep by id, cancels it, and draws one series per value of the other override, sorted by x', async () => {
+    // A 2 x 2 grid of slow points (60 knots), cancelled from the page at once: its rows have no
+    // values, but the series and their x values are the grid's.
     const { points, ...rest } = tinySweep();
+    rest.base.transcription.knots = 60;
     const grid = { ...rest, grid: [{ pointer: '/terrain/distribution/high', values: [8, 7] }, { pointer: '/terrain/samples/count', values: [3, 5] }] };
     const submitted = await postJson('/api/v1/sweeps', grid);
-    const table0 = await getJson(`/api/v1/sweeps/${submitted.id}/result`);
-    for (const row of table0.rows) await postJson(`/api/v1/solves/${row.solve_id}/cancel`, {});
     await page.fill('#sweep-open-id', submitted.id);
     await page.press('#sweep-open-id', 'Enter');
     await page.waitForFunction((sid) => location.hash === `#/sweeps/${sid}`, submitted.id);
-    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'failed:0,0,0,0,0,4', null, { timeout: 30000 });
+    await page.waitForSelector('#cancel-sweep:not([hidden])');
+    await page.click('#cancel-sweep');
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,4', null, { timeout: 30000 });
     assert.equal((await getJson(`/api/v1/sweeps/${submitted.id}`)).counts.cancelled, 4);
+    assert.equal(await page.isVisible('#cancel-sweep'), false, 'nothing left to cancel');
+    for (const row of (await getJson(`/api/v1/sweeps/${submitted.id}/result`)).rows) {
+      assert.ok(row.reason, `point ${row.point} says why it ended`);
+    }
     await page.selectOption('#sweep-x', '/terrain/distribution/high');
     const chart = await chartData('sweep');
     assert.deepEqual(chart.datasets.map((d) => [d.label, d.data]), [
@@ -974,7 +1136,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     }
     assert.ok(second, 'the neighbour ended, so the waiting point was queued');
     await postJson(`/api/v1/solves/${second}/cancel`, {});
-    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'failed:0,0,0,0,0,2', null, { timeout: 60000 });
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,2', null, { timeout: 60000 });
     assert.equal(await waiting.locator('a').textContent(), second);
     assert.equal(await waiting.locator('td[data-column="warm_start_from"]').textContent(), '—', 'its neighbour was cancelled: a cold start');
   });
