@@ -942,6 +942,8 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.equal(await page.evaluate(() => document.activeElement.id), 'tab-phase');
     await page.setViewportSize({ width: 2560, height: 1440 });
     await page.waitForTimeout(300);
+    // Chart.js resizes on its own schedule: wait for it on a loaded machine.
+    await page.waitForFunction(() => window.rlcCharts['phase-stance'] && window.rlcCharts['phase-stance'].width > 700, null, { timeout: 10000 }).catch(() => {});
     const wide = await chartData('phase-stance');
     const boxes = await page.$$eval('[data-figure^="phase-"]', (cards) => cards.map((c) => c.getBoundingClientRect().toJSON()));
     assert.equal(boxes.length, 2);
@@ -1040,6 +1042,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     // The plot: each column against the terrain's upper bound, one series per value of the other
     // overrides, exactly the table's values.
     const x = '/terrain/distribution/high';
+    await page.selectOption('#sweep-x', x);
     for (const column of ['survival', 'mean_steps', 'objective', 'iterations', 'solve_seconds']) {
       await page.selectOption('#sweep-y', column);
       const chart = await chartData('sweep');
