@@ -1,16 +1,11 @@
-add_library(rlc_common STATIC input_error.cc json_reader.cc)
-target_include_directories(rlc_common PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rlc_common PUBLIC nlohmann_json::nlohmann_json PRIVATE rlc_warnings)
+include(${PROJECT_SOURCE_DIR}/cmake/source_commit.cmake)  # RLC_SOURCE_COMMIT
+configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/common/version.h @ONLY)
 
-# The version and source commit (common/version.h), regenerated at every build but rewritten only
-# when they change.
-set(RLC_VERSION_CC ${CMAKE_CURRENT_BINARY_DIR}/generated/rlc_version.cc)
-add_custom_target(rlc_version_source
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${RLC_VERSION_CC}
-          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/rlc_version.cmake
-  BYPRODUCTS ${RLC_VERSION_CC}
-  COMMENT "rlc version and source commit")
-add_library(rlc_version STATIC ${RLC_VERSION_CC})
-add_dependencies(rlc_version rlc_version_source)
-target_include_directories(rlc_version PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rlc_version PUBLIC nlohmann_json::nlohmann_json)
+add_library(rlc_common STATIC input_error.cc json_reader.cc npz.cc)
+# In the build the sources' root (and the generated headers); installed, headers are under
+# include/rlc/ (cmake/install.cmake), which stays on the path so that their own includes resolve.
+target_include_directories(rlc_common PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rlc> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(rlc_common PUBLIC cxx_std_20)
+target_link_libraries(rlc_common PUBLIC nlohmann_json::nlohmann_json PRIVATE $<BUILD_INTERFACE:rlc_warnings>)

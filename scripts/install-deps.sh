@@ -16,7 +16,7 @@ set -euo pipefail
 # find_package, pkg_check_modules and -l flag; README "Two commands").
 group_build=(
   build-essential cmake pkg-config ninja-build
-  git                            # records the source commit in every result (cmake/rlc_version.cmake)
+  git                            # records the source commit in every result (cmake/source_commit.cmake)
   # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran; -lquadmath
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
@@ -29,8 +29,15 @@ group_build=(
   libbenchmark-dev               # find_package(benchmark)
   libcli11-dev                   # find_package(CLI11): the command line
   python3                        # find_package(Python3): the README walk-through test
+  # The Python package (python/): its pybind11 binding (find_package(Python ... Development.Module),
+  # find_package(pybind11), pybind11_json's header).
+  python3-dev pybind11-dev pybind11-json-dev
 )
-group_check=(python3-yaml curl sqlite3)
+# ctest's Python suites (python/tests: numpy, pytest, matplotlib for the examples' plots, and the
+# OpenAPI 3.0 JSON Schema the API document is validated against), check-deploy's YAML, curl for the
+# README walk-through.
+group_check=(python3-yaml curl sqlite3 python3-numpy python3-pytest python3-matplotlib python3-jsonschema
+             openapi-specification)
 group_postgres=(postgresql)
 group_browser=(chromium)
 group_fuzz=(clang-14 libclang-rt-14-dev)

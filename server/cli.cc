@@ -27,9 +27,9 @@
 #include "solver/problem.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
+#include "solver/run.h"
 #include "solver/verification.h"
 #include "server/api.h"
-#include "server/job_runner.h"
 #include "server/serve.h"
 #include "server/store/open_job_store.h"
 #include "server/sweep.h"
@@ -37,6 +37,7 @@
 #include "models/slip.h"
 #include "solver/analysis.h"
 #include "solver/deadbeat.h"
+#include "solver/export.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -108,30 +109,8 @@ struct CommandLine {
   Flags flags;
 };
 
-nlohmann::json ComplexListJson(const std::vector<std::complex<double>>& values) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& v : values) out.push_back({{"re", v.real()}, {"im", v.imag()}, {"abs", std::abs(v)}});
-  return out;
-}
-
 int Passive(const CommandLine& line, std::ostream& out, std::ostream&) {
-  const Problem problem = ParseProblem(ReadJsonFile(line.argument));
-  const HybridModel& model = *problem.model;
-  const PassiveGait gait = FindPassiveGait(model, problem.terrain_nominal,
-                                           PassiveGaitGuess(model, problem.terrain_nominal));
-  const Eigen::VectorXd& x = gait.post_impact_state;
-  out << nlohmann::json{{"post_impact_state", std::vector<double>(x.data(), x.data() + x.size())},
-                        {"state_names", model.StateNames()},
-                        {"period", gait.period},
-                        {"return_map_eigenvalues", ComplexListJson(gait.return_map_eigenvalues)},
-                        {"stable", gait.stable},
-                        {"slope", gait.terrain},
-                        {"terrain", problem.TerrainFromSi(gait.terrain)},
-                        {"terrain_unit", problem.terrain_unit},
-                        {"newton_iterations", gait.iterations},
-                        {"residual", gait.residual}}
-                         .dump(2)
-      << "\n";
+  out << RunPassive(ReadJsonFile(line.argument)).dump(2) << "\n";
   return 0;
 }
 
@@ -153,18 +132,17 @@ int Solve(const CommandLine& line, std::ostream& out, std::ostream& err) {
   const Flags& flags = line.flags;
   nlohmann::json document = ReadJsonFile(line.argument);
   if (const std::string warm = flags.String("warm-start", ""); !warm.empty()) {
-    if (!document.is_object()) throw InputError("", "must be an object");
-    document["initial_guess"] = {{"type", "result"}, {"result", ReadJsonFile(warm)}};
+    document = WithWarmStart(std::move(document), ReadJsonFile(warm));
   }
-  const Problem problem = ParseProblem(document);
-  const ProgressCallback progress = [&err](const IterationProgress& p) {
+  SolveOptions options;
+  options.progress = [&err](const IterationProgress& p) {
     char text[160];
     std::snprintf(text, sizeof text, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
                   p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
     err << text << std::flush;
     return true;
   };
-  const SolveJobOutcome outcome = RunSolveJob(problem, progress);
+  const SolveOutcome outcome = RunSolve(document, options);
   const nlohmann::json& result = outcome.result;
   const std::string output = flags.String("output", "");
   if (!output.empty()) {
@@ -286,6 +264,30 @@ int Simulate(const CommandLine& line, std::ostream& out, std::ostream& err) {
   return 0;
 }
 
+int Export(const CommandLine& line, std::ostream& out, std::ostream&) {
+  const Flags& flags = line.flags;
+  const std::string format = flags.String("format", "");
+  if (format != "csv" && format != "npz") throw UsageError("--format must be csv or npz (got \"" + format + "\")", "export");
+  const std::string table = flags.String("table", "");
+  if (format == "npz" && !table.empty()) throw UsageError("--table is for csv; npz holds every table", "export");
+  const nlohmann::json document = ReadJsonFile(line.argument);
+  std::string bytes;
+  try {
+    bytes = format == "csv" ? ExportCsv(document, table) : ExportNpz(document);
+  } catch (const InputError& e) {
+    if (e.pointer() == "table") throw UsageError("--table " + e.detail(), "export");
+    throw;
+  }
+  const std::string output = flags.String("output", "");
+  if (output.empty()) {
+    out << bytes << std::flush;
+    return 0;
+  }
+  std::ofstream file(output, std::ios::binary);
+  if (!file || !(file << bytes) || !file.flush()) throw UsageError("cannot write " + output);
+  return 0;
+}
+
 // Plans a sweep exactly as POST /api/v1/sweeps does, stores it, and with --wait 1 follows it
 // until every point is final, then prints its table. Workers on the same store run it.
 int Sweep(const CommandLine& line, std::ostream& out, std::ostream& err) {
@@ -402,6 +404,12 @@ const std::vector<CommandSpec>& Commands() {
       {"analyze", "return-map eigenvalues, constant-terrain range, falls, mean first-passage time", "FILE",
        "a problem or a solve result", join(walk, {{"constant-steps", "M", "steps per constant terrain value (default 200)"}}),
        &Analyze},
+      {"export", "a result's tape and samples, or a simulation's walkers and trajectories, as CSV (one table) or npz (all)",
+       "FILE", "a solve or simulation result",
+       {{"format", "csv|npz", "the file format (required)"},
+        {"table", "NAME", "csv: tape or samples (a result), walkers or trajectories (a simulation)"},
+        {"output", "OUT", "write there instead of stdout (-o)"}},
+       &Export},
       {"sweep", "queues a sweep (a base problem over a grid or list of overrides) for the store's workers", "SWEEP.json",
        "the sweep",
        WithStore({{"wait", "", "follow it and print its table (point, overrides, objective, mean steps, survival)"},
@@ -432,8 +440,7 @@ const CommandSpec* FindCommand(const std::string& name) {
 }
 
 std::string VersionText() {
-  return std::string("rlc ") + RlcVersion() + " (source commit " + RlcSourceCommit() +
-         (RlcSourceDirty() ? ", with local changes" : "") + ")\n";
+  return std::string("rlc ") + kVersion + " (source commit " + kSourceCommit + ")\n";
 }
 
 std::string Overview() {

@@ -8,7 +8,7 @@ import { clear, el } from './dom.js';
 import { defaultProblem, exampleProblem, PARSER_DEFAULTS } from './defaults.js';
 import { examplePicker } from './examples.js';
 import { inputUnit } from './figures.js';
-import { fmt, MAX_LABEL_BYTES, validateProblem } from './validate.js';
+import { fmt, MAX_LABEL_CHARACTERS, validateProblem } from './validate.js';
 
 const DEG = 180 / Math.PI;
 
@@ -98,7 +98,7 @@ export async function mountForm(view, ctx, params) {
     pinnedError);
   fields.set('/transcription/pinned_states', { wrap: pinnedGroup, input: null, error: pinnedError });
   const trackingIndex = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
-  const label = el('input', { type: 'text', name: 'label', maxlength: String(MAX_LABEL_BYTES), spellcheck: 'false',
+  const label = el('input', { type: 'text', name: 'label', maxlength: String(MAX_LABEL_CHARACTERS), spellcheck: 'false',
     placeholder: 'e.g. paper, K = 5' });
   const maxIterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
   const tolerance = num({ name: 'tolerance' });
@@ -138,7 +138,7 @@ export async function mountForm(view, ctx, params) {
 
   const fieldsBox = el('div', { id: 'problem-form-fields', role: 'tabpanel', 'aria-labelledby': 'tab-form' },
     el('div', { class: 'grid wide' }, field('/label', 'Label (optional)', label,
-      `a name for this solve in the lists and in Compare; up to ${MAX_LABEL_BYTES} bytes, stored with the problem`)),
+      `a name for this solve in the lists and in Compare; up to ${MAX_LABEL_CHARACTERS} characters, stored with the problem`)),
     el('fieldset', {}, el('legend', { text: 'Model' }),
       el('div', { class: 'grid' }, field('/model/name', 'Model', modelSelect)),
       modelDescription,

@@ -6,7 +6,7 @@
 
 const MAX_KNOTS = 400;    // solver/problem.h kMaxKnots
 const MAX_SAMPLES = 25;   // solver/problem.h kMaxSamples
-export const MAX_LABEL_BYTES = 200;  // solver/problem.cc kMaxLabelBytes
+export const MAX_LABEL_CHARACTERS = 200;  // solver/problem.cc kMaxLabelCharacters
 
 // Constraints between a model's parameters that the registry's bounds cannot express.
 const MODEL_RULES = {
@@ -378,8 +378,9 @@ export function validateProblem(doc, models) {
   }
   // A name the user gives the solve, shown in the lists (solver/problem.h kMaxLabelBytes).
   const label = root.string('label', { required: false });
-  if (typeof label === 'string' && new TextEncoder().encode(label).length > MAX_LABEL_BYTES) {
-    add('/label', `must be at most ${MAX_LABEL_BYTES} bytes (got ${new TextEncoder().encode(label).length})`);
+  // Characters as the server and JSON Schema count them: code points.
+  if (typeof label === 'string' && [...label].length > MAX_LABEL_CHARACTERS) {
+    add('/label', `must be at most ${MAX_LABEL_CHARACTERS} characters (got ${[...label].length})`);
   }
   root.finish();
   return errors;
