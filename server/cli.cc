@@ -163,7 +163,7 @@ int Solve(const CommandLine& line, std::ostream& out, std::ostream& err) {
   }
   if (!outcome.success) {
     err << "rlc: " << outcome.message << "\n";
-    return 1;
+    return outcome.status == "unverified" ? 3 : 1;
   }
   return 0;
 }
@@ -218,6 +218,13 @@ int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
+  options.limits.max_queued_per_client =
+      static_cast<int>(flags.IntegerOrEnv("max-queued-per-client", "RLC_MAX_QUEUED_PER_CLIENT", 100, 1, 1000000));
+  options.allowed_hosts = flags.StringOrEnv("allowed-hosts", "RLC_ALLOWED_HOSTS", "");
+  options.connections.request_seconds =
+      static_cast<double>(flags.IntegerOrEnv("request-timeout", "RLC_REQUEST_TIMEOUT", 30, 1, 3600));
+  options.connections.max_connections =
+      static_cast<int>(flags.IntegerOrEnv("max-connections", "RLC_MAX_CONNECTIONS", 256, 1, 10000));
   options.worker.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   options.limits.max_cpu_seconds = options.worker.cpu_seconds_per_job;
   options.self_executable = SelfExecutable();
@@ -258,6 +265,12 @@ int Simulate(const CommandLine& line, std::ostream& out, std::ostream& err) {
   if (const std::string index = flags.String("index", ""); !index.empty()) {
     if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")", "simulate");
     request.index = ParseTrackingIndex(index, "--index");
+  }
+  if (const std::string scuffing = flags.String("scuffing", ""); !scuffing.empty()) {
+    if (scuffing != "fall" && scuffing != "ignored") {
+      throw UsageError("--scuffing must be fall or ignored (got " + scuffing + ")", "simulate");
+    }
+    request.scuffing = ParseScuffing(scuffing, "--scuffing");
   }
   const nlohmann::json result = RunSimulation(ReadJsonFile(line.argument), request, &err);
   out << result.dump(2) << "\n";
@@ -399,7 +412,8 @@ const std::vector<CommandSpec>& Commands() {
       {"simulate", "walkers on rough terrain", "FILE",
        "a problem (its passive cycle is walked) or a solve result (its tape and S)",
        join(walk, {{"record-walkers", "R", "walkers whose trajectories are returned, for plots"},
-                   {"record-steps", "M", "of those, how many steps"}}),
+                   {"record-steps", "M", "of those, how many steps"},
+                   {"scuffing", "fall|ignored", "ignored: a foot below the ground at the crossing is no trip (default fall)"}}),
        &Simulate},
       {"analyze", "return-map eigenvalues, constant-terrain range, falls, mean first-passage time", "FILE",
        "a problem or a solve result", join(walk, {{"constant-steps", "M", "steps per constant terrain value (default 200)"}}),
@@ -423,7 +437,11 @@ const std::vector<CommandSpec>& Commands() {
                        {"workers", "W", "worker processes (default: one per core)"},
                        {"static", "DIR", "the viewer's files (default static; RLC_STATIC_DIR)"},
                        {"token", "T", "required as Authorization: Bearer T (prefer RLC_TOKEN)"},
-                       {"max-queued", "N", "queued jobs beyond which submissions get 429 (default 200)"}},
+                       {"max-queued", "N", "queued jobs beyond which submissions get 429 (default 200)"},
+                       {"max-queued-per-client", "N", "queued jobs one client may have (RLC_MAX_QUEUED_PER_CLIENT)"},
+                       {"allowed-hosts", "NAME,...", "Host names answered besides loopback and the bound address (RLC_ALLOWED_HOSTS)"},
+                       {"request-timeout", "S", "seconds a whole request may take (RLC_REQUEST_TIMEOUT)"},
+                       {"max-connections", "N", "open connections at most (RLC_MAX_CONNECTIONS)"}},
                       job_limits)),
        &Serve},
       {"worker", "a worker process beside a running server, on any host that reaches the store", "", "",

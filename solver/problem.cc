@@ -2,26 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <numbers>
 #include <optional>
 
 #include "common/json_reader.h"
 #include "models/registry.h"
+#include "solver/ipopt_options.h"
 
 namespace rlc {
 
 // The optional "label" of a problem (static/js/validate.js MAX_LABEL_CHARACTERS).
 constexpr int kMaxLabelCharacters = 200;
 namespace {
-
-// Ipopt options a problem may not set: rlc sets these from the solver fields, and these would
-// make Ipopt write (output_file) or read (option_file_name) a file the client names, on the
-// server (the log and progress routes carry Ipopt's output instead).
-const std::set<std::string> kReservedIpoptOptions = {"max_iter", "tol", "max_cpu_time", "print_level",
-                                                     "hessian_approximation", "linear_solver", "sb"};
-const std::set<std::string> kFileIpoptOptions = {"output_file", "option_file_name", "file_print_level",
-                                                 "file_append"};
 
 double UnitScale(const std::string& unit) { return unit == "deg" ? std::numbers::pi / 180.0 : 1.0; }
 
@@ -268,17 +260,7 @@ Problem ParseProblem(const nlohmann::json& document) {
     RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
     RequireAtMost(o.max_cpu_seconds, 86400.0, s.PointerTo("max_cpu_seconds"));
     if (const nlohmann::json* ipopt = s.Child("ipopt")) {
-      if (!ipopt->is_object()) throw InputError(s.PointerTo("ipopt"), "must be an object of Ipopt options");
-      for (const auto& [name, option] : ipopt->items()) {
-        const std::string pointer = s.PointerTo("ipopt") + "/" + EscapePointerToken(name);
-        if (!(option.is_string() || option.is_number()) || (option.is_number() && !std::isfinite(option.get<double>()))) {
-          throw InputError(pointer, "must be a string or a finite number");
-        }
-        if (kReservedIpoptOptions.count(name)) throw InputError(pointer, "is set by rlc; use the solver fields instead");
-        if (kFileIpoptOptions.count(name)) {
-          throw InputError(pointer, "names a file on the server, which is not allowed; the job's log has Ipopt's output");
-        }
-      }
+      ValidateIpoptOptions(*ipopt, s.PointerTo("ipopt"));  // an allow-list: clients send these
       o.ipopt = *ipopt;
     }
     s.Finish();
@@ -427,10 +409,6 @@ nlohmann::json ProblemSchema() {
   // Q and R together, or neither (and then no discount).
   const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
   tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
-  Schema ipopt_options = Schema::array();
-  for (const std::set<std::string>* names : {&kReservedIpoptOptions, &kFileIpoptOptions}) {
-    for (const std::string& name : *names) ipopt_options.push_back({{"required", {name}}});
-  }
   Schema pinned = {{"type", "array"},
                    {"items", {{"type", "string"}, {"enum", states}}},
                    {"uniqueItems", true},
@@ -485,11 +463,7 @@ nlohmann::json ProblemSchema() {
          Object({{"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
                  {"tolerance", Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false)},
                  {"max_cpu_seconds", Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false)},
-                 {"ipopt",
-                  {{"type", "object"},
-                   {"description", "further Ipopt options by name (strings or numbers), for experts"},
-                   {"additionalProperties", {{"anyOf", {{{"type", "string"}}, {{"type", "number"}}}}}},
-                   {"not", {{"anyOf", ipopt_options}}}}}},
+                 {"ipopt", IpoptOptionsSchema()}},
                 {}, "Ipopt's settings")}}},
       {"anyOf", per_model}};
 }

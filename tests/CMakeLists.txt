@@ -40,11 +40,14 @@ endfunction()
 rlc_add_test(model_derivatives_test LIBS rlc_solver)
 rlc_add_test(compass_gait_test LIBS rlc_solver)
 rlc_add_test(json_input_test LIBS rlc_solver)
+rlc_add_test(ipopt_options_test LIBS rlc_solver)
 rlc_add_test(npz_test LIBS rlc_common)
 rlc_add_test(terrain_test LIBS rlc_solver)
 rlc_add_test(passive_gait_test LIBS rlc_solver)
 rlc_add_test(periodic_lqr_test LIBS rlc_solver)
 rlc_add_test(simulator_test LIBS rlc_solver)
+rlc_add_test(fall_criteria_test LIBS rlc_solver)
+rlc_add_test(verdict_test LIBS rlc_solver)
 rlc_add_test(cli_test LIBS rlc_cli)
 
 # cli_test also runs the real binary once.
@@ -55,6 +58,7 @@ rlc_add_test(robust_cycle_test LIBS rlc_solver)
 # The HTTP API in process, over a real SQLite file (the test also reads the file directly).
 find_package(SQLite3 REQUIRED)
 rlc_add_test(api_test LIBS rlc_api SQLite::SQLite3)
+rlc_add_test(access_policy_test LIBS rlc_api)
 
 # The service end to end: the real binary (serve, worker, solve, simulate) on a free loopback port.
 # On PostgreSQL too (a schema of the server RLC_TEST_POSTGRES_URL names; skipped without one).
