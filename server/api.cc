@@ -97,11 +97,12 @@ std::string CanonicalHash(const nlohmann::json& value) {
 }
 
 nlohmann::json ProblemSummaryJson(const nlohmann::json& problem) {
-  // The stored request passed ParseProblem, so only optional fields may be absent.
+  // A request the API stored passed ParseProblem, so only optional fields may be absent there;
+  // any other shape throws nlohmann::json's exceptions.
   const nlohmann::json& terrain = problem.at("terrain");
   const nlohmann::json& d = terrain.at("distribution");
   nlohmann::json low = d.value("low", nlohmann::json()), high = d.value("high", nlohmann::json());
-  if (d.contains("values")) {
+  if (d.contains("values") && !d["values"].empty()) {
     const auto [min, max] = std::minmax_element(d["values"].begin(), d["values"].end());
     low = *min;
     high = *max;
@@ -143,7 +144,12 @@ nlohmann::json JobJson(const JobRecord& job) {
     if (job.request.is_object() && job.request.contains("objective")) j["objective"] = job.request["objective"];
     else j["objective"] = "expected_cost_to_go";
     // What tells solves apart in a list: the user's label, the weights, K and the terrain range.
-    if (job.request.is_object()) j["summary"] = ProblemSummaryJson(job.request);
+    // A request the store holds that is not such a problem (written by an older rlc or another
+    // tool) has none: one odd row must not fail a whole list.
+    try {
+      j["summary"] = ProblemSummaryJson(job.request);
+    } catch (const nlohmann::json::exception&) {
+    }
   } else {
     j["solve_id"] = job.parent_id;
   }

@@ -1629,6 +1629,17 @@ TEST_F(ApiTest, SolvesCarryTheirLabelWeightsSamplesAndTerrainRange) {
   problem["label"] = 7;
   EXPECT_EQ(FirstPointer(ExpectProblem(PostSolve(problem), 422)), "/label");
   ExpectUnchanged(before);
+
+  // A stored request that is not a problem (an older rlc's, another tool's) is listed without one.
+  for (const json& odd : {json{{"padding", "a"}}, json{{"terrain", {{"distribution", {{"values", json::array()}}}}}}}) {
+    SubmitRequest request;
+    request.model = "compass_gait";
+    request.request = odd;
+    store_.Submit(request, 0);
+    const HttpResponse r = Handle(Request("GET", "/api/v1/solves"));
+    ASSERT_EQ(r.status, 200) << r.body;
+    EXPECT_FALSE(BodyOf(r)["items"][0].contains("summary")) << odd;
+  }
 }
 
 }  // namespace
