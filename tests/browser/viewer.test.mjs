@@ -132,23 +132,24 @@ function smallExample() {
   return example;
 }
 
-// examples/slip_robust.json made small (16 knots, 3 samples: about 15 s to solve).
+// examples/slip_robust.json made small (12 knots, 3 samples: about 350 iterations, 9 s of CPU;
+// at 16 knots it takes twice that).
 function slipSmall() {
   const example = JSON.parse(fs.readFileSync(path.join(repo, 'examples/slip_robust.json'), 'utf8'));
-  example.transcription.knots = 16;
+  example.transcription.knots = 12;
   example.terrain.samples.count = 3;
   return example;
 }
 
-// A three-point sweep for the test: the robust and the effort cycle of a small compass gait
-// (20 knots, 3 samples: at 16 knots the effort cycle fails its Riccati check), each walked by 3
-// walkers for 10 steps, and the robust one cut off after 3 iterations (it fails at once, so the
-// sweep is partly failed); about 25 s on two loaded cores.
+// A three-point sweep for the test: the robust and the worst-case cycle of a small compass gait
+// (20 knots, 3 samples: seconds each; the effort cycle would take a minute of CPU), each walked
+// by 3 walkers for 10 steps, and the robust one cut off after 3 iterations (it fails at once, so
+// the sweep is partly failed).
 function tinySweep() {
   return {
     base: smallExample(),
     points: [{ '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go', '/solver/max_iterations': 3000 },
-             { '/terrain/distribution/high': 8, '/objective': 'effort', '/solver/max_iterations': 3000 },
+             { '/terrain/distribution/high': 8, '/objective': 'worst_case_cost_to_go', '/solver/max_iterations': 3000 },
              { '/terrain/distribution/high': 8, '/objective': 'expected_cost_to_go', '/solver/max_iterations': 3 }],
     simulation: { walkers: 3, steps: 10, seed: 1 },
   };
@@ -652,7 +653,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await error.waitFor({ state: 'visible' });
     assert.match(await error.textContent(), /must be > 0/);
     await page.fill('[data-pointer="/lqr/discount"] input', '0.5');
-    await page.fill('[data-pointer="/transcription/knots"] input', '16');
+    await page.fill('[data-pointer="/transcription/knots"] input', '12');
     await page.fill('[data-pointer="/terrain/samples/count"] input', '3');
     await page.click('#submit-solve');
     await page.waitForFunction((first) => /^#\/solves\/[0-9a-f]+/.test(location.hash) && !location.hash.includes(first), state.solve);
@@ -804,27 +805,29 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await page.click('#submit-solve');
     await page.waitForSelector('#json-errors:not([hidden])');
     assert.match(await page.textContent('#json-errors'), /\/colour.*is not a known field/);
-    problem.objective = 'effort';
+    // The worst case: a select changed in the JSON; at 20 knots it solves in seconds (the effort
+    // objective takes about 1,400 iterations, a minute of CPU).
+    problem.objective = 'worst_case_cost_to_go';
     problem.transcription.knots = 20;
     problem.terrain.samples.count = 3;
     await page.fill('#problem-json-text', JSON.stringify(problem, null, 2));
     await shot('09-json-editor');
     // Back to the form and again to JSON: nothing is lost on the way.
     await page.click('#tab-form');
-    assert.equal(await page.inputValue('[data-pointer="/objective"] select'), 'effort');
+    assert.equal(await page.inputValue('[data-pointer="/objective"] select'), 'worst_case_cost_to_go');
     assert.equal(await page.inputValue('[data-pointer="/transcription/knots"] input'), '20');
     await page.click('#tab-json');
     assert.deepEqual(JSON.parse(await page.inputValue('#problem-json-text')), problem);
     await page.click('#submit-solve');
     await page.waitForFunction((first) => /^#\/solves\/[0-9a-f]+/.test(location.hash) && !location.hash.includes(first), state.solve);
-    state.effort = (await page.evaluate(() => location.hash)).split('/')[2];
-    await waitForSolveState(state.effort, 'succeeded');
-    assert.deepEqual((await getJson(`/api/v1/solves/${state.effort}/result`)).problem, problem);
+    state.worst = (await page.evaluate(() => location.hash)).split('/')[2];
+    await waitForSolveState(state.worst, 'succeeded');
+    assert.deepEqual((await getJson(`/api/v1/solves/${state.worst}/result`)).problem, problem);
   });
 
   it('lists the solves live and puts two side by side on the same axes', async () => {
     await page.click('nav a[data-nav="list"]');
-    await page.waitForSelector(`#solves-table tr[data-solve-id="${state.effort}"]`);
+    await page.waitForSelector(`#solves-table tr[data-solve-id="${state.worst}"]`);
     const { items } = await getJson('/api/v1/solves');
     for (const job of items) {
       const row = page.locator(`#solves-table tr[data-solve-id="${job.id}"]`);
@@ -862,23 +865,23 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.equal(await page.$('#solves-table >> xpath=ancestor::div[@data-overflowing]'), null, 'a wide screen shows every column');
     await page.setViewportSize(LAPTOP);
     // A solve submitted behind the page's back shows up by polling.
-    const queued = await postJson('/api/v1/solves', { ...smallExample(), objective: 'worst_case_cost_to_go' });
+    const queued = await postJson('/api/v1/solves', { ...smallExample(), label: 'sent by another client' });
     state.third = queued.id;
     await page.waitForSelector(`#solves-table tr[data-solve-id="${queued.id}"]`, { timeout: 10000 });
     await shot('10-list');
 
     await page.check(`#solves-table input[data-solve-id="${state.solve}"]`);
-    await page.check(`#solves-table input[data-solve-id="${state.effort}"]`);
+    await page.check(`#solves-table input[data-solve-id="${state.worst}"]`);
     await page.click('#compare-selected');
     await page.waitForFunction(() => location.hash.startsWith('#/compare?ids='));
     await page.waitForSelector('#compare-table');
     assert.equal(await page.textContent(`#compare-table tr[data-solve-id="${state.solve}"] td[data-column="label"]`), 'paper, small');
-    assert.equal(await page.textContent(`#compare-table tr[data-solve-id="${state.effort}"] td[data-column="Q"]`), '[10, 10, 1, 1]');
+    assert.equal(await page.textContent(`#compare-table tr[data-solve-id="${state.worst}"] td[data-column="Q"]`), '[10, 10, 1, 1]');
     // The picker refuses a SLIP solve beside the ticked compass gaits, as it is ticked.
     await page.click(`#compare-picker input[data-solve-id="${state.slip}"]`);
     await page.waitForSelector('#compare-picker-refused:not([hidden])');
     assert.equal(await page.isChecked(`#compare-picker input[data-solve-id="${state.slip}"]`), false);
-    const ids = [state.solve, state.effort];
+    const ids = [state.solve, state.worst];
     const phases = await Promise.all(ids.map((id) => getJson(`/api/v1/solves/${id}/phase`)));
     for (const [p, pair] of phases[0].pairs.entries()) {
       const chart = await chartData(`compare-${pair.name}`);
