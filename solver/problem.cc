@@ -11,7 +11,7 @@
 
 namespace rlc {
 
-// The optional "label" of a problem (static/js/validate.js MAX_LABEL_CHARACTERS).
+// The optional "label" of a problem (the schema's maxLength, which the viewer's form reads).
 constexpr int kMaxLabelCharacters = 200;
 namespace {
 

@@ -15,29 +15,30 @@ import { mountCompare } from './compare.js';
 import { mountSweeps } from './sweeps.js';
 
 let cleanup = null;
-let modelsPromise = null;
-
-export function models() {
-  if (!modelsPromise) {
-    modelsPromise = api.models().then((body) => body.models).catch((e) => {
-      modelsPromise = null;
-      throw e;
-    });
-  }
-  return modelsPromise;
+// What the server says once per page: fetched on first use, again after a failure.
+function once(load) {
+  let promise = null;
+  return () => {
+    if (!promise) {
+      promise = load().catch((e) => {
+        promise = null;
+        throw e;
+      });
+    }
+    return promise;
+  };
 }
 
-// The examples the viewer offers (examples/catalog.json); none when the server has no examples.
-let examplesPromise = null;
+export const models = once(() => api.models().then((body) => body.models));
+// The problem's JSON Schema, which the form checks against (validate.js).
+export const problemSchema = once(() => api.problemSchema());
+// The examples the viewer offers (examples/catalog.json); none when they cannot be had.
+const loadExamples = once(() => api.examples());
 export function examples() {
-  if (!examplesPromise) {
-    examplesPromise = api.examples().catch((e) => {
-      examplesPromise = null;
-      console.warn('no examples:', e.message);
-      return { examples: [], sweeps: [] };
-    });
-  }
-  return examplesPromise;
+  return loadExamples().catch((e) => {
+    console.warn('no examples:', e.message);
+    return { examples: [], sweeps: [] };
+  });
 }
 
 function parseHash() {
@@ -60,7 +61,7 @@ async function route() {
   clear(view);
   const { parts, params } = parseHash();
   let name = 'list';
-  const ctx = { models, examples, navigate };
+  const ctx = { models, problemSchema, examples, navigate };
   try {
     if (parts.length === 0 || parts[0] === 'solves' && parts.length === 1) {
       cleanup = mountList(view, ctx);

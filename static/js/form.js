@@ -1,19 +1,19 @@
 // The submit form: the common fields of a problem (model and its parameters, terrain
 // distribution, samples, knots, objective, Q and R), an "edit as JSON" view of the same problem,
-// client-side checks that mirror the server's (validate.js), and the server's problem+json
-// errors shown next to the field that errors[0].pointer names.
+// client-side checks against the problem schema the server publishes (validate.js), and the
+// server's problem+json errors shown next to the field that errors[0].pointer names.
 
 import { api, ApiError } from './api.js';
 import { clear, el } from './dom.js';
 import { defaultProblem, exampleProblem, PARSER_DEFAULTS } from './defaults.js';
 import { examplePicker } from './examples.js';
 import { inputUnit } from './figures.js';
-import { fmt, MAX_LABEL_CHARACTERS, validateProblem } from './validate.js';
+import { fmt, validateProblem } from './validate.js';
 
 const DEG = 180 / Math.PI;
 
 export async function mountForm(view, ctx, params) {
-  const models = await ctx.models();
+  const [models, schema] = await Promise.all([ctx.models(), ctx.problemSchema()]);
   if (models.length === 0) throw new Error('the server has no registered models');
   // Only examples of models this server has.
   const examples = (await ctx.examples()).examples.filter((e) => models.some((m) => m.name === e.problem?.model?.name));
@@ -98,7 +98,8 @@ export async function mountForm(view, ctx, params) {
     pinnedError);
   fields.set('/transcription/pinned_states', { wrap: pinnedGroup, input: null, error: pinnedError });
   const trackingIndex = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
-  const label = el('input', { type: 'text', name: 'label', maxlength: String(MAX_LABEL_CHARACTERS), spellcheck: 'false',
+  const labelLimit = schema.properties.label.maxLength;  // the server's, in characters
+  const label = el('input', { type: 'text', name: 'label', maxlength: String(labelLimit), spellcheck: 'false',
     placeholder: 'e.g. paper, K = 5' });
   const maxIterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
   const tolerance = num({ name: 'tolerance' });
@@ -138,7 +139,7 @@ export async function mountForm(view, ctx, params) {
 
   const fieldsBox = el('div', { id: 'problem-form-fields', role: 'tabpanel', 'aria-labelledby': 'tab-form' },
     el('div', { class: 'grid wide' }, field('/label', 'Label (optional)', label,
-      `a name for this solve in the lists and in Compare; up to ${MAX_LABEL_CHARACTERS} characters, stored with the problem`)),
+      `a name for this solve in the lists and in Compare; up to ${labelLimit} characters, stored with the problem`)),
     el('fieldset', {}, el('legend', { text: 'Model' }),
       el('div', { class: 'grid' }, field('/model/name', 'Model', modelSelect)),
       modelDescription,
@@ -402,7 +403,7 @@ export async function mountForm(view, ctx, params) {
 
   function liveCheck() {
     clearErrors();
-    const errors = validateProblem(build(), models);
+    const errors = validateProblem(build(), models, schema);
     showErrors(errors, 'client', { only: submitted ? null : touched });
   }
 
@@ -495,7 +496,7 @@ export async function mountForm(view, ctx, params) {
       showErrors([{ pointer: '', message: `is not valid JSON: ${parseError}` }], 'client');
       return null;
     }
-    const errors = validateProblem(problem, models);
+    const errors = validateProblem(problem, models, schema);
     if (errors.length > 0) {
       const f = showErrors(errors, 'client');
       if (f && f.input) f.input.focus();

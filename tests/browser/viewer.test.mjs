@@ -281,8 +281,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
   });
 
   it('checks problems on the client as the server does (static/js/validate.js)', async () => {
-    const { validateProblem } = await import(pathToFileURL(path.join(repo, 'static/js/validate.js')).href);
+    const { validateProblem: validate } = await import(pathToFileURL(path.join(repo, 'static/js/validate.js')).href);
     const { models } = await getJson('/api/v1/models');
+    // The client checks against the schema the server publishes, as the viewer does.
+    const schema = await getJson('/api/v1/schemas/problem');
+    const validateProblem = (problem, list) => validate(problem, list, schema);
     assert.deepEqual(validateProblem(smallExample(), models), [], 'the example passes');
     const cases = {
       'model.name = "nope"': (p) => { p.model.name = 'nope'; },
@@ -321,6 +324,8 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'solver.ipopt.max_iter': (p) => { p.solver.ipopt = { max_iter: 5 }; },
       'initial_guess.type = "warm"': (p) => { p.initial_guess.type = 'warm'; },
       'unknown root field': (p) => { p.colour = 'red'; },
+      'label of 201 characters': (p) => { p.label = '\u00e9'.repeat(201); },
+      'label = 7': (p) => { p.label = 7; },
     };
     await bothReject(cases, smallExample, validateProblem, models);
     // The SLIP example and its new fields: the discount, pinned states, the apex rule.
