@@ -1,3 +1,4 @@
+include(${PROJECT_SOURCE_DIR}/cmake/source_commit.cmake)  # RLC_SOURCE_COMMIT
 configure_file(version.h.in ${PROJECT_BINARY_DIR}/generated/common/version.h @ONLY)
 
 add_library(rlc_common STATIC input_error.cc json_reader.cc npz.cc)

@@ -15,10 +15,11 @@
 #include <thread>
 
 #include "common/input_error.h"
+#include "common/json_reader.h"
+#include "common/version.h"
 #include "server/store/open_job_store.h"
 #include "server/store_health.h"
 #include "server/sweep.h"
-#include "common/json_reader.h"
 #include "solver/problem.h"
 #include "solver/run.h"
 
@@ -82,6 +83,8 @@ bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* 
   try {
     const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
     JobStore& store = *opened;
+    // Every job records what computed it (also when it fails before any result).
+    store.AppendLog(job.id, std::string("rlc ") + kVersion + ", source commit " + kSourceCommit + ", worker " + worker + "\n");
     if (job.kind == JobKind::kSolve) {
       bool lost = false;
       SolveOptions solve;

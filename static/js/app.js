@@ -32,6 +32,14 @@ function once(load) {
 export const models = once(() => api.models().then((body) => body.models));
 // The problem's JSON Schema, which the form checks against (validate.js).
 export const problemSchema = once(() => api.problemSchema());
+// The examples the viewer offers (examples/catalog.json); none when they cannot be had.
+const loadExamples = once(() => api.examples());
+export function examples() {
+  return loadExamples().catch((e) => {
+    console.warn('no examples:', e.message);
+    return { examples: [], sweeps: [] };
+  });
+}
 
 function parseHash() {
   const raw = location.hash.replace(/^#/, '') || '/';
@@ -53,7 +61,7 @@ async function route() {
   clear(view);
   const { parts, params } = parseHash();
   let name = 'list';
-  const ctx = { models, problemSchema, navigate };
+  const ctx = { models, problemSchema, examples, navigate };
   try {
     if (parts.length === 0 || parts[0] === 'solves' && parts.length === 1) {
       cleanup = mountList(view, ctx);
@@ -68,7 +76,7 @@ async function route() {
       cleanup = await mountCompare(view, ctx, params.ids ? params.ids.split(',').filter(Boolean) : []);
     } else if (parts[0] === 'sweeps') {
       name = 'sweeps';
-      cleanup = mountSweeps(view, ctx, parts[1] || null);
+      cleanup = await mountSweeps(view, ctx, parts[1] || null);
     } else {
       view.append(el('section', { class: 'card' }, el('h2', { text: 'Not found' }),
         el('p', {}, 'No such page. ', el('a', { href: '#/', text: 'Back to the solves' }))));
