@@ -319,18 +319,26 @@ Schema ModelListSchema() {
                                    {"exclusive_maximum", Type("number")},
                                    {"unit", Type("string")},
                                    {"description", Type("string")}});
-  const Schema model = Record({{"name", Type("string")},
-                               {"description", Type("string")},
-                               {"parameters", ArrayOf(parameter)},
-                               {"state_names", Strings()},
-                               {"input_names", Strings()},
-                               {"input_limits", Numbers()},
-                               {"terrain", Record({{"parameter", Type("string")},
-                                                   {"si_unit", Type("string")},
-                                                   {"units", Strings()},
-                                                   {"minimum", Type("number")},
-                                                   {"maximum", Type("number")}})}});
-  return Record({{"models", ArrayOf(model)}});
+  // A family set by parameters (the compass gait, the SLIP), or one whose model is a description
+  // (planar_robot: its states and inputs are the described robot's).
+  const Schema parameter_family = Record({{"name", Type("string")},
+                                          {"kind", Enum({"parameters"})},
+                                          {"description", Type("string")},
+                                          {"parameters", ArrayOf(parameter)},
+                                          {"state_names", Strings()},
+                                          {"input_names", Strings()},
+                                          {"input_limits", Numbers()},
+                                          {"terrain", Record({{"parameter", Type("string")},
+                                                              {"si_unit", Type("string")},
+                                                              {"units", Strings()},
+                                                              {"minimum", Type("number")},
+                                                              {"maximum", Type("number")}})}});
+  const Schema described_family = Record({{"name", Type("string")},
+                                          {"kind", Enum({"description"})},
+                                          {"description", Type("string")},
+                                          {"schema", {{"type", "object"}, {"description", "the JSON Schema of the family's model object"}}},
+                                          {"max_coordinates_and_inputs", Type("integer")}});
+  return Record({{"models", ArrayOf({{"oneOf", {parameter_family, described_family}}})}});
 }
 
 Schema ErrorSchema() {

@@ -152,7 +152,7 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
   try {
     loaded = LoadResult(result);
   } catch (const InputError& e) {
-    throw InputError(where + e.pointer(), e.detail());
+    throw InputError(where + e.pointer(), e.detail() + " (the warm start)");
   }
   const HybridModel& model = *problem.model;
   if (loaded.problem.model->name() != model.name() ||

@@ -63,7 +63,10 @@ def test_the_model_part_comes_from_the_registry():
     assert [s["properties"]["name"]["enum"] for s in model_schemas] == [[n] for n in names]
     assert len(SCHEMA["anyOf"]) == len(names)  # each model's sizes and names
     for model, entry in zip(model_schemas, rlc.models()):
-        assert set(model["properties"]["parameters"]["properties"]) == {p["name"] for p in entry["parameters"]}
+        if entry["kind"] == "parameters":
+            assert set(model["properties"]["parameters"]["properties"]) == {p["name"] for p in entry["parameters"]}
+        else:  # a described robot: the family's schema is the model part itself
+            assert model["properties"].keys() == entry["schema"]["properties"].keys()
 
 
 def test_per_model_sizes_and_names():
