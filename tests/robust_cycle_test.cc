@@ -281,9 +281,12 @@ TEST(RobustCycleTest, SmallestRelativeEigenvalueFindsTheIndefiniteKnot) {
   EXPECT_EQ(knot, 1);
 }
 
-// Ipopt converges on this point of the 50-point sweep (BENCHMARKS.md) to a periodic solution of
-// the Riccati equation that is indefinite, with a negative expected cost-to-go: the solve fails.
-TEST(IndefiniteCostToGoSlowTest, ConvergedToAnIndefiniteSTheSolveFails) {
+// On this point of the 50-point sweep (BENCHMARKS.md) the solver of 8c83171 (unscaled,
+// limited-memory Hessian) converged to a periodic solution of the Riccati equation that is
+// indefinite, with a negative expected cost-to-go (-2.17). The scaled program (with either
+// Hessian) reaches the stabilising solution there; that an indefinite S makes a solve fail is
+// VerdictTest's (cost_to_go_definite) and the S check's above.
+TEST(IndefiniteCostToGoSlowTest, TheFormerIndefinitePointReachesTheStabilisingSolution) {
   nlohmann::json doc = PaperProblem();
   doc["transcription"]["knots"] = 20;
   doc["lqr"]["Q"][0] = 80;
@@ -292,14 +295,9 @@ TEST(IndefiniteCostToGoSlowTest, ConvergedToAnIndefiniteSTheSolveFails) {
   const SolveReport report = SolveRobustCycle(problem, nullptr);
   EXPECT_TRUE(report.ipopt.converged) << report.ipopt.status_name;
   EXPECT_LE(report.largest_violation.relative, 1e-5);
-  EXPECT_LT(report.objective, 0.0) << "an indefinite S rewards the optimiser with a negative cost";
-  EXPECT_LT(report.smallest_cost_to_go_eigenvalue, -0.01);
-  EXPECT_FALSE(report.cost_to_go_definite);
-  EXPECT_FALSE(report.success);
-  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
-  const nlohmann::json result = ResultJson(problem, report, tape, std::nullopt);
-  EXPECT_EQ(result["status"], "failed");
-  EXPECT_EQ(result["solver"]["smallest_cost_to_go_eigenvalue"], report.smallest_cost_to_go_eigenvalue);
+  EXPECT_GT(report.objective, 0.0);
+  EXPECT_GT(report.smallest_cost_to_go_eigenvalue, -kIndefiniteCostToGo);
+  EXPECT_TRUE(report.cost_to_go_definite);
 }
 
 // The paper's example (section III-B), from the passive guess.
