@@ -1,14 +1,20 @@
-// The submit form: the common fields of a problem (model and its parameters, terrain
-// distribution, samples, knots, objective, Q and R), an "edit as JSON" view of the same problem,
-// client-side checks against the problem schema the server publishes (validate.js), and the
-// server's problem+json errors shown next to the field that errors[0].pointer names.
+// The submit form: the common fields of a problem by section (form/*_section.js: model, terrain,
+// objective and weights, transcription, settings), an "edit as JSON" view of the same problem
+// (form/json_editor.js), client-side checks against the problem schema the server publishes
+// (validate.js), and the server's problem+json errors shown next to the field that
+// errors[0].pointer names.
 
 import { api, ApiError } from './api.js';
-import { clear, el } from './dom.js';
-import { defaultProblem, PARSER_DEFAULTS } from './defaults.js';
-import { fmt, validateProblem } from './validate.js';
-
-const DEG = 180 / Math.PI;
+import { el } from './dom.js';
+import { defaultProblem } from './defaults.js';
+import { validateProblem } from './validate.js';
+import { clearBox, FieldSet } from './form/fields.js';
+import { jsonEditor } from './form/json_editor.js';
+import { modelSection } from './form/model_section.js';
+import { settingsSection } from './form/settings_section.js';
+import { terrainSection } from './form/terrain_section.js';
+import { transcriptionSection } from './form/transcription_section.js';
+import { weightsSection } from './form/weights_section.js';
 
 export async function mountForm(view, ctx, params) {
   const [models, schema] = await Promise.all([ctx.models(), ctx.problemSchema()]);
@@ -28,139 +34,46 @@ export async function mountForm(view, ctx, params) {
   const first = base && models.find((m) => m.name === base?.model?.name) ? base.model.name : models[0].name;
   if (!base) base = defaultProblem(models.find((m) => m.name === first));
 
-  const fields = new Map();   // JSON pointer -> {wrap, input, error}
-  let submitted = false;
+  let submitted = false;  // after the first check or submit, every error shows; before, only those of touched fields
   const touched = new Set();
-  let mode = 'form';
-
-  // ---- Field builders ---------------------------------------------------------------------
-  let idCounter = 0;
-  function field(pointer, label, input, hint = '') {
-    const id = `f${++idCounter}`;
-    input.id = id;
-    input.dataset.pointer = pointer;
-    const error = el('p', { class: 'field-error', id: `${id}-error`, 'aria-live': 'polite', hidden: true });
-    const hintNode = el('p', { class: 'hint', id: `${id}-hint`, text: hint });
-    input.setAttribute('aria-describedby', `${id}-hint ${id}-error`);
-    const wrap = el('div', { class: 'field', dataset: { pointer } }, el('label', { for: id, text: label }), input, hintNode, error);
-    fields.set(pointer, { wrap, input, error, hint: hintNode });
-    // The model select rebuilds the form first (its own handler), then checks.
-    if (pointer !== '/model/name') input.addEventListener('change', () => { touched.add(pointer); liveCheck(); });
-    return wrap;
-  }
-  // A group of inputs under one pointer (Q, R): the group shows array-level errors.
-  function group(pointer, legend, children, hint = '') {
-    const error = el('p', { class: 'field-error', 'aria-live': 'polite', hidden: true });
-    const wrap = el('fieldset', { class: 'group', dataset: { pointer } }, el('legend', { text: legend }),
-      el('div', { class: 'grid small' }, children), hint ? el('p', { class: 'hint', text: hint }) : null, error);
-    fields.set(pointer, { wrap, input: wrap.querySelector('input,select'), error });
-    return wrap;
-  }
-  const num = (attrs = {}) => el('input', { type: 'number', step: 'any', inputmode: 'decimal', ...attrs });
-  const select = (options, attrs = {}) => el('select', attrs, options.map(([value, text]) => el('option', { value, text })));
+  const fields = new FieldSet((pointer) => {
+    touched.add(pointer);
+    liveCheck();
+  });
 
   // ---- The form ---------------------------------------------------------------------------
-  const modelSelect = select(models.map((m) => [m.name, m.name]), { name: 'model' });
-  const modelDescription = el('p', { class: 'hint' });
-  const parameterBox = el('div', { class: 'grid' });
-  const limitLo = num({ name: 'input_lower' }), limitHi = num({ name: 'input_upper' });
-  const unitSelect = el('select', { name: 'unit' });
-  const nominal = num({ name: 'nominal' });
-  const distType = select([['uniform', 'uniform'], ['normal', 'normal (truncated)'], ['discrete', 'discrete']], { name: 'distribution' });
-  const low = num({ name: 'low' }), high = num({ name: 'high' });
-  const mean = num({ name: 'mean' }), stddev = num({ name: 'stddev' });
-  const values = el('input', { type: 'text', name: 'values', placeholder: 'e.g. 2, 5, 8', spellcheck: 'false' });
-  const probabilities = el('input', { type: 'text', name: 'probabilities', placeholder: 'blank: equal', spellcheck: 'false' });
-  const sampleCount = num({ name: 'samples', step: '1', min: '1', inputmode: 'numeric' });
-  const sampleRule = select([['equally_spaced', 'equally spaced'], ['gauss_legendre', 'Gauss-Legendre']], { name: 'rule' });
-  const knots = num({ name: 'knots', step: '1', min: '4', inputmode: 'numeric' });
-  const clearance = el('input', { type: 'checkbox', name: 'clearance' });
-  const margin = num({ name: 'clearance_margin' });
-  const ratio = num({ name: 'max_duration_ratio' });
-  const objective = select([
-    ['expected_cost_to_go', 'expected cost-to-go (robust, the paper)'],
-    ['worst_case_cost_to_go', 'worst-case cost-to-go'],
-    ['effort', 'effort (energy-optimal)'],
-  ], { name: 'objective' });
-  const qBox = el('div', { class: 'weights' }), rBox = el('div', { class: 'weights' });
-  const discount = num({ name: 'discount', placeholder: '1' });
-  const pinnedBox = el('div', { class: 'checks' });
-  const pinnedError = el('p', { class: 'field-error', 'aria-live': 'polite', hidden: true });
-  const pinnedGroup = el('fieldset', { class: 'group', dataset: { pointer: '/transcription/pinned_states' } },
-    el('legend', { text: 'Pinned states' }), pinnedBox,
-    el('p', { class: 'hint', text: 'held at the initial guess\'s value at the nominal post-impact knot (the SLIP example pins y and ydot, i.e. its apex)' }),
-    pinnedError);
-  fields.set('/transcription/pinned_states', { wrap: pinnedGroup, input: null, error: pinnedError });
-  const trackingIndex = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
-  const maxIterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
-  const tolerance = num({ name: 'tolerance' });
-  const maxCpu = num({ name: 'max_cpu_seconds' });
+  const model = modelSection(fields, models);
+  const terrain = terrainSection(fields, schema, () => liveCheck());
+  const weights = weightsSection(fields, schema);
+  const transcription = transcriptionSection(fields, schema, (pointer) => {
+    touched.add(pointer);
+    liveCheck();
+  });
+  const settings = settingsSection(fields, schema);
+  const sections = [model, terrain, weights, transcription, settings];
 
   const generalError = el('div', { class: 'error-box', role: 'alert', hidden: true, id: 'form-error' });
   const submitButton = el('button', { type: 'submit', id: 'submit-solve', text: 'Submit solve' });
   const checkButton = el('button', { type: 'button', class: 'secondary', id: 'check-problem', text: 'Check' });
   const resetButton = el('button', { type: 'button', class: 'secondary', text: 'Reset to defaults' });
   const checkStatus = el('span', { class: 'ok-text', id: 'check-status', role: 'status' });
-  const formTab = el('button', { type: 'button', role: 'tab', id: 'tab-form', 'aria-selected': 'true', 'aria-controls': 'problem-form-fields', text: 'Form' });
-  const jsonTab = el('button', { type: 'button', role: 'tab', id: 'tab-json', 'aria-selected': 'false', 'aria-controls': 'problem-json', text: 'Edit as JSON' });
-  const jsonText = el('textarea', { id: 'problem-json-text', rows: 28, spellcheck: 'false', 'aria-label': 'Problem JSON', 'aria-describedby': 'json-errors' });
-  const jsonErrors = el('div', { id: 'json-errors', class: 'field-error', 'aria-live': 'polite', hidden: true });
-
-  const distributionFields = {
-    low: field('/terrain/distribution/low', 'Low', low),
-    high: field('/terrain/distribution/high', 'High', high),
-    mean: field('/terrain/distribution/mean', 'Mean', mean),
-    stddev: field('/terrain/distribution/stddev', 'Std. deviation', stddev),
-    values: field('/terrain/distribution/values', 'Values', values, 'comma-separated'),
-    probabilities: field('/terrain/distribution/probabilities', 'Probabilities', probabilities, 'comma-separated, sum 1; blank for equal'),
-  };
-
   const fieldsBox = el('div', { id: 'problem-form-fields', role: 'tabpanel', 'aria-labelledby': 'tab-form' },
-    el('fieldset', {}, el('legend', { text: 'Model' }),
-      el('div', { class: 'grid' }, field('/model/name', 'Model', modelSelect)),
-      modelDescription,
-      el('h4', { text: 'Parameters' }), parameterBox,
-      el('div', { class: 'grid' },
-        field('/model/input_limits/0', 'Input lower limit', limitLo),
-        field('/model/input_limits/1', 'Input upper limit', limitHi))),
-    el('fieldset', {}, el('legend', { text: 'Terrain' }),
-      el('div', { class: 'grid' },
-        field('/terrain/unit', 'Unit', unitSelect),
-        field('/terrain/nominal', 'Nominal', nominal, 'the terrain of the nominal cycle'),
-        field('/terrain/distribution/type', 'Distribution', distType),
-        ...Object.values(distributionFields)),
-      el('p', { class: 'hint', id: 'terrain-range-hint' }),
-      el('div', { class: 'grid' },
-        field('/terrain/samples/count', 'Samples K', sampleCount, '1 to 25 terrain samples'),
-        field('/terrain/samples/rule', 'Sample rule', sampleRule))),
-    el('fieldset', {}, el('legend', { text: 'Objective and weights' }),
-      el('div', { class: 'grid wide' }, field('/objective', 'Objective', objective)),
-      el('div', { class: 'weight-groups' },
-        group('/lqr/Q', 'Q (state weights, diagonal)', qBox, '>= 0'),
-        group('/lqr/R', 'R (input weights, diagonal)', rBox, '> 0')),
-      el('div', { class: 'grid' },
-        field('/lqr/discount', 'Discount', discount, '(0, 1], per step at the jump; blank: 1 (none). A gait with a neutral mode (the SLIP\'s energy) needs < 1'))),
-    el('fieldset', {}, el('legend', { text: 'Transcription' }),
-      el('div', { class: 'grid' },
-        field('/transcription/knots', 'Knots N', knots, '4 to 400 intervals (the server may allow fewer)'),
-        field('/transcription/clearance', 'Foot clearance', clearance, 'enforce that no sample hits the ground early'),
-        field('/transcription/clearance_margin', 'Clearance margin', margin, '0 to 1, in terrain units (rad, m)'),
-        field('/transcription/max_duration_ratio', 'Max duration ratio', ratio, 'neighbouring intervals, >= 1')),
-      pinnedGroup),
-    el('details', { class: 'advanced' }, el('summary', { text: 'Tracking and solver settings' }),
-      el('div', { class: 'grid' },
-        field('/tracking/index', 'Tracking index', trackingIndex),
-        field('/solver/max_iterations', 'Max iterations', maxIterations, '1 to 100000'),
-        field('/solver/tolerance', 'Tolerance', tolerance, '(0, 1]'),
-        field('/solver/max_cpu_seconds', 'Max CPU seconds', maxCpu, '(0, 86400]; the server may allow less'))));
-
-  const jsonBox = el('div', { id: 'problem-json', role: 'tabpanel', 'aria-labelledby': 'tab-json', hidden: true },
-    el('p', { class: 'hint', text: 'The same problem as JSON (the request body of POST /api/v1/solves). Fields the form does not show are kept.' }),
-    jsonText, jsonErrors);
+    sections.map((s) => s.node));
+  const editor = jsonEditor(fieldsBox, {
+    text: () => JSON.stringify(build(), null, 2),
+    read: (parsed) => {
+      base = parsed;
+      fill(parsed);
+    },
+    refuse: (message) => {
+      clearErrors();
+      showErrors([{ pointer: '', message }], 'client');
+    },
+    switched: () => clearErrors(),
+  });
 
   const form = el('form', { id: 'problem-form', novalidate: true },
-    el('div', { class: 'tabs', role: 'tablist', 'aria-label': 'Problem editor' }, formTab, jsonTab),
-    generalError, fieldsBox, jsonBox,
+    editor.tabs, generalError, fieldsBox, editor.panel,
     el('div', { class: 'actions' }, submitButton, checkButton, resetButton, checkStatus,
       el('span', { class: 'hint', id: 'form-source', text: `Starting from ${source}.` })));
 
@@ -169,290 +82,49 @@ export async function mountForm(view, ctx, params) {
     el('p', { class: 'hint', text: 'One direct-collocation program for the nominal cycle, K one-step trajectories on sampled terrain and the periodic LQR cost-to-go (the paper, eqs. 7-21).' }),
     form));
 
-  // ---- Model-dependent parts ----------------------------------------------------------------
-  const currentModel = () => models.find((m) => m.name === modelSelect.value) || models[0];
-
-  function buildModelFields(model) {
-    for (const key of [...fields.keys()]) {
-      if (key.startsWith('/model/parameters/') || /^\/lqr\/[QR]\/\d+$/.test(key)) fields.delete(key);
-    }
-    clear(parameterBox);
-    for (const p of model.parameters) {
-      parameterBox.append(field(`/model/parameters/${p.name}`, `${p.name} (${p.unit})`,
-        num({ name: `param_${p.name}` }),
-        `${p.description}; > ${fmt(p.exclusive_minimum)} and < ${fmt(p.exclusive_maximum)}; default ${fmt(p.default)}`));
-    }
-    clear(qBox);
-    model.state_names.forEach((name, i) => qBox.append(field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
-    clear(rBox);
-    model.input_names.forEach((name, i) => rBox.append(field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
-    clear(pinnedBox);
-    for (const name of model.state_names) {
-      const box = el('input', { type: 'checkbox', id: `pin-${name}`, name: 'pinned_states', value: name });
-      box.addEventListener('change', () => { touched.add('/transcription/pinned_states'); liveCheck(); });
-      pinnedBox.append(el('label', { for: box.id }, box, name));
-    }
-    clear(unitSelect);
-    for (const u of model.terrain.units) unitSelect.append(el('option', { value: u, text: u }));
-    modelDescription.textContent = model.description;
-    limitLo.placeholder = String(model.input_limits[0]);
-    limitHi.placeholder = String(model.input_limits[1]);
-  }
-
-  function updateTerrainHints() {
-    const model = currentModel();
-    const scale = unitSelect.value === 'deg' ? DEG : 1;
-    document.getElementById('terrain-range-hint').textContent =
-      `${model.terrain.parameter} in the model's range [${fmt(model.terrain.minimum * scale)}, ${fmt(model.terrain.maximum * scale)}] ${unitSelect.value}`;
-    const type = distType.value;
-    distributionFields.low.hidden = distributionFields.high.hidden = type === 'discrete';
-    distributionFields.mean.hidden = distributionFields.stddev.hidden = type !== 'normal';
-    distributionFields.values.hidden = distributionFields.probabilities.hidden = type !== 'discrete';
-  }
-
   // ---- Problem <-> form -----------------------------------------------------------------------
-  const setNum = (input, v) => { input.value = v === undefined || v === null ? '' : String(v); };
-  const readNum = (input) => (input.value.trim() === '' ? null : Number(input.value));
-  const readList = (input) => input.value.split(/[\s,;]+/).filter(Boolean).map((s) => {
-    const v = Number(s);
-    return Number.isFinite(v) ? v : null;
-  });
-
   function fill(problem) {
-    const name = problem?.model?.name;
-    if (models.some((m) => m.name === name)) modelSelect.value = name;
-    const model = currentModel();
-    buildModelFields(model);
-    const given = problem?.model?.parameters || {};
-    for (const p of model.parameters) {
-      setNum(fields.get(`/model/parameters/${p.name}`).input, given[p.name] !== undefined ? given[p.name] : p.default);
-    }
-    const limits = Array.isArray(problem?.model?.input_limits) ? problem.model.input_limits : model.input_limits;
-    setNum(limitLo, limits[0]);
-    setNum(limitHi, limits[1]);
-    const terrain = problem?.terrain || {};
-    unitSelect.value = model.terrain.units.includes(terrain.unit) ? terrain.unit : model.terrain.si_unit;
-    setNum(nominal, terrain.nominal);
-    const d = terrain.distribution || {};
-    distType.value = ['uniform', 'normal', 'discrete'].includes(d.type) ? d.type : 'uniform';
-    setNum(low, d.low);
-    setNum(high, d.high);
-    setNum(mean, d.mean);
-    setNum(stddev, d.stddev);
-    values.value = Array.isArray(d.values) ? d.values.join(', ') : '';
-    probabilities.value = Array.isArray(d.probabilities) ? d.probabilities.join(', ') : '';
-    const samples = { ...PARSER_DEFAULTS.samples, ...(terrain.samples || {}) };
-    setNum(sampleCount, samples.count);
-    sampleRule.value = samples.rule;
-    objective.value = problem?.objective || PARSER_DEFAULTS.objective;
-    const q = problem?.lqr?.Q || [], r = problem?.lqr?.R || [];
-    model.state_names.forEach((_, i) => setNum(fields.get(`/lqr/Q/${i}`).input, q[i] ?? 1));
-    model.input_names.forEach((_, i) => setNum(fields.get(`/lqr/R/${i}`).input, r[i] ?? 1));
-    setNum(discount, problem?.lqr?.discount);
-    const pinned = Array.isArray(problem?.transcription?.pinned_states) ? problem.transcription.pinned_states : [];
-    for (const box of pinnedBox.querySelectorAll('input')) box.checked = pinned.includes(box.value);
-    const tr = { ...PARSER_DEFAULTS.transcription, ...(problem?.transcription || {}) };
-    setNum(knots, tr.knots);
-    clearance.checked = tr.clearance !== false;
-    setNum(margin, tr.clearance_margin);
-    setNum(ratio, tr.max_duration_ratio);
-    trackingIndex.value = problem?.tracking?.index || 'time';
-    const s = { ...PARSER_DEFAULTS.solver, ...(problem?.solver || {}) };
-    setNum(maxIterations, s.max_iterations);
-    setNum(tolerance, s.tolerance);
-    setNum(maxCpu, s.max_cpu_seconds);
-    updateTerrainHints();
+    const chosen = model.choose(problem);
+    for (const s of [terrain, weights, transcription]) s.show(chosen);
+    for (const s of sections) s.fill(problem, chosen);
   }
 
   function build() {
-    const model = currentModel();
+    const chosen = model.current();
     const problem = structuredClone(base);
-    const parameters = {};
-    for (const p of model.parameters) parameters[p.name] = readNum(fields.get(`/model/parameters/${p.name}`).input);
-    problem.model = { name: model.name, parameters, input_limits: [readNum(limitLo), readNum(limitHi)] };
-    const distribution = { type: distType.value };
-    if (distType.value === 'discrete') {
-      distribution.values = readList(values);
-      if (probabilities.value.trim() !== '') distribution.probabilities = readList(probabilities);
-    } else {
-      distribution.low = readNum(low);
-      distribution.high = readNum(high);
-      if (distType.value === 'normal') {
-        distribution.mean = readNum(mean);
-        distribution.stddev = readNum(stddev);
-      }
-    }
-    problem.terrain = {
-      parameter: model.terrain.parameter, unit: unitSelect.value, nominal: readNum(nominal), distribution,
-      samples: { count: readNum(sampleCount), rule: sampleRule.value },
-    };
-    problem.lqr = {
-      Q: model.state_names.map((_, i) => readNum(fields.get(`/lqr/Q/${i}`).input)),
-      R: model.input_names.map((_, i) => readNum(fields.get(`/lqr/R/${i}`).input)),
-    };
-    if (discount.value.trim() !== '') problem.lqr.discount = readNum(discount);
-    problem.objective = objective.value;
-    problem.tracking = { ...(isObject(base.tracking) ? base.tracking : {}), index: trackingIndex.value };
-    problem.transcription = {
-      ...(isObject(base.transcription) ? base.transcription : {}),
-      knots: readNum(knots), clearance: clearance.checked, clearance_margin: readNum(margin), max_duration_ratio: readNum(ratio),
-    };
-    // Sent when a state is ticked or the problem had the field; otherwise left out, as in the examples.
-    const pinned = [...pinnedBox.querySelectorAll('input:checked')].map((b) => b.value);
-    if (pinned.length > 0 || Array.isArray(base.transcription?.pinned_states)) problem.transcription.pinned_states = pinned;
-    else delete problem.transcription.pinned_states;
-    problem.solver = {
-      ...(isObject(base.solver) ? base.solver : {}),
-      max_iterations: readNum(maxIterations), tolerance: readNum(tolerance), max_cpu_seconds: readNum(maxCpu),
-    };
+    model.build(problem, chosen);
+    terrain.build(problem, chosen);
+    weights.build(problem, chosen);
+    settings.build(problem, base);
+    transcription.build(problem, base);
     if (!problem.initial_guess) problem.initial_guess = { type: 'passive' };
     return problem;
   }
 
   // ---- Errors ---------------------------------------------------------------------------------
-  function fieldFor(pointer) {
-    let p = pointer;
-    while (p) {
-      const f = fields.get(p);
-      if (f && !f.wrap.hidden && !f.wrap.closest('[hidden]')) return f;
-      p = p.slice(0, p.lastIndexOf('/'));
-    }
-    return null;
-  }
-
   function clearErrors() {
     checkStatus.textContent = '';
-    for (const f of fields.values()) {
-      f.error.hidden = true;
-      f.error.textContent = '';
-      f.wrap.classList.remove('invalid');
-      if (f.input) f.input.removeAttribute('aria-invalid');
-    }
-    generalError.hidden = true;
-    clear(generalError);
-    jsonErrors.hidden = true;
-    clear(jsonErrors);
+    fields.clearErrors();
+    clearBox(generalError);
+    clearBox(editor.errors);
   }
 
-  // errors: [{pointer, message}]; source: 'client' | 'server'. Returns the first field shown.
+  // errors: [{pointer, message}]; origin: 'client' | 'server'. Returns the first field shown.
   function showErrors(errors, origin, { only = null } = {}) {
-    let firstField = null;
-    const loose = [];
-    for (const e of errors) {
-      if (only && !only.has(e.pointer)) continue;
-      if (mode === 'json') {
-        loose.push(e);
-        continue;
-      }
-      const f = fieldFor(e.pointer);
-      if (!f) {
-        loose.push(e);
-        continue;
-      }
-      if (!f.error.hidden) continue;  // one message per field
-      f.error.textContent = f === fields.get(e.pointer) ? e.message : `${e.pointer}: ${e.message}`;
-      f.error.hidden = false;
-      f.error.dataset.origin = origin;
-      f.wrap.classList.add('invalid');
-      if (f.input) f.input.setAttribute('aria-invalid', 'true');
-      if (!firstField) firstField = f;
-    }
-    if (loose.length > 0) {
-      const target = mode === 'json' ? jsonErrors : generalError;
-      target.append(el('p', { text: origin === 'server' ? 'The server rejected the problem:' : 'Please fix:' }),
-        el('ul', {}, loose.map((e) => el('li', {}, el('code', { text: e.pointer || '(document)' }), ' ', e.message))));
-      target.hidden = false;
-      target.dataset.origin = origin;
-    }
-    return firstField;
+    const json = editor.mode() === 'json';
+    return fields.show(errors, origin, json ? editor.errors : generalError, { only, toFields: !json });
   }
 
   function liveCheck() {
     clearErrors();
-    const errors = validateProblem(build(), models, schema);
-    showErrors(errors, 'client', { only: submitted ? null : touched });
+    showErrors(validateProblem(build(), models, schema), 'client', { only: submitted ? null : touched });
   }
 
-  // ---- Modes ----------------------------------------------------------------------------------
-  function setMode(next) {
-    if (next === mode) return true;
-    if (next === 'json') {
-      jsonText.value = JSON.stringify(build(), null, 2);
-    } else {
-      let parsed;
-      try {
-        parsed = JSON.parse(jsonText.value);
-      } catch (e) {
-        clearErrors();
-        showErrors([{ pointer: '', message: `is not valid JSON: ${e.message}` }], 'client');
-        return false;
-      }
-      if (!isObject(parsed)) {
-        clearErrors();
-        showErrors([{ pointer: '', message: 'must be an object' }], 'client');
-        return false;
-      }
-      base = parsed;
-      fill(parsed);
-    }
-    mode = next;
-    clearErrors();
-    fieldsBox.hidden = mode !== 'form';
-    jsonBox.hidden = mode !== 'json';
-    formTab.setAttribute('aria-selected', String(mode === 'form'));
-    jsonTab.setAttribute('aria-selected', String(mode === 'json'));
-    return true;
-  }
-  formTab.addEventListener('click', () => setMode('form'));
-  jsonTab.addEventListener('click', () => setMode('json'));
-  for (const tab of [formTab, jsonTab]) {
-    tab.addEventListener('keydown', (e) => {
-      if (e.key === 'ArrowRight' || e.key === 'ArrowLeft') {
-        const other = tab === formTab ? jsonTab : formTab;
-        other.focus();
-        other.click();
-      }
-    });
-  }
-
-  // ---- Events ---------------------------------------------------------------------------------
-  modelSelect.addEventListener('change', () => {
-    base = defaultProblem(currentModel());
-    fill(base);
-    liveCheck();
-  });
-  distType.addEventListener('change', () => { updateTerrainHints(); liveCheck(); });
-  unitSelect.addEventListener('change', () => {
-    // Convert the terrain numbers to the new unit.
-    const factor = unitSelect.value === 'deg' ? DEG : 1 / DEG;
-    for (const input of [nominal, low, high, mean, stddev]) {
-      const v = readNum(input);
-      if (v !== null && Number.isFinite(v)) input.value = String(Number((v * factor).toPrecision(10)));
-    }
-    if (values.value.trim()) values.value = readList(values).map((v) => (v === null ? '' : Number((v * factor).toPrecision(10)))).join(', ');
-    updateTerrainHints();
-  });
-  resetButton.addEventListener('click', () => {
-    base = defaultProblem(currentModel());
-    fill(base);
-    if (mode === 'json') jsonText.value = JSON.stringify(build(), null, 2);
-    submitted = false;
-    touched.clear();
-    clearErrors();
-  });
-
-  function currentDocument() {
-    if (mode === 'form') return { problem: build(), text: null };
-    try {
-      return { problem: JSON.parse(jsonText.value), text: jsonText.value };
-    } catch (e) {
-      return { problem: undefined, text: jsonText.value, parseError: e.message };
-    }
-  }
-
+  // The problem to send ({problem, text}: text when it comes from the JSON view), or null after
+  // showing why not.
   function clientCheck() {
     clearErrors();
-    const { problem, text, parseError } = currentDocument();
+    const { problem, text, parseError } = editor.mode() === 'form' ? { problem: build(), text: null } : editor.current();
     if (parseError) {
       showErrors([{ pointer: '', message: `is not valid JSON: ${parseError}` }], 'client');
       return null;
@@ -461,12 +133,26 @@ export async function mountForm(view, ctx, params) {
     if (errors.length > 0) {
       const f = showErrors(errors, 'client');
       if (f && f.input) f.input.focus();
-      else if (mode === 'json') jsonText.focus();
+      else if (editor.mode() === 'json') editor.textarea.focus();
       return null;
     }
     return { problem, text };
   }
 
+  // ---- Events ---------------------------------------------------------------------------------
+  model.select.addEventListener('change', () => {
+    base = defaultProblem(model.current());
+    fill(base);
+    liveCheck();
+  });
+  resetButton.addEventListener('click', () => {
+    base = defaultProblem(model.current());
+    fill(base);
+    editor.refresh();
+    submitted = false;
+    touched.clear();
+    clearErrors();
+  });
   checkButton.addEventListener('click', () => {
     submitted = true;
     checkStatus.textContent = clientCheck() ? 'The problem passes the client-side checks.' : '';
@@ -501,8 +187,4 @@ export async function mountForm(view, ctx, params) {
 
   fill(base);
   return () => {};
-}
-
-function isObject(v) {
-  return v !== null && typeof v === 'object' && !Array.isArray(v);
 }

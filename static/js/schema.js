@@ -292,3 +292,36 @@ function documentOrder(value) {
   walk(value, '');
   return order;
 }
+
+// The schema of the field at `pointer` (through properties and array items; in alternatives, the
+// first that has it), or undefined.
+export function schemaAt(schema, pointer) {
+  let node = schema;
+  for (const part of pointer.split('/').slice(1).map((p) => p.replace(/~1/g, '/').replace(/~0/g, '~'))) {
+    node = childSchema(node, part);
+    if (node === undefined) return undefined;
+  }
+  return node;
+}
+
+function childSchema(node, key) {
+  if (!node || typeof node !== 'object') return undefined;
+  if (node.properties && Object.prototype.hasOwnProperty.call(node.properties, key)) return node.properties[key];
+  if (node.items && /^\d+$/.test(key)) return Array.isArray(node.items) ? node.items[Number(key)] : node.items;
+  for (const branch of [...(node.oneOf || []), ...(node.anyOf || []), ...(node.allOf || [])]) {
+    const found = childSchema(branch, key);
+    if (found !== undefined) return found;
+  }
+  return undefined;
+}
+
+// A number's range as a reader writes it: "[1, 25]", "(0, 1]", ">= 1", or "" when unbounded.
+export function rangeText(schema) {
+  if (!schema) return '';
+  const short = (v) => (v !== 0 && (Math.abs(v) >= 1e5 || Math.abs(v) < 1e-3) ? v.toExponential().replace('e+', 'e') : fmt(v));
+  const [low, high] = bounds(schema);
+  if (low && high) return `${low.open ? '(' : '['}${short(low.limit)}, ${short(high.limit)}${high.open ? ')' : ']'}`;
+  if (low) return `${low.open ? '>' : '>='} ${short(low.limit)}`;
+  if (high) return `${high.open ? '<' : '<='} ${short(high.limit)}`;
+  return '';
+}

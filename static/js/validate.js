@@ -51,7 +51,9 @@ export function validateProblem(doc, models, schema) {
     add('/model/input_limits', `must be [lower, upper] with lower < upper (got [${fmt(limits[0])}, ${fmt(limits[1])}])`);
   }
   // A model described in the problem (not by parameters) says its terrain range in the server's answer.
-  if (!failed('/terrain') && model.terrain) checkTerrain(doc.terrain, model.terrain, add);
+  if (model.terrain && !failed('/terrain/unit') && !failed('/terrain/distribution/type')) {
+    checkTerrain(doc.terrain, model.terrain, add, failed);
+  }
   const t = doc.transcription || {};
   if (!failed('/transcription/min_duration') && !failed('/transcription/max_duration')) {
     const low = t.min_duration ?? MIN_DURATION, high = t.max_duration ?? MAX_DURATION;
@@ -61,11 +63,13 @@ export function validateProblem(doc, models, schema) {
 }
 
 // The distribution within the model's terrain range, low < high, the nominal within the
-// distribution, a normal's mean near its range, discrete probabilities that sum to 1.
-function checkTerrain(terrain, spec, add) {
+// distribution, a normal's mean near its range, discrete probabilities that sum to 1: each where
+// the fields it relates passed the schema.
+function checkTerrain(terrain, spec, add, failed) {
   const scale = (terrain.unit ?? spec.si_unit) === 'deg' ? Math.PI / 180 : 1;
   const d = terrain.distribution;
   const at = (key) => `/terrain/distribution/${escapePointer(key)}`;
+  const valid = (...keys) => keys.every((k) => !failed(at(k)));
   const inRange = (v, pointer) => {
     if (v * scale < spec.minimum || v * scale > spec.maximum) {
       add(pointer, `must lie in the model's ${spec.parameter} range [${fmt(spec.minimum / scale)}, ${fmt(spec.maximum / scale)}]`);
@@ -73,10 +77,11 @@ function checkTerrain(terrain, spec, add) {
   };
   let low, high;
   if (d.type === 'discrete') {
+    if (!valid('values')) return;
     d.values.forEach((v, i) => inRange(v, `${at('values')}/${i}`));
     low = Math.min(...d.values);
     high = Math.max(...d.values);
-    if (Array.isArray(d.probabilities)) {
+    if (Array.isArray(d.probabilities) && valid('probabilities')) {
       if (d.probabilities.length !== d.values.length) {
         add(at('probabilities'), `must have ${d.values.length} entries (got ${d.probabilities.length})`);
       } else {
@@ -85,6 +90,7 @@ function checkTerrain(terrain, spec, add) {
       }
     }
   } else {
+    if (!valid('low', 'high')) return;
     ({ low, high } = d);
     if (!(low < high)) {
       add(at('low'), `must be < high (got ${fmt(low)} >= ${fmt(high)})`);
@@ -92,12 +98,12 @@ function checkTerrain(terrain, spec, add) {
     }
     inRange(low, at('low'));
     inRange(high, at('high'));
-    if (d.type === 'normal' && (d.mean < low - 4 * d.stddev || d.mean > high + 4 * d.stddev)) {
+    if (d.type === 'normal' && valid('mean', 'stddev') && (d.mean < low - 4 * d.stddev || d.mean > high + 4 * d.stddev)) {
       add(at('mean'), 'must lie within 4 stddev of [low, high] (the truncated range would hold almost no probability)');
     }
   }
   const nominal = terrain.nominal;
-  if (isNum(nominal) && (nominal < low - 1e-12 / scale || nominal > high + 1e-12 / scale)) {
+  if (!failed('/terrain/nominal') && isNum(nominal) && (nominal < low - 1e-12 / scale || nominal > high + 1e-12 / scale)) {
     add('/terrain/nominal', `must lie in the distribution's range [${fmt(low)}, ${fmt(high)}] (got ${fmt(nominal)})`);
   }
 }

@@ -1,0 +1,51 @@
+// The form's objective and LQR weights: what the program minimises, the diagonals of Q (one per
+// state) and R (one per input), and the discount of the cost-to-go at the jump.
+
+import { clear, el } from '../dom.js';
+import { rangeText, schemaAt } from '../schema.js';
+import { num, readNum, select, setNum } from './fields.js';
+import { PARSER_DEFAULTS } from '../defaults.js';
+
+export function weightsSection(fields, schema) {
+  const objective = select([
+    ['expected_cost_to_go', 'expected cost-to-go (robust, the paper)'],
+    ['worst_case_cost_to_go', 'worst-case cost-to-go'],
+    ['effort', 'effort (energy-optimal)'],
+  ], { name: 'objective' });
+  const qBox = el('div', { class: 'weights' }), rBox = el('div', { class: 'weights' });
+  const discount = num({ name: 'discount', placeholder: '1' });
+  const each = (pointer) => `each in ${rangeText(schemaAt(schema, pointer))}`;
+  const node = el('fieldset', {}, el('legend', { text: 'Objective and weights' }),
+    el('div', { class: 'grid wide' }, fields.field('/objective', 'Objective', objective)),
+    el('div', { class: 'weight-groups' },
+      fields.group('/lqr/Q', 'Q (state weights, diagonal)', el('div', { class: 'grid small' }, qBox), each('/lqr/Q/0')),
+      fields.group('/lqr/R', 'R (input weights, diagonal)', el('div', { class: 'grid small' }, rBox), each('/lqr/R/0'))),
+    el('div', { class: 'grid' },
+      fields.field('/lqr/discount', 'Discount', discount,
+        `${rangeText(schemaAt(schema, '/lqr/discount'))}, per step at the jump; blank: 1 (none). A gait with a neutral mode (the SLIP's energy) needs < 1`)));
+  const q = (i) => fields.input(`/lqr/Q/${i}`), r = (i) => fields.input(`/lqr/R/${i}`);
+
+  return {
+    node,
+    // One weight per state and per input of `model`.
+    show(model) {
+      fields.forget((key) => /^\/lqr\/[QR]\/\d+$/.test(key));
+      clear(qBox);
+      model.state_names.forEach((name, i) => qBox.append(fields.field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
+      clear(rBox);
+      model.input_names.forEach((name, i) => rBox.append(fields.field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
+    },
+    fill(problem, model) {
+      objective.value = problem?.objective || PARSER_DEFAULTS.objective;
+      const givenQ = problem?.lqr?.Q || [], givenR = problem?.lqr?.R || [];
+      model.state_names.forEach((_, i) => setNum(q(i), givenQ[i] ?? 1));
+      model.input_names.forEach((_, i) => setNum(r(i), givenR[i] ?? 1));
+      setNum(discount, problem?.lqr?.discount);
+    },
+    build(problem, model) {
+      problem.lqr = { Q: model.state_names.map((_, i) => readNum(q(i))), R: model.input_names.map((_, i) => readNum(r(i))) };
+      if (discount.value.trim() !== '') problem.lqr.discount = readNum(discount);
+      problem.objective = objective.value;
+    },
+  };
+}
