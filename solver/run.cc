@@ -6,6 +6,7 @@
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
+#include "common/version.h"
 #include "solver/gait_reference.h"
 #include "solver/passive_gait.h"
 #include "solver/periodic_lqr.h"
@@ -33,6 +34,7 @@ SolveOutcome RunSolve(const nlohmann::json& document, const SolveOptions& option
   SolveOutcome out;
   out.result = ResultJson(problem, report, tape, verification);
   if (!verification_error.empty()) out.result["verification_error"] = verification_error;
+  out.result["rlc"] = {{"version", kVersion}, {"commit", kSourceCommit}};  // what computed it
   const Verdict verdict = JudgeSolve(report, verification ? &*verification : nullptr, verification_error);
   out.result["status"] = verdict.status;
   out.result["verdict"] = VerdictJson(verdict);
@@ -183,6 +185,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
                        {"low", problem.TerrainFromSi(problem.terrain.low())},
                        {"high", problem.TerrainFromSi(problem.terrain.high())},
                        {"unit", problem.terrain_unit}};
+  result["rlc"] = {{"version", kVersion}, {"commit", kSourceCommit}};  // what computed it
   return result;
 }
 

@@ -19,7 +19,11 @@ def test_the_schema_is_a_valid_draft_4_schema():
     jsonschema.Draft4Validator.check_schema(validator(SCHEMA).schema)
 
 
-@pytest.mark.parametrize("path", sorted(glob.glob(str(SOURCE / "examples" / "*.json"))), ids=os.path.basename)
+# Every example file but the catalogue that lists them (examples/catalog.json, no problem itself).
+EXAMPLES = sorted(p for p in glob.glob(str(SOURCE / "examples" / "*.json")) if os.path.basename(p) != "catalog.json")
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=os.path.basename)
 def test_every_example_validates(path):
     document = load(path)
     problems = [document["base"]] if "base" in document else [document]  # a sweep's base is a problem

@@ -6,10 +6,12 @@
 
 import { api, ApiError } from './api.js';
 import { el } from './dom.js';
-import { defaultProblem } from './defaults.js';
+import { defaultProblem, exampleProblem } from './defaults.js';
+import { examplePicker } from './examples.js';
 import { validateProblem } from './validate.js';
 import { clearBox, FieldSet } from './form/fields.js';
 import { jsonEditor } from './form/json_editor.js';
+import { labelSection } from './form/label_section.js';
 import { modelSection } from './form/model_section.js';
 import { settingsSection } from './form/settings_section.js';
 import { terrainSection } from './form/terrain_section.js';
@@ -19,6 +21,8 @@ import { weightsSection } from './form/weights_section.js';
 export async function mountForm(view, ctx, params) {
   const [models, schema] = await Promise.all([ctx.models(), ctx.problemSchema()]);
   if (models.length === 0) throw new Error('the server has no registered models');
+  // Only examples of models this server has.
+  const examples = (await ctx.examples()).examples.filter((e) => models.some((m) => m.name === e.problem?.model?.name));
 
   let base = null;        // the problem the form edits; keeps fields the form does not show
   let source = 'defaults';
@@ -32,7 +36,9 @@ export async function mountForm(view, ctx, params) {
     }
   }
   const first = base && models.find((m) => m.name === base?.model?.name) ? base.model.name : models[0].name;
-  if (!base) base = defaultProblem(models.find((m) => m.name === first));
+  if (!base) base = defaultProblem(models.find((m) => m.name === first), examples);
+  // The example the form starts from (none when it starts from a solve).
+  let picked = params.from ? null : examples.find((e) => e.problem.model.name === first) || null;
 
   let submitted = false;  // after the first check or submit, every error shows; before, only those of touched fields
   const touched = new Set();
@@ -42,6 +48,7 @@ export async function mountForm(view, ctx, params) {
   });
 
   // ---- The form ---------------------------------------------------------------------------
+  const label = labelSection(fields, schema);
   const model = modelSection(fields, models);
   const terrain = terrainSection(fields, schema, () => liveCheck());
   const weights = weightsSection(fields, schema);
@@ -50,7 +57,7 @@ export async function mountForm(view, ctx, params) {
     liveCheck();
   });
   const settings = settingsSection(fields, schema);
-  const sections = [model, terrain, weights, transcription, settings];
+  const sections = [label, model, terrain, weights, transcription, settings];
 
   const generalError = el('div', { class: 'error-box', role: 'alert', hidden: true, id: 'form-error' });
   const submitButton = el('button', { type: 'submit', id: 'submit-solve', text: 'Submit solve' });
@@ -72,15 +79,27 @@ export async function mountForm(view, ctx, params) {
     switched: () => clearErrors(),
   });
 
+  const picker = examplePicker(examples, (entry) => {
+    picked = entry;
+    base = exampleProblem(entry, models.find((m) => m.name === entry.problem.model.name));
+    fill(base);
+    editor.refresh();
+    sourceNote.textContent = `Starting from examples/${entry.file}.`;
+    submitted = false;
+    touched.clear();
+    clearErrors();
+  });
+  const sourceNote = el('span', { class: 'hint', id: 'form-source', text: picked ? `Starting from examples/${picked.file}.` : `Starting from ${source}.` });
   const form = el('form', { id: 'problem-form', novalidate: true },
     editor.tabs, generalError, fieldsBox, editor.panel,
-    el('div', { class: 'actions' }, submitButton, checkButton, resetButton, checkStatus,
-      el('span', { class: 'hint', id: 'form-source', text: `Starting from ${source}.` })));
+    el('div', { class: 'actions' }, submitButton, checkButton, resetButton, checkStatus, sourceNote));
 
   view.append(el('section', { class: 'card form-card' },
     el('div', { class: 'card-head' }, el('h2', { text: 'New solve' })),
     el('p', { class: 'hint', text: 'One direct-collocation program for the nominal cycle, K one-step trajectories on sampled terrain and the periodic LQR cost-to-go (the paper, eqs. 7-21).' }),
+    picker.node,
     form));
+  picker.select(picked ? picked.file : '');
 
   // ---- Problem <-> form -----------------------------------------------------------------------
   function fill(problem) {
@@ -98,6 +117,7 @@ export async function mountForm(view, ctx, params) {
     settings.build(problem, base);
     transcription.build(problem, base);
     if (!problem.initial_guess) problem.initial_guess = { type: 'passive' };
+    label.build(problem);
     return problem;
   }
 
@@ -141,12 +161,17 @@ export async function mountForm(view, ctx, params) {
 
   // ---- Events ---------------------------------------------------------------------------------
   model.select.addEventListener('change', () => {
-    base = defaultProblem(model.current());
+    base = defaultProblem(model.current(), examples);
+    picked = examples.find((e) => e.problem.model.name === model.current().name) || null;
+    picker.select(picked ? picked.file : '');
+    sourceNote.textContent = picked ? `Starting from examples/${picked.file}.` : 'Starting from defaults.';
     fill(base);
     liveCheck();
   });
   resetButton.addEventListener('click', () => {
-    base = defaultProblem(model.current());
+    // Back to the example picked (or the model's first), as it is in examples/.
+    base = picked && picked.problem.model.name === model.current().name
+      ? exampleProblem(picked, model.current()) : defaultProblem(model.current(), examples);
     fill(base);
     editor.refresh();
     submitted = false;

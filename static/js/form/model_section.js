@@ -2,6 +2,7 @@
 // /api/v1/models) and its input limits.
 
 import { clear, el } from '../dom.js';
+import { inputUnit } from '../figures.js';
 import { fmt } from '../schema.js';
 import { num, readNum, select, setNum } from './fields.js';
 
@@ -32,6 +33,11 @@ export function modelSection(fields, models) {
     description.textContent = model.description;
     lower.placeholder = String(model.input_limits[0]);
     upper.placeholder = String(model.input_limits[1]);
+    // The limits' unit is the input's (N m for a torque, rad for the SLIP's angle of attack).
+    const unit = inputUnit(model.name);
+    for (const [input, which] of [[lower, 'lower'], [upper, 'upper']]) {
+      input.closest('.field').querySelector('label').textContent = `Input ${which} limit${unit ? ` (${unit})` : ''}`;
+    }
   }
 
   return {
