@@ -119,37 +119,49 @@ pid_t StartWorker(const ServeOptions& options) {
   _exit(127);
 }
 
-}  // namespace
-
-int RunServe(const ServeOptions& options) {
-  if (!IsLoopback(options.bind) && options.token.empty()) {
-    std::cerr << "rlc serve: refusing to bind to " << options.bind
-              << " without a token (set --token or RLC_TOKEN, or bind to 127.0.0.1)\n";
-    return 2;
+// The worker processes of this server: started at once, restarted when one dies, stopped with it.
+class WorkerPool {
+ public:
+  WorkerPool(const ServeOptions& options, int count) : options_(options) {
+    for (int i = 0; i < count; ++i) Start();
   }
-  if (!IsPostgresLocation(options.store)) {
-    const std::filesystem::path db(options.store);
-    if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+  ~WorkerPool() { StopAll(); }
+
+  // Restarts workers that die, until `stop` is set.
+  void Supervise(const std::atomic<bool>& stop) {
+    while (!stop) {
+      int status = 0;
+      const pid_t dead = waitpid(-1, &status, WNOHANG);
+      if (dead > 0 && started_.count(dead)) {
+        const double lived = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_[dead]).count();
+        started_.erase(dead);
+        std::cerr << "rlc serve: worker " << dead << " exited (status " << status << "); starting another\n";
+        // A worker that dies at once (bad database, bad flags) must not spin the supervisor.
+        if (lived < 2.0) std::this_thread::sleep_for(std::chrono::seconds(2));
+        if (!stop) Start();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
   }
-  const std::unique_ptr<JobStore> store = OpenJobStore(options.store, options.worker.max_db_bytes);
-  const Api api(*store, options.limits, options.static_dir, &std::cerr);
-  std::string reason;
-  api.CheckStore(&reason);  // logs what is wrong; /readyz says it until the store is usable
 
-  struct sigaction action {};
-  action.sa_handler = OnSignal;
-  sigaction(SIGTERM, &action, nullptr);
-  sigaction(SIGINT, &action, nullptr);
-  signal(SIGPIPE, SIG_IGN);
+  void StopAll() {
+    for (const auto& [pid, started] : started_) kill(pid, SIGTERM);
+    for (const auto& [pid, started] : started_) waitpid(pid, nullptr, 0);
+    started_.clear();
+  }
 
-  const int worker_count = options.workers > 0 ? options.workers
-                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::map<pid_t, std::chrono::steady_clock::time_point> workers;  // pid -> started
-  for (int i = 0; i < worker_count; ++i) workers[StartWorker(options)] = std::chrono::steady_clock::now();
+ private:
+  void Start() { started_[StartWorker(options_)] = std::chrono::steady_clock::now(); }
 
-  HttpServer server(options.connections);
-  // Within each wait between two reads the connection's own deadline applies (HttpServer); these
-  // are httplib's, for what it still does itself.
+  const ServeOptions& options_;
+  std::map<pid_t, std::chrono::steady_clock::time_point> started_;  // pid -> started
+};
+
+// httplib's own limits and headers, for what it still does itself (HttpServer applies the
+// connection's deadline within each wait between two reads).
+void ConfigureHttplib(HttpServer& server, const ServeOptions& options) {
   server.set_read_timeout(static_cast<time_t>(options.connections.read_idle_seconds), 0);
   server.set_write_timeout(static_cast<time_t>(options.connections.write_seconds), 0);
   server.set_keep_alive_max_count(static_cast<std::size_t>(options.connections.max_requests_per_connection));
@@ -160,9 +172,11 @@ int RunServe(const ServeOptions& options) {
   httplib::Headers security;
   for (const auto& [name, value] : SecurityHeaders()) security.emplace(name, value);
   server.set_default_headers(security);
+}
 
-  const AccessPolicy policy{AllowedHosts(options.bind, options.allowed_hosts), options.token,
-                            options.limits.max_body_bytes};
+// Every request goes to the API after the access policy let its head through; httplib's own
+// errors become problem+json. `api` and `policy` must outlive the server.
+void Route(HttpServer& server, const Api& api, const AccessPolicy& policy, const ConnectionLimits& connections) {
   const auto handler = [&api, &policy](const httplib::Request& req, httplib::Response& res) {
     HttpRequest request = FromHttplib(req);
     request.client = ClientOf(policy, request);
@@ -195,50 +209,65 @@ int RunServe(const ServeOptions& options) {
     handler(req, res);
     return httplib::Server::HandlerResponse::Handled;
   });
-  for (const char* pattern : {".*"}) {
-    server.Get(pattern, handler);
-    server.Post(pattern, handler);
-    server.Delete(pattern, handler);
-    server.Put(pattern, handler);
-    server.Patch(pattern, handler);
-  }
-  const ConnectionLimits connections = options.connections;
+  server.Get(".*", handler);
+  server.Post(".*", handler);
+  server.Delete(".*", handler);
+  server.Put(".*", handler);
+  server.Patch(".*", handler);
   server.set_error_handler(httplib::Server::HandlerWithResponse([connections](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
     CopyResponse(WireError(res.status, req.path, connections), res);
     if (HttpServer::CurrentReadFailure() != ReadFailure::kNone) res.set_header("Connection", "close");
     return httplib::Server::HandlerResponse::Handled;
   }));
+}
+
+void StopOnSignals() {
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGINT, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+}  // namespace
+
+int RunServe(const ServeOptions& options) {
+  if (!IsLoopback(options.bind) && options.token.empty()) {
+    std::cerr << "rlc serve: refusing to bind to " << options.bind
+              << " without a token (set --token or RLC_TOKEN, or bind to 127.0.0.1)\n";
+    return 2;
+  }
+  if (!IsPostgresLocation(options.store)) {
+    const std::filesystem::path db(options.store);
+    if (db.has_parent_path()) std::filesystem::create_directories(db.parent_path());
+  }
+  const std::unique_ptr<JobStore> store = OpenJobStore(options.store, options.worker.max_db_bytes);
+  const Api api(*store, options.limits, options.static_dir, &std::cerr);
+  std::string reason;
+  api.CheckStore(&reason);  // logs what is wrong; /readyz says it until the store is usable
+  StopOnSignals();
+
+  const int worker_count = options.workers > 0 ? options.workers
+                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  WorkerPool workers(options, worker_count);
+  const AccessPolicy policy{AllowedHosts(options.bind, options.allowed_hosts), options.token,
+                            options.limits.max_body_bytes};
+  HttpServer server(options.connections);
+  ConfigureHttplib(server, options);
+  Route(server, api, policy, options.connections);
   if (!server.Bind(options.bind, options.port)) {
     std::cerr << "rlc serve: cannot bind " << options.bind << ":" << options.port << "\n";
-    g_stop = true;
-    for (const auto& [pid, started] : workers) kill(pid, SIGTERM);
-    for (const auto& [pid, started] : workers) waitpid(pid, nullptr, 0);
     return 1;
   }
   std::cerr << "rlc serve: http://" << options.bind << ":" << options.port << " with " << worker_count
             << " workers, store " << DescribeLocation(options.store) << "\n";
   std::thread http([&server] { server.listen_after_bind(); });
-
-  // Supervise: restart workers that die, until asked to stop.
-  while (!g_stop) {
-    int status = 0;
-    const pid_t dead = waitpid(-1, &status, WNOHANG);
-    if (dead > 0 && workers.count(dead)) {
-      const double lived = std::chrono::duration<double>(std::chrono::steady_clock::now() - workers[dead]).count();
-      workers.erase(dead);
-      std::cerr << "rlc serve: worker " << dead << " exited (status " << status << "); starting another\n";
-      // A worker that dies at once (bad database, bad flags) must not spin the supervisor.
-      if (lived < 2.0) std::this_thread::sleep_for(std::chrono::seconds(2));
-      if (!g_stop) workers[StartWorker(options)] = std::chrono::steady_clock::now();
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
+  workers.Supervise(g_stop);
   std::cerr << "rlc serve: shutting down\n";
   server.stop();
   http.join();
-  for (const auto& [pid, started] : workers) kill(pid, SIGTERM);
-  for (const auto& [pid, started] : workers) waitpid(pid, nullptr, 0);
+  workers.StopAll();
   return 0;
 }
 

@@ -66,8 +66,8 @@ bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* 
   }
 }
 
-// The child: runs the job against its own store connection and records the outcome.
-[[noreturn]] void RunJobInChild(const WorkerOptions& options, const JobRecord& job, const std::string& worker) {
+// The job's process: within the CPU and memory limits, and never beyond its worker's life.
+void LimitJobProcess(const WorkerOptions& options) {
   prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the worker that holds the lease
   if (getppid() == 1) _exit(3);
   rlimit cpu{static_cast<rlim_t>(options.cpu_seconds_per_job), static_cast<rlim_t>(options.cpu_seconds_per_job + 5)};
@@ -79,53 +79,63 @@ bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* 
   // AddressSanitizer has reserved terabytes of shadow address space already: under an address-space
   // limit every allocation of the job would fail. The sanitizer build runs jobs without one.
 #endif
+}
+
+// Solves, storing each iteration's progress and the outcome. The exit code of the job's process.
+int RunSolveJob(JobStore& store, const WorkerOptions& options, const JobRecord& job, const std::string& worker) {
+  bool lost = false;
+  SolveOptions solve;
+  solve.max_cpu_seconds = options.cpu_seconds_per_job;
+  solve.progress = [&](const IterationProgress& p) {
+    char line[160];
+    std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
+                  p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
+    try {
+      store.AppendLog(job.id, line);
+      lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
+    } catch (const StoreUnavailable&) {
+      // The store is full or away: this iteration's progress is not kept, the solve goes on.
+    }
+    return !lost;
+  };
+  const SolveOutcome outcome = RunSolve(job.request, solve);
+  if (lost) return 4;
+  const std::string line = outcome.success ? "solved: objective " + std::to_string(outcome.objective_value)
+                                           : outcome.message;
+  const bool recorded = RecordOutcome([&] {
+    store.AppendLog(job.id, line + "\n");
+    return outcome.success ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)
+                           : store.Fail(job.id, worker, outcome.message);
+  });
+  return recorded ? 0 : 4;
+}
+
+// Walks the solve's result as the request says and stores the outcome. The exit code.
+int RunSimulationJob(JobStore& store, const JobRecord& job, const std::string& worker) {
+  const std::optional<nlohmann::json> solve = store.Result(job.parent_id);
+  if (!solve) {
+    store.Fail(job.id, worker, "the simulated solve " + job.parent_id + " has no result (deleted?)");
+    return 0;
+  }
+  std::ostringstream log;
+  const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
+  const bool recorded = RecordOutcome([&] {
+    store.AppendLog(job.id, log.str());
+    return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated");
+  });
+  return recorded ? 0 : 4;
+}
+
+// The child: runs the job against its own store connection and records the outcome.
+[[noreturn]] void RunJobInChild(const WorkerOptions& options, const JobRecord& job, const std::string& worker) {
+  LimitJobProcess(options);
   int code = 0;
   try {
     const std::unique_ptr<JobStore> opened = OpenJobStore(options.store, options.max_db_bytes);
     JobStore& store = *opened;
     // Every job records what computed it (also when it fails before any result).
     store.AppendLog(job.id, std::string("rlc ") + kVersion + ", source commit " + kSourceCommit + ", worker " + worker + "\n");
-    if (job.kind == JobKind::kSolve) {
-      bool lost = false;
-      SolveOptions solve;
-      solve.max_cpu_seconds = options.cpu_seconds_per_job;
-      solve.progress = [&](const IterationProgress& p) {
-        char line[160];
-        std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
-                      p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
-        try {
-          store.AppendLog(job.id, line);
-          lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
-        } catch (const StoreUnavailable&) {
-          // The store is full or away: this iteration's progress is not kept, the solve goes on.
-        }
-        return !lost;
-      };
-      const SolveOutcome outcome = RunSolve(job.request, solve);
-      if (lost) _exit(4);
-      const std::string line = outcome.success ? "solved: objective " + std::to_string(outcome.objective_value)
-                                               : outcome.message;
-      const bool recorded = RecordOutcome([&] {
-        store.AppendLog(job.id, line + "\n");
-        return outcome.success
-                   ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)
-                   : store.Fail(job.id, worker, outcome.message);
-      });
-      if (!recorded) code = 4;
-    } else {
-      const std::optional<nlohmann::json> solve = store.Result(job.parent_id);
-      if (!solve) {
-        store.Fail(job.id, worker, "the simulated solve " + job.parent_id + " has no result (deleted?)");
-      } else {
-        std::ostringstream log;
-        const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
-        const bool recorded = RecordOutcome([&] {
-          store.AppendLog(job.id, log.str());
-          return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated");
-        });
-        if (!recorded) code = 4;
-      }
-    }
+    code = job.kind == JobKind::kSolve ? RunSolveJob(store, options, job, worker) : RunSimulationJob(store, job, worker);
   } catch (const std::bad_alloc&) {
     try {
       OpenJobStore(options.store, options.max_db_bytes)->Fail(job.id, worker, "memory limit of " + std::to_string(options.memory_bytes_per_job / 1e9) + " GB exceeded");
@@ -185,6 +195,52 @@ void SettleJob(JobStore& store, const WorkerOptions& options, const JobRecord& j
   }
 }
 
+// Waits for the job's process to end, meanwhile extending the lease, killing the process on a
+// cancel request, a lost lease, or when `stop` has been set for longer than the grace period.
+ChildEnd WatchJob(JobStore& store, const WorkerOptions& options, const JobRecord& job, const std::string& name,
+                  pid_t child, const std::atomic<bool>& stop) {
+  ChildEnd end;
+  auto last_extension = std::chrono::steady_clock::now();
+  std::optional<std::chrono::steady_clock::time_point> stopping_since;
+  while (wait4(child, &end.status, WNOHANG, &end.usage) != child) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // A store that is briefly unreachable (a database restarting) skips a round; the job runs
+    // on, and if the lease expires meanwhile another worker takes it and this one is refused.
+    try {
+      if (Seconds(last_extension) > options.lease_seconds / 3) {
+        last_extension = std::chrono::steady_clock::now();
+        if (!store.ExtendLease(job.id, name, options.lease_seconds)) {
+          kill(child, SIGKILL);  // lost the lease: another worker owns the job now
+        }
+      }
+      const std::optional<JobRecord> now = store.Get(job.id);
+      if (!end.cancelled && now && now->cancel_requested) {
+        end.cancelled = true;
+        kill(child, SIGKILL);
+      }
+    } catch (const StoreUnavailable& e) {
+      std::cerr << "rlc worker " << name << ": " << EscapeForLog(e.what()) << "\n";
+    }
+    if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
+    if (stopping_since && !end.released && Seconds(*stopping_since) > options.grace_seconds) {
+      end.released = true;
+      kill(child, SIGKILL);
+    }
+  }
+  return end;
+}
+
+// A point of a sweep ended, however: what follows it (its simulation, a point that starts from its
+// result) is queued at once. Should this fail, reading the sweep queues it later.
+void AdvanceSweepOf(JobStore& store, const JobRecord& job, const std::string& name) {
+  if (job.kind != JobKind::kSolve || job.parent_id.empty()) return;
+  try {
+    if (const auto sweep = store.GetSweep(job.parent_id)) AdvanceSweep(store, *sweep);
+  } catch (const std::exception& e) {
+    std::cerr << "rlc worker " << name << ": could not advance sweep " << job.parent_id << ": " << EscapeForLog(e.what()) << "\n";
+  }
+}
+
 }  // namespace
 
 int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
@@ -225,48 +281,8 @@ int RunWorker(const WorkerOptions& options, const std::atomic<bool>& stop) {
     }
     if (child == 0) RunJobInChild(options, *job, name);
 
-    auto last_extension = std::chrono::steady_clock::now();
-    std::optional<std::chrono::steady_clock::time_point> stopping_since;
-    bool cancelled = false, released = false;
-    int status = 0;
-    rusage usage{};
-    while (true) {
-      const pid_t done = wait4(child, &status, WNOHANG, &usage);
-      if (done == child) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      // A store that is briefly unreachable (a database restarting) skips a round; the job runs
-      // on, and if the lease expires meanwhile another worker takes it and this one is refused.
-      try {
-        if (Seconds(last_extension) > options.lease_seconds / 3) {
-          last_extension = std::chrono::steady_clock::now();
-          if (!store.ExtendLease(job->id, name, options.lease_seconds)) {
-            kill(child, SIGKILL);  // lost the lease: another worker owns the job now
-          }
-        }
-        const std::optional<JobRecord> now = store.Get(job->id);
-        if (!cancelled && now && now->cancel_requested) {
-          cancelled = true;
-          kill(child, SIGKILL);
-        }
-      } catch (const StoreUnavailable& e) {
-        std::cerr << "rlc worker " << name << ": " << EscapeForLog(e.what()) << "\n";
-      }
-      if (stop && !stopping_since) stopping_since = std::chrono::steady_clock::now();
-      if (stopping_since && !released && Seconds(*stopping_since) > options.grace_seconds) {
-        released = true;
-        kill(child, SIGKILL);
-      }
-    }
-    SettleJob(store, options, *job, name, {cancelled, released, status, usage}, stop);
-    if (job->kind == JobKind::kSolve && !job->parent_id.empty()) {
-      // A point of a sweep ended, however: what follows it (its simulation, a point that starts
-      // from its result) is queued at once. Should this fail, reading the sweep queues it later.
-      try {
-        if (const auto sweep = store.GetSweep(job->parent_id)) AdvanceSweep(store, *sweep);
-      } catch (const std::exception& e) {
-        std::cerr << "rlc worker " << name << ": could not advance sweep " << job->parent_id << ": " << EscapeForLog(e.what()) << "\n";
-      }
-    }
+    SettleJob(store, options, *job, name, WatchJob(store, options, *job, name, child, stop), stop);
+    AdvanceSweepOf(store, *job, name);
   }
   return 0;
 }
