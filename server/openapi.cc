@@ -112,8 +112,9 @@ Schema ResultSchema() {
                           {"projected_knot", Type("integer")},
                           {"cost", Type("number")},
                           {"initial_cost", Type("number")},
-                          {"integrated_cost", Type("number")}},
-                         {"initial_cost", "integrated_cost"});
+                          {"integrated_cost", Type("number")},
+                          {"integrated_guard_at_activation", Type("number")}},
+                         {"initial_cost", "integrated_cost", "integrated_guard_at_activation"});
   return Record(
       {{"status", {{"type", "string"}, {"enum", {"solved", "unverified", "failed"}},
                    {"description", "solved: Ipopt converged and every check of verdict passed; unverified: it converged and a check failed; failed: it did not converge"}}},

@@ -83,7 +83,10 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
                         {"post_impact_state", Vec(it.post_impact[n])},
                         {"projected_knot", s.projected_knot},
                         {"cost", report.sample_costs[n]}};
-    if (verification) j["integrated_cost"] = verification->integrated_costs[n];
+    if (verification) {
+      j["integrated_cost"] = verification->integrated_costs[n];
+      j["integrated_guard_at_activation"] = verification->guards_at_activation[n];
+    }
     if (n < report.initial_sample_costs.size()) j["initial_cost"] = report.initial_sample_costs[n];
     samples.push_back(j);
   }

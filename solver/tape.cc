@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "common/json_reader.h"
+
 namespace rlc {
 namespace {
 
@@ -146,23 +148,61 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   return 0.5 * (lo + hi);
 }
 
-double FirstGuardCrossing(const HybridModel& model, const Tape& tape, int from_knot, double h) {
+GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h) {
   const auto guard = [&](double time) { return model.Guard(tape.State(time), tape.Input(time), h); };
-  for (int k = from_knot; k + 1 < tape.size(); ++k) {
-    if (!model.GuardActive(tape.x[k + 1]) || model.Guard(tape.x[k + 1], tape.u[k + 1], h) > 0.0) continue;
-    double lo = tape.t[k], hi = tape.t[k + 1];
-    if (!model.GuardActive(tape.x[k]) || guard(lo) <= 0.0) {
-      throw std::runtime_error("the tape's swing foot is below the terrain " + std::to_string(h) +
-                               " when its guard becomes active (knot " + std::to_string(k + 1) + ")");
-    }
-    for (int i = 0; i < 100 && hi - lo > 1e-14; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (guard(mid) > 0.0 ? lo : hi) = mid;
-    }
-    return hi;
+  GuardStrike strike;
+  // `lo`: the latest time known with the guard active and the foot above the ground, once armed.
+  bool armed = false;
+  double lo = tape.t[from_knot];
+  if (model.GuardActive(tape.x[from_knot])) {
+    strike.activation_time = lo;
+    strike.guard_at_activation = guard(lo);
+    armed = strike.guard_at_activation > 0.0;
   }
-  throw std::runtime_error("the tape never reaches the guard of terrain " + std::to_string(h) +
-                           "; narrow the terrain range");
+  for (int k = from_knot; k + 1 < tape.size(); ++k) {
+    if (!model.GuardActive(tape.x[k + 1])) continue;
+    if (!model.GuardActive(tape.x[k])) {
+      // The guard becomes active inside [t_k, t_k+1]: look at the foot there.
+      double before = tape.t[k], after = tape.t[k + 1];
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (before + after);
+        (model.GuardActive(tape.State(mid)) ? after : before) = mid;
+      }
+      strike.activation_time = after;
+      strike.guard_at_activation = guard(after);
+      armed = strike.guard_at_activation > 0.0;
+      lo = after;
+    }
+    const double g = model.Guard(tape.x[k + 1], tape.u[k + 1], h);
+    if (armed && g <= 0.0) {
+      double hi = tape.t[k + 1];
+      for (int i = 0; i < 100 && hi - lo > 1e-14; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (guard(mid) > 0.0 ? lo : hi) = mid;
+      }
+      strike.time = hi;
+      return strike;
+    }
+    if (g > 0.0) {
+      armed = true;
+      lo = tape.t[k + 1];
+    }
+  }
+  const TerrainSpec terrain = model.Terrain();
+  throw std::runtime_error("the tape never reaches the guard of terrain " + terrain.parameter + " " + FormatNumber(h) +
+                           " " + terrain.si_unit + " from above; narrow the terrain range");
+}
+
+double FirstGuardCrossing(const HybridModel& model, const Tape& tape, int from_knot, double h) {
+  const GuardStrike strike = FindGuardStrike(model, tape, from_knot, h);
+  if (strike.guard_at_activation <= 0.0) {
+    const TerrainSpec terrain = model.Terrain();
+    throw std::runtime_error("where the guard of terrain " + terrain.parameter + " " + FormatNumber(h) + " " +
+                             terrain.si_unit + " becomes active (t = " + FormatNumber(strike.activation_time) +
+                             " s), the tape's foot is already below that ground: guard " +
+                             FormatNumber(strike.guard_at_activation));
+  }
+  return strike.time;
 }
 
 }  // namespace rlc

@@ -52,10 +52,23 @@ class Tape {
   std::vector<double> phase_;
 };
 
-// The first time after knot `from_knot` at which the tape (state and input) reaches the guard of
-// terrain h from its positive side while the guard is active, by bisection on the interpolant.
-// Throws std::runtime_error when the foot is already below the terrain as the guard becomes active,
-// or when the tape never reaches that guard.
+// Where the tape strikes the guard of terrain h after knot `from_knot`: the first zero the guard
+// reaches from its positive side while active (bisection on the interpolant).
+struct GuardStrike {
+  double time = 0.0;
+  // Where the guard became active (the compass gait's legs cross, the SLIP passes its apex; the
+  // knot `from_knot` when it is active there) and the guard there, in the guard's units: negative
+  // when the foot is then already below that ground, and the strike is the guard's next zero from
+  // above.
+  double activation_time = 0.0;
+  double guard_at_activation = 0.0;
+};
+// Throws std::runtime_error when the tape never strikes that guard.
+GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h);
+
+// The strike's time, for a tape whose foot must be above the ground where the guard becomes
+// active: throws std::runtime_error when it is not (guard <= 0 there), or when the tape never
+// strikes the guard.
 double FirstGuardCrossing(const HybridModel& model, const Tape& tape, int from_knot, double h);
 
 }  // namespace rlc

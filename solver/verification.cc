@@ -118,7 +118,12 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
 
   // Each sample on the re-integrated tape.
   for (const CycleSample& s : layout.samples) {
-    const double t_c = FirstGuardCrossing(model, integrated, integrated.post_impact_knot + 1, s.value);
+    // A foot that grazes the ground where the guard becomes active (the program's clearance
+    // constraint active there, met to its tolerance) strikes at the guard's next zero from above;
+    // the verdict judges how far below the ground it was.
+    const GuardStrike strike = FindGuardStrike(model, integrated, integrated.post_impact_knot + 1, s.value);
+    v.guards_at_activation.push_back(strike.guard_at_activation);
+    const double t_c = strike.time;
     const Eigen::VectorXd x_minus = integrated.State(t_c);
     const Eigen::VectorXd post = model.Reset(x_minus, integrated.Input(t_c));
     const double tau = integrated.TimeOfPhase(model, model.Phase(post));
@@ -200,6 +205,13 @@ Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
     check("objective_gap", scale > 0 ? gap / scale : 0.0, tolerances.objective_gap, gap <= allowed,
           "the collocated and re-integrated objectives differ (" + FormatNumber(report.objective) + " against " +
               FormatNumber(verification->integrated_objective) + "), relative");
+    const std::vector<double>& guards = verification->guards_at_activation;
+    const auto lowest = std::min_element(guards.begin(), guards.end());
+    const double lowest_guard = lowest == guards.end() ? 0.0 : *lowest;
+    check("clearance_at_activation", lowest_guard, -tolerances.clearance_at_activation,
+          lowest_guard >= -tolerances.clearance_at_activation,
+          "where its guard becomes active (the compass gait's legs cross), the re-integrated foot is below the "
+          "ground of sample " + std::to_string(lowest - guards.begin()) + ": its guard there is");
     check("riccati_sweep", verification->riccati_sweep_difference, tolerances.riccati_sweep,
           verification->riccati_sweep_difference <= tolerances.riccati_sweep,
           "S differs from the independent Riccati sweep by, relative,");

@@ -26,6 +26,9 @@ struct Verification {
   double integrated_worst_cost = 0.0;
   double integrated_objective = 0.0;     // the problem's objective, recomputed
   double integrated_period = 0.0;
+  // Per sample, on the re-integrated tape, the guard where it becomes active (the compass gait's
+  // legs crossing): negative when the foot is then below that sample's ground.
+  std::vector<double> guards_at_activation;
 };
 
 // Throws std::runtime_error when the re-integrated tape falls or misses a guard.
@@ -46,11 +49,16 @@ struct VerdictTolerances {
   // by tens of percent (BENCHMARKS, warm starts: 64-72 %); the collocation's own error is 3e-5 at
   // the paper's Q and 3.3 % at Q = 1e4 (the survival example).
   double riccati_sweep = 5e-2;
+  // The guard of each sample where it becomes active on the re-integrated tape >= -this (guard
+  // units: rad of slope, m of height). The program's clearance constraint holds it >= 0 at the
+  // activation knot; where that constraint is active (the paper's example: the shallowest slope),
+  // the re-integration lands a little either side of zero.
+  double clearance_at_activation = 1e-4;
 };
 
 struct VerdictCheck {
   std::string name;  // constraint_violation, cost_to_go_definite, reintegration, closure,
-                     // objective_gap, riccati_sweep
+                     // objective_gap, clearance_at_activation, riccati_sweep
   double value = 0.0;
   double tolerance = 0.0;
   bool passed = false;

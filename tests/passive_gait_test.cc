@@ -6,6 +6,7 @@
 #include <complex>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -200,6 +201,69 @@ TEST(PassiveGaitTest, TapeCoversTheCycleAndItsMargins) {
   // The phase is inverted.
   const double tau = tape.t[p0] + 0.3 * gait.period;
   EXPECT_NEAR(tape.TimeOfPhase(model, model.Phase(tape.State(tau))), tau, 1e-10);
+}
+
+// The guard's strike on a tape where the foot grazes the ground as the legs cross. On the 5-degree
+// passive tape the legs cross at stance angle st_a, where the compass gait's guard h - st_a is the
+// foot's clearance of a slope h: a slope just below st_a puts the foot below the ground there.
+TEST(PassiveGaitTest, GuardStrikeOfAFootThatGrazesWhereTheLegsCross) {
+  const CompassGait model = DefaultCompassGait();
+  const PassiveGait gait = FindPassiveGait(model, kFiveDegrees, PassiveGaitGuess(model, kFiveDegrees));
+  Tape tape = PassiveTape(model, gait, 0.5 * gait.period, 0.5 * gait.period);
+  const int from = tape.post_impact_knot + 1;
+  // The crossing, located here on the interpolant by bisection of st - sw.
+  double lo = tape.t[from], hi = tape.t[tape.pre_impact_knot];
+  ASSERT_FALSE(model.GuardActive(tape.State(lo)));
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (model.GuardActive(tape.State(mid)) ? hi : lo) = mid;
+  }
+  const double st_a = tape.State(hi)[0];
+  // A knot 1e-7 s after the crossing, on the same interpolant (a cubic split where its value and
+  // slope are kept is the same cubic): there the grazing foot below is still below the ground,
+  // as at the re-integrated tape's knot that the verdict once took for the strike.
+  {
+    const double t_knot = hi + 1e-7;
+    const int i = tape.Interval(t_knot) + 1;
+    const Eigen::VectorXd x = tape.State(t_knot), xdot = tape.StateRate(t_knot), u = tape.Input(t_knot);
+    tape.t.insert(tape.t.begin() + i, t_knot);
+    tape.x.insert(tape.x.begin() + i, x);
+    tape.xdot.insert(tape.xdot.begin() + i, xdot);
+    tape.u.insert(tape.u.begin() + i, u);
+    ++tape.pre_impact_knot;
+    ASSERT_GT(i, from);
+    ASSERT_TRUE(model.GuardActive(tape.x[i]));
+    ASSERT_LT(model.Guard(tape.x[i], tape.u[i], st_a - 1e-6), 0.0);
+  }
+  const auto guard = [&](double t, double h) { return model.Guard(tape.State(t), tape.Input(t), h); };
+
+  // 1e-6 below: the strike is the guard's next zero from above, after the foot has come up.
+  const double below = st_a - 1e-6;
+  const GuardStrike grazed = FindGuardStrike(model, tape, from, below);
+  EXPECT_NEAR(grazed.activation_time, hi, 1e-12);
+  EXPECT_NEAR(grazed.guard_at_activation, -1e-6, 1e-9);
+  EXPECT_GT(grazed.time, grazed.activation_time + 0.1 * gait.period);
+  EXPECT_LT(std::fabs(guard(grazed.time, below)), 1e-9);
+  EXPECT_GT(guard(grazed.time - 1e-3, below), 0.0);
+  try {
+    FirstGuardCrossing(model, tape, from, below);
+    ADD_FAILURE() << "a foot below the ground where the legs cross is accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("slope"), std::string::npos) << what;
+    EXPECT_NE(what.find("below that ground: guard -"), std::string::npos) << what;
+  }
+
+  // 1e-6 above: the same strike, and nothing to complain of.
+  const double above = st_a + 1e-6;
+  const GuardStrike clear = FindGuardStrike(model, tape, from, above);
+  EXPECT_NEAR(clear.guard_at_activation, 1e-6, 1e-9);
+  EXPECT_GT(clear.time, clear.activation_time + 0.1 * gait.period);
+  EXPECT_LT(std::fabs(guard(clear.time, above)), 1e-9);
+  EXPECT_EQ(FirstGuardCrossing(model, tape, from, above), clear.time);
+
+  // The nominal slope: the strike is the tape's own impact.
+  EXPECT_NEAR(FirstGuardCrossing(model, tape, from, kFiveDegrees), tape.t[tape.pre_impact_knot], 1e-9);
 }
 
 }  // namespace

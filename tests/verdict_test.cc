@@ -32,6 +32,7 @@ Verification GoodVerification() {
   v.closure_error = 5.5e-6;
   v.riccati_sweep_difference = 3.2e-5;
   v.integrated_objective = 0.0165663;
+  v.guards_at_activation = {1.3e-6, 0.026, 0.052, 0.079, 0.105};
   return v;
 }
 
@@ -43,7 +44,7 @@ TEST(VerdictTest, SolvedWhenConvergedAndEveryCheckPasses) {
   EXPECT_EQ(verdict.status, "solved");
   EXPECT_EQ(verdict.convergence, "solve_succeeded");
   EXPECT_TRUE(Failed(verdict).empty());
-  EXPECT_EQ(verdict.checks.size(), 5u);
+  EXPECT_EQ(verdict.checks.size(), 6u);
   EXPECT_EQ(verdict.Explanation(), "");
   const nlohmann::json j = VerdictJson(verdict);
   EXPECT_EQ(j.at("status"), "solved");
@@ -71,6 +72,7 @@ TEST(VerdictTest, EachCheckFailsOnItsOwn) {
       // The loophole of DESIGN section 3: collocated 0.0106, re-integrated 0.0187.
       {"objective_gap", [](SolveReport* r, Verification* v) { r->objective = 0.0106; v->integrated_objective = 0.0187; }},
       {"riccati_sweep", [](SolveReport*, Verification* v) { v->riccati_sweep_difference = 0.64; }},
+      {"clearance_at_activation", [](SolveReport*, Verification* v) { v->guards_at_activation[1] = -2e-4; }},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.check);
@@ -92,9 +94,20 @@ TEST(VerdictTest, JustInsideEachToleranceStillPasses) {
   r.smallest_cost_to_go_eigenvalue = -0.9e-4;
   v.closure_error = 0.9e-3;
   v.riccati_sweep_difference = 0.049;  // the survival example is at 3.3 %
+  v.guards_at_activation[0] = -0.9e-4;   // a 2-degree sample grazing (measured: -1.9e-6 at N = 18)
   r.objective = 1.0;
   v.integrated_objective = 1.009;
   EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
+}
+
+TEST(VerdictTest, AFootBelowTheGroundWhereTheLegsCrossNamesItsSample) {
+  Verification v = GoodVerification();
+  v.guards_at_activation[3] = -0.01;
+  const Verdict verdict = JudgeSolve(GoodReport(), &v, "");
+  EXPECT_EQ(Failed(verdict), std::vector<std::string>{"clearance_at_activation"});
+  EXPECT_NE(verdict.Explanation().find("below the ground of sample 3: its guard there is -0.01 (tolerance -0.0001)"),
+            std::string::npos)
+      << verdict.Explanation();
 }
 
 TEST(VerdictTest, TinyObjectivesCompareAgainstTheInitialOne) {
