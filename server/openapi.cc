@@ -86,6 +86,14 @@ Schema JobSchema(bool solve) {
     properties["objective"] = Type("string");
     properties["sweep_id"] = {{"type", "string"}, {"description", "the sweep this solve is a point of"}};
     optional.push_back("sweep_id");
+    properties["summary"] = Record(
+        {{"label", Nullable("string")},
+         {"Q", Numbers()},
+         {"R", Numbers()},
+         {"samples", Type("integer")},
+         {"terrain", Record({{"parameter", Type("string")}, {"unit", Type("string")}, {"nominal", Type("number")},
+                             {"distribution", Type("string")}, {"low", Type("number")}, {"high", Type("number")}})}},
+        {}, "what tells solves apart: the label given at submission, Q, R, K and the terrain range (its unit)");
   } else {
     properties["solve_id"] = Type("string");
   }
@@ -96,6 +104,12 @@ Schema JobSchema(bool solve) {
 Schema ListSchema(const std::string& item) {
   return Record({{"items", ArrayOf(Ref(item))},
                  {"next_cursor", {{"type", "string"}, {"nullable", true}, {"description", "null on the last page"}}}});
+}
+
+// What computed a result (results of rlc before 0.1.0's source commit record lack it).
+Schema BuildSchema() {
+  return Record({{"version", Type("string")}, {"commit", Type("string")}}, {},
+                "the rlc version and the source commit that computed it (\"unknown\" when built without git)");
 }
 
 Schema ResultSchema() {
@@ -178,8 +192,9 @@ Schema ResultSchema() {
                                 {"integrated_worst_case_cost_to_go", Type("number")},
                                 {"integrated_period", Type("number")}})},
        {"verification_error", Type("string")},
-       {"deadbeat", {{"type", "object"}, {"description", "the SLIP's optimised leg-angle law against the deadbeat law (Fig. 7)"}}}},
-      {"verification", "verification_error", "deadbeat", "verdict"}, "A solve's result (README \"Result JSON\")");
+       {"deadbeat", {{"type", "object"}, {"description", "the SLIP's optimised leg-angle law against the deadbeat law (Fig. 7)"}}},
+       {"rlc", BuildSchema()}},
+      {"verification", "verification_error", "deadbeat", "verdict", "rlc"}, "A solve's result (README \"Result JSON\")");
 }
 
 Schema SimulationSchema() {
@@ -204,8 +219,9 @@ Schema SimulationSchema() {
                  {"survivors", Type("integer")},
                  {"walker_count", Type("integer")},
                  {"reference", Enum({"result", "passive"})},
-                 {"terrain", Record({{"distribution", Type("string")}, {"low", Type("number")}, {"high", Type("number")}, {"unit", Type("string")}})}},
-                {"scuffing"}, "Rough-terrain walkers of a result's tape");
+                 {"terrain", Record({{"distribution", Type("string")}, {"low", Type("number")}, {"high", Type("number")}, {"unit", Type("string")}})},
+                 {"rlc", BuildSchema()}},
+                {"scuffing", "rlc"}, "Rough-terrain walkers of a result's tape");
 }
 
 Schema SimulationRequestSchema(const ApiLimits& limits) {
@@ -253,7 +269,7 @@ Schema SweepSchema() {
   Schema counts = Schema::object();
   for (const char* state : {"queued", "solving", "simulating", "succeeded", "failed", "cancelled"}) counts[state] = Type("integer");
   return Record({{"id", Type("string")},
-                 {"state", Enum({"running", "succeeded", "failed"})},
+                 {"state", Enum({"running", "succeeded", "partly_failed", "failed", "cancelled"})},
                  {"created_at", Type("number")},
                  {"point_count", Type("integer")},
                  {"counts", Record(counts)},
@@ -272,7 +288,8 @@ Schema SweepTableSchema() {
                              {"survival", Nullable("number")},
                              {"iterations", Nullable("integer")},
                              {"solve_seconds", Nullable("number")},
-                             {"warm_start_from", Nullable("integer")}});
+                             {"warm_start_from", Nullable("integer")},
+                             {"reason", Nullable("string")}});
   return Record({{"id", Type("string")}, {"complete", Type("boolean")}, {"columns", Strings()}, {"rows", ArrayOf(row)}},
                 {}, "A sweep's table, one row per point");
 }
@@ -445,6 +462,12 @@ nlohmann::json Api::OpenApiDocument() {
           {"Readiness", Record({{"status", Enum({"ready"})}, {"queued", Type("integer")}})},
           {"JsonSchema", {{"type", "object"}, {"description", "a JSON Schema (OpenAPI 3.0 dialect)"}}},
           {"JsonObject", Type("object")},
+          {"ExampleList",
+           Record({{"examples", ArrayOf(Record({{"file", Type("string")}, {"title", Type("string")}, {"shows", Type("string")},
+                                                 {"expect", Type("string")}, {"problem", Ref("Problem")}}))},
+                   {"sweeps", ArrayOf(Record({{"file", Type("string")}, {"title", Type("string")}, {"shows", Type("string")},
+                                               {"expect", Type("string")}, {"sweep", Ref("SweepRequest")}}))}},
+                  {}, "examples/catalog.json, each entry with its file")},
           {"Error", ErrorSchema()}}}}}};
 }
 

@@ -10,6 +10,9 @@
 #include "solver/ipopt_options.h"
 
 namespace rlc {
+
+// The optional "label" of a problem (the schema's maxLength, which the viewer's form reads).
+constexpr int kMaxLabelCharacters = 200;
 namespace {
 
 double UnitScale(const std::string& unit) { return unit == "deg" ? std::numbers::pi / 180.0 : 1.0; }
@@ -274,6 +277,16 @@ Problem ParseProblem(const nlohmann::json& document) {
     }
     g.Finish();
   }
+  // An optional name the user gives a solve, echoed in its result and shown in lists.
+  if (root.Has("label")) {
+    const std::string label = root.String("label");
+    // Characters as JSON Schema's maxLength counts them: code points (UTF-8 lead bytes).
+    const auto characters = std::count_if(label.begin(), label.end(), [](char c) { return (c & 0xC0) != 0x80; });
+    if (characters > kMaxLabelCharacters) {
+      throw InputError("/label", "must be at most " + std::to_string(kMaxLabelCharacters) + " characters (got " +
+                                     std::to_string(characters) + ")");
+    }
+  }
   root.Finish();
   return problem;
 }
@@ -423,6 +436,8 @@ nlohmann::json ProblemSchema() {
         {"lqr", Object(WeightProperties(), {"Q", "R"}, "the periodic LQR's weights (diagonals)")},
         {"tracking", tracking},
         {"objective", Enum({"expected_cost_to_go", "worst_case_cost_to_go", "effort"}, "what the program minimises")},
+        {"label", {{"type", "string"}, {"maxLength", kMaxLabelCharacters},
+                   {"description", "a name for the solve, echoed in its result and shown in lists"}}},
         {"transcription",
          Object({{"knots", Integer(4, kMaxKnots, transcription.knots, "N intervals, knots 0..N")},
                  {"clearance", {{"type", "boolean"}, {"description", "enforce foot clearance (eq. 6)"}}},
