@@ -28,6 +28,9 @@ struct Verification {
   double integrated_period = 0.0;
   // The re-integration's largest feedback correction |u - u*| over the input range (ReintegratedTape).
   double feedback_correction = 0.0;
+  // Per sample, on the re-integrated tape, the guard where it becomes active (the compass gait's
+  // legs crossing): negative when the foot is then below that sample's ground.
+  std::vector<double> guards_at_activation;
 };
 
 // Throws std::runtime_error when the re-integrated tape falls or misses a guard.
@@ -51,11 +54,16 @@ struct VerdictTolerances {
   // The feedback that holds the re-integration to the tape, relative to the input range: a tape
   // that obeys the dynamics needs next to none (the paper's example: see RESULTS).
   double feedback_correction = 1e-2;
+  // The guard of each sample where it becomes active on the re-integrated tape >= -this (guard
+  // units: rad of slope, m of height). The program's clearance constraint holds it >= 0 at the
+  // activation knot; where that constraint is active (the paper's example: the shallowest slope),
+  // the re-integration lands a little either side of zero.
+  double clearance_at_activation = 1e-4;
 };
 
 struct VerdictCheck {
   std::string name;  // constraint_violation, cost_to_go_definite, reintegration, closure,
-                     // objective_gap, riccati_sweep, feedback_correction
+                     // objective_gap, clearance_at_activation, feedback_correction, riccati_sweep
   double value = 0.0;
   double tolerance = 0.0;
   bool passed = false;
