@@ -141,6 +141,7 @@ nlohmann::json JobJson(const JobRecord& job) {
     j["links"]["progress"] = base + job.id + "/progress";
     j["links"]["phase"] = base + job.id + "/phase";
     if (!job.parent_id.empty()) j["sweep_id"] = job.parent_id;  // a point of a sweep
+    j["verdict"] = job.verdict;
     if (job.request.is_object() && job.request.contains("objective")) j["objective"] = job.request["objective"];
     else j["objective"] = "expected_cost_to_go";
     // What tells solves apart in a list: the user's label, the weights, K and the terrain range.

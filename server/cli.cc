@@ -337,7 +337,8 @@ int Sweep(const CommandLine& line, std::ostream& out, std::ostream& err) {
   nlohmann::json table = SweepTableJson(*store, sweep);
   table["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out << table.dump(2) << "\n";
-  return SweepStatusJson(*store, sweep)["state"] == "succeeded" ? 0 : 1;
+  const std::string state = SweepStatusJson(*store, sweep)["state"];
+  return state == "succeeded" ? 0 : state == "unverified" ? 3 : 1;
 }
 
 // Cancels a sweep (every point that has not ended, and those still to come) or one job, by id.

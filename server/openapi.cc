@@ -86,6 +86,16 @@ Schema JobSchema(bool solve) {
     properties["objective"] = Type("string");
     properties["sweep_id"] = {{"type", "string"}, {"description", "the sweep this solve is a point of"}};
     optional.push_back("sweep_id");
+    properties["verdict"] = {
+        {"type", "object"},
+        {"nullable", true},
+        {"description", "null until the solve succeeded; then \"solved\", or \"unverified\" when Ipopt converged but a "
+                        "check of the solution failed (its result is kept; the result's verdict gives every check)"},
+        {"required", {"status", "failed_checks", "explanation"}},
+        {"properties",
+         {{"status", Enum({"solved", "unverified"})},
+          {"failed_checks", Strings()},
+          {"explanation", Nullable("string")}}}};
     properties["summary"] = Record(
         {{"label", Nullable("string")},
          {"Q", Numbers()},
@@ -267,9 +277,13 @@ Schema SweepRequestSchema(const ApiLimits& limits) {
 
 Schema SweepSchema() {
   Schema counts = Schema::object();
-  for (const char* state : {"queued", "solving", "simulating", "succeeded", "failed", "cancelled"}) counts[state] = Type("integer");
+  for (const char* state : {"queued", "solving", "simulating", "succeeded", "unverified", "failed", "cancelled"}) {
+    counts[state] = Type("integer");
+  }
   return Record({{"id", Type("string")},
-                 {"state", Enum({"running", "succeeded", "partly_failed", "failed", "cancelled"})},
+                 {"state", {{"type", "string"},
+                            {"enum", {"running", "succeeded", "unverified", "partly_failed", "failed", "cancelled"}},
+                            {"description", "unverified: every point walked, some of their solves unverified"}}},
                  {"created_at", Type("number")},
                  {"point_count", Type("integer")},
                  {"counts", Record(counts)},
@@ -280,7 +294,7 @@ Schema SweepSchema() {
 Schema SweepTableSchema() {
   const Schema row = Record({{"point", Type("integer")},
                              {"overrides", Type("object")},
-                             {"state", Type("string")},
+                             {"state", Enum({"queued", "solving", "simulating", "succeeded", "unverified", "failed", "cancelled"})},
                              {"solve_id", Nullable("string")},
                              {"simulation_id", Nullable("string")},
                              {"objective", Nullable("number")},

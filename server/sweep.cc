@@ -397,7 +397,7 @@ SweepRecord CancelSweep(JobStore& store, const SweepRecord& sweep) {
 namespace {
 
 struct PointView {
-  std::string state;  // queued, solving, simulating, succeeded, failed, cancelled
+  std::string state;  // queued, solving, simulating, succeeded, unverified, failed, cancelled
   std::optional<JobRecord> solve, simulation;
 };
 
@@ -419,6 +419,9 @@ PointView ViewPoint(JobStore& store, const SweepPoint& point) {
     view.state = ToString(view.solve->state);
   } else if (!view.simulation || !IsFinal(view.simulation->state)) {
     view.state = "simulating";
+  } else if (view.simulation->state == JobState::kSucceeded && view.solve->verdict.is_object() &&
+             view.solve->verdict.value("status", "") == "unverified") {
+    view.state = "unverified";  // walked, from a solve that converged but failed a check
   } else {
     view.state = ToString(view.simulation->state);
   }
@@ -428,8 +431,8 @@ PointView ViewPoint(JobStore& store, const SweepPoint& point) {
 }  // namespace
 
 nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
-  std::map<std::string, int> counts = {{"queued", 0},    {"solving", 0}, {"simulating", 0},
-                                       {"succeeded", 0}, {"failed", 0},  {"cancelled", 0}};
+  std::map<std::string, int> counts = {{"queued", 0},     {"solving", 0}, {"simulating", 0}, {"succeeded", 0},
+                                       {"unverified", 0}, {"failed", 0},  {"cancelled", 0}};
   for (const SweepPoint& point : sweep.points) ++counts[ViewPoint(store, point).state];
   const int open = counts["queued"] + counts["solving"] + counts["simulating"];
   const int n = static_cast<int>(sweep.points.size());
@@ -439,7 +442,9 @@ nlohmann::json SweepStatusJson(JobStore& store, const SweepRecord& sweep) {
   } else if (counts["succeeded"] == n) {
     state = "succeeded";
   } else if (counts["failed"] > 0) {
-    state = counts["succeeded"] > 0 ? "partly_failed" : "failed";
+    state = counts["succeeded"] + counts["unverified"] > 0 ? "partly_failed" : "failed";
+  } else if (counts["succeeded"] + counts["unverified"] == n) {
+    state = "unverified";
   } else {
     state = "cancelled";  // nothing failed: some points (or all) were cancelled
   }
@@ -483,6 +488,8 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
       if (!ended.error.empty()) row["reason"] = ended.error;
     } else if (view.state == "cancelled") {
       row["reason"] = "its solve was deleted";
+    } else if (view.state == "unverified") {
+      row["reason"] = view.solve->verdict.value("explanation", nlohmann::json(nullptr));
     }
     if (view.simulation && view.simulation->state == JobState::kSucceeded) {
       if (const auto result = store.Result(view.simulation->id)) {
@@ -491,7 +498,8 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
         row["survival"] = walkers > 0 ? result->value("survivors", 0) / static_cast<double>(walkers) : 0.0;
       }
     }
-    complete = complete && (view.state == "succeeded" || view.state == "failed" || view.state == "cancelled");
+    complete = complete && (view.state == "succeeded" || view.state == "unverified" || view.state == "failed" ||
+                            view.state == "cancelled");
     rows.push_back(std::move(row));
   }
   return {{"id", sweep.id},

@@ -105,11 +105,13 @@ bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* 
       if (lost) _exit(4);
       const std::string line = outcome.success ? "solved: objective " + std::to_string(outcome.objective_value)
                                                : outcome.message;
+      // An unverified solve keeps its result (Ipopt converged; the verdict says which checks failed).
+      const bool kept = outcome.status == "solved" || outcome.status == "unverified";
       const bool recorded = RecordOutcome([&] {
         store.AppendLog(job.id, line + "\n");
-        return outcome.success
-                   ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)
-                   : store.Fail(job.id, worker, outcome.message);
+        return kept ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status,
+                                     VerdictSummaryJson(outcome))
+                    : store.Fail(job.id, worker, outcome.message);
       });
       if (!recorded) code = 4;
     } else {
@@ -121,7 +123,7 @@ bool RecordOutcome(const std::function<bool()>& write, const std::atomic<bool>* 
         const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
         const bool recorded = RecordOutcome([&] {
           store.AppendLog(job.id, log.str());
-          return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated");
+          return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated", nullptr);
         });
         if (!recorded) code = 4;
       }

@@ -46,6 +46,12 @@ SolveOutcome RunSolve(const nlohmann::json& document, const SolveOptions& option
   return out;
 }
 
+nlohmann::json VerdictSummaryJson(const SolveOutcome& outcome) {
+  return {{"status", outcome.status},
+          {"failed_checks", outcome.result.at("verdict").at("failed_checks")},
+          {"explanation", outcome.message.empty() ? nlohmann::json(nullptr) : nlohmann::json(outcome.message)}};
+}
+
 nlohmann::json WithWarmStart(nlohmann::json problem, const nlohmann::json& result) {
   if (!problem.is_object()) throw InputError("", "must be an object (got " + JsonTypeName(problem) + ")");
   if (!result.is_object()) throw InputError("/initial_guess/result", "must be a result object (got " + JsonTypeName(result) + ")");

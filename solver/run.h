@@ -39,6 +39,10 @@ struct SolveOutcome {
 // result JSON.
 SolveOutcome RunSolve(const nlohmann::json& problem, const SolveOptions& options = {});
 
+// What a job list shows of the verdict: {"status", "failed_checks", "explanation" (null when
+// solved)}.
+nlohmann::json VerdictSummaryJson(const SolveOutcome& outcome);
+
 // The problem with its initial guess replaced by a warm start from `result`.
 nlohmann::json WithWarmStart(nlohmann::json problem, const nlohmann::json& result);
 

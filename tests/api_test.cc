@@ -200,12 +200,12 @@ class ApiTest : public ::testing::Test {
     return BodyOf(r).value("id", "");
   }
 
-  // Runs the queued job `id` to success as a worker would, storing `result`.
-  void Succeed(const std::string& id, const json& result = {{"fake", "result"}}) {
+  // Runs the queued job `id` to success as a worker would, storing `result` (and `verdict`).
+  void Succeed(const std::string& id, const json& result = {{"fake", "result"}}, const json& verdict = nullptr) {
     const std::optional<JobRecord> claimed = store_.Claim("test-worker", 60);
     ASSERT_TRUE(claimed.has_value());
     ASSERT_EQ(claimed->id, id) << "the oldest queued job should be " << id;
-    ASSERT_TRUE(store_.Complete(id, "test-worker", result, 1.25, "solve_succeeded"));
+    ASSERT_TRUE(store_.Complete(id, "test-worker", result, 1.25, "solve_succeeded", verdict));
   }
 
   std::string SubmitSimulation(const std::string& solve_id) const {
@@ -668,7 +668,7 @@ TEST_F(ApiTest, CancelRules) {
   const std::string done = SubmitSolve();
   ASSERT_EQ(store_.Claim("w", 60)->id, running);
   ASSERT_EQ(store_.Claim("w", 60)->id, done);
-  ASSERT_TRUE(store_.Complete(done, "w", json{{"fake", 1}}, 1.0, "solve_succeeded"));
+  ASSERT_TRUE(store_.Complete(done, "w", json{{"fake", 1}}, 1.0, "solve_succeeded", nullptr));
   const std::string waiting = SubmitSolve();
 
   // Queued: cancelled at once.
@@ -748,6 +748,39 @@ TEST_F(ApiTest, ResultOfASucceededSolveIsTheStoredDocument) {
   ASSERT_TRUE(store_.Fail(failed, "w", "the solve failed: Ipopt status infeasible"));
   const json problem = ExpectProblem(Handle(Request("GET", "/api/v1/solves/" + failed + "/result")), 409);
   EXPECT_NE(problem.value("detail", "").find("infeasible"), std::string::npos);
+}
+
+// An unverified solve (Ipopt converged, a check of the solution failed) is a succeeded job whose
+// verdict says so: its result is kept, downloadable and can be walked.
+TEST_F(ApiTest, AnUnverifiedSolveSucceedsWithItsVerdictAndKeepsItsResult) {
+  const std::string unverified = SubmitSolve(), solved = SubmitSolve(), queued = SubmitSolve();
+  const json verdict = {{"status", "unverified"},
+                        {"failed_checks", {"clearance_at_activation"}},
+                        {"explanation", "the solve is unverified: Ipopt converged (solve_succeeded), but where its guard "
+                                        "becomes active ... its guard there is -0.0399 (tolerance -0.0001)"}};
+  const json result = {{"status", "unverified"}, {"objective_value", 0.0417}};
+  Succeed(unverified, result, verdict);
+  const json good = {{"status", "solved"}, {"failed_checks", json::array()}, {"explanation", nullptr}};
+  Succeed(solved, {{"status", "solved"}}, good);
+
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/solves/" + unverified)));
+  EXPECT_EQ(status.at("state"), "succeeded");
+  EXPECT_EQ(status.at("verdict"), verdict);
+  EXPECT_TRUE(status.at("error").is_null());
+  const HttpResponse r = Handle(Request("GET", "/api/v1/solves/" + unverified + "/result"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(BodyOf(r), result);
+  EXPECT_EQ(BodyOf(Handle(Request("GET", "/api/v1/solves/" + solved))).at("verdict"), good);
+  EXPECT_TRUE(BodyOf(Handle(Request("GET", "/api/v1/solves/" + queued))).at("verdict").is_null());
+  // The list says it as well.
+  const json list = BodyOf(Handle(Request("GET", "/api/v1/solves")));
+  std::map<std::string, json> verdicts;
+  for (const json& item : list.at("items")) verdicts[item.at("id")] = item.at("verdict");
+  EXPECT_EQ(verdicts.at(unverified), verdict);
+  EXPECT_EQ(verdicts.at(solved), good);
+  EXPECT_TRUE(verdicts.at(queued).is_null());
+  // It can be walked like a solved one.
+  EXPECT_FALSE(SubmitSimulation(unverified).empty());
 }
 
 TEST_F(ApiTest, ListPagesWithACursorAndFilters) {
@@ -1348,6 +1381,40 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
   ExpectUnchanged(before);
 }
 
+// A sweep whose points all walked, one of them from an unverified solve, is `unverified`; that
+// point's row says so, with the verdict's explanation as its reason.
+TEST_F(ApiTest, ASweepWithAnUnverifiedPointIsUnverifiedAndSaysWhy) {
+  json body = SmallSweep();
+  body["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", {7, 8}}}};
+  const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", body.dump()));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = BodyOf(r).value("id", "");
+  const SweepRecord sweep = *store_.GetSweep(id);
+  const json verdict = {{"status", "unverified"}, {"failed_checks", {"closure"}}, {"explanation", "closure error 0.002"}};
+  Succeed(sweep.points[0].solve_id, {{"status", "solved"}},
+          {{"status", "solved"}, {"failed_checks", json::array()}, {"explanation", nullptr}});
+  Succeed(sweep.points[1].solve_id, {{"status", "unverified"}}, verdict);
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));  // submits both simulations
+  for (int i = 0; i < 2; ++i) {
+    const std::optional<JobRecord> walk = store_.Claim("test-worker", 60);
+    ASSERT_TRUE(walk.has_value());
+    ASSERT_EQ(walk->kind, JobKind::kSimulation);
+    ASSERT_TRUE(store_.Complete(walk->id, "test-worker", {{"mean_steps", 10}, {"survivors", 4}, {"walker_count", 4}}, 10.0,
+                                "simulated", nullptr));
+  }
+  const json status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  EXPECT_EQ(status.value("state", ""), "unverified") << status.dump();
+  EXPECT_EQ(status["counts"]["succeeded"], 1);
+  EXPECT_EQ(status["counts"]["unverified"], 1);
+  const json table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_TRUE(table.value("complete", false));
+  EXPECT_EQ(table["rows"][0]["state"], "succeeded");
+  EXPECT_TRUE(table["rows"][0]["reason"].is_null());
+  EXPECT_EQ(table["rows"][1]["state"], "unverified");
+  EXPECT_EQ(table["rows"][1]["reason"], "closure error 0.002");
+  EXPECT_EQ(table["rows"][1]["survival"], 1.0);
+}
+
 TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
   const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", SmallSweep().dump()));
   ASSERT_EQ(r.status, 202) << r.body;
@@ -1402,11 +1469,11 @@ TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
   ASSERT_TRUE(walk.has_value());
   ASSERT_EQ(walk->id, simulation);
   ASSERT_TRUE(store_.Complete(simulation, "test-worker", {{"mean_steps", 7.5}, {"survivors", 5}, {"walker_count", 20}},
-                              7.5, "simulated"));
+                              7.5, "simulated", nullptr));
   status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
   EXPECT_EQ(status.value("state", ""), "running");
-  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 2}, {"simulating", 0}, {"succeeded", 1}, {"failed", 1},
-                                    {"cancelled", 0}}));
+  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 2}, {"simulating", 0}, {"succeeded", 1},
+                                    {"unverified", 0}, {"failed", 1}, {"cancelled", 0}}));
 
   const json table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
   EXPECT_FALSE(table.value("complete", true));
@@ -1429,8 +1496,8 @@ TEST_F(ApiTest, SweepQueuesOneSolvePerPointThenItsSimulationAndTabulatesThem) {
   ASSERT_TRUE(store_.MarkCancelled(point3->id, "test-worker"));
   status = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
   EXPECT_EQ(status.value("state", ""), "partly_failed") << status.dump();
-  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 0}, {"simulating", 0}, {"succeeded", 1}, {"failed", 2},
-                                    {"cancelled", 1}}));
+  EXPECT_EQ(status["counts"], (json{{"queued", 0}, {"solving", 0}, {"simulating", 0}, {"succeeded", 1},
+                                    {"unverified", 0}, {"failed", 2}, {"cancelled", 1}}));
   const json final_table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
   EXPECT_TRUE(final_table.value("complete", false));
   EXPECT_TRUE(final_table["rows"][0]["reason"].is_null());
@@ -1539,7 +1606,7 @@ TEST_F(ApiTest, CancellingASweepCancelsEveryPointAndWhatWouldFollow) {
   const std::optional<JobRecord> first = store_.Claim("test-worker", 60);
   ASSERT_TRUE(first.has_value());
   ASSERT_EQ(first->id, sweep.points[0].solve_id);
-  ASSERT_TRUE(store_.Complete(first->id, "test-worker", {{"fake", "result"}}, 1.0, "solve_succeeded"));
+  ASSERT_TRUE(store_.Complete(first->id, "test-worker", {{"fake", "result"}}, 1.0, "solve_succeeded", nullptr));
   const std::optional<JobRecord> running = store_.Claim("test-worker", 60);
   ASSERT_TRUE(running.has_value());
   ASSERT_EQ(running->id, sweep.points[1].solve_id);

@@ -1419,6 +1419,31 @@ TEST(ServiceSlowTest, TwentyConcurrentSubmissionsWithTwoWorkersAllFinishWithThei
   EXPECT_EQ(db.Query("SELECT COUNT(DISTINCT worker) FROM jobs")[0][0], "2");
 }
 
+// A solve that converges to a gait whose foot is below the shallowest slope's ground where the legs
+// cross (the clearance constraint off; measured: guard -0.040 there) is unverified: the job
+// succeeds with its result kept, and its verdict names the check that failed.
+TEST(ServiceSlowTest, AnUnverifiedSolveKeepsItsResultAndNamesTheFailedCheck) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  json problem = SmallProblem(12);
+  problem["transcription"]["clearance"] = false;
+  const std::string id = Submit(client, problem);
+  const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 300);
+  ASSERT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  ASSERT_TRUE(done.at("verdict").is_object()) << done.dump();
+  EXPECT_EQ(done.at("verdict").at("status"), "unverified");
+  EXPECT_EQ(done.at("verdict").at("failed_checks"), json::array({"clearance_at_activation"}));
+  const std::string explanation = done.at("verdict").value("explanation", "");
+  EXPECT_NE(explanation.find("below the ground of sample 0"), std::string::npos) << explanation;
+  const Reply result = client.Get("/api/v1/solves/" + id + "/result");
+  ASSERT_EQ(result.status, 200) << result.body;
+  EXPECT_EQ(result.Json().at("status"), "unverified");
+  EXPECT_EQ(result.Json().at("verdict").at("failed_checks"), done.at("verdict").at("failed_checks"));
+  EXPECT_EQ(result.Json().at("problem"), problem);
+  EXPECT_NE(client.Get("/api/v1/solves/" + id + "/log").body.find("unverified"), std::string::npos);
+}
+
 // A supervisor killed with SIGKILL leaves no orphaned workers behind to serve on beside the
 // workers of the next server.
 TEST(ServiceSlowTest, WorkersDoNotOutliveAKilledServer) {

@@ -20,7 +20,7 @@ FINAL_STATES = ("succeeded", "failed", "cancelled")
 
 def _sweep_text(status):
     counts = status["counts"]
-    done = counts["succeeded"] + counts["failed"] + counts["cancelled"]
+    done = counts["succeeded"] + counts.get("unverified", 0) + counts["failed"] + counts["cancelled"]
     text = f"{done}/{status['point_count']} points final  " + "  ".join(f"{k} {v}" for k, v in counts.items() if v)
     return text, done / max(1, status["point_count"])
 

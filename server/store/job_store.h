@@ -59,6 +59,10 @@ struct JobRecord {
   // Summary columns filled at completion (for lists).
   std::optional<double> objective_value;
   std::string solver_status;
+  // A solve's verdict (solver/verification.h): {"status": "solved" or "unverified",
+  // "failed_checks": [...], "explanation": "..."}; null for simulations and unfinished jobs. An
+  // unverified solve is a succeeded job with its result kept: Ipopt converged, a check did not pass.
+  nlohmann::json verdict;
   // Latest progress (for the status route); reset when a new attempt starts.
   std::optional<int> progress_iteration;
   std::optional<double> progress_objective, progress_violation, progress_elapsed;
@@ -167,11 +171,11 @@ class JobStore {
   // The concatenated log ("" for unknown ids).
   virtual std::string Log(const std::string& id) = 0;
   // running -> succeeded; the result is stored whole in the same transaction as the state
-  // change. Refused (false, nothing changed) if the worker lost its lease or the job is no longer
-  // running.
+  // change, with the summary columns (`verdict`: null for a simulation). Refused (false, nothing
+  // changed) if the worker lost its lease or the job is no longer running.
   virtual bool Complete(const std::string& id, const std::string& worker,
                         const nlohmann::json& result, std::optional<double> objective_value,
-                        const std::string& solver_status) = 0;
+                        const std::string& solver_status, const nlohmann::json& verdict) = 0;
   // running -> failed (final, not retried). False if the lease was lost.
   virtual bool Fail(const std::string& id, const std::string& worker, const std::string& error) = 0;
   // queued -> cancelled at once; running -> cancel_requested (the worker sees it and calls

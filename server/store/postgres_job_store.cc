@@ -108,6 +108,10 @@ CREATE TABLE sweep_points (
 ALTER TABLE jobs ADD COLUMN client TEXT NOT NULL DEFAULT '';
 CREATE INDEX jobs_client_queued ON jobs (client) WHERE state = 'queued';
 )sql",
+    // 4: a succeeded solve's verdict (SQLite's version 5).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN verdict TEXT NOT NULL DEFAULT '';
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 

@@ -24,7 +24,7 @@ constexpr const char* kJobColumns =
     "id, kind, state, model, parent_id, request, attempts, max_attempts, worker, "
     "lease_expires_at, created_at, started_at, finished_at, cancel_requested, error, "
     "objective_value, solver_status, progress_iteration, progress_objective, progress_violation, "
-    "progress_elapsed";
+    "progress_elapsed, verdict";
 
 std::string JobSelect(const std::string& where) { return std::string("SELECT ") + kJobColumns + " FROM jobs " + where; }
 
@@ -54,6 +54,7 @@ JobRecord ReadJob(const SqlResult& rows, int row) {
   job.progress_objective = rows.OptionalReal(row, 18);
   job.progress_violation = rows.OptionalReal(row, 19);
   job.progress_elapsed = rows.OptionalReal(row, 20);
+  if (!rows.Text(row, 21).empty()) job.verdict = ParseStoredJson(rows.Text(row, 21), "verdict of job " + job.id);
   return job;
 }
 
@@ -371,7 +372,8 @@ std::string SqlJobStore::Log(const std::string& id) {
 }
 
 bool SqlJobStore::Complete(const std::string& id, const std::string& worker, const nlohmann::json& result,
-                           std::optional<double> objective_value, const std::string& solver_status) {
+                           std::optional<double> objective_value, const std::string& solver_status,
+                           const nlohmann::json& verdict) {
   const std::string body = Dump(result);  // before taking the lock: results can be large
   std::lock_guard lock(mutex_);
   SqlDatabase& db = Db();
@@ -379,7 +381,8 @@ bool SqlJobStore::Complete(const std::string& id, const std::string& worker, con
   SqlParams p;
   const std::string set = "state = 'succeeded', finished_at = " + db.Now(p) +
                           ", lease_expires_at = 0, objective_value = " + p.OptionalReal(objective_value) +
-                          ", solver_status = " + p.Text(solver_status) + ", error = ''";
+                          ", solver_status = " + p.Text(solver_status) +
+                          ", verdict = " + p.Text(verdict.is_null() ? "" : Dump(verdict)) + ", error = ''";
   if (db.Run("UPDATE jobs SET " + set + " WHERE id = " + p.Text(id) + " AND worker = " + p.Text(worker) +
                  " AND state = 'running'",
              p)

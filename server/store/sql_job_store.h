@@ -28,7 +28,8 @@ class SqlJobStore : public JobStore {
   void AppendLog(const std::string& id, const std::string& text) override;
   std::string Log(const std::string& id) override;
   bool Complete(const std::string& id, const std::string& worker, const nlohmann::json& result,
-                std::optional<double> objective_value, const std::string& solver_status) override;
+                std::optional<double> objective_value, const std::string& solver_status,
+                const nlohmann::json& verdict) override;
   bool Fail(const std::string& id, const std::string& worker, const std::string& error) override;
   bool RequestCancel(const std::string& id) override;
   bool MarkCancelled(const std::string& id, const std::string& worker) override;

@@ -107,6 +107,10 @@ CREATE INDEX jobs_parent ON jobs (parent_id);
 ALTER TABLE jobs ADD COLUMN client TEXT NOT NULL DEFAULT '';
 CREATE INDEX jobs_client_state ON jobs (client, state);
 )sql",
+    // 5: a succeeded solve's verdict (JSON: status solved or unverified, the failed checks).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN verdict TEXT NOT NULL DEFAULT '';
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 

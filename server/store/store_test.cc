@@ -248,7 +248,7 @@ TEST_F(SqliteStoreTest, NewFileHasCurrentSchemaAndWal) {
   { SqliteJobStore store(path_); }
   RawDb db(path_);
   EXPECT_EQ(db.Int("PRAGMA user_version"), SqliteJobStore::SchemaVersion());
-  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 4);
+  EXPECT_EQ(SqliteJobStore::SchemaVersion(), 5);
   EXPECT_EQ(db.Text("PRAGMA journal_mode"), "wal");
   // Reopening an up-to-date file changes nothing.
   { SqliteJobStore again(path_); }
@@ -621,7 +621,7 @@ TEST_P(StoreTest, OldWorkerIsRefusedAfterItsLeaseWasTaken) {
   EXPECT_FALSE(reclaimed->progress_iteration.has_value());  // a new attempt starts clean
   EXPECT_TRUE(store->Progress(id).empty());
 
-  EXPECT_FALSE(store->Complete(id, "old", json{{"stale", true}}, 1.0, "Solve_Succeeded"));
+  EXPECT_FALSE(store->Complete(id, "old", json{{"stale", true}}, 1.0, "Solve_Succeeded", nullptr));
   EXPECT_FALSE(store->AppendProgress(id, "old", {2, 9.0, 0.1, 0.02}));
   EXPECT_FALSE(store->ExtendLease(id, "old", 600));
   EXPECT_FALSE(store->Fail(id, "old", "stale failure"));
@@ -643,7 +643,7 @@ TEST_P(StoreTest, OldWorkerIsRefusedAfterItsLeaseWasTaken) {
 
   // The new holder is unaffected.
   EXPECT_TRUE(store->AppendProgress(id, "new", {1, 8.0, 0.0, 0.5}));
-  EXPECT_TRUE(store->Complete(id, "new", json{{"fresh", true}}, 8.0, "Solve_Succeeded"));
+  EXPECT_TRUE(store->Complete(id, "new", json{{"fresh", true}}, 8.0, "Solve_Succeeded", nullptr));
   EXPECT_EQ(store->Result(id), (json{{"fresh", true}}));
   EXPECT_EQ(store->Progress(id).size(), 1u);
 }
@@ -682,7 +682,7 @@ TEST_P(StoreTest, CancelRunningJobThroughTheWorker) {
   EXPECT_GT(job->finished_at, 0);
   EXPECT_FALSE(store->RequestCancel(id));
   EXPECT_FALSE(store->MarkCancelled(id, "w"));
-  EXPECT_FALSE(store->Complete(id, "w", json::object(), std::nullopt, ""));
+  EXPECT_FALSE(store->Complete(id, "w", json::object(), std::nullopt, "", nullptr));
 }
 
 TEST_P(StoreTest, ReleasePutsTheJobBackUnlessCancelWasRequested) {
@@ -749,7 +749,7 @@ TEST_P(StoreTest, DeleteRules) {
   store->AppendLog(done, "solving\n");
   store->AppendLog(keep, "solving too\n");
   EXPECT_FALSE(store->Delete(done));  // running
-  ASSERT_TRUE(store->Complete(done, "w", json{{"x", 1}}, 1.0, "Solve_Succeeded"));
+  ASSERT_TRUE(store->Complete(done, "w", json{{"x", 1}}, 1.0, "Solve_Succeeded", nullptr));
   EXPECT_GT(count_rows(done), 3);
   EXPECT_TRUE(store->Delete(done));
   EXPECT_EQ(count_rows(done), 0);
@@ -952,7 +952,8 @@ TEST_P(StoreTest, ResultIsStoredAndReadBackWhole) {
   EXPECT_FALSE(store->Result(id).has_value());
   ASSERT_TRUE(store->Claim("w", 60).has_value());
   EXPECT_FALSE(store->Result(id).has_value());
-  ASSERT_TRUE(store->Complete(id, "w", result, 12.5, "Solve_Succeeded"));
+  const json verdict = {{"status", "unverified"}, {"failed_checks", {"closure"}}, {"explanation", "the solve is unverified"}};
+  ASSERT_TRUE(store->Complete(id, "w", result, 12.5, "Solve_Succeeded", verdict));
   const auto stored = store->Result(id);
   ASSERT_TRUE(stored.has_value());
   EXPECT_EQ(*stored, result);
@@ -962,8 +963,10 @@ TEST_P(StoreTest, ResultIsStoredAndReadBackWhole) {
   EXPECT_EQ(job->state, JobState::kSucceeded);
   EXPECT_EQ(job->objective_value, 12.5);
   EXPECT_EQ(job->solver_status, "Solve_Succeeded");
+  EXPECT_EQ(job->verdict, verdict);
+  EXPECT_EQ(store->List({}).jobs.front().verdict, verdict);
   EXPECT_GE(job->finished_at, job->started_at);
-  EXPECT_FALSE(store->Complete(id, "w", json{{"second", true}}, 1.0, "again"));
+  EXPECT_FALSE(store->Complete(id, "w", json{{"second", true}}, 1.0, "again", nullptr));
   EXPECT_EQ(*store->Result(id), result);
   EXPECT_FALSE(store->Fail(id, "w", "too late"));
   EXPECT_EQ(store->Get(id)->state, JobState::kSucceeded);
@@ -1115,6 +1118,7 @@ INSERT INTO results (job_id, body) VALUES ('00000000000000aa', '{"cost":[1,2,3]}
   EXPECT_EQ(old_job->worker, "old-worker");
   EXPECT_EQ(old_job->created_at, 100.0);
   EXPECT_EQ(old_job->solver_status, "");  // a column the old binary did not have
+  EXPECT_TRUE(old_job->verdict.is_null());
   EXPECT_FALSE(old_job->progress_iteration.has_value());
   EXPECT_EQ(store.Result("00000000000000aa"), (json{{"cost", {1, 2, 3}}}));
   EXPECT_EQ(store.Log("00000000000000aa"), "old log\n");
@@ -1139,8 +1143,9 @@ INSERT INTO results (job_id, body) VALUES ('00000000000000aa', '{"cost":[1,2,3]}
   EXPECT_EQ(claimed->parent_id, "00000000000000aa");
   ASSERT_TRUE(store.AppendProgress(claimed->id, "w", {3, 1.5, 0.0, 2.0}));
   EXPECT_EQ(store.Get(claimed->id)->progress_iteration, 3);
-  ASSERT_TRUE(store.Complete(claimed->id, "w", json{{"ok", true}}, std::nullopt, "Done"));
+  ASSERT_TRUE(store.Complete(claimed->id, "w", json{{"ok", true}}, std::nullopt, "Done", json{{"status", "solved"}}));
   EXPECT_EQ(store.Get(claimed->id)->solver_status, "Done");
+  EXPECT_EQ(store.Get(claimed->id)->verdict, (json{{"status", "solved"}}));
 
   // Deleting still cascades over the migrated tables.
   EXPECT_TRUE(store.Delete("00000000000000aa"));
@@ -1270,7 +1275,7 @@ class PostgresStoreTest : public ::testing::Test {
 
 TEST_F(PostgresStoreTest, NewDatabaseHasCurrentSchemaAndReopeningChangesNothing) {
   { PostgresJobStore store(schema_->Url()); }
-  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 3);
+  EXPECT_EQ(PostgresJobStore::SchemaVersion(), 4);
   EXPECT_EQ(schema_->Int("SELECT version FROM rlc_schema"), PostgresJobStore::SchemaVersion());
   EXPECT_EQ(schema_->Int("SELECT COUNT(*) FROM rlc_schema"), 1);
   // The tables are in the test's schema, not in public.

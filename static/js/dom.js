@@ -60,6 +60,15 @@ export function stateBadge(state) {
   return el('span', { class: `badge state-${state}`, text: state });
 }
 
+// A solve job's badge: its state, or "unverified" for a solve that succeeded (Ipopt converged, the
+// result is kept) but failed a check of its verdict, which the badge's title explains.
+export function jobBadge(job) {
+  if (job.state === 'succeeded' && job.verdict && job.verdict.status === 'unverified') {
+    return el('span', { class: 'badge state-unverified', text: 'unverified', title: job.verdict.explanation || '' });
+  }
+  return stateBadge(job.state);
+}
+
 let toastTimer = null;
 export function toast(message) {
   const node = document.getElementById('toast');

@@ -3,7 +3,7 @@
 // ticked and opened side by side in the compare view.
 
 import { api } from './api.js';
-import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge, tableWrap } from './dom.js';
+import { clear, el, formatDuration, formatNumber, formatTime, jobBadge, jobDuration, poll, tableWrap } from './dom.js';
 import { labelText, SameModelSelection, terrainRangeText, weightsText } from './summary.js';
 
 const POLL_MS = 2000;
@@ -77,7 +77,7 @@ export function mountList(view, ctx) {
       body.append(el('tr', { dataset: { solveId: job.id, state: job.state } },
         el('td', {}, box),
         el('td', {}, el('a', { href: `#/solves/${job.id}`, class: 'mono', text: job.id })),
-        el('td', {}, stateBadge(job.state), job.cancel_requested && job.state === 'running' ? ' cancelling' : ''),
+        el('td', {}, jobBadge(job), job.cancel_requested && job.state === 'running' ? ' cancelling' : ''),
         el('td', { text: job.model }),
         el('td', { text: job.objective || '' }),
         el('td', { class: 'num', text: job.objective_value !== null ? formatNumber(job.objective_value, 5) : '—' }),

@@ -4,7 +4,7 @@
 
 import { api } from './api.js';
 import { axis, chartCard, COLORS, destroyCharts, downloadText, lineDataset, logTick, makeChart, getChart } from './charts.js';
-import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge, toast } from './dom.js';
+import { clear, el, formatDuration, formatNumber, formatTime, jobBadge, jobDuration, poll, toast } from './dom.js';
 import { renderControl, renderFlightPortraits, renderLegAngleLaw, renderPhasePortraits, renderSamplesTable, tapeCsv } from './figures.js';
 import { mountRollouts } from './rollouts.js';
 import { mountAnimation } from './animation.js';
@@ -134,7 +134,7 @@ export function mountSolve(view, ctx, id, initialTab) {
 
   // ---- Summary ---------------------------------------------------------------------------------
   function renderSummary() {
-    clear(badge).append(stateBadge(job.state));
+    clear(badge).append(jobBadge(job));
     const rows = [
       ...(job.summary?.label ? [['Label', job.summary.label]] : []),
       ['Model', job.model],
@@ -161,9 +161,10 @@ export function mountSolve(view, ctx, id, initialTab) {
     deleteButton.hidden = active;
     resubmit.hidden = !(job.state === 'succeeded' || job.state === 'failed');
     compareLink.hidden = job.state !== 'succeeded';
-    if (job.error) {
+    const unverified = job.verdict && job.verdict.status === 'unverified' ? job.verdict.explanation : '';
+    if (job.error || unverified) {
       message.hidden = false;
-      message.textContent = job.error;
+      message.textContent = job.error || unverified;
     } else {
       message.hidden = true;
     }

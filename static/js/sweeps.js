@@ -14,7 +14,7 @@ const POLL_MS = 1500;
 const RECENT_KEY = 'rlc-sweeps';
 const META_KEY = 'rlc-sweep-labels';
 const MAX_RECENT = 20;
-const STATES = ['queued', 'solving', 'simulating', 'succeeded', 'failed', 'cancelled'];
+const STATES = ['queued', 'solving', 'simulating', 'succeeded', 'unverified', 'failed', 'cancelled'];
 const Y_COLUMNS = [
   ['survival', 'survival (share of walkers)'],
   ['mean_steps', 'mean steps'],
@@ -332,7 +332,9 @@ function mountSweep(view, ctx, id) {
     const outcome = status.state === 'partly_failed' || status.state === 'failed'
       ? ` · ${status.counts.succeeded} of ${status.point_count} points succeeded, ${status.counts.failed} failed` +
         (status.counts.cancelled ? `, ${status.counts.cancelled} cancelled` : '') + ' (the table says why)'
-      : status.state === 'cancelled' ? ` · cancelled: ${status.counts.succeeded} of ${status.point_count} points had succeeded` : '';
+      : status.state === 'unverified'
+        ? ` · ${status.counts.unverified} of ${status.point_count} points from unverified solves (the table says which checks failed)`
+        : status.state === 'cancelled' ? ` · cancelled: ${status.counts.succeeded} of ${status.point_count} points had succeeded` : '';
     note.textContent = `Submitted ${formatTime(status.created_at)}` + outcome +
       (status.state === 'running' ? ` · updating every ${POLL_MS / 1000} s · ${new Date().toLocaleTimeString()}` : '');
     note.dataset.notDone = notDone;

@@ -941,6 +941,28 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     assert.deepEqual(asked, [], 'no request for the result of a failed solve');
   });
 
+  it('marks an unverified solve in the list and on its page, saying which check failed', async () => {
+    // The clearance constraint off: Ipopt converges to a gait whose foot is below the 2-degree
+    // ground where the legs cross (guard -0.04 there), which the verdict refuses.
+    const scuffing = smallExample();
+    scuffing.transcription.knots = 12;
+    scuffing.transcription.clearance = false;
+    const job = await postJson('/api/v1/solves', scuffing);
+    await page.goto(`${base}/#/solves/${job.id}`);
+    await waitForSolveState(job.id, 'succeeded', 120000);
+    const done = await getJson(`/api/v1/solves/${job.id}`);
+    assert.equal(done.verdict.status, 'unverified');
+    assert.deepEqual(done.verdict.failed_checks, ['clearance_at_activation']);
+    assert.equal((await page.textContent('#solve-state')).trim(), 'unverified');
+    await page.waitForSelector('#solve-error:not([hidden])');
+    assert.equal(await page.textContent('#solve-error'), done.verdict.explanation);
+    await page.goto(`${base}/`);
+    const badge = page.locator(`#solves-table tbody tr[data-solve-id="${job.id}"] .badge`);
+    await badge.waitFor();
+    assert.equal((await badge.textContent()).trim(), 'unverified');
+    assert.equal(await badge.getAttribute('title'), done.verdict.explanation);
+  });
+
   it('is usable by keyboard and on a laptop and a wide screen', async () => {
     await page.goto(`${base}/#/solves/${state.solve}`);
     await waitForSolveState(state.solve, 'succeeded');
@@ -1094,7 +1116,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await page.waitForFunction((sid) => location.hash === `#/sweeps/${sid}`, submitted.id);
     await page.waitForSelector('#cancel-sweep:not([hidden])');
     await page.click('#cancel-sweep');
-    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,4', null, { timeout: 30000 });
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,0,4', null, { timeout: 30000 });
     assert.equal((await getJson(`/api/v1/sweeps/${submitted.id}`)).counts.cancelled, 4);
     assert.equal(await page.isVisible('#cancel-sweep'), false, 'nothing left to cancel');
     for (const row of (await getJson(`/api/v1/sweeps/${submitted.id}/result`)).rows) {
@@ -1147,7 +1169,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     }
     assert.ok(second, 'the neighbour ended, so the waiting point was queued');
     await postJson(`/api/v1/solves/${second}/cancel`, {});
-    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,2', null, { timeout: 60000 });
+    await page.waitForFunction(() => document.body.dataset.sweepRendered === 'cancelled:0,0,0,0,0,0,2', null, { timeout: 60000 });
     assert.equal(await waiting.locator('a').textContent(), second);
     assert.equal(await waiting.locator('td[data-column="warm_start_from"]').textContent(), '—', 'its neighbour was cancelled: a cold start');
   });

@@ -118,7 +118,7 @@ std::string CheckApiRequest(const std::string& raw) {
   solve.request_hash = CanonicalHash(solve.request);
   const std::string done = store.Submit(solve, 0).job.id;
   store.Claim("fuzz", 60);
-  store.Complete(done, "fuzz", StoredResult(), 1.0, "solve_succeeded");
+  store.Complete(done, "fuzz", StoredResult(), 1.0, "solve_succeeded", nullptr);
   const std::string queued = store.Submit(solve, 0).job.id;
   SubmitRequest simulation;
   simulation.kind = JobKind::kSimulation;
