@@ -745,6 +745,14 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const { slipResult: result, slipPhase: phase } = state;
     const settings = { walkers: 4, steps: 8, seed: 3, 'record-walkers': 2, 'record-steps': 6 };
     const { id, sim } = await runSimulation(settings, result, phase);
+    // The simulator's fall reasons speak of impacts; the runner's page says touchdown.
+    const fallen = sim.walkers.filter((w) => !w.survived).map((w) => w.fall_reason.replace(/\bimpact\b/g, 'touchdown'));
+    const listed = await page.$$eval('#rollout-summary .reasons li', (items) => items.map((li) => li.textContent));
+    assert.deepEqual(listed.map((t) => t.replace(/^\d+ × /, '')).sort(), [...new Set(fallen)].sort());
+    assert.deepEqual(await page.evaluate(async () => {
+      const { fallReasonText } = await import('/js/figures.js');
+      return [fallReasonText('slip', 'no impact within 0.78 s'), fallReasonText('compass_gait', 'no impact within 0.78 s')];
+    }), ['no touchdown within 0.78 s', 'no impact within 0.78 s']);
     await openTab('animation');
     await page.waitForFunction((simId) => window.rlcAnimation && window.rlcAnimation.simulationId === simId, id);
     const walker = sim.walkers.find((w) => w.trajectory.length > 0);
