@@ -574,6 +574,18 @@ TEST(ServiceTest, SolveSimulateAndPhaseDataAgreeWithTheCli) {
   const json cli_simulation = json::parse(simulate.out);
   EXPECT_EQ(cli_simulation.at("mean_steps"), simulation.at("mean_steps"));
   EXPECT_EQ(cli_simulation.at("survivors"), simulation.at("survivors"));
+  // What computed them: the same rlc as the command line's, recorded in both results and at the
+  // start of the job's log.
+  const json rlc = cli.at("rlc");
+  EXPECT_FALSE(rlc.at("commit").get<std::string>().empty());
+  EXPECT_EQ(result.at("rlc"), rlc);
+  EXPECT_EQ(simulation.at("rlc"), rlc);
+  EXPECT_EQ(cli_simulation.at("rlc"), rlc);
+  EXPECT_EQ(log.body.rfind("rlc " + rlc.at("version").get<std::string>() + ", source commit " +
+                               rlc.at("commit").get<std::string>() + ", worker ",
+                           0),
+            0u)
+      << log.body;
   ASSERT_EQ(cli_simulation.at("walkers").size(), simulation.at("walkers").size());
   for (std::size_t w = 0; w < simulation.at("walkers").size(); ++w) {
     EXPECT_EQ(cli_simulation.at("walkers")[w].at("steps"), simulation.at("walkers")[w].at("steps"));
