@@ -23,6 +23,13 @@ Eigen::MatrixXd ImpactLinearization(const HybridModel& model, const Eigen::Vecto
                                     const Eigen::VectorXd& udot_minus, double terrain,
                                     const Eigen::VectorXd& x_plus_on_tape,
                                     const Eigen::VectorXd& xdot_plus_on_tape) {
+  return LinearizeImpact(model, x_minus, u_minus, udot_minus, terrain, x_plus_on_tape, xdot_plus_on_tape).state;
+}
+
+ImpactJacobians LinearizeImpact(const HybridModel& model, const Eigen::VectorXd& x_minus,
+                                const Eigen::VectorXd& u_minus, const Eigen::VectorXd& udot_minus,
+                                double terrain, const Eigen::VectorXd& x_plus_on_tape,
+                                const Eigen::VectorXd& xdot_plus_on_tape) {
   const int nx = model.num_states();
   const Eigen::VectorXd f_minus = model.Flow(x_minus, u_minus);
   // Time to the perturbed impact: guard(x + dx + f dt, u + udot dt) = 0.
@@ -49,7 +56,13 @@ Eigen::MatrixXd ImpactLinearization(const HybridModel& model, const Eigen::Vecto
   }
   const Eigen::MatrixXd project =
       Eigen::MatrixXd::Identity(nx, nx) - xdot_plus_on_tape * dphi / phase_rate;
-  return project * post;
+  // An input held off by du moves the impact by dt = -dg_du du / guard_rate, along the flow and
+  // the input's own rate.
+  const Eigen::MatrixXd dt_du = -dg_du / guard_rate;
+  const Eigen::MatrixXd post_input =
+      dreset_dx * f_minus * dt_du +
+      dreset_du * (Eigen::MatrixXd::Identity(model.num_inputs(), model.num_inputs()) + udot_minus * dt_du);
+  return {project * post, project * post_input};
 }
 
 Eigen::MatrixXd RiccatiRate(const HybridModel& model, const Eigen::VectorXd& x,

@@ -35,6 +35,16 @@ Eigen::MatrixXd ImpactLinearization(const HybridModel& model, const Eigen::Vecto
                                     const Eigen::VectorXd& udot_minus, double terrain,
                                     const Eigen::VectorXd& x_plus_on_tape,
                                     const Eigen::VectorXd& xdot_plus_on_tape);
+// The same with the input's part: e+ = state dx + input du for an input u(t) + du held through the
+// impact (the SLIP's angle of attack acts only there).
+struct ImpactJacobians {
+  Eigen::MatrixXd state;  // T
+  Eigen::MatrixXd input;  // G
+};
+ImpactJacobians LinearizeImpact(const HybridModel& model, const Eigen::VectorXd& x_minus,
+                                const Eigen::VectorXd& u_minus, const Eigen::VectorXd& udot_minus,
+                                double terrain, const Eigen::VectorXd& x_plus_on_tape,
+                                const Eigen::VectorXd& xdot_plus_on_tape);
 
 // The Riccati right-hand side dS/dt at (x, u), S given as a full symmetric matrix.
 Eigen::MatrixXd RiccatiRate(const HybridModel& model, const Eigen::VectorXd& x,

@@ -184,6 +184,7 @@ Problem ParseProblem(const nlohmann::json& document) {
     JsonObjectReader tracking(*tracking_json, "/tracking");
     problem.tracking_index = ParseTrackingIndex(tracking.String("index", "time"), tracking.PointerTo("index"));
     if (tracking.Has("Q") || tracking.Has("R")) problem.tracking = ParseWeights(tracking, model);
+    problem.impact_feedback = tracking.Bool("impact_feedback", false);
     tracking.Finish();
   }
   if (root.Has("objective")) {
@@ -406,6 +407,11 @@ nlohmann::json ProblemSchema() {
   const SolverSettings solver;
   Schema tracking = Object(WeightProperties(), {}, "the tracking controller the result is walked with (default: lqr's weights)");
   tracking["properties"]["index"] = Enum({"time", "phase"}, "the tape's index: reset-then-time (the paper's) or phase");
+  tracking["properties"]["impact_feedback"] = {
+      {"type", "boolean"},
+      {"default", false},
+      {"description", "feedback through the impact too: the input that minimises the cost-to-go after an impact "
+                      "happening now (for an input that acts only there, as the SLIP's angle of attack)"}};
   // Q and R together, or neither (and then no discount).
   const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
   tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};

@@ -87,6 +87,9 @@ struct Problem {
   LqrWeights lqr;
   TrackingIndex tracking_index = TrackingIndex::kTime;
   LqrWeights tracking;  // defaults to `lqr`
+  // The tracking controller's feedback through the impact as well (TrackingController): for an
+  // input that acts only there, as the SLIP's angle of attack.
+  bool impact_feedback = false;
 
   Objective objective = Objective::kExpectedCostToGo;
   TranscriptionOptions transcription;

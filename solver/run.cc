@@ -179,6 +179,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
   options.seed = request.seed;
   options.threads = request.threads;
   options.index = request.index.value_or(problem.tracking_index);
+  options.impact_feedback = problem.impact_feedback;
   options.scuffing = request.scuffing;
   options.record_walkers = request.record_walkers;
   options.record_steps = request.record_steps;

@@ -4,11 +4,43 @@
 #include <atomic>
 #include <thread>
 
+#include "solver/periodic_lqr.h"
+
 namespace rlc {
 
 TrackingController::TrackingController(const HybridModel& model, const Tape& tape,
-                                       const Eigen::MatrixXd& R, TrackingIndex index, bool feedback)
-    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback) {}
+                                       const Eigen::MatrixXd& R, TrackingIndex index, bool feedback,
+                                       bool impact_feedback)
+    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback) {
+  if (feedback && impact_feedback) ComputeImpactGains(R);
+}
+
+void TrackingController::ComputeImpactGains(const Eigen::MatrixXd& R) {
+  const int nx = model_.num_states(), nu = model_.num_inputs();
+  impact_gains_.assign(tape_.size(), Eigen::MatrixXd::Zero(nu, nx));
+  for (int k = 0; k < tape_.size(); ++k) {
+    const Eigen::VectorXd& x = tape_.x[k];
+    const Eigen::VectorXd& u = tape_.u[k];
+    if (!model_.GuardActive(x)) continue;
+    // The terrain whose guard this point lies on (the guards are affine in it).
+    const double g0 = model_.Guard(x, u, 0.0), g1 = model_.Guard(x, u, 1.0);
+    if (g0 == g1) continue;
+    const double terrain = g0 / (g0 - g1);
+    const Eigen::VectorXd udot = k + 1 < tape_.size() ? Eigen::VectorXd((tape_.u[k + 1] - u) / (tape_.t[k + 1] - tape_.t[k]))
+                                                      : Eigen::VectorXd((u - tape_.u[k - 1]) / (tape_.t[k] - tape_.t[k - 1]));
+    try {
+      const Eigen::VectorXd post = model_.Reset(x, u);
+      const double tau = tape_.TimeOfPhase(model_, model_.Phase(post));
+      const ImpactJacobians J =
+          LinearizeImpact(model_, x, u, udot, terrain, tape_.State(tau), tape_.StateRate(tau));
+      const Eigen::MatrixXd S = tape_.CostToGo(tau);
+      const Eigen::MatrixXd GtS = J.input.transpose() * S;
+      impact_gains_[k] = -(R + GtS * J.input).ldlt().solve(GtS * J.state);
+    } catch (const std::runtime_error&) {
+      // No impact from here (a reset that cannot happen, a tangential guard): no gain.
+    }
+  }
+}
 
 TrackingController::Workspace TrackingController::MakeWorkspace() const {
   const int nx = model_.num_states(), nu = model_.num_inputs();
@@ -62,6 +94,12 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
     w->bt_s_error.noalias() = w->B.transpose() * w->s_error;
     u = w->u_ref;
     u.noalias() -= R_inverse_ * w->bt_s_error;
+    if (!impact_gains_.empty()) {
+      const int i = tape_.Interval(tau);
+      const double s = std::clamp((tau - tape_.t[i]) / (tape_.t[i + 1] - tape_.t[i]), 0.0, 1.0);
+      w->K = (1 - s) * impact_gains_[i] + s * impact_gains_[i + 1];
+      u.noalias() += w->K * w->error;
+    }
   } else {
     u = w->u_ref;
   }
@@ -155,7 +193,7 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
 SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                  const Eigen::MatrixXd& R, const TerrainDistribution& terrain,
                                  const SimulationOptions& options) {
-  const TrackingController controller(model, tape, R, options.index);
+  const TrackingController controller(model, tape, R, options.index, true, options.impact_feedback);
   const double nominal_period = tape.t[tape.pre_impact_knot] - tape.t[tape.post_impact_knot];
   const double max_duration =
       options.max_step_duration > 0 ? options.max_step_duration : 3.0 * nominal_period;

@@ -26,6 +26,7 @@ struct SimulationOptions {
   int steps = 100;
   std::uint64_t seed = 1;
   TrackingIndex index = TrackingIndex::kTime;
+  bool impact_feedback = false;  // TrackingController's impact feedback (the problem's tracking block)
   Scuffing scuffing = Scuffing::kFall;  // what a foot below the ground where the guard is armed means
   int threads = 0;              // 0: one per core
   double max_step_duration = 0; // 0: three nominal periods
@@ -66,16 +67,24 @@ struct SimulationReport {
 // The controller's input at time t of a step whose tape time started at tau0. B is the model's
 // df/du at the tape's (x*, u*)(tau): for a flow affine in u, the difference of two flows (exact to
 // rounding, and without differentiation on the hot path); otherwise from Linearize.
+//
+// With `impact_feedback`, u gains K(tau) (x - x*(tau)): the input that, were the impact to happen
+// now, minimises e+' S e+ + du' R du to first order, where e+ = T dx + G du is the deviation after
+// the impact from the tape point of equal phase (LinearizeImpact at the tape's point, on the
+// terrain whose guard it lies on) and S the cost-to-go there: K = -(R + G'SG)^-1 G'S T. It is
+// the feedback for an input that acts through the impact alone, as the SLIP's angle of attack,
+// which the flow's B = 0 leaves open loop. K is computed at the knots where the guard is active
+// (zero elsewhere) and interpolated linearly.
 class TrackingController {
  public:
   // Without `feedback` the input is the tape's u*(tau) alone (the open-loop cycle).
   TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
-                     TrackingIndex index, bool feedback = true);
+                     TrackingIndex index, bool feedback = true, bool impact_feedback = false);
 
   // One caller's scratch (the controller is shared between the walkers' threads).
   struct Workspace {
     Eigen::VectorXd x_ref, u_ref, u_probe, f0, f1, error, s_error, bt_s_error, phase_state;
-    Eigen::MatrixXd S, A, B;
+    Eigen::MatrixXd S, A, B, K;
   };
   Workspace MakeWorkspace() const;
 
@@ -88,15 +97,19 @@ class TrackingController {
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const;
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
   const Tape& tape() const { return tape_; }
+  // K at the tape's knots (empty without impact feedback).
+  const std::vector<Eigen::MatrixXd>& impact_gains() const { return impact_gains_; }
 
  private:
   void InputMatrixAt(Workspace* work) const;  // work->B at (work->x_ref, work->u_ref)
+  void ComputeImpactGains(const Eigen::MatrixXd& R);
 
   const HybridModel& model_;
   const Tape& tape_;
   Eigen::MatrixXd R_inverse_;
   TrackingIndex index_;
   bool feedback_;
+  std::vector<Eigen::MatrixXd> impact_gains_;
 };
 
 // One tracked step from the post-impact state x on terrain h: the step's tape time starts at the

@@ -13,6 +13,7 @@
 #include "solver/hybrid_step.h"
 #include "solver/ode.h"
 #include "solver/passive_gait.h"
+#include "solver/periodic_lqr.h"
 #include "solver/problem.h"
 #include "solver/robust_cycle.h"
 #include "solver/simulator.h"
@@ -150,6 +151,49 @@ TEST(SlipTest, ConstantAngleGaitHasTheNominalApexAndANeutralEnergyMode) {
   EXPECT_LT(std::abs(gait.return_map_eigenvalues[1]), 1.0);
 }
 
+// The impact's linearisation with its input part (LinearizeImpact, the impact feedback's T and
+// G) against finite differences of the map it linearises, computed here by another path: the
+// ballistic flight in closed form to the guard, for an angle of attack u(t) = u + udot t + du
+// that moves while the runner falls, then the stance, projected onto the point of equal phase.
+TEST(SlipTest, ImpactJacobiansMatchFiniteDifferencesOfTheTouchdownMap) {
+  const Slip slip = DefaultSlip();
+  const double g = 9.81, l0 = 1.0, h = 0.02, alpha = 0.40, alpha_rate = 0.6;
+  const Eigen::VectorXd x_minus = Touchdown(slip, alpha, h);
+  const Eigen::VectorXd udot = Alpha(alpha_rate);
+  const Eigen::VectorXd post = slip.Reset(x_minus, Alpha(alpha));
+  const Eigen::VectorXd post_rate = slip.Flow(post, Alpha(alpha));
+  const auto touchdown_map = [&](const Eigen::VectorXd& dx, double du) {
+    const Eigen::VectorXd x0 = x_minus + dx;
+    const auto at = [&](double t) {
+      Eigen::VectorXd x(4);
+      x << x0[0] + x0[2] * t, x0[1] + x0[3] * t - 0.5 * g * t * t, x0[2], x0[3] - g * t;
+      return x;
+    };
+    double t = 0.0;  // Newton on y(t) - l0 cos(u(t)) - h = 0
+    for (int i = 0; i < 50; ++i) {
+      const double u = alpha + alpha_rate * t + du;
+      const double residual = at(t)[1] - l0 * std::cos(u) - h;
+      const double rate = at(t)[3] + l0 * std::sin(u) * alpha_rate;
+      t -= residual / rate;
+    }
+    return slip.Reset(at(t), Alpha(alpha + alpha_rate * t + du));
+  };
+  // The projection onto the tape point of equal phase, e = P (x+ - post).
+  const Eigen::RowVectorXd dphi = slip.PhaseDerivatives(post, 1).jacobian.leftCols(4);
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(4, 4) - post_rate * dphi / (dphi * post_rate)(0);
+  const double d = 1e-6;
+  Eigen::MatrixXd T_fd(4, 4), G_fd(4, 1);
+  for (int j = 0; j < 4; ++j) {
+    const Eigen::VectorXd e = Eigen::VectorXd::Unit(4, j) * d;
+    T_fd.col(j) = P * (touchdown_map(e, 0.0) - touchdown_map(-e, 0.0)) / (2 * d);
+  }
+  G_fd.col(0) = P * (touchdown_map(Eigen::VectorXd::Zero(4), d) - touchdown_map(Eigen::VectorXd::Zero(4), -d)) / (2 * d);
+  const ImpactJacobians J = LinearizeImpact(slip, x_minus, Alpha(alpha), udot, h, post, post_rate);
+  EXPECT_LT((J.state - T_fd).norm(), 1e-5 * T_fd.norm()) << "T =\n" << J.state << "\nfinite differences =\n" << T_fd;
+  EXPECT_LT((J.input - G_fd).norm(), 1e-5 * G_fd.norm()) << "G =\n" << J.input << "\nfinite differences =\n" << G_fd;
+  EXPECT_GT(G_fd.norm(), 1.0);  // the angle moves the lift-off state: the test has a subject
+}
+
 TEST(SlipTest, DeadbeatAnglesReturnTheApexOnEveryGround) {
   const Slip slip = DefaultSlip();
   const DeadbeatLaw law = ComputeDeadbeatLaw(slip, slip.NominalApex(), 0.0, -0.05, 0.05, 11);
@@ -228,6 +272,38 @@ TEST_F(SlipRobustSlowTest, RecoversTheDeadbeatLawAndEveryGroundReturnsTheApex) {
     worst = std::max(worst, std::fabs(x[1] + x[3] * x[3] / (2 * 9.81) - 1.0));
   }
   EXPECT_LT(worst, 1e-3) << "worst apex error " << worst << " m";
+}
+
+// examples/slip_rough_running.json is this program with the impact feedback (the solve does not
+// read the tracking block, so this suite's tape is its solution): over consecutive steps on ground
+// from [-5, 5] cm the loop is closed in apex height, within the angle limits, where the same tape
+// open loop falls within about 40 steps (docs/RESULTS.md; scripts/slip-rough-running.sh walks
+// 20 x 10,000 steps).
+TEST_F(SlipRobustSlowTest, TheRoughRunningExampleClosesTheLoopOverConsecutiveSteps) {
+  ASSERT_TRUE(report_->success);
+  nlohmann::json rough = nlohmann::json::parse(test_support::ReadSourceFile("examples/slip_rough_running.json"));
+  EXPECT_EQ(rough["tracking"]["impact_feedback"], true);
+  rough["tracking"].erase("impact_feedback");
+  EXPECT_EQ(rough, nlohmann::json::parse(test_support::ReadSourceFile("examples/slip_robust.json")))
+      << "the example differs from the solved program by more than its feedback";
+  EXPECT_TRUE(ParseProblem(nlohmann::json::parse(test_support::ReadSourceFile("examples/slip_rough_running.json"))).impact_feedback);
+
+  SimulationOptions options;
+  options.walkers = 20;
+  options.steps = 500;
+  options.seed = 1;
+  options.impact_feedback = true;
+  const SimulationReport closed = SimulateWalkers(slip(), *tape_, problem_->tracking.R, problem_->terrain, options);
+  EXPECT_EQ(closed.survivors, 20);
+  for (const WalkerOutcome& w : closed.walkers) {
+    EXPECT_TRUE(w.survived) << w.fall_reason;
+    const Eigen::VectorXd& x = w.final_state;
+    EXPECT_NEAR(x[1] + x[3] * x[3] / (2 * 9.81), 1.0, 2e-3) << "the last apex";
+    EXPECT_LE(w.max_abs_demand, 1.2) << "an angle beyond the limit was asked for";
+  }
+  options.impact_feedback = false;
+  const SimulationReport open = SimulateWalkers(slip(), *tape_, problem_->tracking.R, problem_->terrain, options);
+  EXPECT_LT(open.survivors, 5) << "open loop, the same tape walks as far";
 }
 
 }  // namespace
