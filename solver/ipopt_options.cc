@@ -151,7 +151,10 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules() {
 void ValidateIpoptOptions(const nlohmann::json& options, const std::string& pointer) {
   if (!options.is_object()) throw InputError(pointer, "must be an object of Ipopt options");
   const std::vector<IpoptOptionRule>& rules = IpoptOptionRules();
-  for (const auto& [name, value] : options.items()) {
+  for (const auto& item : options.items()) {
+    // Named copies: a lambda may not capture a structured binding before C++20's P1091 (clang 14).
+    const std::string& name = item.key();
+    const nlohmann::json& value = item.value();
     const std::string at = pointer + "/" + EscapePointerToken(name);
     const auto rule = std::find_if(rules.begin(), rules.end(), [&](const IpoptOptionRule& r) { return r.name == name; });
     if (rule != rules.end()) {

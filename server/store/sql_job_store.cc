@@ -503,7 +503,8 @@ int SqlJobStore::RecoverExpiredLeases() {
     queued = queued || (recovery.queues && rows.Rows() > 0);
   }
   for (const auto& [id, outcome] : outcomes) {
-    const auto worker = std::find_if(expired.begin(), expired.end(), [&](const auto& e) { return e.first == id; });
+    const std::string& job = id;  // a structured binding cannot be captured under clang 14
+    const auto worker = std::find_if(expired.begin(), expired.end(), [&](const auto& e) { return e.first == job; });
     SqlParams p;
     db.Run("INSERT INTO logs (job_id, at, text) VALUES (" + p.Text(id) + ", " + p.Real(now) + ", " +
                p.Text("[job store] lease of worker '" + (worker != expired.end() ? worker->second : "") + "' expired; " +
