@@ -102,10 +102,13 @@ int RunSolveJob(JobStore& store, const WorkerOptions& options, const JobRecord& 
   if (lost) return 4;
   const std::string line = outcome.success ? "solved: objective " + std::to_string(outcome.objective_value)
                                            : outcome.message;
+  // An unverified solve keeps its result (Ipopt converged; the verdict says which checks failed).
+  const bool kept = outcome.status == "solved" || outcome.status == "unverified";
   const bool recorded = RecordOutcome([&] {
     store.AppendLog(job.id, line + "\n");
-    return outcome.success ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status)
-                           : store.Fail(job.id, worker, outcome.message);
+    return kept ? store.Complete(job.id, worker, outcome.result, outcome.objective_value, outcome.solver_status,
+                                 VerdictSummaryJson(outcome))
+                : store.Fail(job.id, worker, outcome.message);
   });
   return recorded ? 0 : 4;
 }
@@ -121,7 +124,7 @@ int RunSimulationJob(JobStore& store, const JobRecord& job, const std::string& w
   const nlohmann::json result = RunSimulation(*solve, ParseSimulationBody(job.request), &log);
   const bool recorded = RecordOutcome([&] {
     store.AppendLog(job.id, log.str());
-    return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated");
+    return store.Complete(job.id, worker, result, result.value("mean_steps", 0.0), "simulated", nullptr);
   });
   return recorded ? 0 : 4;
 }

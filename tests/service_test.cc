@@ -574,6 +574,18 @@ TEST(ServiceTest, SolveSimulateAndPhaseDataAgreeWithTheCli) {
   const json cli_simulation = json::parse(simulate.out);
   EXPECT_EQ(cli_simulation.at("mean_steps"), simulation.at("mean_steps"));
   EXPECT_EQ(cli_simulation.at("survivors"), simulation.at("survivors"));
+  // What computed them: the same rlc as the command line's, recorded in both results and at the
+  // start of the job's log.
+  const json rlc = cli.at("rlc");
+  EXPECT_FALSE(rlc.at("commit").get<std::string>().empty());
+  EXPECT_EQ(result.at("rlc"), rlc);
+  EXPECT_EQ(simulation.at("rlc"), rlc);
+  EXPECT_EQ(cli_simulation.at("rlc"), rlc);
+  EXPECT_EQ(log.body.rfind("rlc " + rlc.at("version").get<std::string>() + ", source commit " +
+                               rlc.at("commit").get<std::string>() + ", worker ",
+                           0),
+            0u)
+      << log.body;
   ASSERT_EQ(cli_simulation.at("walkers").size(), simulation.at("walkers").size());
   for (std::size_t w = 0; w < simulation.at("walkers").size(); ++w) {
     EXPECT_EQ(cli_simulation.at("walkers")[w].at("steps"), simulation.at("walkers")[w].at("steps"));
@@ -1417,6 +1429,31 @@ TEST(ServiceSlowTest, TwentyConcurrentSubmissionsWithTwoWorkersAllFinishWithThei
   EXPECT_EQ(db.Query("SELECT COUNT(*) FROM results")[0][0], "20");
   // Both workers took part.
   EXPECT_EQ(db.Query("SELECT COUNT(DISTINCT worker) FROM jobs")[0][0], "2");
+}
+
+// A solve that converges to a gait whose foot is below the shallowest slope's ground where the legs
+// cross (the clearance constraint off; measured: guard -0.040 there) is unverified: the job
+// succeeds with its result kept, and its verdict names the check that failed.
+TEST(ServiceSlowTest, AnUnverifiedSolveKeepsItsResultAndNamesTheFailedCheck) {
+  TempDir dir;
+  Server server(dir.path(), {"--workers", "1"});
+  Client client = server.client();
+  json problem = SmallProblem(12);
+  problem["transcription"]["clearance"] = false;
+  const std::string id = Submit(client, problem);
+  const json done = WaitUntilFinal(client, "/api/v1/solves/" + id, 300);
+  ASSERT_EQ(done.value("state", ""), "succeeded") << done.dump();
+  ASSERT_TRUE(done.at("verdict").is_object()) << done.dump();
+  EXPECT_EQ(done.at("verdict").at("status"), "unverified");
+  EXPECT_EQ(done.at("verdict").at("failed_checks"), json::array({"clearance_at_activation"}));
+  const std::string explanation = done.at("verdict").value("explanation", "");
+  EXPECT_NE(explanation.find("below the ground of sample 0"), std::string::npos) << explanation;
+  const Reply result = client.Get("/api/v1/solves/" + id + "/result");
+  ASSERT_EQ(result.status, 200) << result.body;
+  EXPECT_EQ(result.Json().at("status"), "unverified");
+  EXPECT_EQ(result.Json().at("verdict").at("failed_checks"), done.at("verdict").at("failed_checks"));
+  EXPECT_EQ(result.Json().at("problem"), problem);
+  EXPECT_NE(client.Get("/api/v1/solves/" + id + "/log").body.find("unverified"), std::string::npos);
 }
 
 // A supervisor killed with SIGKILL leaves no orphaned workers behind to serve on beside the
