@@ -102,6 +102,11 @@ def exchanges(server):
                                  "simulation": {"walkers": 2, "steps": 5, "seed": 1}})
     sweep = client.wait_sweep(sweep, progress=False, poll_seconds=0.2)
     table = client.sweep_table(sweep["id"])
+    # A sweep cancelled while it waits (the queue holds the points until the one worker is free).
+    waiting = client.submit_sweep({"base": problem, "grid": [{"pointer": "/lqr/R/0", "values": [3, 4]}],
+                                   "simulation": {"walkers": 2, "steps": 5, "seed": 1}})
+    assert client._request("POST", f"/api/v1/sweeps/{waiting['id']}/cancel")["id"] == waiting["id"]
+    client._request("GET", "/api/v1/examples")
     errors = {}
     for name, call in {
         "bad problem": lambda: client.submit_solve(dict(problem, colour="red")),
