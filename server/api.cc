@@ -236,6 +236,10 @@ const std::vector<Api::Route>& Api::Routes() {
       {.method = "GET", .pattern = "/api/v1/models", .operation_id = "listModels", .tag = "models",
        .summary = "The model registry with parameter defaults and bounds", .handler = &Api::GetModels,
        .response_schema = "ModelList"},
+      {.method = "POST", .pattern = "/api/v1/models/describe", .operation_id = "describeModel", .tag = "models",
+       .summary = "What a problem's model is: its states, inputs, terrain and drawing (a described robot's, before a "
+                  "solve)",
+       .handler = &Api::DescribeModel, .request_schema = "ModelDescriptionRequest", .response_schema = "ModelDescription"},
       {.method = "GET", .pattern = "/api/v1/schemas/problem", .operation_id = "getProblemSchema", .tag = "models",
        .summary = "The problem's JSON Schema (OpenAPI 3.0 dialect), as in this document's components",
        .handler = &Api::GetProblemSchema, .response_schema = "JsonSchema"},
@@ -672,6 +676,27 @@ HttpResponse Api::GetExamples(const HttpRequest&, const std::vector<std::string>
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
   return JsonResponse(200, {{"models", ModelRegistryJson()}});
+}
+
+HttpResponse Api::DescribeModel(const HttpRequest& request, const std::vector<std::string>&) const {
+  const nlohmann::json body = ParseBody(request);
+  JsonObjectReader reader(body, "");
+  const nlohmann::json& given = reader.RequiredChild("model");
+  reader.Finish();
+  const std::unique_ptr<HybridModel> model = MakeModel(given, "/model");
+  const TerrainSpec terrain = model->Terrain();
+  nlohmann::json limits = nlohmann::json::array();
+  for (int i = 0; i < model->num_inputs(); ++i) limits.push_back({model->input_lower()[i], model->input_upper()[i]});
+  nlohmann::json out = {{"name", model->name()},
+                        {"input_limits", limits},
+                        {"terrain",
+                         {{"parameter", terrain.parameter},
+                          {"si_unit", terrain.si_unit},
+                          {"units", terrain.units},
+                          {"minimum", terrain.lower},
+                          {"maximum", terrain.upper}}}};
+  out.update(ModelFiguresJson(*model));
+  return JsonResponse(200, out);
 }
 
 HttpResponse Api::GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const {

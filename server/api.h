@@ -88,6 +88,7 @@ class Api {
   HttpResponse CancelSweep(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetExamples(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetModels(const HttpRequest&, const std::vector<std::string>&) const;
+  HttpResponse DescribeModel(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetOpenApi(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse GetProblemSchema(const HttpRequest&, const std::vector<std::string>&) const;
   HttpResponse Healthz(const HttpRequest&, const std::vector<std::string>&) const;

@@ -294,6 +294,33 @@ Schema SweepTableSchema() {
                 {}, "A sweep's table, one row per point");
 }
 
+// What the viewer draws a model from (HybridModel::DrawingJson): a planar link tree or the SLIP.
+Schema DrawingSchema() {
+  const Schema vector = {{"type", "array"}, {"items", Type("number")}, {"minItems", 2}, {"maxItems", 2},
+                         {"description", "(along, across) in the link's frame (models/planar_robot.h)"}};
+  const Schema point = {{"type", "array"}, {"description", "[link index, (along, across)]"}};
+  const Schema link = Record({{"name", Type("string")},
+                              {"coordinate", Type("integer")},
+                              {"coordinate_sign", Type("number")},
+                              {"angle_offset", Type("number")},
+                              {"parent", Nullable("integer")},
+                              {"joint", vector},
+                              {"segments", ArrayOf(ArrayOf(vector))},
+                              {"masses", ArrayOf(vector)},
+                              {"points", {{"type", "object"}, {"additionalProperties", vector}}}},
+                             {"coordinate_sign", "angle_offset", "points"});
+  return Record({{"type", Enum({"links", "slip"})},
+                 {"angles", Enum({"absolute", "relative"})},
+                 {"links", ArrayOf(link)},
+                 {"stance_foot", point},
+                 {"swing_foot", point},
+                 {"rest_length", Type("number")}},
+                {"angles", "links", "stance_foot", "swing_foot", "rest_length"},
+                "links: a planar tree drawn by forward kinematics from the state (each link's angle "
+                "coordinate_sign * q[coordinate] + angle_offset, added to its parent's when angles are relative); "
+                "slip: a point mass on a leg of rest_length");
+}
+
 Schema PhaseDataSchema() {
   const Schema points = ArrayOf(Record({{"x", Type("number")}, {"y", Type("number")}, {"terrain", Type("number")}}));
   const Schema pair = Record({{"name", Type("string")},
@@ -304,12 +331,24 @@ Schema PhaseDataSchema() {
                               {"pre_impact", points},
                               {"post_impact", points},
                               {"projected", points}});
+  const Schema input = Record({{"name", Type("string")},
+                               {"unit", Type("string")},
+                               {"limits", {{"type", "array"}, {"items", Type("number")}, {"description", "[lower, upper]"}}},
+                               {"values", Numbers()}});
   return Record({{"model", Type("string")},
+                 {"state_names", Strings()},
+                 {"state_units", Strings()},
+                 {"input_names", Strings()},
+                 {"input_units", Strings()},
+                 {"drawing", DrawingSchema()},
                  {"terrain_unit", Type("string")},
                  {"pairs", ArrayOf(pair)},
-                 {"control", Record({{"t", Numbers()}, {"u", Numbers()}})},
+                 {"control", Record({{"t", Numbers()},
+                                     {"u", {{"type", "array"}, {"items", Type("number")}, {"description", "the first input"}}},
+                                     {"inputs", ArrayOf(input)}})},
                  {"nominal_cycle", Record({{"start", Type("number")}, {"end", Type("number")}})}},
-                {}, "Each angle against its rate along the tape, with the samples' impacts (the paper's Fig. 9)");
+                {}, "Each coordinate against its rate along the tape, with the samples' impacts (the paper's Fig. 9), "
+                    "the control, and the model's names, units and drawing");
 }
 
 Schema ModelListSchema() {
@@ -319,18 +358,51 @@ Schema ModelListSchema() {
                                    {"exclusive_maximum", Type("number")},
                                    {"unit", Type("string")},
                                    {"description", Type("string")}});
+  // A family of kind "parameters" (compass_gait, slip) says its states, inputs, terrain and drawing;
+  // one of kind "description" (planar_robot) is what its `model` object describes, so it gives
+  // the schema of that object instead.
   const Schema model = Record({{"name", Type("string")},
+                               {"kind", Enum({"parameters", "description"})},
                                {"description", Type("string")},
                                {"parameters", ArrayOf(parameter)},
                                {"state_names", Strings()},
+                               {"state_units", Strings()},
                                {"input_names", Strings()},
+                               {"input_units", Strings()},
                                {"input_limits", Numbers()},
                                {"terrain", Record({{"parameter", Type("string")},
                                                    {"si_unit", Type("string")},
                                                    {"units", Strings()},
                                                    {"minimum", Type("number")},
-                                                   {"maximum", Type("number")}})}});
+                                                   {"maximum", Type("number")}})},
+                               {"drawing", DrawingSchema()},
+                               {"schema", {{"type", "object"}, {"description", "the JSON Schema of the model object"}}},
+                               {"max_coordinates_and_inputs", Type("integer")}},
+                              {"parameters", "state_names", "state_units", "input_names", "input_units",
+                               "input_limits", "terrain", "drawing", "schema", "max_coordinates_and_inputs"});
   return Record({{"models", ArrayOf(model)}});
+}
+
+// POST /api/v1/models/describe: a problem's `model` object in, what it is out.
+Schema ModelDescriptionRequestSchema() {
+  return Closed({{"model", ProblemSchema().at("properties").at("model")}}, {"model"},
+                "A problem's model, as in POST /api/v1/solves");
+}
+
+Schema ModelDescriptionSchema() {
+  return Record({{"name", Type("string")},
+                 {"state_names", Strings()},
+                 {"state_units", Strings()},
+                 {"input_names", Strings()},
+                 {"input_units", Strings()},
+                 {"input_limits", {{"type", "array"}, {"items", Numbers()}, {"description", "[lower, upper] per input"}}},
+                 {"terrain", Record({{"parameter", Type("string")},
+                                     {"si_unit", Type("string")},
+                                     {"units", Strings()},
+                                     {"minimum", Type("number")},
+                                     {"maximum", Type("number")}})},
+                 {"drawing", DrawingSchema()}},
+                {}, "The model's states, inputs and their units and limits, its terrain parameter and range, and its drawing");
 }
 
 Schema ErrorSchema() {
@@ -458,6 +530,8 @@ nlohmann::json Api::OpenApiDocument() {
           {"Sweep", SweepSchema()},
           {"SweepTable", SweepTableSchema()},
           {"ModelList", ModelListSchema()},
+          {"ModelDescriptionRequest", ModelDescriptionRequestSchema()},
+          {"ModelDescription", ModelDescriptionSchema()},
           {"Health", Record({{"status", Enum({"ok"})}})},
           {"Readiness", Record({{"status", Enum({"ready"})}, {"queued", Type("integer")}})},
           {"JsonSchema", {{"type", "object"}, {"description", "a JSON Schema (OpenAPI 3.0 dialect)"}}},

@@ -4,6 +4,14 @@
 
 namespace rlc {
 
+nlohmann::json ModelFiguresJson(const HybridModel& model) {
+  return {{"state_names", model.StateNames()},
+          {"state_units", model.StateUnits()},
+          {"input_names", model.InputNames()},
+          {"input_units", model.InputUnits()},
+          {"drawing", model.DrawingJson()}};
+}
+
 nlohmann::json PhaseData(const nlohmann::json& result, int points_per_interval) {
   const LoadedResult loaded = LoadResult(result);
   const Tape& tape = loaded.tape;
@@ -56,13 +64,25 @@ nlohmann::json PhaseData(const nlohmann::json& result, int points_per_interval) 
                      {"post_impact", post},
                      {"projected", projected}});
   }
-  nlohmann::json control = {{"t", tape.t}, {"u", nlohmann::json::array()}};
+  // The first input as `u` (what older viewers read), and every input with its name, unit and limits.
+  const std::vector<std::string> input_names = model.InputNames(), input_units = model.InputUnits();
+  nlohmann::json control = {{"t", tape.t}, {"u", nlohmann::json::array()}, {"inputs", nlohmann::json::array()}};
   for (const Eigen::VectorXd& u : tape.u) control["u"].push_back(u[0]);
-  return {{"model", model.name()},
-          {"terrain_unit", loaded.problem.terrain_unit},
-          {"pairs", pairs},
-          {"control", control},
-          {"nominal_cycle", {{"start", tape.t[tape.post_impact_knot]}, {"end", tape.t[tape.pre_impact_knot]}}}};
+  for (int i = 0; i < model.num_inputs(); ++i) {
+    nlohmann::json values = nlohmann::json::array();
+    for (const Eigen::VectorXd& u : tape.u) values.push_back(u[i]);
+    control["inputs"].push_back({{"name", input_names[i]},
+                                 {"unit", input_units[i]},
+                                 {"limits", {model.input_lower()[i], model.input_upper()[i]}},
+                                 {"values", values}});
+  }
+  nlohmann::json out = {{"model", model.name()},
+                        {"terrain_unit", loaded.problem.terrain_unit},
+                        {"pairs", pairs},
+                        {"control", control},
+                        {"nominal_cycle", {{"start", tape.t[tape.post_impact_knot]}, {"end", tape.t[tape.pre_impact_knot]}}}};
+  out.update(ModelFiguresJson(model));
+  return out;
 }
 
 }  // namespace rlc

@@ -23,9 +23,11 @@
 #include <nlohmann/json.hpp>
 
 #include "common/version.h"
+#include "models/registry.h"
 #include "server/api.h"
 #include "server/sweep.h"
 #include "solver/problem.h"
+#include "solver/run.h"
 #include "service_support.h"
 #include "server/store/sqlite_job_store.h"
 
@@ -750,6 +752,62 @@ TEST_F(ApiTest, ResultOfASucceededSolveIsTheStoredDocument) {
   EXPECT_NE(problem.value("detail", "").find("infeasible"), std::string::npos);
 }
 
+// The phase data of a described robot's solve (examples/compass_gait_links.json, small: the
+// compass gait as two links) say the robot's own state and input names and units, its drawing,
+// and every input's control, so the viewer's figures need no table of models.
+TEST_F(ApiTest, PhaseDataCarryTheModelsNamesUnitsDrawingAndEveryInput) {
+  json problem = json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/compass_gait_links.json"));
+  problem["transcription"]["knots"] = 20;
+  problem["terrain"]["samples"]["count"] = 3;
+  const SolveOutcome solved = RunSolve(problem);
+  ASSERT_TRUE(solved.success) << solved.message;
+  const std::string id = SubmitSolve(problem);
+  Succeed(id, solved.result);
+  const HttpResponse r = Handle(Request("GET", "/api/v1/solves/" + id + "/phase"));
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json phase = BodyOf(r);
+  EXPECT_EQ(phase.at("model"), "planar_robot");
+  EXPECT_EQ(phase.at("state_names"), (json{"stance", "swing", "stancedot", "swingdot"}));
+  EXPECT_EQ(phase.at("state_units"), (json{"rad", "rad", "rad/s", "rad/s"}));
+  EXPECT_EQ(phase.at("input_names"), (json{"hip_torque"}));
+  EXPECT_EQ(phase.at("input_units"), (json{"N m"}));
+  const json drawing = MakeModel(problem.at("model"), "/model")->DrawingJson();
+  EXPECT_EQ(phase.at("drawing"), drawing);
+  EXPECT_EQ(drawing.at("type"), "links");
+  EXPECT_EQ(drawing.at("links").size(), 2u);
+
+  const json& tape = solved.result.at("tape");
+  const json& control = phase.at("control");
+  EXPECT_EQ(control.at("t"), tape.at("t"));
+  ASSERT_EQ(control.at("inputs").size(), 1u);
+  const json& input = control.at("inputs")[0];
+  EXPECT_EQ(input.at("name"), "hip_torque");
+  EXPECT_EQ(input.at("unit"), "N m");
+  EXPECT_EQ(input.at("limits"), (json{-30.0, 30.0}));  // the example's actuator's
+  ASSERT_EQ(input.at("values").size(), tape.at("u").size());
+  for (std::size_t k = 0; k < tape.at("u").size(); ++k) {
+    EXPECT_EQ(input.at("values")[k], tape.at("u")[k][0]) << "knot " << k;
+    EXPECT_EQ(control.at("u")[k], tape.at("u")[k][0]) << "knot " << k;
+  }
+  // One pair per coordinate, named by it, against its rate.
+  ASSERT_EQ(phase.at("pairs").size(), 2u);
+  EXPECT_EQ(phase.at("pairs")[1].at("x_label"), "swing");
+  EXPECT_EQ(phase.at("pairs")[1].at("y_label"), "swingdot");
+
+  // A built-in model's say the same as the registry.
+  const std::string compass = SubmitSolve();
+  const SolveOutcome paper = RunSolve(SmallProblem());
+  ASSERT_TRUE(paper.success) << paper.message;
+  Succeed(compass, paper.result);
+  const json compass_phase = BodyOf(Handle(Request("GET", "/api/v1/solves/" + compass + "/phase")));
+  const json models = BodyOf(Handle(Request("GET", "/api/v1/models"))).at("models");
+  const auto entry = std::find_if(models.begin(), models.end(), [](const json& m) { return m.at("name") == "compass_gait"; });
+  ASSERT_NE(entry, models.end());
+  for (const char* key : {"state_names", "state_units", "input_names", "input_units", "drawing"}) {
+    EXPECT_EQ(compass_phase.at(key), entry->at(key)) << key;
+  }
+}
+
 TEST_F(ApiTest, ListPagesWithACursorAndFilters) {
   std::vector<std::string> ids;  // oldest first
   for (int i = 0; i < 7; ++i) ids.push_back(SubmitSolve());
@@ -873,6 +931,83 @@ TEST_F(ApiTest, ModelsListCompassGaitWithDefaultsAndBounds) {
   EXPECT_EQ(terrain.at("parameter"), "slope");
   EXPECT_LT(terrain.at("minimum").get<double>(), terrain.at("maximum").get<double>());
   EXPECT_NE(std::find(terrain.at("units").begin(), terrain.at("units").end(), "deg"), terrain.at("units").end());
+}
+
+json ExampleModel(const std::string& file) {
+  return json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/examples/" + file)).at("model");
+}
+
+// POST /api/v1/models/describe says what a problem's model is before any solve: a described
+// robot's coordinates, actuators, units, limits, terrain and drawing; a built-in model's the
+// same as the registry's entry.
+TEST_F(ApiTest, DescribeSaysWhatAModelIsBeforeASolve) {
+  const auto describe = [&](const json& model) {
+    return Handle(Request("POST", "/api/v1/models/describe", json{{"model", model}}.dump()));
+  };
+  const json five = ExampleModel("five_link_biped_stairs.json");
+  const HttpResponse r = describe(five);
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json d = BodyOf(r);
+  EXPECT_EQ(d.at("name"), "planar_robot");
+  const json coordinates = {"torso", "stance_hip", "stance_knee", "swing_hip", "swing_knee"};
+  json states = coordinates;
+  for (const std::string c : coordinates) states.push_back(c + "dot");
+  EXPECT_EQ(d.at("state_names"), states);
+  EXPECT_EQ(d.at("state_units"), (json{"rad", "rad", "rad", "rad", "rad", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s"}));
+  EXPECT_EQ(d.at("input_names"), (json{"stance_hip", "stance_knee", "swing_hip", "swing_knee"}));
+  EXPECT_EQ(d.at("input_units"), (json{"N m", "N m", "N m", "N m"}));
+  EXPECT_EQ(d.at("input_limits"), (json{{-150.0, 150.0}, {-150.0, 150.0}, {-150.0, 150.0}, {-150.0, 150.0}}));
+  EXPECT_EQ(d.at("terrain").at("parameter"), "height");
+  EXPECT_EQ(d.at("terrain").at("units"), (json{"m"}));
+  EXPECT_LT(d.at("terrain").at("minimum").get<double>(), d.at("terrain").at("maximum").get<double>());
+  EXPECT_EQ(d.at("drawing"), MakeModel(five, "/model")->DrawingJson());
+  EXPECT_EQ(d.at("drawing").at("links").size(), 5u);
+
+  // The same robot from its URDF document has the same states and inputs.
+  const json urdf = BodyOf(describe(ExampleModel("five_link_biped_urdf.json")));
+  for (const char* key : {"state_names", "state_units", "input_names", "input_limits", "terrain"}) {
+    EXPECT_EQ(urdf.at(key), d.at(key)) << key;
+  }
+  // A built-in model, as the registry lists it.
+  const json compass = BodyOf(describe({{"name", "compass_gait"}}));
+  const json models = BodyOf(Handle(Request("GET", "/api/v1/models"))).at("models");
+  const json& entry = models[0];
+  ASSERT_EQ(entry.at("name"), "compass_gait");
+  for (const char* key : {"state_names", "state_units", "input_names", "input_units", "terrain", "drawing"}) {
+    EXPECT_EQ(compass.at(key), entry.at(key)) << key;
+  }
+  EXPECT_EQ(compass.at("input_limits"), json::array({entry.at("input_limits")}));
+
+  // Bad descriptions are refused naming the field, as a solve would be, and store nothing.
+  const std::string before = Dump();
+  json negative = five;
+  negative["links"][2]["mass"] = -1.0;
+  json no_foot = five;
+  no_foot["swing_foot"] = "toe";
+  json cycle = five;
+  cycle["links"][1]["parent"] = "stance_shin";  // thigh and shin each other's parent
+  const struct {
+    const char* name;
+    std::string body;
+    int status;
+    std::string pointer;
+  } cases[] = {
+      {"not JSON", "{\"model\": ", 400, ""},
+      {"not an object", "[1]", 422, ""},
+      {"no model", "{}", 422, "/model"},
+      {"unknown field", json{{"model", five}, {"colour", "red"}}.dump(), 422, "/colour"},
+      {"unknown family", json{{"model", {{"name", "hexapod"}}}}.dump(), 422, "/model/name"},
+      {"negative mass", json{{"model", negative}}.dump(), 422, "/model/links/2/mass"},
+      {"a foot that names no point", json{{"model", no_foot}}.dump(), 422, "/model/swing_foot"},
+      {"a cycle of parents", json{{"model", cycle}}.dump(), 422, "/model/links/1/parent"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const HttpResponse bad = Handle(Request("POST", "/api/v1/models/describe", c.body));
+    const json problem = ExpectProblem(bad, c.status);
+    if (c.status == 422) EXPECT_EQ(FirstPointer(problem), c.pointer) << bad.body;
+  }
+  EXPECT_EQ(Dump(), before);
 }
 
 TEST_F(ApiTest, HealthAndReadiness) {
@@ -1594,7 +1729,7 @@ TEST_F(ApiTest, ExamplesListTheCatalogueWithEachProblem) {
     EXPECT_NO_THROW(ValidateSolveRequest(e["problem"], ApiLimits{}));
     models.insert(e["problem"]["model"]["name"].get<std::string>());
   }
-  EXPECT_EQ(models, (std::set<std::string>{"compass_gait", "slip"}));
+  EXPECT_EQ(models, (std::set<std::string>{"compass_gait", "slip", "planar_robot"}));
   // The sweeps, the Sweeps view's default first: each one this server plans.
   const json sweeps = BodyOf(r)["sweeps"];
   ASSERT_EQ(sweeps.size(), catalogue["sweeps"].size());

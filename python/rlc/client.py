@@ -86,6 +86,11 @@ class Client:
         """The JSON Schema every problem is checked against (OpenAPI 3.0 dialect)."""
         return self._request("GET", "/api/v1/schemas/problem")
 
+    def describe_model(self, model):
+        """What a problem's `model` object is, before any solve: its state and input names, units
+        and limits, terrain and drawing (a robot described by its links or a URDF document too)."""
+        return self._request("POST", "/api/v1/models/describe", {"model": model})
+
     # -- solves ----------------------------------------------------------------------------
 
     def submit_solve(self, problem, warm_start=None, idempotency_key=None):

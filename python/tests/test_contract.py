@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import rlc
-from support import BINARY, SOURCE, draft4, pointer_of, small_problem
+from support import BINARY, SOURCE, draft4, load, pointer_of, small_problem
 
 OPENAPI_SCHEMA = "/usr/share/openapi-specification/schemas/v3.0/schema.json"
 
@@ -80,6 +80,7 @@ def exchanges(server):
     client._request("GET", "/readyz")
     client.models()
     client.problem_schema()
+    client.describe_model(load("examples/five_link_biped_stairs.json")["model"])
     problem = small_problem()
     job = client.submit_solve(problem, idempotency_key="contract-1")
     assert client.submit_solve(problem, idempotency_key="contract-1")["id"] == job["id"]  # 200, the same job

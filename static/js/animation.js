@@ -1,41 +1,17 @@
-// An animation of a recorded rollout: the compass gait stepping over the random slopes of a
-// simulation, or the SLIP runner over its random ground heights (runner.js), with play/pause,
-// speed, a time scrubber and PNG export.
-//
-// Geometry (Drake's compass gait convention, angles clockwise from vertical): the stance foot is
-// at the origin of each step, the hip at l (sin stance, cos stance), the swing foot at
-// hip - l (sin swing, cos swing); the leg masses sit b from the hip. Each step's ground is the line
-// through its stance foot that descends at the step's slope gamma in +x, so the footholds form a
-// polyline whose k-th segment has slope gamma_k.
+// An animation of a walker: any link model (the compass gait, a robot described by the user)
+// drawn as a stick figure from the model's own geometry (linkage.js), or the SLIP runner
+// (runner.js), stepping over a simulation's random terrain or along the nominal tape repeated on
+// the nominal terrain, with play/pause, speed, a time scrubber and PNG export. What to draw comes
+// from the phase data's `drawing` (HybridModel::DrawingJson).
 
 import { api, listAll } from './api.js';
 import { COLORS, downloadUrl } from './charts.js';
-import { clear, el, formatNumber } from './dom.js';
-import { drawRunner, heightText, runnerGeometry, runnerPoseAt } from './runner.js';
+import { clear, el } from './dom.js';
 import { fallReasonText } from './figures.js';
+import { drawLinks, linkGeometry, linkPoseAt, linkTerrainText } from './linkage.js';
+import { drawRunner, heightText, runnerGeometry, runnerPoseAt } from './runner.js';
 
 const SPEEDS = [0.1, 0.25, 0.5, 1, 2];
-
-// The walker's steps with their footholds; a pure function of the API's data (tested).
-export function walkerGeometry(walker, parameters, terrainUnit) {
-  const l = parameters.length_leg ?? 1;
-  const toRad = terrainUnit === 'deg' ? Math.PI / 180 : 1;
-  const steps = [];
-  let foot = [0, 0];
-  let start = 0;
-  walker.trajectory.forEach((step, k) => {
-    const duration = step.t[step.t.length - 1] - step.t[0];
-    const entry = { terrain: step.terrain, gamma: step.terrain * toRad, foot: [...foot], start, duration, t: step.t, x: step.x, impact: k < walker.steps };
-    steps.push(entry);
-    start += duration;
-    if (entry.impact) {
-      const xe = step.x[step.x.length - 1];
-      foot = [foot[0] + l * (Math.sin(xe[0]) - Math.sin(xe[1])), foot[1] + l * (Math.cos(xe[0]) - Math.cos(xe[1]))];
-      entry.nextFoot = [...foot];
-    }
-  });
-  return { steps, duration: start, l, b: parameters.center_of_mass_leg ?? l / 2 };
-}
 
 // The state at time tau of a step (linear between the recorded samples).
 export function stateAt(step, tau) {
@@ -52,105 +28,22 @@ export function stateAt(step, tau) {
   return x[lo].map((v, i) => v + a * (x[hi][i] - v));
 }
 
-export function poseAt(geometry, time) {
-  const { steps, l, b } = geometry;
-  let k = steps.length - 1;
-  for (let i = 0; i < steps.length; ++i) {
-    if (time < steps[i].start + steps[i].duration) { k = i; break; }
-  }
-  const step = steps[k];
-  const x = stateAt(step, Math.max(0, time - step.start));
-  const [st, sw] = x;
-  const stance = step.foot;
-  const hip = [stance[0] + l * Math.sin(st), stance[1] + l * Math.cos(st)];
-  const swing = [hip[0] - l * Math.sin(sw), hip[1] - l * Math.cos(sw)];
-  const stanceMass = [hip[0] - b * Math.sin(st), hip[1] - b * Math.cos(st)];
-  const swingMass = [hip[0] - b * Math.sin(sw), hip[1] - b * Math.cos(sw)];
-  return { step: k, state: x, stance, hip, swing, stanceMass, swingMass };
-}
-
-function groundPolyline(geometry) {
-  const { steps } = geometry;
-  if (steps.length === 0) return [];
-  const g0 = steps[0].gamma;
-  const points = [[steps[0].foot[0] - 3 * Math.cos(g0), steps[0].foot[1] + 3 * Math.sin(g0)]];
-  for (const s of steps) points.push(s.foot);
-  const last = steps[steps.length - 1];
-  if (last.nextFoot) points.push(last.nextFoot);
-  const from = points[points.length - 1];
-  points.push([from[0] + 4 * Math.cos(last.gamma), from[1] - 4 * Math.sin(last.gamma)]);
-  return points;
-}
-
-// One frame of the compass gait: the slopes, footholds, legs and masses, centred on the hip.
-function drawWalker(ctx, geometry, pose, { width: cssWidth, height: cssHeight, unit: terrainUnit }) {
-  const scale = Math.min(cssWidth / 4.0, cssHeight / 2.1);
-  const cx = pose.hip[0], cy = pose.hip[1] - 0.35 * geometry.l;
-  const X = (x) => cssWidth / 2 + (x - cx) * scale;
-  const Y = (y) => cssHeight / 2 - (y - cy) * scale;
-  // Ground.
-  const ground = groundPolyline(geometry);
-  ctx.beginPath();
-  ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
-  ctx.lineTo(X(ground[ground.length - 1][0]), cssHeight + 10);
-  ctx.lineTo(X(ground[0][0]), cssHeight + 10);
-  ctx.closePath();
-  ctx.fillStyle = '#ece4d8';
-  ctx.fill();
-  ctx.beginPath();
-  ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
-  ctx.strokeStyle = '#6b5b4b';
-  ctx.lineWidth = 2;
-  ctx.stroke();
-  // Slope labels and footholds.
-  ctx.font = '12px system-ui, sans-serif';
-  ctx.fillStyle = '#4a3f35';
-  ctx.textAlign = 'center';
-  const unit = terrainUnit === 'deg' ? '°' : ' rad';
-  geometry.steps.forEach((s) => {
-    const a = s.foot, bEnd = s.nextFoot || [a[0] + 0.4 * Math.cos(s.gamma), a[1] - 0.4 * Math.sin(s.gamma)];
-    ctx.fillText(`${formatNumber(s.terrain, 3)}${unit}`, X((a[0] + bEnd[0]) / 2), Y((a[1] + bEnd[1]) / 2) + 18);
-    ctx.fillRect(X(a[0]) - 1, Y(a[1]) - 4, 2, 8);
-  });
-  // Legs and masses.
-  const line = (p, q, color, width) => {
-    ctx.beginPath();
-    ctx.moveTo(X(p[0]), Y(p[1]));
-    ctx.lineTo(X(q[0]), Y(q[1]));
-    ctx.strokeStyle = color;
-    ctx.lineWidth = width;
-    ctx.lineCap = 'round';
-    ctx.stroke();
-  };
-  const dot = (p, r, color) => {
-    ctx.beginPath();
-    ctx.arc(X(p[0]), Y(p[1]), r, 0, 2 * Math.PI);
-    ctx.fillStyle = color;
-    ctx.fill();
-  };
-  line(pose.stance, pose.hip, COLORS.blue, 5);
-  line(pose.hip, pose.swing, COLORS.vermillion, 5);
-  dot(pose.stanceMass, 6, COLORS.blue);
-  dot(pose.swingMass, 6, COLORS.vermillion);
-  dot(pose.hip, 10, COLORS.black);
-}
-
-// What the animation needs of a model: its geometry from a recorded walker, the pose at a time,
-// one frame, the heads-up words, and what the test reads of each step.
+// What the animation needs of a model: its geometry from a walker, the pose at a time, one frame,
+// the heads-up words, and what the test reads of each step.
 const SCENES = {
-  compass_gait: {
-    title: 'Walker on the rollout\'s terrain',
+  links: {
+    title: 'Walker on the terrain',
     who: 'walker',
-    geometry: (walker, result, unit) => walkerGeometry(walker, result.model.parameters, unit),
-    pose: poseAt,
-    draw: drawWalker,
-    terrainText: (step, unit) => `slope ${formatNumber(step.terrain, 4)}${unit === 'deg' ? '°' : ' rad'}`,
-    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, impact: s.impact, duration: s.duration }),
+    geometry: (walker, { phase, result }, unit) => linkGeometry(walker, phase.drawing, { parameter: result.terrain.parameter, unit }),
+    pose: linkPoseAt,
+    draw: drawLinks,
+    terrainText: (step, unit, pose, geometry) => `${geometry.slope ? 'slope' : 'ground'} ${linkTerrainText(step, unit, geometry.slope)}`,
+    stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, nextFoot: s.nextFoot || null, impact: s.impact, duration: s.duration }),
   },
   slip: {
-    title: 'Runner on the rollout\'s ground heights',
+    title: 'Runner on the ground heights',
     who: 'runner',
-    geometry: (walker, result) => runnerGeometry(walker, result),
+    geometry: (walker, { result }) => runnerGeometry(walker, result),
     pose: runnerPoseAt,
     draw: drawRunner,
     terrainText: (step, unit, pose) => `${pose.phase} · ground ${heightText(step.terrain)} ${unit}`,
@@ -158,13 +51,30 @@ const SCENES = {
   },
 };
 
-export function mountAnimation(panel, { id, result, shared }) {
-  const scene = SCENES[result.model.name];
+// The nominal cycle of the tape as a walker of `cycles` steps on the nominal terrain, in the
+// shape of a simulation's recorded walker: the phase data's dense states from the nominal
+// post-impact knot to the pre-impact knot (each pair holds a coordinate and its rate).
+export function tapeWalker(phase, result, cycles = 6) {
+  const half = phase.pairs.length;
+  const nominal = phase.pairs.map((p) => p.nominal);
+  const { start, end } = phase.nominal_cycle;
+  const t = [], x = [];
+  nominal[0].t.forEach((time, k) => {
+    if (time < start - 1e-12 || time > end + 1e-12) return;
+    t.push(time - start);
+    x.push(Array.from({ length: 2 * half }, (_, i) => (i < half ? nominal[i].x[k] : nominal[i - half].y[k])));
+  });
+  const step = { t, x, terrain: result.terrain.nominal };
+  return { survived: true, steps: cycles, fall_reason: null, trajectory: Array.from({ length: cycles }, () => step) };
+}
+
+export function mountAnimation(panel, { id, result, phase, shared }) {
+  const scene = SCENES[phase.drawing?.type];
   if (!scene) {
-    panel.append(el('section', { class: 'card' }, el('p', { id: 'anim-unavailable', text: `The animation is available for the compass gait and the SLIP runner, not for ${result.model.name}.` })));
+    panel.append(el('section', { class: 'card' }, el('p', { id: 'anim-unavailable', text: `There is no drawing of ${result.model.name} to animate.` })));
     return () => {};
   }
-  const canvas = el('canvas', { id: 'walker-canvas', role: 'img', 'aria-label': `Animation of the ${scene.who} on the rollout's terrain` });
+  const canvas = el('canvas', { id: 'walker-canvas', role: 'img', 'aria-label': `Animation of the ${scene.who} on the terrain` });
   const box = el('div', { class: 'anim-box' }, canvas);
   const playButton = el('button', { type: 'button', id: 'anim-play', 'aria-pressed': 'false', text: 'Play' });
   const restartButton = el('button', { type: 'button', class: 'secondary', id: 'anim-restart', text: 'Restart' });
@@ -185,8 +95,11 @@ export function mountAnimation(panel, { id, result, shared }) {
     empty, controls, box, info);
   panel.append(card);
 
-  let geometry = null, walkerIndex = 0, time = 0, playing = false, raf = 0, lastTs = null;
+  // The walker shown: a simulation's recorded walker (its index) or the nominal tape ('tape').
+  let geometry = null, walkerIndex = 'tape', walker = null, unit = result.terrain.unit;
+  let time = 0, playing = false, raf = 0, lastTs = null;
   let sim = null, simId = null;
+  const tape = tapeWalker(phase, result);
 
   const state = {
     get simulationId() { return simId; },
@@ -229,22 +142,19 @@ export function mountAnimation(panel, { id, result, shared }) {
     sim = shared.simulationResult;
     simId = shared.simulation ? shared.simulation.id : null;
     clear(walkerSelect);
+    walkerSelect.append(el('option', { value: 'tape', text: `nominal tape (${tape.steps} cycles)` }));
     const recorded = sim ? sim.walkers.map((w, i) => ({ w, i })).filter(({ w }) => w.trajectory.length > 0) : [];
     for (const { w, i } of recorded) {
       walkerSelect.append(el('option', { value: String(i), text: `${i + 1} (${w.survived ? 'survived' : `fell after ${w.steps}`})` }));
     }
-    controls.hidden = recorded.length === 0;
-    box.hidden = recorded.length === 0;
     if (!sim) {
-      empty.textContent = 'No simulation of this solve yet: run one in the Rollouts tab (with recorded walkers).';
-      geometry = null;
+      empty.textContent = 'No simulation of this solve yet: the nominal tape is shown, repeated on the nominal terrain. Run one in the Rollouts tab (with recorded walkers) to watch it on random terrain.';
     } else if (recorded.length === 0) {
-      empty.textContent = `Simulation ${simId} recorded no trajectories; run one with "Record walkers" > 0.`;
-      geometry = null;
+      empty.textContent = `Simulation ${simId} recorded no trajectories (run one with "Record walkers" > 0): the nominal tape is shown.`;
     } else {
-      empty.textContent = `Simulation ${simId}: ${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'}.`;
-      selectWalker(recorded[0].i);
+      empty.textContent = `Simulation ${simId}: ${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'}, or the nominal tape.`;
     }
+    selectWalker(recorded.length > 0 ? recorded[0].i : 'tape');
     setPlaying(false);
     draw();
   }
@@ -252,7 +162,9 @@ export function mountAnimation(panel, { id, result, shared }) {
   function selectWalker(i) {
     walkerIndex = i;
     walkerSelect.value = String(i);
-    geometry = scene.geometry(sim.walkers[i], result, sim.terrain_unit);
+    walker = i === 'tape' ? tape : sim.walkers[i];
+    unit = i === 'tape' ? result.terrain.unit : sim.terrain_unit;
+    geometry = scene.geometry(walker, { phase, result }, unit);
     time = 0;
     draw();
   }
@@ -273,13 +185,13 @@ export function mountAnimation(panel, { id, result, shared }) {
     if (!geometry) return;
     state.frames += 1;
     const pose = scene.pose(geometry, time);
-    scene.draw(ctx, geometry, pose, { width: cssWidth, height: cssHeight, unit: sim.terrain_unit });
+    scene.draw(ctx, geometry, pose, { width: cssWidth, height: cssHeight, unit });
     // Heads-up text.
     const step = geometry.steps[pose.step];
-    const walker = sim.walkers[walkerIndex];
     const atEnd = time >= geometry.duration - 1e-9;
-    let text = `${scene.who} ${walkerIndex + 1} · step ${pose.step + 1} of ${geometry.steps.length} recorded · ${scene.terrainText(step, sim.terrain_unit, pose)} · t = ${time.toFixed(3)} s`;
-    if (atEnd) text += walker.survived || step.impact ? ' · end of the recorded steps' : ` · fell: ${fallReasonText(result.model.name, walker.fall_reason)}`;
+    const who = walkerIndex === 'tape' ? 'nominal tape' : `${scene.who} ${walkerIndex + 1}`;
+    let text = `${who} · step ${pose.step + 1} of ${geometry.steps.length} ${walkerIndex === 'tape' ? 'cycles' : 'recorded'} · ${scene.terrainText(step, unit, pose, geometry)} · t = ${time.toFixed(3)} s`;
+    if (atEnd) text += walker.survived || step.impact ? ' · end of the steps' : ` · fell: ${fallReasonText(result.model.name, walker.fall_reason)}`;
     ctx.textAlign = 'left';
     ctx.font = '14px system-ui, sans-serif';
     ctx.fillStyle = COLORS.black;
@@ -290,7 +202,10 @@ export function mountAnimation(panel, { id, result, shared }) {
 
   playButton.addEventListener('click', () => setPlaying(!playing));
   restartButton.addEventListener('click', () => { time = 0; draw(); setPlaying(true); });
-  walkerSelect.addEventListener('change', () => { setPlaying(false); selectWalker(Number(walkerSelect.value)); });
+  walkerSelect.addEventListener('change', () => {
+    setPlaying(false);
+    selectWalker(walkerSelect.value === 'tape' ? 'tape' : Number(walkerSelect.value));
+  });
   scrubber.addEventListener('input', () => {
     if (!geometry) return;
     setPlaying(false);
@@ -302,10 +217,8 @@ export function mountAnimation(panel, { id, result, shared }) {
   observer.observe(box);
   shared.listeners.push(load);
 
-  if (shared.simulationResult) {
-    load();
-  } else {
-    load();
+  load();
+  if (!shared.simulationResult) {
     // Load the newest earlier simulation of this solve, if any.
     // The server applies solve_id after cutting the page, so follow the cursors.
     listAll(api.listSimulations, { solve_id: id, state: 'succeeded', limit: 100 }).then(async (items) => {

@@ -65,6 +65,7 @@ async function request(method, path, body, retried = false) {
 
 export const api = {
   models: () => request('GET', '/api/v1/models'),
+  describeModel: (model) => request('POST', '/api/v1/models/describe', { model }),
   problemSchema: () => request('GET', '/api/v1/schemas/problem'),
   listSolves: (params = {}) => request('GET', '/api/v1/solves' + query(params)),
   submitSolve: (problem) => request('POST', '/api/v1/solves', problem),

@@ -5,7 +5,7 @@
 import { api, listAll } from './api.js';
 import { axis, chartCard, lineDataset, makeChart, pointDataset, SERIES, withAlpha, xy } from './charts.js';
 import { el, formatNumber, formatTime, tableWrap } from './dom.js';
-import { eventWords, inputDisplay, stateUnit } from './figures.js';
+import { eventWords, inputDisplay, stateTitle, withUnit } from './figures.js';
 import { labelText, SameModelSelection, terrainRangeText, weightsText } from './summary.js';
 
 const MAX_COMPARED = SERIES.length;
@@ -99,14 +99,16 @@ export async function mountCompare(view, ctx, ids) {
       type: 'scatter',
       data: { datasets },
       options: {
-        scales: { x: axis(withUnit(model, pair.x_label)), y: axis(withUnit(model, pair.y_label)) },
+        scales: { x: axis(stateTitle(loaded[0].phase, pair.x_label)), y: axis(stateTitle(loaded[0].phase, pair.y_label)) },
         plugins: { legend: { position: 'bottom', labels: { filter: (item) => !item.text.endsWith(words.post_impact) } } },
       },
     });
   });
-  const display = inputDisplay(model);
+  // The first input (the built-in models have one), as the Control tab shows it.
+  const first = loaded[0].phase.control.inputs[0];
+  const display = inputDisplay(first.unit);
   const { card, canvas } = chartCard('Controls', 'compare-control', {
-    description: `Each solve's control against the time since its nominal ${words.post_impact} knot.`, height: 360,
+    description: `Each solve's ${loaded[0].phase.control.inputs.length > 1 ? `first input (${first.name})` : 'control'} against the time since its nominal ${words.post_impact} knot.`, height: 360,
   });
   card.dataset.figure = 'compare-control';
   grid.append(card);
@@ -118,19 +120,9 @@ export async function mountCompare(view, ctx, ids) {
         { pointRadius: 2, pointStyle: 'circle', backgroundColor: withAlpha(SERIES[i], 0.6) })),
     },
     options: {
-      scales: { x: axis(`t − t(${words.post_impact} knot) (s)`), y: axis(inputTitle(loaded[0].result.model)) },
+      scales: { x: axis(`t − t(${words.post_impact} knot) (s)`), y: axis(withUnit(first.name, display.unit)) },
       plugins: { legend: { position: 'bottom' } },
     },
   });
   return () => {};
-}
-
-function inputTitle(model) {
-  const name = model.input_names[0] || 'u', { unit } = inputDisplay(model.name);
-  return unit ? `${name} (${unit})` : name;
-}
-
-function withUnit(model, name) {
-  const unit = stateUnit(model, name);
-  return unit ? `${name} (${unit})` : name;
 }

@@ -19,6 +19,7 @@ export const PARSER_DEFAULTS = {
 // example's own parameters.
 export function exampleProblem(example, model) {
   const problem = structuredClone(example.problem);
+  if (model.kind === 'description') return problem;  // the model is the example's description
   const parameters = {};
   for (const p of model.parameters) parameters[p.name] = p.default;
   problem.model = { ...problem.model, parameters: { ...parameters, ...(problem.model.parameters || {}) } };
@@ -30,6 +31,8 @@ export function exampleProblem(example, model) {
 export function defaultProblem(model, examples = []) {
   const example = examples.find((e) => e.problem?.model?.name === model.name);
   if (example) return exampleProblem(example, model);
+  // A described family without an example: its model is still to be written.
+  if (model.kind === 'description') return { model: { name: model.name }, lqr: { Q: [], R: [] } };
   const parameters = {};
   for (const p of model.parameters) parameters[p.name] = p.default;
   const base = {

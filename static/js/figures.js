@@ -2,29 +2,24 @@
 // phase portraits per joint (the paper's Fig. 9), for the SLIP runner the flight-phase portrait
 // (Fig. 6) and the leg-angle law against the deadbeat law (Fig. 7), and the control against time.
 
-import { axis, chartCard, COLORS, lineDataset, makeChart, pointDataset, xy } from './charts.js';
+import { axis, chartCard, COLORS, lineDataset, makeChart, pointDataset, SERIES, xy } from './charts.js';
 import { el, formatNumber, tableWrap } from './dom.js';
 
-// Units of a state's name, for axis titles (the registry has none): the compass gait's angles
-// and rates, the SLIP's positions and velocities.
-export function stateUnit(model, name) {
-  if (model === 'compass_gait') return name.endsWith('dot') ? 'rad/s' : 'rad';
-  if (model === 'slip') return name.endsWith('dot') ? 'm/s' : 'm';
-  return '';
+// An axis title: the name with its unit, both as the model says them (the phase data's
+// state_names and state_units, control.inputs; the registry's input_units).
+export function withUnit(name, unit) {
+  return unit ? `${name} (${unit})` : name;
 }
 
-// The unit of a model's (first) input, for axis titles and form fields.
-export function inputUnit(model) {
-  if (model === 'compass_gait') return 'N m';
-  if (model === 'slip') return 'rad';
-  return '';
+export function stateTitle(phase, name) {
+  return withUnit(name, phase.state_units[phase.state_names.indexOf(name)]);
 }
 
-// How a model's input is shown: the SLIP's angle of attack in degrees, as in the paper's Fig. 7;
-// other inputs as they are. {unit, scale}: shown value = scale x value.
-export function inputDisplay(model) {
-  if (model === 'slip') return { unit: 'deg', scale: 180 / Math.PI };
-  return { unit: inputUnit(model), scale: 1 };
+// How an input of the given unit is shown: an angle (the SLIP's angle of attack) in degrees, as
+// in the paper's Fig. 7; others as they are. {unit, scale}: shown value = scale x value.
+export function inputDisplay(unit) {
+  if (unit === 'rad') return { unit: 'deg', scale: 180 / Math.PI };
+  return { unit, scale: 1 };
 }
 
 // A model's events in its own words: the compass gait's impact is the SLIP runner's touchdown,
@@ -40,12 +35,6 @@ export function eventWords(model) {
 export function fallReasonText(model, reason) {
   if (typeof reason !== 'string' || model !== 'slip') return reason;
   return reason.replace(/\bimpact\b/g, 'touchdown');
-}
-
-
-function titled(model, name) {
-  const unit = stateUnit(model, name);
-  return unit ? `${name} (${unit})` : name;
 }
 
 function sampleTooltip(unit) {
@@ -100,7 +89,7 @@ export function renderPhasePortraits(container, phase, idPrefix = 'phase') {
       type: 'scatter',
       data: { datasets: phaseDatasets(pair) },
       options: {
-        scales: { x: axis(titled(phase.model, pair.x_label)), y: axis(titled(phase.model, pair.y_label)) },
+        scales: { x: axis(stateTitle(phase, pair.x_label)), y: axis(stateTitle(phase, pair.y_label)) },
         plugins: { tooltip: sampleTooltip(phase.terrain_unit), legend: { position: 'bottom' } },
       },
     });
@@ -135,11 +124,48 @@ export function portrait(phase, a, b) {
   };
 }
 
+// A phase portrait of any two states the user picks (by default the first coordinate against its
+// rate), with the same series as the per-coordinate portraits.
+export function renderPickedPortrait(container, phase, { id = 'phase-pick', labels = {} } = {}) {
+  const names = phase.state_names;
+  const choose = (axisName, value) => {
+    const node = el('select', { id: `${id}-${axisName}`, name: `${id}-${axisName}` },
+      names.map((n) => el('option', { value: n, text: stateTitle(phase, n) })));
+    node.value = value;
+    return node;
+  };
+  const xSelect = choose('x', names[0]), ySelect = choose('y', names[names.length / 2]);
+  const { card, canvas } = chartCard('Phase portrait of your choice', id, {
+    description: `Any state against any other: the nominal tape and the K = ${phase.pairs[0].pre_impact.length} terrain samples' states.`,
+    height: 380,
+  });
+  card.dataset.figure = id;
+  card.querySelector('.card-head').after(el('div', { class: 'toolbar' },
+    el('label', { for: xSelect.id, class: 'toolbar-label', text: 'Horizontal' }), xSelect,
+    el('label', { for: ySelect.id, class: 'toolbar-label', text: 'Vertical' }), ySelect));
+  container.append(card);
+  const draw = () => {
+    const pair = portrait(phase, xSelect.value, ySelect.value);
+    card.querySelector('h3').textContent = `Phase portrait: ${ySelect.value} against ${xSelect.value}`;
+    makeChart(id, canvas, {
+      type: 'scatter',
+      data: { datasets: phaseDatasets(pair, labels) },
+      options: {
+        scales: { x: axis(stateTitle(phase, xSelect.value), minimumSpan(pair.nominal.x)), y: axis(stateTitle(phase, ySelect.value), minimumSpan(pair.nominal.y)) },
+        plugins: { tooltip: sampleTooltip(phase.terrain_unit), legend: { position: 'bottom' } },
+      },
+    });
+  };
+  xSelect.addEventListener('change', draw);
+  ySelect.addEventListener('change', draw);
+  draw();
+}
+
 // The paper's Fig. 6 for the SLIP runner: the flight seen in (ydot, y) and (ydot, xdot), the
 // vertical velocity being the flight's phase (-ydot/g is the time since the apex). Every sample's
 // post-take-off state should sit on the nominal tape, at the knot it is projected onto.
 export const FLIGHT_PORTRAITS = [['ydot', 'y'], ['ydot', 'xdot']];
-const FLIGHT_LABELS = {
+export const FLIGHT_LABELS = {
   may_hit_ground: 'may touch down', pre_impact: 'touchdown states', post_impact: 'lift-off states',
 };
 
@@ -159,7 +185,7 @@ export function renderFlightPortraits(container, phase, idPrefix = 'fig6') {
       type: 'scatter',
       data: { datasets: phaseDatasets(pair, FLIGHT_LABELS) },
       options: {
-        scales: { x: axis(titled(phase.model, a), minimumSpan(pair.nominal.x)), y: axis(titled(phase.model, b), minimumSpan(pair.nominal.y)) },
+        scales: { x: axis(stateTitle(phase, a), minimumSpan(pair.nominal.x)), y: axis(stateTitle(phase, b), minimumSpan(pair.nominal.y)) },
         plugins: { tooltip: sampleTooltip(phase.terrain_unit), legend: { position: 'bottom' } },
       },
     });
@@ -273,36 +299,39 @@ export function renderSamplesTable(container, result) {
         el('td', { class: 'num', text: formatNumber(s.integrated_cost) }))))))));
 }
 
+// Every input against time as the model names it (the first keyed "u", the others "u1", "u2"...),
+// in its unit (an angle in degrees).
 export function renderControl(container, phase, result, id = 'control') {
-  const inputName = result.model.input_names[0] || 'u';
-  const { unit, scale } = inputDisplay(result.model.name);
+  const inputs = phase.control.inputs.map((input) => ({ ...input, ...inputDisplay(input.unit) }));
   const words = eventWords(result.model.name);
-  const shown = phase.control.u.map((v) => v * scale);
-  const limits = result.model.input_limits.map((v) => formatNumber(v * scale, 4));
-  const { card, canvas } = chartCard(`Control: ${inputName} against time`, id, {
+  const what = inputs.length === 1 ? inputs[0].name : `${inputs.length} inputs`;
+  const limits = inputs.map((u) => `${inputs.length > 1 ? `${u.name} ` : ''}[${u.limits.map((v) => formatNumber(v * u.scale, 4)).join(', ')}]${u.unit ? ` ${u.unit}` : ''}`);
+  const { card, canvas } = chartCard(`Control: ${what} against time`, id, {
     description: `The tape's control at its knots (linear between them); the nominal cycle runs from ` +
       `${formatNumber(phase.nominal_cycle.start)} s to ${formatNumber(phase.nominal_cycle.end)} s (dashed). ` +
-      `Input limits [${limits.join(', ')}]${unit ? ` ${unit}` : ''}.`,
+      `Input limits ${limits.join(', ')}.`,
     height: 360,
   });
   card.dataset.figure = id;
   container.append(card);
-  const u = xy(phase.control.t, shown);
+  const shown = inputs.map((u) => u.values.map((v) => v * u.scale));
   let lo = Infinity, hi = -Infinity;
-  for (const v of shown) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  for (const values of shown) for (const v of values) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   const pad = 0.05 * (hi - lo || 1);
   const vertical = (t) => [{ x: t, y: lo - pad }, { x: t, y: hi + pad }];
+  const units = [...new Set(inputs.map((u) => u.unit))];
   makeChart(id, canvas, {
     type: 'scatter',
     data: {
       datasets: [
-        lineDataset('u', inputName, u, COLORS.blue, { pointRadius: 3, pointStyle: 'circle' }),
+        ...inputs.map((u, i) => lineDataset(i === 0 ? 'u' : `u${i}`, u.name, xy(phase.control.t, shown[i]),
+          SERIES[i % SERIES.length], { pointRadius: 3, pointStyle: 'circle' })),
         lineDataset('cycle_start', `nominal ${words.post_impact}`, vertical(phase.nominal_cycle.start), COLORS.green, { borderDash: [6, 4], borderWidth: 1.5 }),
         lineDataset('cycle_end', `nominal ${words.pre_impact}`, vertical(phase.nominal_cycle.end), COLORS.vermillion, { borderDash: [6, 4], borderWidth: 1.5 }),
       ],
     },
     options: {
-      scales: { x: axis('t (s)'), y: axis(unit ? `${inputName} (${unit})` : inputName) },
+      scales: { x: axis('t (s)'), y: axis(withUnit(inputs.length === 1 ? inputs[0].name : 'input', units.length === 1 ? units[0] : '')) },
       plugins: { legend: { position: 'bottom' } },
     },
   });

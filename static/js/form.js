@@ -1,13 +1,16 @@
 // The submit form: the common fields of a problem (model and its parameters, terrain
 // distribution, samples, knots, objective, Q and R), an "edit as JSON" view of the same problem,
 // client-side checks against the problem schema the server publishes (validate.js), and the
-// server's problem+json errors shown next to the field that errors[0].pointer names.
+// server's problem+json errors shown next to the field that errors[0].pointer names. A model
+// family of kind "description" (planar_robot: a robot described by its links or a URDF document)
+// is edited as the JSON of its `model` object, starting from its examples; what that model is (its
+// states and inputs for Q, R and the pinned states, its terrain) comes from
+// POST /api/v1/models/describe as it is edited.
 
 import { api, ApiError } from './api.js';
 import { clear, el } from './dom.js';
 import { defaultProblem, exampleProblem, PARSER_DEFAULTS } from './defaults.js';
 import { examplePicker } from './examples.js';
-import { inputUnit } from './figures.js';
 import { fmt, validateProblem } from './validate.js';
 
 const DEG = 180 / Math.PI;
@@ -69,6 +72,10 @@ export async function mountForm(view, ctx, params) {
   const modelSelect = select(models.map((m) => [m.name, m.name]), { name: 'model' });
   const modelDescription = el('p', { class: 'hint' });
   const parameterBox = el('div', { class: 'grid' });
+  const parameterHead = el('h4', { text: 'Parameters' });
+  const limitFields = el('div', { class: 'grid', id: 'input-limit-fields' });
+  const modelText = el('textarea', { name: 'model_json', rows: 18, spellcheck: 'false' });
+  const modelStatus = el('p', { class: 'hint', id: 'model-status', role: 'status' });
   const limitLo = num({ name: 'input_lower' }), limitHi = num({ name: 'input_upper' });
   const unitSelect = el('select', { name: 'unit' });
   const nominal = num({ name: 'nominal' });
@@ -124,6 +131,8 @@ export async function mountForm(view, ctx, params) {
     probabilities: field('/terrain/distribution/probabilities', 'Probabilities', probabilities, 'comma-separated, sum 1; blank for equal'),
   };
 
+  limitFields.append(field('/model/input_limits/0', 'Input lower limit', limitLo), field('/model/input_limits/1', 'Input upper limit', limitHi));
+
   const picker = examplePicker(examples, (entry) => {
     picked = entry;
     const model = models.find((m) => m.name === entry.problem.model.name);
@@ -143,10 +152,12 @@ export async function mountForm(view, ctx, params) {
     el('fieldset', {}, el('legend', { text: 'Model' }),
       el('div', { class: 'grid' }, field('/model/name', 'Model', modelSelect)),
       modelDescription,
-      el('h4', { text: 'Parameters' }), parameterBox,
-      el('div', { class: 'grid' },
-        field('/model/input_limits/0', 'Input lower limit', limitLo),
-        field('/model/input_limits/1', 'Input upper limit', limitHi))),
+      parameterHead, parameterBox,
+      limitFields,
+      field('/model', 'Model description (JSON)', modelText,
+        'The robot\'s links (or a URDF document), actuators, feet, relabelling, guard and phase, as in the examples; ' +
+        'checked against the model\'s schema as you type, and described by the server.'),
+      modelStatus),
     el('fieldset', {}, el('legend', { text: 'Terrain' }),
       el('div', { class: 'grid' },
         field('/terrain/unit', 'Unit', unitSelect),
@@ -195,46 +206,113 @@ export async function mountForm(view, ctx, params) {
   picker.select(picked ? picked.file : '');
 
   // ---- Model-dependent parts ----------------------------------------------------------------
-  const currentModel = () => models.find((m) => m.name === modelSelect.value) || models[0];
+  const family = () => models.find((m) => m.name === modelSelect.value) || models[0];
+  const isDescribed = (m) => m.kind === 'description';
+  // A described family's model as the server describes the editor's JSON (null: not yet, or the
+  // JSON is not a model, describeError says why); with it, the family's entry says what a
+  // parameter family's says.
+  let described = null, describeError = null;
+  const currentModel = () => (isDescribed(family()) && described ? { ...family(), ...described } : family());
+  const knownModels = () => models.map((m) => (m.name === modelSelect.value ? currentModel() : m));
+  const stateNames = (model) => model.state_names || [];
+  const inputNames = (model) => model.input_names || [];
 
   function buildModelFields(model) {
     for (const key of [...fields.keys()]) {
       if (key.startsWith('/model/parameters/') || /^\/lqr\/[QR]\/\d+$/.test(key)) fields.delete(key);
     }
+    const editor = isDescribed(model);
+    parameterHead.hidden = parameterBox.hidden = editor;
+    limitFields.hidden = editor;
+    fields.get('/model').wrap.hidden = modelStatus.hidden = !editor;
     clear(parameterBox);
-    for (const p of model.parameters) {
+    for (const p of model.parameters || []) {
       parameterBox.append(field(`/model/parameters/${p.name}`, `${p.name} (${p.unit})`,
         num({ name: `param_${p.name}` }),
         `${p.description}; > ${fmt(p.exclusive_minimum)} and < ${fmt(p.exclusive_maximum)}; default ${fmt(p.default)}`));
     }
     clear(qBox);
-    model.state_names.forEach((name, i) => qBox.append(field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
+    stateNames(model).forEach((name, i) => qBox.append(field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
     clear(rBox);
-    model.input_names.forEach((name, i) => rBox.append(field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
+    inputNames(model).forEach((name, i) => rBox.append(field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
     clear(pinnedBox);
-    for (const name of model.state_names) {
+    for (const name of stateNames(model)) {
       const box = el('input', { type: 'checkbox', id: `pin-${name}`, name: 'pinned_states', value: name });
       box.addEventListener('change', () => { touched.add('/transcription/pinned_states'); liveCheck(); });
       pinnedBox.append(el('label', { for: box.id }, box, name));
     }
     clear(unitSelect);
-    for (const u of model.terrain.units) unitSelect.append(el('option', { value: u, text: u }));
+    for (const u of model.terrain?.units || ['m', 'deg', 'rad']) unitSelect.append(el('option', { value: u, text: u }));
     modelDescription.textContent = model.description;
+    if (editor) return;
     limitLo.placeholder = String(model.input_limits[0]);
     limitHi.placeholder = String(model.input_limits[1]);
     // The limits' unit is the input's (N m for a torque, rad for the SLIP's angle of attack).
-    const unit = inputUnit(model.name);
+    const unit = model.input_units?.[0] || '';
     for (const [input, which] of [[limitLo, 'lower'], [limitHi, 'upper']]) {
       const wrap = input.closest('.field');
       if (wrap) wrap.querySelector('label').textContent = `Input ${which} limit${unit ? ` (${unit})` : ''}`;
     }
   }
 
+  // The editor's model as JSON, or undefined (modelTextError says why).
+  let modelTextError = null;
+  function readModelText() {
+    try {
+      modelTextError = null;
+      return JSON.parse(modelText.value);
+    } catch (e) {
+      modelTextError = `is not valid JSON: ${e.message}`;
+      return undefined;
+    }
+  }
+
+  // Asks the server what the editor's model is, then rebuilds Q, R, the pinned states and the
+  // terrain unit for it, keeping the values of `problem` (the one being filled) or the form's.
+  let describing = 0;
+  async function describeModel(problem = null) {
+    const mine = ++describing;
+    const keep = problem || build();
+    const given = readModelText();
+    modelStatus.textContent = 'Describing…';
+    let answer = null, failure = null;
+    if (given === undefined) {
+      failure = { pointer: '/model', message: modelTextError };
+    } else {
+      try {
+        answer = await api.describeModel(given);
+      } catch (e) {
+        const detail = e instanceof ApiError ? e.problem.errors?.[0]?.detail || e.message : e.message;
+        const pointer = e instanceof ApiError && e.pointer !== null ? e.pointer : '/model';
+        failure = { pointer, message: detail.startsWith(`${pointer} `) ? detail.slice(pointer.length + 1) : detail };
+      }
+    }
+    if (mine !== describing) return;  // a newer edit is being described
+    described = answer;
+    describeError = failure;
+    if (failure) {
+      modelStatus.textContent = `Not a robot yet: ${failure.pointer} ${failure.message}`;
+      return;
+    }
+    const coordinates = answer.state_names.slice(0, answer.state_names.length / 2);
+    modelStatus.textContent = `${coordinates.length} coordinates (${coordinates.join(', ')}), ` +
+      `${answer.input_names.length} actuators (${answer.input_names.join(', ')}), terrain ${answer.terrain.parameter} (${answer.terrain.si_unit}).`;
+    buildModelFields(currentModel());
+    fillModelDependent(keep, currentModel());
+    updateTerrainHints();
+  }
+  let describeTimer = 0;
+  modelText.addEventListener('input', () => {
+    clearTimeout(describeTimer);
+    describeTimer = setTimeout(() => { touched.add('/model'); describeModel().then(liveCheck); }, 400);
+  });
+
   function updateTerrainHints() {
     const model = currentModel();
     const scale = unitSelect.value === 'deg' ? DEG : 1;
-    document.getElementById('terrain-range-hint').textContent =
-      `${model.terrain.parameter} in the model's range [${fmt(model.terrain.minimum * scale)}, ${fmt(model.terrain.maximum * scale)}] ${unitSelect.value}`;
+    document.getElementById('terrain-range-hint').textContent = model.terrain
+      ? `${model.terrain.parameter} in the model's range [${fmt(model.terrain.minimum * scale)}, ${fmt(model.terrain.maximum * scale)}] ${unitSelect.value}`
+      : '';
     const type = distType.value;
     distributionFields.low.hidden = distributionFields.high.hidden = type === 'discrete';
     distributionFields.mean.hidden = distributionFields.stddev.hidden = type !== 'normal';
@@ -253,17 +331,23 @@ export async function mountForm(view, ctx, params) {
     label.value = typeof problem?.label === 'string' ? problem.label : '';
     const name = problem?.model?.name;
     if (models.some((m) => m.name === name)) modelSelect.value = name;
+    if (isDescribed(family())) {
+      described = null;
+      modelText.value = JSON.stringify(problem?.model ?? { name: family().name }, null, 2);
+    }
     const model = currentModel();
     buildModelFields(model);
     const given = problem?.model?.parameters || {};
-    for (const p of model.parameters) {
+    for (const p of model.parameters || []) {
       setNum(fields.get(`/model/parameters/${p.name}`).input, given[p.name] !== undefined ? given[p.name] : p.default);
     }
-    const limits = Array.isArray(problem?.model?.input_limits) ? problem.model.input_limits : model.input_limits;
-    setNum(limitLo, limits[0]);
-    setNum(limitHi, limits[1]);
+    if (!isDescribed(model)) {
+      const limits = Array.isArray(problem?.model?.input_limits) ? problem.model.input_limits : model.input_limits;
+      setNum(limitLo, limits[0]);
+      setNum(limitHi, limits[1]);
+    }
     const terrain = problem?.terrain || {};
-    unitSelect.value = model.terrain.units.includes(terrain.unit) ? terrain.unit : model.terrain.si_unit;
+    fillModelDependent(problem, model);
     setNum(nominal, terrain.nominal);
     const d = terrain.distribution || {};
     distType.value = ['uniform', 'normal', 'discrete'].includes(d.type) ? d.type : 'uniform';
@@ -277,12 +361,7 @@ export async function mountForm(view, ctx, params) {
     setNum(sampleCount, samples.count);
     sampleRule.value = samples.rule;
     objective.value = problem?.objective || PARSER_DEFAULTS.objective;
-    const q = problem?.lqr?.Q || [], r = problem?.lqr?.R || [];
-    model.state_names.forEach((_, i) => setNum(fields.get(`/lqr/Q/${i}`).input, q[i] ?? 1));
-    model.input_names.forEach((_, i) => setNum(fields.get(`/lqr/R/${i}`).input, r[i] ?? 1));
     setNum(discount, problem?.lqr?.discount);
-    const pinned = Array.isArray(problem?.transcription?.pinned_states) ? problem.transcription.pinned_states : [];
-    for (const box of pinnedBox.querySelectorAll('input')) box.checked = pinned.includes(box.value);
     const tr = { ...PARSER_DEFAULTS.transcription, ...(problem?.transcription || {}) };
     setNum(knots, tr.knots);
     clearance.checked = tr.clearance !== false;
@@ -294,14 +373,32 @@ export async function mountForm(view, ctx, params) {
     setNum(tolerance, s.tolerance);
     setNum(maxCpu, s.max_cpu_seconds);
     updateTerrainHints();
+    // A described robot's Q, R and pinned states follow once the server has described it.
+    return isDescribed(family()) ? describeModel(problem) : Promise.resolve();
+  }
+
+  // The fields that depend on what the model is: Q, R, the pinned states and the terrain unit.
+  function fillModelDependent(problem, model) {
+    const q = problem?.lqr?.Q || [], r = problem?.lqr?.R || [];
+    stateNames(model).forEach((_, i) => setNum(fields.get(`/lqr/Q/${i}`).input, q[i] ?? 1));
+    inputNames(model).forEach((_, i) => setNum(fields.get(`/lqr/R/${i}`).input, r[i] ?? 1));
+    const pinned = Array.isArray(problem?.transcription?.pinned_states) ? problem.transcription.pinned_states : [];
+    for (const box of pinnedBox.querySelectorAll('input')) box.checked = pinned.includes(box.value);
+    const unit = problem?.terrain?.unit;
+    const units = [...unitSelect.options].map((o) => o.value);
+    unitSelect.value = units.includes(unit) ? unit : model.terrain?.si_unit || units[0];
   }
 
   function build() {
     const model = currentModel();
     const problem = structuredClone(base);
-    const parameters = {};
-    for (const p of model.parameters) parameters[p.name] = readNum(fields.get(`/model/parameters/${p.name}`).input);
-    problem.model = { name: model.name, parameters, input_limits: [readNum(limitLo), readNum(limitHi)] };
+    if (isDescribed(model)) {
+      problem.model = readModelText();
+    } else {
+      const parameters = {};
+      for (const p of model.parameters) parameters[p.name] = readNum(fields.get(`/model/parameters/${p.name}`).input);
+      problem.model = { name: model.name, parameters, input_limits: [readNum(limitLo), readNum(limitHi)] };
+    }
     const distribution = { type: distType.value };
     if (distType.value === 'discrete') {
       distribution.values = readList(values);
@@ -315,12 +412,13 @@ export async function mountForm(view, ctx, params) {
       }
     }
     problem.terrain = {
-      parameter: model.terrain.parameter, unit: unitSelect.value, nominal: readNum(nominal), distribution,
+      parameter: model.terrain?.parameter ?? base.terrain?.parameter, unit: unitSelect.value, nominal: readNum(nominal), distribution,
       samples: { count: readNum(sampleCount), rule: sampleRule.value },
     };
-    problem.lqr = {
-      Q: model.state_names.map((_, i) => readNum(fields.get(`/lqr/Q/${i}`).input)),
-      R: model.input_names.map((_, i) => readNum(fields.get(`/lqr/R/${i}`).input)),
+    // Until a described robot is described, its weights are the problem's own.
+    problem.lqr = isDescribed(model) && !described ? { Q: base.lqr?.Q, R: base.lqr?.R } : {
+      Q: stateNames(model).map((_, i) => readNum(fields.get(`/lqr/Q/${i}`).input)),
+      R: inputNames(model).map((_, i) => readNum(fields.get(`/lqr/R/${i}`).input)),
     };
     if (discount.value.trim() !== '') problem.lqr.discount = readNum(discount);
     problem.objective = objective.value;
@@ -373,7 +471,7 @@ export async function mountForm(view, ctx, params) {
     let firstField = null;
     const loose = [];
     for (const e of errors) {
-      if (only && !only.has(e.pointer)) continue;
+      if (only && ![...only].some((t) => e.pointer === t || e.pointer.startsWith(`${t}/`))) continue;
       if (mode === 'json') {
         loose.push(e);
         continue;
@@ -401,9 +499,21 @@ export async function mountForm(view, ctx, params) {
     return firstField;
   }
 
+  // The client's checks: the schema and the relations (validate.js), and for a described robot
+  // what the server said of the editor's model when it described it.
+  function check(problem) {
+    if (mode !== 'form') return validateProblem(problem, models, schema);
+    const errors = validateProblem(problem, knownModels(), schema);
+    if (!isDescribed(family())) return errors;
+    if (modelTextError) return [{ pointer: '/model', message: modelTextError }, ...errors.filter((e) => !e.pointer.startsWith('/model'))];
+    const near = (e) => e.pointer === describeError.pointer || e.pointer.startsWith(`${describeError.pointer}/`);
+    if (describeError && !errors.some(near)) errors.unshift(describeError);
+    return errors;
+  }
+
   function liveCheck() {
     clearErrors();
-    const errors = validateProblem(build(), models, schema);
+    const errors = check(build());
     showErrors(errors, 'client', { only: submitted ? null : touched });
   }
 
@@ -411,7 +521,13 @@ export async function mountForm(view, ctx, params) {
   function setMode(next) {
     if (next === mode) return true;
     if (next === 'json') {
-      jsonText.value = JSON.stringify(build(), null, 2);
+      const problem = build();
+      if (problem.model === undefined) {  // the model editor's JSON does not parse
+        clearErrors();
+        showErrors([{ pointer: '/model', message: modelTextError }], 'client');
+        return false;
+      }
+      jsonText.value = JSON.stringify(problem, null, 2);
     } else {
       let parsed;
       try {
@@ -451,12 +567,11 @@ export async function mountForm(view, ctx, params) {
 
   // ---- Events ---------------------------------------------------------------------------------
   modelSelect.addEventListener('change', () => {
-    base = defaultProblem(currentModel(), examples);
-    picked = examples.find((e) => e.problem.model.name === currentModel().name) || null;
+    base = defaultProblem(family(), examples);
+    picked = examples.find((e) => e.problem.model.name === family().name) || null;
     picker.select(picked ? picked.file : '');
     sourceNote.textContent = picked ? `Starting from examples/${picked.file}.` : 'Starting from defaults.';
-    fill(base);
-    liveCheck();
+    fill(base).then(liveCheck);
   });
   distType.addEventListener('change', () => { updateTerrainHints(); liveCheck(); });
   unitSelect.addEventListener('change', () => {
@@ -471,8 +586,8 @@ export async function mountForm(view, ctx, params) {
   });
   resetButton.addEventListener('click', () => {
     // Back to the example picked (or the model's first), as it is in examples/.
-    base = picked && picked.problem.model.name === currentModel().name
-      ? exampleProblem(picked, currentModel()) : defaultProblem(currentModel(), examples);
+    base = picked && picked.problem.model.name === family().name
+      ? exampleProblem(picked, family()) : defaultProblem(family(), examples);
     fill(base);
     if (mode === 'json') jsonText.value = JSON.stringify(build(), null, 2);
     submitted = false;
@@ -496,7 +611,7 @@ export async function mountForm(view, ctx, params) {
       showErrors([{ pointer: '', message: `is not valid JSON: ${parseError}` }], 'client');
       return null;
     }
-    const errors = validateProblem(problem, models, schema);
+    const errors = check(problem);
     if (errors.length > 0) {
       const f = showErrors(errors, 'client');
       if (f && f.input) f.input.focus();
@@ -538,7 +653,7 @@ export async function mountForm(view, ctx, params) {
     }
   });
 
-  fill(base);
+  await fill(base);
   return () => {};
 }
 

@@ -6,7 +6,7 @@ import { api, ApiError, listAll } from './api.js';
 import { axis, chartCard, COLORS, lineDataset, makeChart, SERIES, withAlpha, xy } from './charts.js';
 import { clear, el, formatNumber, formatTime, poll } from './dom.js';
 import { fmt } from './validate.js';
-import { fallReasonText, stateUnit } from './figures.js';
+import { fallReasonText, stateTitle } from './figures.js';
 
 // Server limits (server/api.h ApiLimits defaults); the server reports its own if they differ.
 const MAX_WALKERS = 500;
@@ -244,8 +244,8 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
         data: { datasets },
         options: {
           scales: {
-            x: axis(withUnit(result.model.name, pair.x_label)),
-            y: axis(withUnit(result.model.name, pair.y_label)),
+            x: axis(stateTitle(phase, pair.x_label)),
+            y: axis(stateTitle(phase, pair.y_label)),
           },
           plugins: { legend: { position: 'bottom' } },
         },
@@ -290,11 +290,6 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
   }).catch((e) => { status.textContent = `Cannot list the simulations: ${e.message}`; });
 
   return () => { if (stopPoll) stopPoll(); };
-}
-
-function withUnit(model, name) {
-  const unit = stateUnit(model, name);
-  return unit ? `${name} (${unit})` : name;
 }
 
 // One walker's recorded steps as x-y points of states i and j, with a gap after each step.

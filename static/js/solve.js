@@ -1,11 +1,12 @@
 // One solve: its status and Ipopt progress (live while it runs, with a cancel button), and for
-// a finished solve the figures: phase portraits, control, rough-terrain rollouts and the
-// animation of a rollout. Exports: the result as JSON, the tape as CSV, each plot as PNG.
+// a finished solve the figures: phase portraits (per coordinate and of any two states), control,
+// rough-terrain rollouts and the animation of a rollout or of the nominal tape. Exports: the
+// result as JSON, the tape as CSV, each plot as PNG.
 
 import { api } from './api.js';
 import { axis, chartCard, COLORS, destroyCharts, downloadText, lineDataset, logTick, makeChart, getChart } from './charts.js';
 import { clear, el, formatDuration, formatNumber, formatTime, jobDuration, poll, stateBadge, toast } from './dom.js';
-import { renderControl, renderFlightPortraits, renderLegAngleLaw, renderPhasePortraits, renderSamplesTable, tapeCsv } from './figures.js';
+import { FLIGHT_LABELS, renderControl, renderFlightPortraits, renderLegAngleLaw, renderPhasePortraits, renderPickedPortrait, renderSamplesTable, tapeCsv } from './figures.js';
 import { mountRollouts } from './rollouts.js';
 import { mountAnimation } from './animation.js';
 
@@ -201,9 +202,11 @@ export function mountSolve(view, ctx, id, initialTab) {
     if (key === 'phase' && result.model.name === 'slip') {
       panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples (red circles), their lift-off states (black plus signs) and the knots they are projected onto (green asterisks; by vertical velocity, i.e. the time since the apex). A robust gait puts every lift-off on the nominal tape.' }));
       renderFlightPortraits(panel, phase);
+      renderPickedPortrait(panel, phase, { labels: FLIGHT_LABELS });
       renderSamplesTable(panel, result);
     } else if (key === 'phase') {
       panel.append(el('p', { class: 'hint', text: 'Markers as in the paper\'s Fig. 9: the nominal tape, its part that may hit the ground (from the first pre-impact knot), the pre-impact states of the terrain samples (red circles), their post-impact states (black plus signs) and the knots they are projected onto (green asterisks).' }));
+      renderPickedPortrait(panel, phase);
       renderPhasePortraits(panel, phase);
       renderSamplesTable(panel, result);
     } else if (key === 'law') {
@@ -213,7 +216,7 @@ export function mountSolve(view, ctx, id, initialTab) {
     } else if (key === 'rollouts') {
       cleanups.push(mountRollouts(panel, { id, result, phase, shared, models: ctx.models }));
     } else if (key === 'animation') {
-      cleanups.push(mountAnimation(panel, { id, result, shared }));
+      cleanups.push(mountAnimation(panel, { id, result, phase, shared }));
     }
   }
 

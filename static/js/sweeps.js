@@ -8,7 +8,6 @@ import { api, ApiError } from './api.js';
 import { axis, chartCard, downloadText, makeChart, SERIES, withAlpha } from './charts.js';
 import { clear, el, formatNumber, formatTime, poll, stateBadge, tableWrap } from './dom.js';
 import { examplePicker } from './examples.js';
-import { inputUnit } from './figures.js';
 
 const POLL_MS = 1500;
 const RECENT_KEY = 'rlc-sweeps';
@@ -65,8 +64,9 @@ function rememberMeta(id, base) {
   localStorage.setItem(META_KEY, JSON.stringify(meta));
 }
 
-// An axis or legend label for an override's JSON pointer, with its unit where the problem says.
-export function pointerLabel(pointer, problem) {
+// An axis or legend label for an override's JSON pointer, with its unit where the problem (or the
+// registry's entry of its model, `models`) says.
+export function pointerLabel(pointer, problem, models = []) {
   const parts = pointer.split('/').slice(1).map((p) => p.replace(/~1/g, '/').replace(/~0/g, '~'));
   const terrain = problem && problem.terrain;
   const unit = terrain && terrain.unit ? ` (${terrain.unit})` : '';
@@ -81,7 +81,7 @@ export function pointerLabel(pointer, problem) {
   if (parts[0] === 'lqr' && (parts[1] === 'Q' || parts[1] === 'R') && parts.length === 3) return `${parts[1]}[${parts[2]}]`;
   if (key === 'lqr/discount') return 'discount';
   if (parts[0] === 'model' && parts[1] === 'input_limits' && parts.length === 3) {
-    const u = inputUnit(problem && problem.model ? problem.model.name : '');
+    const u = models.find((m) => m.name === problem?.model?.name)?.input_units?.[0] || '';
     return `input limit ${parts[2] === '0' ? 'low' : 'high'}${u ? ` (${u})` : ''}`;
   }
   if (parts[0] === 'model' && parts[1] === 'parameters' && parts.length === 3) return parts[2];
@@ -299,6 +299,7 @@ function mountSweep(view, ctx, id) {
   let table = null;
   let problem = sweepMeta()[id] || null;  // for units: the base if submitted here, else a solved point's problem
   let problemFetched = false;
+  let registry = [];  // GET /api/v1/models, for the input's unit
   let pointers = [];
 
   ySelect.addEventListener('change', plot);
@@ -339,7 +340,7 @@ function mountSweep(view, ctx, id) {
   }
 
   function renderTable() {
-    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem)), 'state', 'objective value', 'mean steps', 'survival',
+    const head = ['point', ...pointers.map((p) => pointerLabel(p, problem, registry)), 'state', 'objective value', 'mean steps', 'survival',
       'iterations', 'solve s', 'warm start from', 'solve', 'reason'];
     const numeric = new Set(['point', 'objective value', 'mean steps', 'survival', 'iterations', 'solve s', 'warm start from']);
     const numericPointer = new Set(pointers.filter((p) => table.rows.every((r) => !(p in r.overrides) || typeof r.overrides[p] === 'number')));
@@ -374,10 +375,10 @@ function mountSweep(view, ctx, id) {
       return;
     }
     // Rebuilt only when the choices change, so polling does not disturb a focused select.
-    const options = JSON.stringify(numericPointers.map((p) => [p, pointerLabel(p, problem)]));
+    const options = JSON.stringify(numericPointers.map((p) => [p, pointerLabel(p, problem, registry)]));
     if (xSelect.dataset.options !== options) {
       const wanted = xSelect.value;
-      clear(xSelect).append(...numericPointers.map((p) => el('option', { value: p, text: pointerLabel(p, problem) })));
+      clear(xSelect).append(...numericPointers.map((p) => el('option', { value: p, text: pointerLabel(p, problem, registry) })));
       xSelect.value = numericPointers.includes(wanted) ? wanted : numericPointers[0];
       xSelect.dataset.options = options;
     }
@@ -387,7 +388,7 @@ function mountSweep(view, ctx, id) {
     const datasets = series.map((s, i) => {
       const color = SERIES[i % SERIES.length];
       const others = Object.entries(s.others);
-      const label = others.length ? others.map(([p, v]) => `${pointerLabel(p, problem)} = ${valueText(v)}`).join(', ') : pointerLabel(x, problem);
+      const label = others.length ? others.map(([p, v]) => `${pointerLabel(p, problem, registry)} = ${valueText(v)}`).join(', ') : pointerLabel(x, problem, registry);
       return {
         rlcKey: s.key, label, data: s.data.map(({ x: px, y: py }) => ({ x: px, y: py })),
         showLine: true, spanGaps: false, borderColor: color, backgroundColor: withAlpha(color, 0.35), borderWidth: 2,
@@ -396,14 +397,14 @@ function mountSweep(view, ctx, id) {
       };
     });
     const yTitle = Y_COLUMNS.find(([v]) => v === y)[1];
-    plotCard.querySelector('h3').textContent = `${yTitle} against ${pointerLabel(x, problem)}`;
-    canvas.setAttribute('aria-label', `${yTitle} against ${pointerLabel(x, problem)}, ${series.length} series`);
+    plotCard.querySelector('h3').textContent = `${yTitle} against ${pointerLabel(x, problem, registry)}`;
+    canvas.setAttribute('aria-label', `${yTitle} against ${pointerLabel(x, problem, registry)}, ${series.length} series`);
     makeChart('sweep', canvas, {
       type: 'scatter',
       data: { datasets },
       options: {
         scales: {
-          x: axis(pointerLabel(x, problem)),
+          x: axis(pointerLabel(x, problem, registry)),
           y: axis(yTitle, y === 'survival' ? { min: 0, max: 1 } : {}),
         },
         plugins: { legend: { position: 'bottom' } },
@@ -413,6 +414,7 @@ function mountSweep(view, ctx, id) {
 
   async function refresh() {
     const [status, result] = await Promise.all([api.sweep(id), api.sweepResult(id)]);
+    if (registry.length === 0) registry = await ctx.models().catch(() => []);
     message.hidden = true;
     remember(id);
     table = result;

@@ -400,6 +400,120 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await shot('00-examples');
   });
 
+  it('edits a described robot as the JSON of its model, checked as it is typed, Q and R from its description', async () => {
+    const { examples } = catalogue();
+    const example = (file) => examples.find((e) => e.file === file).problem;
+    const status = async (pattern) => page.waitForFunction((p) => new RegExp(p).test(document.querySelector('#model-status').textContent), pattern.source);
+    const labels = (pointer) => page.$$eval(`[data-pointer="${pointer}"] .field label`, (l) => l.map((x) => x.textContent));
+    const links = example('compass_gait_links.json');
+    await page.check('#example-picker input[value="compass_gait_links.json"]');
+    await status(/^2 coordinates \(stance, swing\), 1 actuators \(hip_torque\), terrain slope \(rad\)/);
+    assert.equal(await page.inputValue('[data-pointer="/model/name"] select'), 'planar_robot');
+    assert.deepEqual(JSON.parse(await page.inputValue('[data-pointer="/model"] textarea')), links.model);
+    assert.equal(await page.isVisible('#input-limit-fields'), false, 'a described robot has no parameter fields');
+    assert.deepEqual(await labels('/lqr/Q'), ['stance', 'swing', 'stancedot', 'swingdot']);
+    assert.deepEqual(await labels('/lqr/R'), ['hip_torque']);
+    assert.deepEqual(await page.$$eval('[data-pointer="/lqr/Q"] input', (i) => i.map((x) => Number(x.value))), links.lqr.Q);
+    assert.deepEqual(await page.$$eval('[data-pointer="/terrain/unit"] option', (o) => o.map((x) => x.value)), ['deg', 'rad']);
+    assert.equal(await page.inputValue('[data-pointer="/terrain/unit"] select'), 'deg');
+    // The JSON view holds exactly the example.
+    await page.click('#tab-json');
+    assert.deepEqual(JSON.parse(await page.inputValue('#problem-json-text')), links);
+    await page.click('#tab-form');
+    await status(/^2 coordinates/);
+
+    // Mistakes are named as they are typed, and nothing is sent.
+    let posts = 0;
+    const countPosts = (request) => { if (request.method() === 'POST' && request.url().endsWith('/api/v1/solves')) posts += 1; };
+    page.on('request', countPosts);
+    const error = page.locator('[data-pointer="/model"] .field-error');
+    // Each model the server cannot describe is a 422 of POST /api/v1/models/describe (Chromium logs it).
+    const typed = async (model, pattern, refused = true) => {
+      if (refused) expectedRejections += 1;
+      await page.fill('[data-pointer="/model"] textarea', typeof model === 'string' ? model : JSON.stringify(model, null, 2));
+      await page.waitForFunction((p) => { const e = document.querySelector('[data-pointer="/model"] .field-error'); return !e.hidden && new RegExp(p).test(e.textContent); }, pattern.source);
+    };
+    const negative = structuredClone(links.model);
+    negative.links[0].point_masses[0].mass = -5;
+    await typed(negative, /^\/model\/links\/0\/point_masses\/0\/mass: must be/);  // the schema's
+    const noFoot = structuredClone(links.model);
+    noFoot.swing_foot = 'toe';
+    await typed(noFoot, /^\/model\/swing_foot: /);  // the server's description of the model
+    assert.match(await page.textContent('#model-status'), /^Not a robot yet: \/model\/swing_foot /);
+    await typed('{"name": "planar_robot",', /^is not valid JSON/, false);
+    await page.click('#submit-solve');
+    assert.match(await error.textContent(), /^is not valid JSON/);
+    await page.click('#tab-json');
+    assert.equal(await page.isVisible('#problem-json'), false, 'the JSON view waits for a model that parses');
+    assert.equal(posts, 0, 'nothing was sent');
+    page.off('request', countPosts);
+    await shot('00-model-editor-error');
+
+    // The five-link biped typed into the editor, from its JSON and from its URDF document: Q and R
+    // as the server describes it.
+    for (const file of ['five_link_biped_stairs.json', 'five_link_biped_urdf.json']) {
+      await typed('{"name": "planar_robot"}', /^\/model\/(links|stance_foot): is required/);
+      const five = JSON.parse(fs.readFileSync(path.join(repo, 'examples', file), 'utf8')).model;
+      await page.fill('[data-pointer="/model"] textarea', JSON.stringify(five, null, 2));
+      await status(/^5 coordinates \(torso, stance_hip, stance_knee, swing_hip, swing_knee\), 4 actuators/);
+      const described = await postJson('/api/v1/models/describe', { model: five });
+      assert.deepEqual(await labels('/lqr/Q'), described.state_names, file);
+      assert.deepEqual(await labels('/lqr/R'), described.input_names, file);
+      assert.deepEqual(await page.$$eval('[data-pointer="/terrain/unit"] option', (o) => o.map((x) => x.value)), ['m']);
+      assert.match(await page.textContent('#terrain-range-hint'), /^height in the model's range \[-0\.5, 0\.5\] m/);
+      assert.equal(await error.isVisible(), false, `${file} is a robot`);
+    }
+    await shot('00-model-editor');
+    await page.check('#example-picker input[value="compass_gait_robust.json"]');
+    await page.waitForSelector('#input-limit-fields', { state: 'visible' });
+  });
+
+  it('draws any link model from its own geometry: the five-link biped standing and leaning (linkage.js)', async () => {
+    const model = (file) => JSON.parse(fs.readFileSync(path.join(repo, 'examples', file), 'utf8')).model;
+    const json = await postJson('/api/v1/models/describe', { model: model('five_link_biped_stairs.json') });
+    const urdf = await postJson('/api/v1/models/describe', { model: model('five_link_biped_urdf.json') });
+    const lean = [0.1, 0.3, -0.2, -0.4, 0.5, 0, 0, 0, 0, 0];
+    const got = await page.evaluate(async ([d, u, q]) => {
+      const m = await import('/js/linkage.js');
+      const zero = q.map(() => 0);
+      const walker = { steps: 1, trajectory: [{ t: [0, 0.5], x: [zero, q], terrain: 0.02 }, { t: [0, 0.4], x: [q, zero], terrain: -0.01 }] };
+      return {
+        standing: m.linkPose(d, zero), leaning: m.linkPose(d, q), urdf: m.linkPose(u, q), roles: m.linkRoles(d),
+        steps: m.linkGeometry(walker, d, { parameter: 'height', unit: 'm' }).steps.map((s) => ({ foot: s.foot, nextFoot: s.nextFoot || null, impact: s.impact })),
+      };
+    }, [json.drawing, urdf.drawing, lean]);
+    const near = (p, q, what) => assert.ok(Math.hypot(p[0] - q[0], p[1] - q[1]) < 1e-12, `${what}: (${p}) against (${q})`);
+    // Standing (every angle zero; the thighs' frames turned by pi): a vertical line of
+    // 0.4 m shins, 0.4 m thighs and a 0.625 m torso above the stance foot.
+    const s = got.standing.points;
+    near(got.standing.stance, [0, 0], 'stance foot');
+    near(s.stance_knee, [0, 0.4], 'stance knee');
+    near(s.hip, [0, 0.8], 'hip');
+    near(s.head, [0, 1.425], 'head');
+    near(s.swing_knee, [0, 0.4], 'swing knee');
+    near(got.standing.swing, [0, 0], 'swing foot');
+    // Leaning: relative angles, clockwise from vertical (models/planar_robot.h), by hand.
+    const u = (t) => [Math.sin(t), Math.cos(t)];
+    const torso = lean[0], thigh = torso + lean[1] + Math.PI, shin = thigh + lean[2], thigh2 = torso + lean[3] + Math.PI, shin2 = thigh2 + lean[4];
+    const hip = [-0.4 * (u(thigh)[0] + u(shin)[0]), -0.4 * (u(thigh)[1] + u(shin)[1])];
+    const l = got.leaning.points;
+    near(l.hip, hip, 'leaning hip');
+    near(l.head, [hip[0] + 0.625 * u(torso)[0], hip[1] + 0.625 * u(torso)[1]], 'leaning head');
+    near(l.stance_knee, [hip[0] + 0.4 * u(thigh)[0], hip[1] + 0.4 * u(thigh)[1]], 'leaning stance knee');
+    near(got.leaning.swing, [hip[0] + 0.4 * (u(thigh2)[0] + u(shin2)[0]), hip[1] + 0.4 * (u(thigh2)[1] + u(shin2)[1])], 'leaning swing foot');
+    // The URDF document draws the same robot.
+    near(got.urdf.swing, got.leaning.swing, 'URDF swing foot');
+    near(got.urdf.points.hip, l.hip, 'URDF hip');
+    near(got.urdf.points.head, l.head, 'URDF head');
+    // The legs by the feet they carry; the torso is the body.
+    assert.deepEqual(got.roles, ['body', 'stance', 'stance', 'swing', 'swing']);
+    // A step's touchdown is the next step's foothold.
+    near(got.steps[0].foot, [0, 0], 'first foothold');
+    near(got.steps[0].nextFoot, got.leaning.swing, 'touchdown');
+    assert.deepEqual(got.steps[1].foot, got.steps[0].nextFoot);
+    assert.deepEqual([got.steps[0].impact, got.steps[1].impact, got.steps[1].nextFoot], [true, false, null]);
+  });
+
   it('fills the form from the registry and checks input on the client', async () => {
     const { models } = await getJson('/api/v1/models');
     const model = models.find((m) => m.name === 'compass_gait');
@@ -522,6 +636,20 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.deepEqual(dataset(chart, 'projected').map((p) => [p.x, p.y]), result.samples.map((s) => [result.tape.x[s.projected_knot][i], result.tape.x[s.projected_knot][j]]));
     }
     assert.equal(await page.locator('#samples-table tbody tr').count(), result.samples.length);
+    // The portrait of the user's choice: first the first angle against its rate, then any two
+    // states, titled with the units the phase data give.
+    const picked = async () => chartData('phase-pick');
+    let chart = await picked();
+    assert.deepEqual(dataset(chart, 'nominal'), xy(phase.pairs[0].nominal.x, phase.pairs[0].nominal.y));
+    assert.deepEqual(chart.titles, { x: 'stance (rad)', y: 'stancedot (rad/s)' });
+    assert.deepEqual(await page.$$eval('#phase-pick-x option', (o) => o.map((x) => x.value)), phase.state_names);
+    await page.selectOption('#phase-pick-x', 'swing');
+    await page.selectOption('#phase-pick-y', 'stance');
+    chart = await picked();
+    assert.deepEqual(chart.titles, { x: 'swing (rad)', y: 'stance (rad)' });
+    assert.deepEqual(dataset(chart, 'nominal'), xy(stateSeries(phase, 'swing', 'nominal'), stateSeries(phase, 'stance', 'nominal')));
+    assert.deepEqual(dataset(chart, 'pre_impact'), result.samples.map((s) => ({ x: s.pre_impact_state[1], y: s.pre_impact_state[0], terrain: s.value })));
+    assert.deepEqual(dataset(chart, 'projected'), result.samples.map((s) => ({ x: result.tape.x[s.projected_knot][1], y: result.tape.x[s.projected_knot][0], terrain: s.value })));
     await shot('05-phase-portraits');
   });
 
@@ -607,10 +735,13 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
         foot = [foot[0] + dx, foot[1] + dy];
       }
     });
-    // The pose at t = 0 is the first recorded state.
+    // The pose at t = 0 is the first recorded state; the hip is the swing leg's joint (the
+    // compass gait's drawing is two links, linkage.js draws it as any link model).
     const x0 = walker.trajectory[0].x[0];
     assert.deepEqual(anim.pose.state, x0);
-    assert.ok(Math.abs(anim.pose.hip[0] - l * Math.sin(x0[0])) < 1e-12 && Math.abs(anim.pose.hip[1] - l * Math.cos(x0[0])) < 1e-12);
+    const hip = (p) => p.joints[1];
+    assert.ok(Math.abs(hip(anim.pose)[0] - l * Math.sin(x0[0])) < 1e-12 && Math.abs(hip(anim.pose)[1] - l * Math.cos(x0[0])) < 1e-12);
+    assert.ok(Math.hypot(anim.pose.swing[0] - l * (Math.sin(x0[0]) - Math.sin(x0[1])), anim.pose.swing[1] - l * (Math.cos(x0[0]) - Math.cos(x0[1]))) < 1e-12);
 
     await page.selectOption('#anim-speed', '2');
     await page.click('#anim-play');
@@ -628,11 +759,33 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const steps = await page.evaluate(() => window.rlcAnimation.steps);
     assert.ok(pose.step > 0, 'the middle is past the first step');
     assert.deepEqual(pose.stance, steps[pose.step].foot);
-    assert.ok(Math.abs(Math.hypot(pose.hip[0] - pose.stance[0], pose.hip[1] - pose.stance[1]) - l) < 1e-9);
-    assert.ok(Math.abs(Math.hypot(pose.hip[0] - pose.swing[0], pose.hip[1] - pose.swing[1]) - l) < 1e-9);
+    assert.ok(Math.abs(Math.hypot(hip(pose)[0] - pose.stance[0], hip(pose)[1] - pose.stance[1]) - l) < 1e-9);
+    assert.ok(Math.abs(Math.hypot(hip(pose)[0] - pose.swing[0], hip(pose)[1] - pose.swing[1]) - l) < 1e-9);
     await shot('08-animation');
     const png = await download(() => page.click('#anim-png'));
     assertPng(png.bytes, 'the animation frame');
+
+    // The nominal tape, walked without a simulation: its cycle (post- to pre-impact knot)
+    // repeated on the nominal slope, each step starting where the last one's swing foot landed.
+    await page.selectOption('#anim-walker', 'tape');
+    const tape = await page.evaluate(() => ({ walker: window.rlcAnimation.walker, steps: window.rlcAnimation.steps, pose: window.rlcAnimation.pose }));
+    assert.equal(tape.walker, 'tape');
+    assert.equal(tape.steps.length, 6);
+    const { phase, result } = state;
+    const cycle = phase.nominal_cycle.end - phase.nominal_cycle.start;
+    const post = result.tape.x[result.nominal.post_impact_knot], pre = result.tape.x[result.nominal.pre_impact_knot];
+    tape.steps.forEach((s, k) => {
+      assert.equal(s.terrain, result.terrain.nominal);
+      assert.ok(Math.abs(s.duration - cycle) < 1e-12, `cycle ${k} lasts the nominal cycle`);
+      assert.ok(s.impact);
+      // Each step lands l (sin pre_stance - sin pre_swing, ...) ahead, on the nominal slope.
+      const dx = l * (Math.sin(pre[0]) - Math.sin(pre[1])), dy = l * (Math.cos(pre[0]) - Math.cos(pre[1]));
+      assert.ok(Math.abs(s.nextFoot[0] - s.foot[0] - dx) < 1e-9 && Math.abs(s.nextFoot[1] - s.foot[1] - dy) < 1e-9, `cycle ${k} lands where its swing foot is`);
+      if (k > 0) assert.deepEqual(s.foot, tape.steps[k - 1].nextFoot);
+    });
+    assert.deepEqual(tape.steps[0].foot, [0, 0]);
+    tape.pose.state.forEach((v, i) => assert.ok(Math.abs(v - post[i]) < 1e-12, `the tape starts at its post-impact state (${i})`));
+    assert.match(await page.textContent('#anim-info'), /^nominal tape · step 1 of 6 cycles · slope 5°/);
   });
 
   it('submits a small SLIP problem through the form with the SLIP example as defaults', async () => {
@@ -828,6 +981,50 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     state.worst = (await page.evaluate(() => location.hash)).split('/')[2];
     await waitForSolveState(state.worst, 'succeeded');
     assert.deepEqual((await getJson(`/api/v1/solves/${state.worst}/result`)).problem, problem);
+  });
+
+  it('submits a described robot through the model editor and draws it from its own geometry', async () => {
+    await page.click('nav a[data-nav="list"]');
+    await page.click('nav a[data-nav="new"]');
+    await page.waitForSelector('#problem-form');
+    await page.check('#example-picker input[value="compass_gait_links.json"]');
+    await page.waitForFunction(() => /^2 coordinates/.test(document.querySelector('#model-status').textContent));
+    const expected = structuredClone(catalogue().examples.find((e) => e.file === 'compass_gait_links.json').problem);
+    expected.model.source = 'edited in the viewer';
+    expected.transcription.knots = 20;
+    expected.terrain.samples.count = 3;
+    await page.fill('[data-pointer="/model"] textarea', JSON.stringify(expected.model, null, 2));
+    await page.fill('[data-pointer="/transcription/knots"] input', '20');
+    await page.fill('[data-pointer="/terrain/samples/count"] input', '3');
+    const [response] = await Promise.all([
+      page.waitForResponse((r) => r.url().endsWith('/api/v1/solves') && r.request().method() === 'POST'),
+      page.click('#submit-solve'),
+    ]);
+    assert.equal(response.status(), 202);
+    assert.deepEqual(response.request().postDataJSON(), expected);
+    state.links = (await response.json()).id;
+    await waitForSolveState(state.links, 'succeeded');
+    const phase = await getJson(`/api/v1/solves/${state.links}/phase`);
+    // The robot's own names and units.
+    await openTab('phase');
+    assert.deepEqual((await chartData('phase-swing')).titles, { x: 'swing (rad)', y: 'swingdot (rad/s)' });
+    await openTab('control');
+    assert.deepEqual((await chartData('control')).titles, { x: 't (s)', y: 'hip_torque (N m)' });
+    // Its stick figure on the nominal tape, from the drawing the phase data carry.
+    await openTab('animation');
+    await page.waitForFunction(() => window.rlcAnimation && window.rlcAnimation.walker === 'tape');
+    const anim = await page.evaluate(() => ({ steps: window.rlcAnimation.steps, pose: window.rlcAnimation.pose }));
+    assert.equal(anim.steps.length, 6);
+    const first = phase.pairs[0].nominal.t.findIndex((t) => t >= phase.nominal_cycle.start - 1e-12);
+    const x0 = phase.pairs.map((p) => p.nominal.x[first]);
+    const { pose } = anim;
+    const near = (p, q, what) => assert.ok(Math.hypot(p[0] - q[0], p[1] - q[1]) < 1e-12, `${what}: (${p}) against (${q})`);
+    near(pose.stance, [0, 0], 'stance foot');
+    near(pose.points.hip, [Math.sin(x0[0]), Math.cos(x0[0])], 'hip, a leg length from the stance foot');
+    near(pose.swing, [Math.sin(x0[0]) - Math.sin(x0[1]), Math.cos(x0[0]) - Math.cos(x0[1])], 'swing foot');
+    anim.steps.slice(1).forEach((s, k) => assert.deepEqual(s.foot, anim.steps[k].nextFoot));
+    await page.$eval('#anim-time', (input) => { input.value = '250'; input.dispatchEvent(new Event('input')); });
+    await shot('09-described-robot-animation');
   });
 
   it('lists the solves live and puts two side by side on the same axes', async () => {
