@@ -654,7 +654,11 @@ export async function mountForm(view, ctx, params) {
   });
 
   await fill(base);
-  return () => {};
+  return () => {
+    // A description asked for as the user left is not waited for.
+    clearTimeout(describeTimer);
+    describing += 1;
+  };
 }
 
 function isObject(v) {

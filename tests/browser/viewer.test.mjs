@@ -1150,7 +1150,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     // Chart.js resizes on its own schedule: wait for it on a loaded machine.
     await page.waitForFunction(() => window.rlcCharts['phase-stance'] && window.rlcCharts['phase-stance'].width > 700, null, { timeout: 10000 }).catch(() => {});
     const wide = await chartData('phase-stance');
-    const boxes = await page.$$eval('[data-figure^="phase-"]', (cards) => cards.map((c) => c.getBoundingClientRect().toJSON()));
+    const boxes = await page.$$eval('[data-figure^="phase-"]:not([data-figure="phase-pick"])', (cards) => cards.map((c) => c.getBoundingClientRect().toJSON()));
     assert.equal(boxes.length, 2);
     assert.ok(Math.abs(boxes[0].top - boxes[1].top) < 1 && boxes[1].left > boxes[0].right, 'on a wide screen the portraits sit side by side');
     assert.ok(wide.width > 700, `and are wide (${wide.width} px)`);
