@@ -28,6 +28,7 @@ group_build=(
   libpq-dev                      # find_package(PostgreSQL): libpq
   libgtest-dev libgmock-dev      # find_package(GTest)
   libbenchmark-dev               # find_package(benchmark)
+  liburdfdom-dev                 # pkg_check_modules(urdfdom): robots described by a URDF document
   libcli11-dev                   # find_package(CLI11): the command line
   python3                        # find_package(Python3): the README walk-through test
   # The Python package (python/): its pybind11 binding (find_package(Python ... Development.Module),
