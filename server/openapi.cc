@@ -358,29 +358,29 @@ Schema ModelListSchema() {
                                    {"exclusive_maximum", Type("number")},
                                    {"unit", Type("string")},
                                    {"description", Type("string")}});
-  // A family of kind "parameters" (compass_gait, slip) says its states, inputs, terrain and drawing;
-  // one of kind "description" (planar_robot) is what its `model` object describes, so it gives
-  // the schema of that object instead.
-  const Schema model = Record({{"name", Type("string")},
-                               {"kind", Enum({"parameters", "description"})},
-                               {"description", Type("string")},
-                               {"parameters", ArrayOf(parameter)},
-                               {"state_names", Strings()},
-                               {"state_units", Strings()},
-                               {"input_names", Strings()},
-                               {"input_units", Strings()},
-                               {"input_limits", Numbers()},
-                               {"terrain", Record({{"parameter", Type("string")},
-                                                   {"si_unit", Type("string")},
-                                                   {"units", Strings()},
-                                                   {"minimum", Type("number")},
-                                                   {"maximum", Type("number")}})},
-                               {"drawing", DrawingSchema()},
-                               {"schema", {{"type", "object"}, {"description", "the JSON Schema of the model object"}}},
-                               {"max_coordinates_and_inputs", Type("integer")}},
-                              {"parameters", "state_names", "state_units", "input_names", "input_units",
-                               "input_limits", "terrain", "drawing", "schema", "max_coordinates_and_inputs"});
-  return Record({{"models", ArrayOf(model)}});
+  // A family set by parameters (the compass gait, the SLIP), or one whose model is a description
+  // (planar_robot: its states and inputs are the described robot's).
+  const Schema parameter_family = Record({{"name", Type("string")},
+                                          {"kind", Enum({"parameters"})},
+                                          {"description", Type("string")},
+                                          {"parameters", ArrayOf(parameter)},
+                                          {"state_names", Strings()},
+                                          {"state_units", Strings()},
+                                          {"input_names", Strings()},
+                                          {"input_units", Strings()},
+                                          {"input_limits", Numbers()},
+                                          {"terrain", Record({{"parameter", Type("string")},
+                                                              {"si_unit", Type("string")},
+                                                              {"units", Strings()},
+                                                              {"minimum", Type("number")},
+                                                              {"maximum", Type("number")}})},
+                                          {"drawing", DrawingSchema()}});
+  const Schema described_family = Record({{"name", Type("string")},
+                                          {"kind", Enum({"description"})},
+                                          {"description", Type("string")},
+                                          {"schema", {{"type", "object"}, {"description", "the JSON Schema of the family's model object"}}},
+                                          {"max_coordinates_and_inputs", Type("integer")}});
+  return Record({{"models", ArrayOf({{"oneOf", {parameter_family, described_family}}})}});
 }
 
 // POST /api/v1/models/describe: a problem's `model` object in, what it is out.
