@@ -21,6 +21,7 @@ group_build=(
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
   libeigen3-dev                  # find_package(Eigen3)
+  liburdfdom-dev                 # robots described by a URDF document (models/urdf_robot.h)
   nlohmann-json3-dev             # find_package(nlohmann_json)
   libcpp-httplib-dev             # pkg_check_modules(cpp-httplib)
   libsqlite3-dev                 # find_package(SQLite3)

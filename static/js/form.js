@@ -2,7 +2,9 @@
 // objective and weights, transcription, settings), an "edit as JSON" view of the same problem
 // (form/json_editor.js), client-side checks against the problem schema the server publishes
 // (validate.js), and the server's problem+json errors shown next to the field that
-// errors[0].pointer names.
+// errors[0].pointer names. A robot described by the user is edited as the JSON of its model
+// (form/model_section.js); the sections that depend on what it is (terrain, weights, pinned
+// states) are built again once the server has described it.
 
 import { api, ApiError } from './api.js';
 import { el } from './dom.js';
@@ -49,7 +51,12 @@ export async function mountForm(view, ctx, params) {
 
   // ---- The form ---------------------------------------------------------------------------
   const label = labelSection(fields, schema);
-  const model = modelSection(fields, models);
+  const model = modelSection(fields, models, {
+    edited: () => {
+      touched.add('/model');
+      describe(build()).then(liveCheck);
+    },
+  });
   const terrain = terrainSection(fields, schema, () => liveCheck());
   const weights = weightsSection(fields, schema);
   const transcription = transcriptionSection(fields, schema, (pointer) => {
@@ -67,7 +74,13 @@ export async function mountForm(view, ctx, params) {
   const fieldsBox = el('div', { id: 'problem-form-fields', role: 'tabpanel', 'aria-labelledby': 'tab-form' },
     sections.map((s) => s.node));
   const editor = jsonEditor(fieldsBox, {
-    text: () => JSON.stringify(build(), null, 2),
+    text: () => {
+      const problem = build();
+      if (problem.model !== undefined) return JSON.stringify(problem, null, 2);
+      clearErrors();
+      showErrors(model.errors().errors, 'client');  // the model editor's JSON does not parse
+      return null;
+    },
     read: (parsed) => {
       base = parsed;
       fill(parsed);
@@ -102,10 +115,23 @@ export async function mountForm(view, ctx, params) {
   picker.select(picked ? picked.file : '');
 
   // ---- Problem <-> form -----------------------------------------------------------------------
+  // Resolves when a described robot's sections are built for it (at once for other models).
   function fill(problem) {
     const chosen = model.choose(problem);
     for (const s of [terrain, weights, transcription]) s.show(chosen);
     for (const s of sections) s.fill(problem, chosen);
+    return model.editing() ? describe(problem) : Promise.resolve();
+  }
+
+  // Asks what the edited robot is; then the sections that depend on it are built again, with the
+  // values of `keep` (the problem being filled, or the form's own).
+  async function describe(keep) {
+    if (!(await model.describe())) return;
+    const chosen = model.current();
+    for (const s of [terrain, weights, transcription]) {
+      s.show(chosen);
+      s.fill(keep, chosen);
+    }
   }
 
   function build() {
@@ -115,7 +141,7 @@ export async function mountForm(view, ctx, params) {
     terrain.build(problem, chosen);
     weights.build(problem, chosen);
     settings.build(problem, base);
-    transcription.build(problem, base);
+    transcription.build(problem, base, chosen);
     if (!problem.initial_guess) problem.initial_guess = { type: 'passive' };
     label.build(problem);
     return problem;
@@ -135,9 +161,21 @@ export async function mountForm(view, ctx, params) {
     return fields.show(errors, origin, json ? editor.errors : generalError, { only, toFields: !json });
   }
 
+  // The schema's errors and the relations between fields (validate.js, for the model as it is
+  // described), and what the model editor knows of its model.
+  function check(problem) {
+    const chosen = model.current();
+    const known = models.map((m) => (m.name === chosen.name ? chosen : m));
+    const errors = validateProblem(problem, known, schema);
+    const own = model.errors();
+    if (own.replace) return [...own.errors, ...errors.filter((e) => !e.pointer.startsWith('/model'))];
+    const covered = (o) => errors.some((e) => e.pointer === o.pointer || e.pointer.startsWith(`${o.pointer}/`));
+    return [...own.errors.filter((o) => !covered(o)), ...errors];
+  }
+
   function liveCheck() {
     clearErrors();
-    showErrors(validateProblem(build(), models, schema), 'client', { only: submitted ? null : touched });
+    showErrors(check(build()), 'client', { only: submitted ? null : touched });
   }
 
   // The problem to send ({problem, text}: text when it comes from the JSON view), or null after
@@ -149,7 +187,7 @@ export async function mountForm(view, ctx, params) {
       showErrors([{ pointer: '', message: `is not valid JSON: ${parseError}` }], 'client');
       return null;
     }
-    const errors = validateProblem(problem, models, schema);
+    const errors = editor.mode() === 'form' ? check(problem) : validateProblem(problem, models, schema);
     if (errors.length > 0) {
       const f = showErrors(errors, 'client');
       if (f && f.input) f.input.focus();
@@ -165,8 +203,7 @@ export async function mountForm(view, ctx, params) {
     picked = examples.find((e) => e.problem.model.name === model.current().name) || null;
     picker.select(picked ? picked.file : '');
     sourceNote.textContent = picked ? `Starting from examples/${picked.file}.` : 'Starting from defaults.';
-    fill(base);
-    liveCheck();
+    fill(base).then(liveCheck);
   });
   resetButton.addEventListener('click', () => {
     // Back to the example picked (or the model's first), as it is in examples/.
@@ -210,6 +247,6 @@ export async function mountForm(view, ctx, params) {
     }
   });
 
-  fill(base);
-  return () => {};
+  await fill(base);
+  return () => model.stop();
 }

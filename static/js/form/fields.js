@@ -82,7 +82,8 @@ export class FieldSet {
     let first = null;
     const unplaced = [];
     for (const e of errors) {
-      if (only && !only.has(e.pointer)) continue;
+      // Before a first check, only the errors of (or inside) the fields the user changed.
+      if (only && ![...only].some((t) => e.pointer === t || e.pointer.startsWith(`${t}/`))) continue;
       const f = toFields ? this.fieldFor(e.pointer) : null;
       if (!f) {
         unplaced.push(e);

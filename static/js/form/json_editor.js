@@ -5,7 +5,8 @@
 import { el } from '../dom.js';
 import { isObject } from './fields.js';
 
-// fieldsBox: the fields' panel. text(): the problem as the fields say it, as JSON text.
+// fieldsBox: the fields' panel. text(): the problem as the fields say it, as JSON text (null when
+// the fields cannot say it; text() shows why).
 // read(problem): the fields take a parsed problem. refuse(message): the text cannot be read.
 // switched(): after either switch.
 export function jsonEditor(fieldsBox, { text, read, refuse, switched }) {
@@ -23,7 +24,9 @@ export function jsonEditor(fieldsBox, { text, read, refuse, switched }) {
   function setMode(next) {
     if (next === mode) return true;
     if (next === 'json') {
-      textarea.value = text();
+      const value = text();
+      if (value === null) return false;
+      textarea.value = value;
     } else {
       let parsed;
       try {
@@ -66,7 +69,8 @@ export function jsonEditor(fieldsBox, { text, read, refuse, switched }) {
     mode: () => mode,
     // The text again from the fields (after a reset), when the JSON view is shown.
     refresh() {
-      if (mode === 'json') textarea.value = text();
+      const value = mode === 'json' ? text() : null;
+      if (value !== null) textarea.value = value;
     },
     // The JSON view's problem: {problem, text}, or {parseError} when the text is not JSON.
     current() {

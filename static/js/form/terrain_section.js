@@ -43,8 +43,8 @@ export function terrainSection(fields, schema, onChange) {
   let model = null;
   function update() {
     const scale = unit.value === 'deg' ? DEG : 1;
-    const t = model.terrain;
-    rangeHint.textContent = `${t.parameter} in the model's range [${fmt(t.minimum * scale)}, ${fmt(t.maximum * scale)}] ${unit.value}`;
+    const t = model.terrain;  // none for a described robot not yet described
+    rangeHint.textContent = t ? `${t.parameter} in the model's range [${fmt(t.minimum * scale)}, ${fmt(t.maximum * scale)}] ${unit.value}` : '';
     distribution.low.hidden = distribution.high.hidden = type.value === 'discrete';
     distribution.mean.hidden = distribution.stddev.hidden = type.value !== 'normal';
     distribution.values.hidden = distribution.probabilities.hidden = type.value !== 'discrete';
@@ -67,11 +67,12 @@ export function terrainSection(fields, schema, onChange) {
     show(next) {
       model = next;
       clear(unit);
-      for (const u of model.terrain.units) unit.append(el('option', { value: u, text: u }));
+      for (const u of model.terrain?.units || ['m', 'deg', 'rad']) unit.append(el('option', { value: u, text: u }));
     },
     fill(problem) {
       const terrain = problem?.terrain || {};
-      unit.value = model.terrain.units.includes(terrain.unit) ? terrain.unit : model.terrain.si_unit;
+      const units = [...unit.options].map((o) => o.value);
+      unit.value = units.includes(terrain.unit) ? terrain.unit : model.terrain?.si_unit || units[0];
       setNum(nominal, terrain.nominal);
       const d = terrain.distribution || {};
       type.value = DISTRIBUTIONS.includes(d.type) ? d.type : 'uniform';
@@ -100,7 +101,7 @@ export function terrainSection(fields, schema, onChange) {
         }
       }
       problem.terrain = {
-        parameter: model.terrain.parameter, unit: unit.value, nominal: readNum(nominal), distribution: d,
+        parameter: model.terrain?.parameter ?? problem.terrain?.parameter, unit: unit.value, nominal: readNum(nominal), distribution: d,
         samples: { count: readNum(count), rule: rule.value },
       };
     },

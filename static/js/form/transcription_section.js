@@ -30,7 +30,7 @@ export function transcriptionSection(fields, schema, onEdit) {
     // A box per state of `model`.
     show(model) {
       clear(pinnedBox);
-      for (const name of model.state_names) {
+      for (const name of model.state_names || []) {
         const box = el('input', { type: 'checkbox', id: `pin-${name}`, name: 'pinned_states', value: name });
         box.addEventListener('change', () => onEdit(PINNED));
         pinnedBox.append(el('label', { for: box.id }, box, name));
@@ -45,14 +45,16 @@ export function transcriptionSection(fields, schema, onEdit) {
       setNum(margin, t.clearance_margin);
       setNum(ratio, t.max_duration_ratio);
     },
-    // `base`: the problem the form edits.
-    build(problem, base) {
+    // `base`: the problem the form edits; `model`'s states name the pinned ones (a described robot
+    // not yet described keeps the problem's).
+    build(problem, base, model) {
       problem.transcription = {
         ...(isObject(base.transcription) ? base.transcription : {}),
         knots: readNum(knots), clearance: clearance.checked, clearance_margin: readNum(margin), max_duration_ratio: readNum(ratio),
       };
       // Sent when a state is ticked or the problem had the field; otherwise left out, as in the examples.
       const pinned = boxes().filter((b) => b.checked).map((b) => b.value);
+      if (!model.state_names) return;
       if (pinned.length > 0 || Array.isArray(base.transcription?.pinned_states)) problem.transcription.pinned_states = pinned;
       else delete problem.transcription.pinned_states;
     },

@@ -24,6 +24,8 @@ export function weightsSection(fields, schema) {
       fields.field('/lqr/discount', 'Discount', discount,
         `${rangeText(schemaAt(schema, '/lqr/discount'))}, per step at the jump; blank: 1 (none). A gait with a neutral mode (the SLIP's energy) needs < 1`)));
   const q = (i) => fields.input(`/lqr/Q/${i}`), r = (i) => fields.input(`/lqr/R/${i}`);
+  // A described robot not yet described has no states and inputs to weigh.
+  const states = (model) => model.state_names || [], inputs = (model) => model.input_names || [];
 
   return {
     node,
@@ -31,19 +33,22 @@ export function weightsSection(fields, schema) {
     show(model) {
       fields.forget((key) => /^\/lqr\/[QR]\/\d+$/.test(key));
       clear(qBox);
-      model.state_names.forEach((name, i) => qBox.append(fields.field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
+      states(model).forEach((name, i) => qBox.append(fields.field(`/lqr/Q/${i}`, name, num({ name: `Q${i}` }))));
       clear(rBox);
-      model.input_names.forEach((name, i) => rBox.append(fields.field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
+      inputs(model).forEach((name, i) => rBox.append(fields.field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
     },
     fill(problem, model) {
       objective.value = problem?.objective || PARSER_DEFAULTS.objective;
       const givenQ = problem?.lqr?.Q || [], givenR = problem?.lqr?.R || [];
-      model.state_names.forEach((_, i) => setNum(q(i), givenQ[i] ?? 1));
-      model.input_names.forEach((_, i) => setNum(r(i), givenR[i] ?? 1));
+      states(model).forEach((_, i) => setNum(q(i), givenQ[i] ?? 1));
+      inputs(model).forEach((_, i) => setNum(r(i), givenR[i] ?? 1));
       setNum(discount, problem?.lqr?.discount);
     },
     build(problem, model) {
-      problem.lqr = { Q: model.state_names.map((_, i) => readNum(q(i))), R: model.input_names.map((_, i) => readNum(r(i))) };
+      // Until then the problem's own weights are kept.
+      problem.lqr = model.state_names
+        ? { Q: states(model).map((_, i) => readNum(q(i))), R: inputs(model).map((_, i) => readNum(r(i))) }
+        : { Q: problem.lqr?.Q, R: problem.lqr?.R };
       if (discount.value.trim() !== '') problem.lqr.discount = readNum(discount);
       problem.objective = objective.value;
     },
