@@ -2,8 +2,10 @@
 # Reproduces the five-link biped's rows of docs/RESULTS.md: solves the robust program and the
 # effort-minimal one (the nominal cycle) on stairs of uniform height, both from the nominal stage,
 # re-checks each (a solve that is not `solved` makes no row and fails the script), and walks each
-# with LQR tracking and torque limits on random stairs. Prints a markdown table. The solves take
-# minutes each on 2 cores (about 10 to 15 min at N = 50 on an idle machine, more under load).
+# with LQR tracking and torque limits on random stairs; then refines the robust cycle to N = 60
+# and N = 80 (warm starts from the coarser result, max_duration_ratio 2) and re-checks those.
+# Prints markdown tables. The N = 40 solves take minutes each on 2 cores (864 s for the robust one
+# under heavy load); the refinements about a minute each.
 #   scripts/reproduce-five-link.sh [STEPS] [WALKERS]    (defaults 1000 and 20)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -47,3 +49,28 @@ if [ "$not_solved" -gt 0 ]; then
   echo "reproduce-five-link: $not_solved solve(s) not solved; the table leaves them out" >&2
   exit 1
 fi
+
+# Mesh refinement of the robust cycle: each solve warm-starts from the one before.
+printf '\n| knots | status | collocated | integrated | closure (scaled) | iterations | solve s |\n|---|---|---|---|---|---|---|\n'
+previous="$out/five_link_stairs.json"
+for knots in 60 80; do
+  python3 - "$previous" "$knots" "$out/five_link_stairs_$knots-problem.json" <<'PY'
+import copy, json, sys
+result = json.load(open(sys.argv[1]))
+problem = copy.deepcopy(result["problem"])
+problem["transcription"]["knots"] = int(sys.argv[2])
+problem["transcription"]["max_duration_ratio"] = 2.0
+problem["initial_guess"] = {"type": "result", "result": result}
+json.dump(problem, open(sys.argv[3], "w"))
+PY
+  "$rlc" solve "$out/five_link_stairs_$knots-problem.json" -o "$out/five_link_stairs_$knots.json" \
+    2>"$out/five_link_stairs_$knots.log" >/dev/null || { echo "reproduce-five-link: the N = $knots refinement was not solved (see $out/five_link_stairs_$knots.log)" >&2; exit 1; }
+  python3 - "$out/five_link_stairs_$knots.json" "$knots" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+v = r["verification"]
+print(f"| {sys.argv[2]} | {r['status']} | {r['objective_value']:.5g} | {r['integrated_objective_value']:.5g} | "
+      f"{v['closure_error']:.2g} ({v['closure_scaled']:.2g}) | {r['solver']['iterations']} | {r['solver']['seconds']:.0f} |")
+PY
+  previous="$out/five_link_stairs_$knots.json"
+done

@@ -196,6 +196,7 @@ Schema ResultSchema() {
                           {"largest_violation", Record({{"constraint", Type("string")}, {"amount", Type("number")}, {"relative", Type("number")}})},
                           {"multipliers", Record({{"constraints", Numbers()}, {"lower_bounds", Numbers()}, {"upper_bounds", Numbers()}})}})},
        {"verification", Record({{"closure_error", Type("number")},
+                                {"closure_scaled", Type("number")},
                                 {"riccati_sweep_difference", Type("number")},
                                 {"riccati_sweeps", Type("integer")},
                                 {"integrated_expected_cost_to_go", Type("number")},

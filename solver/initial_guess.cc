@@ -33,56 +33,38 @@ void RequireKnotsForSamples(const Problem& problem, int K) {
   }
 }
 
-// The program's starting point from a cycle's dense tape (with S, extended on both sides to cover
-// every sample) whose nominal post-impact state is `post_impact`: each sample's impact located on
-// the tape, its reset projected back onto it, and the knots laid out between.
-CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const Eigen::VectorXd& post_impact,
-                                CycleLayout* layout) {
+// Where each sample's step begins and ends on a cycle's tape: the time of its projected
+// post-impact state and of its impact, with the states there.
+struct SampleEnds {
+  std::vector<double> t_pre, t_proj;
+  std::vector<Eigen::VectorXd> x_pre, x_post;
+};
+
+// The knots laid out on a cycle's dense tape (with S, covering every sample's step) between the
+// samples' ends: each sample's projection and impact on a knot of its own, ordered by time, and
+// the body between uniform on each side of the guard's activation, with a knot on it. The
+// layout's samples are set; their knots are set here.
+CycleIterate LayOutKnots(const Problem& problem, const Tape& dense, const SampleEnds& ends, CycleLayout* layout) {
   const HybridModel& model = *problem.model;
   const int N = problem.transcription.knots;
   layout->knots = N;
-  layout->samples = MakeSamples(problem);
   const int K = static_cast<int>(layout->samples.size());
-  RequireKnotsForSamples(problem, K);
-
-  std::vector<double> t_pre(K), t_proj(K);
-  std::vector<Eigen::VectorXd> x_pre(K), x_post(K);
-  for (int n = 0; n < K; ++n) {
-    CycleSample& s = layout->samples[n];
-    if (s.nominal) {
-      layout->nominal_sample = n;
-      t_pre[n] = dense.t[dense.pre_impact_knot];
-      x_pre[n] = dense.x[dense.pre_impact_knot];
-    } else {
-      t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
-      x_pre[n] = dense.State(t_pre[n]);
-    }
-    x_post[n] = s.nominal ? post_impact : model.Reset(x_pre[n], dense.Input(t_pre[n]));
-    const double phase = model.Phase(x_post[n]);
-    if (phase <= dense.phases().front()) {
-      throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
-                               " lies before the extended passive tape; narrow the terrain range");
-    }
-    t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
-  }
-  const std::vector<int> pre_rank = Ranks(t_pre), proj_rank = Ranks(t_proj);
+  const std::vector<int> pre_rank = Ranks(ends.t_pre), proj_rank = Ranks(ends.t_proj);
   double last_proj = -1e300, first_pre = 1e300;
   for (int n = 0; n < K; ++n) {
     layout->samples[n].projected_knot = proj_rank[n];
     layout->samples[n].pre_impact_knot = N - K + 1 + pre_rank[n];
-    last_proj = std::max(last_proj, t_proj[n]);
-    first_pre = std::min(first_pre, t_pre[n]);
+    last_proj = std::max(last_proj, ends.t_proj[n]);
+    first_pre = std::min(first_pre, ends.t_pre[n]);
   }
   if (!(last_proj < first_pre)) {
     throw std::runtime_error("the terrain range is too wide: some sample projects after another "
                              "sample's impact");
   }
-  // Knot times: the projections, the body (uniform on each side of the guard's activation, with a
-  // knot on it), the impacts.
   std::vector<double> times(N + 1);
   for (int n = 0; n < K; ++n) {
-    times[layout->samples[n].projected_knot] = t_proj[n];
-    times[layout->samples[n].pre_impact_knot] = t_pre[n];
+    times[layout->samples[n].projected_knot] = ends.t_proj[n];
+    times[layout->samples[n].pre_impact_knot] = ends.t_pre[n];
   }
   const int body = N - 2 * (K - 1);
   const auto activation = [&](double t) { return model.GuardActivation(dense.State(t)); };
@@ -116,11 +98,47 @@ CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const
     if (k < N) guess.dt.push_back(times[k + 1] - times[k]);
   }
   for (int n = 0; n < K; ++n) {
-    guess.x[layout->samples[n].pre_impact_knot] = x_pre[n];
-    guess.post_impact.push_back(x_post[n]);
+    guess.x[layout->samples[n].pre_impact_knot] = ends.x_pre[n];
+    guess.post_impact.push_back(ends.x_post[n]);
   }
   SetMidpoints(model, problem.lqr, *layout, &guess);
   return guess;
+}
+
+// The program's starting point from a cycle's dense tape (with S, extended on both sides to cover
+// every sample) whose nominal post-impact state is `post_impact`: each sample's impact located on
+// the tape, its reset projected back onto it, and the knots laid out between.
+CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const Eigen::VectorXd& post_impact,
+                                CycleLayout* layout) {
+  const HybridModel& model = *problem.model;
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  RequireKnotsForSamples(problem, K);
+
+  SampleEnds ends;
+  ends.t_pre.resize(K);
+  ends.t_proj.resize(K);
+  ends.x_pre.resize(K);
+  ends.x_post.resize(K);
+  for (int n = 0; n < K; ++n) {
+    const CycleSample& s = layout->samples[n];
+    if (s.nominal) {
+      layout->nominal_sample = n;
+      ends.t_pre[n] = dense.t[dense.pre_impact_knot];
+      ends.x_pre[n] = dense.x[dense.pre_impact_knot];
+    } else {
+      ends.t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
+      ends.x_pre[n] = dense.State(ends.t_pre[n]);
+    }
+    ends.x_post[n] = s.nominal ? post_impact : model.Reset(ends.x_pre[n], dense.Input(ends.t_pre[n]));
+    const double phase = model.Phase(ends.x_post[n]);
+    if (phase <= dense.phases().front()) {
+      throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
+                               " lies before the extended passive tape; narrow the terrain range");
+    }
+    ends.t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
+  }
+  return LayOutKnots(problem, dense, ends, layout);
 }
 
 CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
@@ -161,22 +179,34 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     throw InputError(where + "/problem/model", "must be the same model as the problem's (" + model.name() + ")");
   }
   const int N = problem.transcription.knots;
-  if (loaded.tape.size() != N + 1) {
-    throw InputError(where + "/tape/t", "must have knots + 1 = " + std::to_string(N + 1) +
-                                            " entries for a warm start (got " + std::to_string(loaded.tape.size()) + ")");
-  }
-  layout->knots = N;
   layout->samples = MakeSamples(problem);
   const int K = static_cast<int>(layout->samples.size());
   if (static_cast<int>(loaded.layout.samples.size()) != K) {
     throw InputError(where + "/samples", "must hold " + std::to_string(K) + " samples for a warm start (got " +
                                              std::to_string(loaded.layout.samples.size()) + ")");
   }
-  // Samples by rank of value: the new sample set keeps the old one's knots.
+  // Samples by rank of value: the new sample set keeps the old one's knots (or ends).
   std::vector<int> old(K);
   std::iota(old.begin(), old.end(), 0);
   std::sort(old.begin(), old.end(),
             [&](int a, int b) { return loaded.layout.samples[a].value < loaded.layout.samples[b].value; });
+  if (loaded.tape.size() != N + 1) {
+    // Mesh refinement (or coarsening): the old cycle's ends kept, its tape resampled on the new
+    // knots. Its multipliers belong to a program of another size and are dropped.
+    RequireKnotsForSamples(problem, K);
+    SampleEnds ends;
+    for (int n = 0; n < K; ++n) {
+      if (layout->samples[n].nominal) layout->nominal_sample = n;
+      const CycleSample& was = loaded.layout.samples[old[n]];
+      ends.t_pre.push_back(loaded.tape.t[was.pre_impact_knot]);
+      ends.x_pre.push_back(loaded.tape.x[was.pre_impact_knot]);
+      ends.t_proj.push_back(loaded.tape.t[was.projected_knot]);
+      ends.x_post.push_back(loaded.post_impact[old[n]]);
+    }
+    *multipliers = Multipliers{};
+    return LayOutKnots(problem, loaded.tape, ends, layout);
+  }
+  layout->knots = N;
   CycleIterate guess;
   for (int n = 0; n < K; ++n) {
     CycleSample& s = layout->samples[n];

@@ -20,8 +20,10 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
 CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallback& progress, CycleLayout* layout);
 
 // A warm start from a previous result (read by LoadResult, errors under /initial_guess/result)
-// with the same number of knots and samples: the new samples keep the old ones' knots by rank of
-// value. Its Ipopt multipliers go to `multipliers` (used when the program has the same size).
+// with the same number of samples: the new samples keep the old ones' knots by rank of value. With
+// the same number of knots the iterate is the result's and its Ipopt multipliers go to
+// `multipliers`; with another number (mesh refinement) each sample's ends are kept, the tape is
+// resampled on the new knots, and there are no multipliers.
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,
                                 Multipliers* multipliers);
 

@@ -466,8 +466,8 @@ nlohmann::json ProblemSchema() {
     per_model.push_back(PerModelSchema(entry));
     if (entry.info.at("kind") == "parameters") {
       add(parameters, entry.info.at("terrain").at("parameter"));
-      for (const std::string& unit : entry.info.at("terrain").at("units")) add(units, unit);
-      for (const std::string& state : entry.info.at("state_names")) add(states, state);
+      for (const std::string unit : entry.info.at("terrain").at("units")) add(units, unit);
+      for (const std::string state : entry.info.at("state_names")) add(states, state);
     } else {
       for (const char* p : {"height", "slope"}) add(parameters, p);
       for (const char* u : {"m", "deg", "rad"}) add(units, u);

@@ -166,6 +166,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
   if (verification) {
     out["integrated_objective_value"] = verification->integrated_objective;
     out["verification"] = {{"closure_error", verification->closure_error},
+                           {"closure_scaled", verification->closure_scaled},
                            {"riccati_sweep_difference", verification->riccati_sweep_difference},
                            {"riccati_sweeps", verification->riccati_sweeps},
                            {"integrated_expected_cost_to_go", verification->integrated_expected_cost},

@@ -122,6 +122,9 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   const int c0 = integrated.pre_impact_knot;
   const Eigen::VectorXd x_post = model.Reset(integrated.x[c0], integrated.u[c0]);
   v.closure_error = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().maxCoeff();
+  Eigen::VectorXd scale = Eigen::VectorXd::Ones(x_post.size());
+  for (const Eigen::VectorXd& x : tape.x) scale = scale.cwiseMax(x.cwiseAbs());
+  v.closure_scaled = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().cwiseQuotient(scale).maxCoeff();
   v.integrated_period = integrated.t[c0] - integrated.t[integrated.post_impact_knot];
 
   // S against an independent sweep along the same Hermite tape.
@@ -213,9 +216,9 @@ Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
   if (!verification) {
     v.checks.push_back({"reintegration", 0.0, 0.0, false, "re-integrating the solution failed: " + verification_error});
   } else {
-    check("closure", verification->closure_error, tolerances.closure,
-          verification->closure_error <= tolerances.closure,
-          "the re-integrated tape does not close across the impact: closure error");
+    check("closure", verification->closure_scaled, tolerances.closure,
+          verification->closure_scaled <= tolerances.closure,
+          "the re-integrated tape does not close across the impact: closure error (each state over its scale)");
     const double gap = std::fabs(report.objective - verification->integrated_objective);
     const double scale = std::max(std::fabs(report.objective), std::fabs(verification->integrated_objective));
     const double allowed = tolerances.objective_gap * scale + 1e-9 * std::fabs(report.initial_objective);

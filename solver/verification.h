@@ -19,6 +19,9 @@ namespace rlc {
 
 struct Verification {
   double closure_error = 0.0;            // max |Delta(x-) - x(p0)|
+  // The same per state, over that state's scale max(1, its largest |x| on the tape): a rate of
+  // 27 rad/s (the five-link biped's swing knee) is not held to the 1e-3 of an angle.
+  double closure_scaled = 0.0;
   double riccati_sweep_difference = 0.0; // max over knots <= c0 of |S - S_sweep| / |S_sweep|
   int riccati_sweeps = 0;
   std::vector<double> integrated_costs;  // per sample, on the re-integrated tape
@@ -43,7 +46,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
 struct VerdictTolerances {
   double constraint_violation = 1e-5;  // largest violation relative to its constraint's scale
   double cost_to_go_eigenvalue = kIndefiniteCostToGo;  // S's smallest eigenvalue >= -this x largest
-  double closure = 1e-3;               // max |Delta(x-) - x(p0)| of the re-integrated tape
+  double closure = 1e-3;               // Verification::closure_scaled of the re-integrated tape
   // |collocated - integrated objective| <= objective_gap x max(|either|) + 1e-9 x |initial|: the
   // optimiser can exploit the collocation's error (DESIGN section 3: 0.0106 against 0.0187).
   double objective_gap = 1e-2;

@@ -370,6 +370,30 @@ TEST_F(RobustCycleSlowTest, WarmStartFromTheResultConvergesAtOnce) {
   EXPECT_NEAR(again.objective, report_->objective, 1e-4 * report_->objective);
 }
 
+// Mesh refinement: the N = 34 result warm-starts the program at N = 50 (durations free to differ
+// twofold between neighbours, so that the finer body may meet the samples' impact intervals, whose
+// lengths the old cycle fixes). Each sample's impact and projection are kept and the tape is
+// resampled; Ipopt takes 88 iterations where the passive guess takes 2,011 to the same cycle
+// (0.0155614: `rlc solve` of the paper's example with knots 50 and max_duration_ratio 2; the
+// refined solve ends at 0.0155638).
+TEST_F(RobustCycleSlowTest, WarmStartOnAFinerMeshConvergesQuicklyToTheFinerCycle) {
+  const nlohmann::json result = ResultJson(*problem_, *report_, *tape_, *verification_);
+  nlohmann::json doc = PaperProblem();
+  doc["transcription"]["knots"] = 50;
+  doc["transcription"]["max_duration_ratio"] = 2.0;
+  doc["initial_guess"] = {{"type", "result"}, {"result", result}};
+  const Problem fine = ParseProblem(doc);
+  const SolveReport refined = SolveRobustCycle(fine, nullptr);
+  ASSERT_TRUE(refined.success) << refined.ipopt.status_name;
+  ASSERT_EQ(refined.layout.knots, 50);
+  EXPECT_LT(refined.ipopt.iterations, 150);
+  EXPECT_NEAR(refined.objective, 0.0155614, 1e-3 * 0.0155614);
+  const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
+  const Verification v = VerifySolution(fine, refined.layout, tape);
+  EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-3);
+  EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
+}
+
 TEST_F(RobustCycleSlowTest, WorstCaseObjectiveLowersTheWorstSample) {
   nlohmann::json doc = PaperProblem();
   doc["objective"] = "worst_case_cost_to_go";

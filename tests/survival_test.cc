@@ -1,6 +1,7 @@
 // Issue "Survival": the best variant of the survival study (examples/compass_gait_survival.json:
 // the paper's program with Q = diag(1e4, 1e4, 1e3, 1e3), the nominal torque within 70 % of the
-// limits, tracked by stance angle) measured 20 of 20 walkers at 10,000 steps on slopes uniform in
+// limits, a clearance margin of 0.04 rad, tracked by stance angle) measured 20 of 20 walkers at
+// 10,000 steps on slopes uniform in
 // [2, 8] degrees with the torque clipped at 30 N m (docs/RESULTS.md; scripts/reproduce-results.sh
 // runs the full length). This pins it on fixed seeds at 1,000 steps, the length CI can afford.
 
@@ -45,12 +46,13 @@ TEST(SurvivalSlowTest, BestVariantWalksTwentyOfTwentyWithClippedTorque) {
     EXPECT_TRUE(w.survived) << w.fall_reason;
   }
   EXPECT_GT(largest_demand, 30.0);
-  // The same cycle tracked the paper's way (time index) falls within tens of steps: the index
-  // matters as much as the cycle.
+  // Tracked the paper's way (time index) the same cycle walks too, nearly as well: measured 19 of
+  // 20 at 1,000 steps, mean 982.8 (docs/RESULTS.md). The cycle the program found with the margin
+  // at 0 walked 0 of 20 either way (a trip where the legs cross on the 2-degree slope).
   options.index = TrackingIndex::kTime;
   const SimulationReport timed = SimulateWalkers(*problem.model, tape, problem.tracking.R, problem.terrain, options);
-  EXPECT_EQ(timed.survivors, 0);
-  EXPECT_LT(timed.mean_steps, 50.0);
+  EXPECT_GE(timed.survivors, 18);
+  EXPECT_GT(timed.mean_steps, 950.0);
 }
 
 }  // namespace

@@ -30,6 +30,7 @@ SolveReport GoodReport() {
 Verification GoodVerification() {
   Verification v;
   v.closure_error = 5.5e-6;
+  v.closure_scaled = 2.9e-6;
   v.riccati_sweep_difference = 3.2e-5;
   v.integrated_objective = 0.0165663;
   v.feedback_correction = 2e-4;
@@ -69,7 +70,7 @@ TEST(VerdictTest, EachCheckFailsOnItsOwn) {
   const std::vector<Case> cases = {
       {"constraint_violation", [](SolveReport* r, Verification*) { r->largest_violation.relative = 2e-5; }},
       {"cost_to_go_definite", [](SolveReport* r, Verification*) { r->smallest_cost_to_go_eigenvalue = -0.23; }},
-      {"closure", [](SolveReport*, Verification* v) { v->closure_error = 2e-3; }},
+      {"closure", [](SolveReport*, Verification* v) { v->closure_scaled = 2e-3; }},
       // The loophole of DESIGN section 3: collocated 0.0106, re-integrated 0.0187.
       {"objective_gap", [](SolveReport* r, Verification* v) { r->objective = 0.0106; v->integrated_objective = 0.0187; }},
       {"riccati_sweep", [](SolveReport*, Verification* v) { v->riccati_sweep_difference = 0.64; }},
@@ -95,13 +96,24 @@ TEST(VerdictTest, JustInsideEachToleranceStillPasses) {
   Verification v = GoodVerification();
   r.largest_violation.relative = 0.9e-5;
   r.smallest_cost_to_go_eigenvalue = -0.9e-4;
-  v.closure_error = 0.9e-3;
+  v.closure_scaled = 0.9e-3;
   v.riccati_sweep_difference = 0.049;  // the survival example is at 3.3 %
   v.feedback_correction = 0.009;
   v.guards_at_activation[0] = -0.9e-4;   // a 2-degree sample grazing (measured: -1.9e-6 at N = 18)
   r.objective = 1.0;
   v.integrated_objective = 1.009;
   EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
+}
+
+// The closure is judged per state over its scale: 1.07e-3 rad/s on a rate of 27.6 rad/s (the
+// five-link biped at N = 80) passes; the same error on an angle does not.
+TEST(VerdictTest, TheClosureIsJudgedOverEachStatesScale) {
+  Verification v = GoodVerification();
+  v.closure_error = 1.07e-3;
+  v.closure_scaled = 1.07e-3 / 27.6;
+  EXPECT_EQ(JudgeSolve(GoodReport(), &v, "").status, "solved");
+  v.closure_scaled = 1.07e-3;
+  EXPECT_EQ(Failed(JudgeSolve(GoodReport(), &v, "")), std::vector<std::string>{"closure"});
 }
 
 TEST(VerdictTest, AFootBelowTheGroundWhereTheLegsCrossNamesItsSample) {
