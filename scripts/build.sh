@@ -7,8 +7,13 @@ flavour="${1:-release}"
 case "$flavour" in
   release)  args=(-DCMAKE_BUILD_TYPE=Release) ;;
   debug)    args=(-DCMAKE_BUILD_TYPE=Debug) ;;
-  # No Python package under the sanitizers: an ASan-built module loads only into an ASan process.
-  sanitize) args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DRLC_SANITIZE=ON -DRLC_BUILD_BENCHMARKS=OFF -DRLC_BUILD_PYTHON=OFF) ;;
+  # ASan + UBSan under clang, with the libFuzzer targets (scripts/fuzz.sh runs them from this
+  # build): one instrumented build for the suite and the fuzzing. Line tables only (-g1): the
+  # reports still name file and line, without the full debug information of Eigen's templates.
+  # -O2: at -O1 the numerical tests ran too slowly under ASan. No Python package under the
+  # sanitizers: an ASan-built module loads only into an ASan process.
+  sanitize) args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
+                  -DCMAKE_CXX_COMPILER=clang++-14 -DRLC_FUZZ=ON -DRLC_BUILD_BENCHMARKS=OFF -DRLC_BUILD_PYTHON=OFF) ;;
   *) echo "build.sh: unknown flavour '$flavour' (release, debug, sanitize)" >&2; exit 2 ;;
 esac
 generator=()

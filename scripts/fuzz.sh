@@ -2,8 +2,10 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan) into build/fuzz and runs each on its seed
 # corpus for the given time; fails on any crash, sanitizer report or leak.
 #   scripts/fuzz.sh [seconds-per-target] [target...]   (default: 60 s; every target)
-# New inputs found while fuzzing go to build/fuzz/corpus/<target>/ (the seed corpus in
-# tests/fuzz/corpus/ is read only); crashing inputs to build/fuzz/crashes/<target>/.
+#   RLC_FUZZ_BUILD=build/sanitize scripts/fuzz.sh ...  the targets of that build instead (test.sh
+#                                                      --sanitize: scripts/build.sh sanitize has them)
+# New inputs found while fuzzing go to <build>/corpus/<target>/ (the seed corpus in
+# tests/fuzz/corpus/ is read only); crashing inputs to <build>/crashes/<target>/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -14,24 +16,25 @@ case "$seconds" in ''|*[!0-9]*) echo "fuzz.sh: seconds must be a whole number (g
 
 generator=()
 if command -v ninja >/dev/null 2>&1; then generator=(-G Ninja); fi
-if [ ! -f build/fuzz/CMakeCache.txt ]; then
-  CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+build="${RLC_FUZZ_BUILD:-build/fuzz}"
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  CC=clang-14 CXX=clang++-14 cmake -S . -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DRLC_FUZZ=ON -DRLC_BUILD_TESTS=OFF -DRLC_BUILD_BENCHMARKS=OFF
 fi
 # Only the fuzz targets and the libraries they link, not the server or the tests.
-cmake --build build/fuzz --parallel "$(nproc)" --target "${targets[@]}"
+cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
 
 status=0
 for target in "${targets[@]}"; do
   name="${target#fuzz_}"
-  work="build/fuzz/corpus/$target"
-  crashes="build/fuzz/crashes/$target"
+  work="$build/corpus/$target"
+  crashes="$build/crashes/$target"
   mkdir -p "$work" "$crashes"
-  log="build/fuzz/$target.log"
+  log="$build/$target.log"
   echo "fuzz.sh: $target for $seconds s (log $log)" >&2
   # The first corpus directory receives new inputs; the seeds stay as they are.
   if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      "build/fuzz/tests/fuzz/$target" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
+      "$build/tests/fuzz/$target" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
       -max_len=262144 -print_final_stats=1 -artifact_prefix="$crashes/" \
       "$work" "tests/fuzz/corpus/$name" >"$log" 2>&1; then
     # The last status line: executions, coverage (cov: edges, ft: features) and corpus size.

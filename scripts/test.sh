@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, builds, and runs every test.
 #   scripts/test.sh              release build, all tests, a short soak under faults
-#   scripts/test.sh --sanitize   also the whole suite under AddressSanitizer + UBSan and a short
-#                                fuzz run of every libFuzzer target
+#   scripts/test.sh --sanitize   also the whole suite under AddressSanitizer + UBSan (clang) and
+#                                a short fuzz run of every libFuzzer target of that build
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sanitize=0
@@ -46,8 +46,8 @@ if [ "$sanitize" -eq 1 ]; then
   # Slow integration tests are labelled "slow" and skipped under the sanitizers.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build/sanitize --output-on-failure --timeout 1800 --label-exclude slow --parallel "$(nproc)"
-  # Each fuzz target for 10 s on its seed corpus (clang, ASan + UBSan; fails on any finding).
+  # Each fuzz target of the same build for 10 s on its seed corpus (fails on any finding).
   stage "fuzz"
-  scripts/fuzz.sh 10
+  RLC_FUZZ_BUILD=build/sanitize scripts/fuzz.sh 10
 fi
 stage "done"

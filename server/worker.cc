@@ -23,6 +23,18 @@
 #include "solver/problem.h"
 #include "solver/run.h"
 
+// gcc says __SANITIZE_ADDRESS__; clang 14 only answers __has_feature.
+#if defined(__SANITIZE_ADDRESS__)
+#define RLC_UNDER_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RLC_UNDER_ADDRESS_SANITIZER 1
+#endif
+#endif
+#ifndef RLC_UNDER_ADDRESS_SANITIZER
+#define RLC_UNDER_ADDRESS_SANITIZER 0
+#endif
+
 namespace rlc {
 namespace {
 
@@ -72,7 +84,7 @@ void LimitJobProcess(const WorkerOptions& options) {
   if (getppid() == 1) _exit(3);
   rlimit cpu{static_cast<rlim_t>(options.cpu_seconds_per_job), static_cast<rlim_t>(options.cpu_seconds_per_job + 5)};
   setrlimit(RLIMIT_CPU, &cpu);
-#if !defined(__SANITIZE_ADDRESS__)
+#if !RLC_UNDER_ADDRESS_SANITIZER
   rlimit memory{static_cast<rlim_t>(options.memory_bytes_per_job), static_cast<rlim_t>(options.memory_bytes_per_job)};
   setrlimit(RLIMIT_AS, &memory);
 #else
