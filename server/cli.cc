@@ -198,6 +198,7 @@ int Worker(const CommandLine& line, std::ostream&, std::ostream&) {
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.grace_seconds = static_cast<double>(flags.IntegerOrEnv("grace-seconds", "RLC_GRACE_SECONDS", 20, 0, 3600));
   options.exit_when_idle = flags.Switch("exit-when-idle");
   options.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
   struct sigaction action {};
@@ -219,6 +220,7 @@ int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
   options.worker.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
   options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.worker.grace_seconds = static_cast<double>(flags.IntegerOrEnv("grace-seconds", "RLC_GRACE_SECONDS", 20, 0, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
   options.limits.max_queued_per_client =
       static_cast<int>(flags.IntegerOrEnv("max-queued-per-client", "RLC_MAX_QUEUED_PER_CLIENT", 100, 1, 1000000));
@@ -401,6 +403,7 @@ const std::vector<CommandSpec>& Commands() {
       {"cpu-seconds", "S", "CPU seconds per job (default 900; RLC_CPU_SECONDS)"},
       {"memory-mb", "M", "memory per job in MB (default 4000; RLC_MEMORY_MB)"},
       {"lease-seconds", "L", "a job's lease, extended while it runs (default 10)"},
+      {"grace-seconds", "G", "on shutdown, how long a running job may take to finish before it is put back in the queue (default 20; RLC_GRACE_SECONDS)"},
       {"max-db-mb", "MB", "an SQLite database's size limit; 0: none (RLC_MAX_DB_MB)"}};
   const auto join = [](std::vector<FlagSpec> a, const std::vector<FlagSpec>& b) {
     a.insert(a.end(), b.begin(), b.end());

@@ -95,6 +95,7 @@ pid_t StartWorker(const ServeOptions& options) {
       "--cpu-seconds", std::to_string(static_cast<long long>(options.worker.cpu_seconds_per_job)),
       "--memory-mb", std::to_string(static_cast<long long>(options.worker.memory_bytes_per_job / 1e6)),
       "--lease-seconds", std::to_string(static_cast<long long>(options.worker.lease_seconds)),
+      "--grace-seconds", std::to_string(static_cast<long long>(options.worker.grace_seconds)),
       "--max-db-mb", std::to_string(static_cast<long long>(options.worker.max_db_bytes >> 20))};
   // The store goes by environment, not argv: a PostgreSQL URL may hold a password, and argv is
   // visible to every user of the host (ps).
