@@ -136,6 +136,19 @@ std::vector<pid_t> WorkersOf(pid_t serve) {
   return out;
 }
 
+// The same once `count` of them run (or after 20 s): the server answers before its workers have
+// started, and a forked child shows its parent's command line until it execs (seen in CI: none
+// 65 ms after the server answered).
+std::vector<pid_t> StartedWorkersOf(pid_t serve, std::size_t count) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<pid_t> workers = WorkersOf(serve);
+  while (workers.size() != count && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    workers = WorkersOf(serve);
+  }
+  return workers;
+}
+
 // ------------------------------------------------------------------------------------------------
 // Processes.
 
@@ -825,7 +838,7 @@ TEST(ServiceTest, ValidButInfeasibleProblemsFailWithTheReasonAndTheWorkerGoesOn)
   TempDir dir;
   Server server(dir.path(), {"--workers", "1"});
   Client client = server.client();
-  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  const std::vector<pid_t> workers = StartedWorkersOf(server.pid(), 1);
   ASSERT_EQ(workers.size(), 1u);
   // Terrain the walker cannot walk: level ground and uphill (no passive gait to start from), and
   // a huge input range with tiny legal weights (numbers at the edges of what is accepted).
@@ -869,7 +882,7 @@ TEST(ServiceTest, AJobProcessKilledFromOutsideFailsSayingSo) {
   TempDir dir;
   Server server(dir.path(), {"--workers", "1"});
   Client client = server.client();
-  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  const std::vector<pid_t> workers = StartedWorkersOf(server.pid(), 1);
   ASSERT_EQ(workers.size(), 1u);
   const std::string id = Submit(client, PaperProblem());
   WaitForJob(client, "/api/v1/solves/" + id, [](const json& s) { return !s.at("progress").is_null(); }, 60);
@@ -1204,7 +1217,7 @@ TEST(ServiceSlowTest, CancelStopsARunningSolveAtOnce) {
       [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null() && s.at("progress").at("iteration") >= 3; },
       120);
   ASSERT_EQ(running.value("state", ""), "running") << "the solve ended before it could be cancelled: " << running.dump();
-  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  const std::vector<pid_t> workers = StartedWorkersOf(server.pid(), 1);
   ASSERT_EQ(workers.size(), 1u);
   const std::vector<pid_t> job_processes = ChildrenOf(workers[0]);
   ASSERT_EQ(job_processes.size(), 1u) << "the worker runs its job in one child";
@@ -1573,7 +1586,7 @@ TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
   Client client = server.client();
   const auto start = Clock::now();
   while (WorkersOf(server.pid()).size() != 1 && SecondsSince(start) < 20) Sleep(0.05);
-  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  const std::vector<pid_t> workers = StartedWorkersOf(server.pid(), 1);
   ASSERT_EQ(workers.size(), 1u);
   // The URL (it may hold a password) reaches the worker by environment, not on its command line.
   EXPECT_EQ(Cmdline(workers[0]).find("postgres://"), std::string::npos) << Cmdline(workers[0]);
@@ -1773,7 +1786,7 @@ TEST(ServiceSlowTest, TheJobProcessRunsUnderTheCpuAndMemoryLimits) {
       client, "/api/v1/solves/" + id,
       [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null(); }, 120);
   ASSERT_EQ(running.value("state", ""), "running") << running.dump();
-  const std::vector<pid_t> workers = WorkersOf(server.pid());
+  const std::vector<pid_t> workers = StartedWorkersOf(server.pid(), 1);
   ASSERT_EQ(workers.size(), 1u);
   const std::vector<pid_t> jobs = ChildrenOf(workers[0]);
   ASSERT_EQ(jobs.size(), 1u);
