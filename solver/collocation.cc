@@ -7,21 +7,6 @@
 namespace rlc {
 namespace {
 
-void RequireSize(const VariableGroup& group, int size, const char* what, const std::string& block) {
-  if (group.size != size) {
-    throw std::logic_error(block + ": " + what + " has " + std::to_string(group.size) + " variables, expected " +
-                           std::to_string(size));
-  }
-}
-
-std::vector<int> Concat(std::initializer_list<VariableGroup> groups) {
-  std::vector<int> out;
-  for (const VariableGroup& g : groups) {
-    for (int k = 0; k < g.size; ++k) out.push_back(g[k]);
-  }
-  return out;
-}
-
 // What each of a segment's points weighs, per unit of dt, in the midpoint and Simpson rows.
 struct PointRole {
   double midpoint;

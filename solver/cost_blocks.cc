@@ -7,21 +7,6 @@
 namespace rlc {
 namespace {
 
-void RequireSize(const VariableGroup& group, int size, const char* what, const std::string& block) {
-  if (group.size != size) {
-    throw std::logic_error(block + ": " + what + " has " + std::to_string(group.size) + " variables, expected " +
-                           std::to_string(size));
-  }
-}
-
-std::vector<int> Concat(std::initializer_list<VariableGroup> groups) {
-  std::vector<int> out;
-  for (const VariableGroup& g : groups) {
-    for (int k = 0; k < g.size; ++k) out.push_back(g[k]);
-  }
-  return out;
-}
-
 // q = e' S e with e = x+ - x_p, over local variables [x+, x_p, S] starting at `first`: its value,
 // gradient and Hessian (scaled by `sign`) added into the block's dense arrays.
 struct Quadratic {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <stdexcept>
 #include <unordered_map>
 
 namespace rlc {
@@ -14,6 +15,21 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 }
 
 }  // namespace
+
+void RequireSize(const VariableGroup& group, int size, const char* what, const std::string& block) {
+  if (group.size != size) {
+    throw std::logic_error(block + ": " + what + " has " + std::to_string(group.size) + " variables, expected " +
+                           std::to_string(size));
+  }
+}
+
+std::vector<int> Concat(std::initializer_list<VariableGroup> groups) {
+  std::vector<int> out;
+  for (const VariableGroup& g : groups) {
+    for (int k = 0; k < g.size; ++k) out.push_back(g[k]);
+  }
+  return out;
+}
 
 NlpBlock::NlpBlock(std::string description, std::vector<int> variables, int num_rows)
     : description_(std::move(description)),

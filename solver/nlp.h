@@ -11,6 +11,7 @@
 // variable scale), and violations are reported in the same scaled terms, so that Ipopt's
 // termination test and rlc's own check measure the same thing.
 
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <vector>
@@ -28,6 +29,12 @@ struct VariableGroup {
   int operator[](int k) const { return offset + k; }
   bool empty() const { return size == 0; }
 };
+
+// Throws std::logic_error naming `block` and `what` unless the group has `size` variables: a
+// block bound to the wrong variables fails when it is built.
+void RequireSize(const VariableGroup& group, int size, const char* what, const std::string& block);
+// The variables of the groups, in order: a block's variable list.
+std::vector<int> Concat(std::initializer_list<VariableGroup> groups);
 
 // A named set of variables (all states, all durations, ...).
 struct VariableSet {

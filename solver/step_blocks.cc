@@ -10,21 +10,6 @@
 namespace rlc {
 namespace {
 
-void RequireSize(const VariableGroup& group, int size, const char* what, const std::string& block) {
-  if (group.size != size) {
-    throw std::logic_error(block + ": " + what + " has " + std::to_string(group.size) + " variables, expected " +
-                           std::to_string(size));
-  }
-}
-
-std::vector<int> Concat(std::initializer_list<VariableGroup> groups) {
-  std::vector<int> out;
-  for (const VariableGroup& g : groups) {
-    for (int k = 0; k < g.size; ++k) out.push_back(g[k]);
-  }
-  return out;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Blocks whose rows are linear in the block's variables plus model functions evaluated at points
 // that are linear maps of them: rows = L local + sum_terms coefficient * y_term(z_term(local)).
