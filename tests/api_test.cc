@@ -1038,7 +1038,9 @@ TEST_F(ApiTest, DescribeSaysWhatAModelIsBeforeASolve) {
     SCOPED_TRACE(c.name);
     const HttpResponse bad = Handle(Request("POST", "/api/v1/models/describe", c.body));
     const json problem = ExpectProblem(bad, c.status);
-    if (c.status == 422) EXPECT_EQ(FirstPointer(problem), c.pointer) << bad.body;
+    if (c.status == 422) {
+      EXPECT_EQ(FirstPointer(problem), c.pointer) << bad.body;
+    }
   }
   EXPECT_EQ(Dump(), before);
 }
