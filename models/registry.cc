@@ -73,10 +73,10 @@ ModelEntry ParameterFamily(std::string description) {
     // Parameter errors from the model name "/model/parameters/<name>"; re-anchor them at `pointer`.
     try {
       return std::make_unique<Model>(parameters, lower, upper);
-    } catch (const InputError& e) {
+    } catch (const InputError& error) {
       const std::string prefix = "/model";
-      if (pointer != prefix && e.pointer().rfind(prefix, 0) == 0) {
-        throw InputError(pointer + e.pointer().substr(prefix.size()), e.detail());
+      if (pointer != prefix && error.pointer().rfind(prefix, 0) == 0) {
+        throw InputError(pointer + error.pointer().substr(prefix.size()), error.detail());
       }
       throw;
     }
