@@ -338,6 +338,13 @@ TEST_F(RobustCycleSlowTest, CostToGoTapeAgreesWithAnIndependentSweep) {
 
 TEST_F(RobustCycleSlowTest, ReintegratedTapeClosesAcrossTheNominalImpact) {
   EXPECT_LT(verification_->closure_error, 1e-3);
+  // Each state's error over a scale of at least 1: no more than the absolute error, and no less
+  // than it over the largest |x| on the tape.
+  double largest = 1.0;
+  for (const Eigen::VectorXd& x : tape_->x) largest = std::max(largest, x.cwiseAbs().maxCoeff());
+  EXPECT_LE(verification_->closure_scaled, verification_->closure_error);
+  EXPECT_GE(verification_->closure_scaled, verification_->closure_error / largest);
+  EXPECT_GT(verification_->closure_scaled, 0.0);
 }
 
 TEST_F(RobustCycleSlowTest, ExpectedCostFallsTwentyFoldCollocatedAndIntegrated) {
