@@ -81,6 +81,13 @@ if(NOT RLC_SANITIZE AND NOT RLC_FUZZ)
   add_test(NAME install_package
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_package)
 endif()
+# The build with the optional parts off (-DRLC_WITH_POSTGRESQL=OFF -DRLC_BUILD_BENCHMARKS=OFF):
+# configured afresh, its store suite built and run. Checked from the default build only.
+if(RLC_WITH_POSTGRESQL AND RLC_BUILD_BENCHMARKS AND NOT RLC_SANITIZE AND NOT RLC_FUZZ)
+  add_test(NAME build_options
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/build_options/check.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/build_options)
+endif()
 rlc_add_test(analysis_test LIBS rlc_solver)
 rlc_add_test(survival_test LIBS rlc_solver)
 

@@ -15,16 +15,20 @@ if(RLC_WITH_POSTGRESQL)
   target_compile_definitions(rlc_store PRIVATE RLC_WITH_POSTGRESQL=1)
 endif()
 
-# The suite runs on both stores, so it is built with PostgreSQL only (RLC_WITH_POSTGRESQL=OFF
-# leaves the store untested here; the API and CLI suites still run on SQLite).
-if(RLC_BUILD_TESTS AND RLC_WITH_POSTGRESQL)
+# The suite runs on both stores; built without PostgreSQL it runs on SQLite alone and checks that a
+# PostgreSQL location is refused with the option named.
+if(RLC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_executable(store_test store_test.cc)
   # The tests also open the database directly (a hand-made version-1 file, integrity checks);
   # the PostgreSQL instance runs when RLC_TEST_POSTGRES_URL names a server.
-  target_link_libraries(store_test PRIVATE rlc_store SQLite::SQLite3 PostgreSQL::PostgreSQL Threads::Threads
+  target_link_libraries(store_test PRIVATE rlc_store SQLite::SQLite3 Threads::Threads
     GTest::gtest GTest::gtest_main rlc_warnings)
+  if(RLC_WITH_POSTGRESQL)
+    target_link_libraries(store_test PRIVATE PostgreSQL::PostgreSQL)
+    target_compile_definitions(store_test PRIVATE RLC_WITH_POSTGRESQL=1)
+  endif()
   gtest_discover_tests(store_test
     TEST_PREFIX "store."  # so that `ctest -R store` selects the suite
     DISCOVERY_MODE PRE_TEST

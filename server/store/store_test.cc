@@ -35,9 +35,11 @@
 
 #include "server/store/job_store.h"
 #include "server/store/open_job_store.h"
-#include "server/store/postgres_job_store.h"
 #include "server/store/sqlite_job_store.h"
+#if RLC_WITH_POSTGRESQL
+#include "server/store/postgres_job_store.h"
 #include "tests/postgres_support.h"
+#endif
 
 namespace rlc {
 namespace {
@@ -149,6 +151,7 @@ class SqliteStoreTest : public ::testing::Test {
 class StoreTest : public ::testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
+#if RLC_WITH_POSTGRESQL
     if (GetParam() == "postgres") {
       const std::string server = test_support::PostgresServerUrl();
       if (server.empty()) GTEST_SKIP() << test_support::kNoPostgresMessage;
@@ -156,36 +159,46 @@ class StoreTest : public ::testing::TestWithParam<std::string> {
       location_ = schema_->Url();
       return;
     }
+#endif
     std::string pattern = (fs::temp_directory_path() / "rlc_store_test_XXXXXX").string();
     ASSERT_NE(mkdtemp(pattern.data()), nullptr) << "mkdtemp failed";
     dir_ = pattern;
     location_ = (dir_ / "jobs.db").string();
   }
   void TearDown() override {
+#if RLC_WITH_POSTGRESQL
     schema_.reset();
+#endif
     std::error_code ignored;
     if (!dir_.empty()) fs::remove_all(dir_, ignored);
   }
+
+  bool IsSqliteLocation() const { return !IsPostgresLocation(location_); }
 
   // A new connection to the test's database.
   std::unique_ptr<JobStore> Open() const { return OpenJobStore(location_); }
 
   void Exec(const std::string& sql) {
+#if RLC_WITH_POSTGRESQL
     if (schema_) {
       std::string error;
       EXPECT_TRUE(schema_->Exec(sql, &error)) << sql << ": " << error;
-    } else {
-      RawDb(location_).Exec(sql);
+      return;
     }
+#endif
+    RawDb(location_).Exec(sql);
   }
   std::int64_t Int(const std::string& sql) {
-    return schema_ ? schema_->Int(sql) : RawDb(location_).Int(sql);
+#if RLC_WITH_POSTGRESQL
+    if (schema_) return schema_->Int(sql);
+#endif
+    return RawDb(location_).Int(sql);
   }
 
   // "ok" when the database's own check passes (SQLite) and the rows keep the store's invariants:
   // a running job names its worker, a queued one names none, only succeeded jobs have results.
   std::string IntegrityCheck() {
-    if (!schema_) {
+    if (IsSqliteLocation()) {
       const std::string sqlite = rlc::IntegrityCheck(location_);
       if (sqlite != "ok") return sqlite;
     }
@@ -221,10 +234,17 @@ class StoreTest : public ::testing::TestWithParam<std::string> {
 
   fs::path dir_;
   std::string location_;
+#if RLC_WITH_POSTGRESQL
   std::unique_ptr<test_support::PostgresSchema> schema_;
+#endif
 };
 
-INSTANTIATE_TEST_SUITE_P(Store, StoreTest, ::testing::Values("sqlite", "postgres"),
+#if RLC_WITH_POSTGRESQL
+#define RLC_STORES "sqlite", "postgres"
+#else
+#define RLC_STORES "sqlite"
+#endif
+INSTANTIATE_TEST_SUITE_P(Store, StoreTest, ::testing::Values(RLC_STORES),
                          [](const ::testing::TestParamInfo<std::string>& param) { return param.param; });
 
 TEST(JobStoreStringsTest, RoundTrip) {
@@ -1260,6 +1280,7 @@ TEST_F(SqliteStoreTest, GarbageFileIsUnavailable) {
   EXPECT_THROW(SqliteJobStore store((dir_ / "missing" / "jobs.db").string()), StoreUnavailable);
 }
 
+#if RLC_WITH_POSTGRESQL
 // ------------------------------------------------------------------------------------------------
 // What only the PostgreSQL store has: its schema table, connections, standbys, LISTEN/NOTIFY.
 
@@ -1433,6 +1454,25 @@ TEST_F(PostgresStoreTest, WaitForWorkWakesOnSubmitReleaseAndRequeue) {
 }
 
 // The SQLite store has no wake-ups: its wait is the default, a sleep.
+#else
+// Built with -DRLC_WITH_POSTGRESQL=OFF: a PostgreSQL location is refused with the option named,
+// the password hidden, and nothing is created in its place.
+TEST(WithoutPostgresTest, APostgresLocationNamesTheBuildOption) {
+  const std::string url = "postgres://rlc:s3cret@db.example/rlc";
+  try {
+    OpenJobStore(url);
+    FAIL() << "a PostgreSQL location opened in a build without PostgreSQL";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("-DRLC_WITH_POSTGRESQL=OFF"), std::string::npos) << what;
+    EXPECT_NE(what.find("postgres://***@db.example/rlc"), std::string::npos) << what;
+    EXPECT_EQ(what.find("s3cret"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(fs::exists("postgres:"));
+  EXPECT_EQ(DescribeLocation("data/rlc.db"), "data/rlc.db");
+}
+#endif
+
 TEST(SqliteWaitForWorkTest, PollsBySleeping) {
   std::string pattern = (fs::temp_directory_path() / "rlc_store_test_XXXXXX").string();
   ASSERT_NE(mkdtemp(pattern.data()), nullptr);
