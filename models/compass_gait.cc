@@ -47,6 +47,8 @@ CompassGait::CompassGait(const std::map<std::string, double>& parameters,
   b_ = parameter("center_of_mass_leg");
   a_ = l_ - b_;
   g_ = parameter("gravity");
+  m11_ = mh_ * l_ * l_ + m_ * (l_ * l_ + a_ * a_);
+  m22_ = m_ * b_ * b_;
 }
 
 std::vector<std::string> CompassGait::StateNames() const {
@@ -54,28 +56,44 @@ std::vector<std::string> CompassGait::StateNames() const {
 }
 
 template <typename T>
-VectorX<T> CompassGait::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
+CompassGait::FlowTerms<T> CompassGait::TermsOfFlow(const T& st, const T& sw, const T& stdot, const T& swdot) const {
   using std::cos;
   using std::sin;
-  const T& st = x[0];
-  const T& sw = x[1];
-  const T& stdot = x[2];
-  const T& swdot = x[3];
-  const double m11 = mh_ * l_ * l_ + m_ * (l_ * l_ + a_ * a_);
-  const T m12 = -m_ * l_ * b_ * cos(sw - st);
-  const double m22 = m_ * b_ * b_;
+  FlowTerms<T> terms;
+  terms.m12 = -m_ * l_ * b_ * cos(sw - st);
   const T s = sin(st - sw);
-  const T bias1 = -m_ * l_ * b_ * swdot * swdot * s - (mh_ * l_ + m_ * (a_ + l_)) * g_ * sin(st);
-  const T bias2 = m_ * l_ * b_ * stdot * stdot * s + m_ * b_ * g_ * sin(sw);
-  const T rhs1 = -u[0] - bias1;
-  const T rhs2 = u[0] - bias2;
-  const T det = m11 * m22 - m12 * m12;
+  terms.bias1 = -m_ * l_ * b_ * swdot * swdot * s - (mh_ * l_ + m_ * (a_ + l_)) * g_ * sin(st);
+  terms.bias2 = m_ * l_ * b_ * stdot * stdot * s + m_ * b_ * g_ * sin(sw);
+  terms.det = m11_ * m22_ - terms.m12 * terms.m12;
+  return terms;
+}
+
+template <typename T>
+VectorX<T> CompassGait::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
+  const FlowTerms<T> terms = TermsOfFlow(x[0], x[1], x[2], x[3]);
   VectorX<T> xdot(4);
-  xdot[0] = stdot;
-  xdot[1] = swdot;
-  xdot[2] = (m22 * rhs1 - m12 * rhs2) / det;
-  xdot[3] = (m11 * rhs2 - m12 * rhs1) / det;
+  xdot[0] = x[2];
+  xdot[1] = x[3];
+  xdot[2] = StanceAcceleration(terms, u[0]);
+  xdot[3] = SwingAcceleration(terms, u[0]);
   return xdot;
+}
+
+void CompassGait::FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const {
+  const FlowTerms<double> terms = TermsOfFlow(x[0], x[1], x[2], x[3]);
+  xdot[0] = x[2];
+  xdot[1] = x[3];
+  xdot[2] = StanceAcceleration(terms, u[0]);
+  xdot[3] = SwingAcceleration(terms, u[0]);
+}
+
+void CompassGait::InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const {
+  const FlowTerms<double> terms = TermsOfFlow(x[0], x[1], x[2], x[3]);
+  // As the two probe flows' difference: rows 0 and 1 (the velocities) cancel exactly.
+  B(0, 0) = (x[2] - x[2]) / kInputProbe;
+  B(1, 0) = (x[3] - x[3]) / kInputProbe;
+  B(2, 0) = (StanceAcceleration(terms, kInputProbe) - StanceAcceleration(terms, 0.0)) / kInputProbe;
+  B(3, 0) = (SwingAcceleration(terms, kInputProbe) - SwingAcceleration(terms, 0.0)) / kInputProbe;
 }
 
 template <typename T>

@@ -38,6 +38,11 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   // M qddot = B u - bias: affine in the hip torque.
   bool FlowAffineInInput() const override { return true; }
+  // The simulator's path: DoFlow<double>'s arithmetic without its allocation, and B from the two
+  // probe flows sharing one evaluation of M and the bias (bit for bit the same values).
+  void FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const override;
+  void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const override;
+  int PhaseComponent() const override { return 0; }
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double slope) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // A symmetric step of half inter-leg angle 0.3 rad about the slope: in the basin of the passive
@@ -74,6 +79,24 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
   }
 
  private:
+  // The parts of M qddot = B u - bias that do not depend on u: M's off-diagonal entry, the bias
+  // and det M (the diagonal is constant).
+  template <typename T>
+  struct FlowTerms {
+    T m12, bias1, bias2, det;
+  };
+  template <typename T>
+  FlowTerms<T> TermsOfFlow(const T& st, const T& sw, const T& stdot, const T& swdot) const;
+  // qddot = M^-1 (B u - bias) from the terms.
+  template <typename T>
+  T StanceAcceleration(const FlowTerms<T>& terms, const T& u) const {
+    return (m22_ * (-u - terms.bias1) - terms.m12 * (u - terms.bias2)) / terms.det;
+  }
+  template <typename T>
+  T SwingAcceleration(const FlowTerms<T>& terms, const T& u) const {
+    return (m11_ * (u - terms.bias2) - terms.m12 * (-u - terms.bias1)) / terms.det;
+  }
+
   // Floating-base mass matrix for q = [foot_x, foot_y, stance, swing].
   template <typename T>
   Eigen::Matrix<T, 4, 4> FloatingBaseMassMatrix(const T& stance, const T& swing) const;
@@ -87,6 +110,8 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
   double b_;
   double a_;
   double g_;
+  double m11_;  // M's constant diagonal
+  double m22_;
 };
 
 }  // namespace rlc

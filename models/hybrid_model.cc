@@ -25,6 +25,18 @@ std::map<std::string, double> ParametersWithDefaults(const std::vector<Parameter
   return out;
 }
 
+void HybridModel::InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const {
+  Eigen::VectorXd probe = Eigen::VectorXd::Zero(num_inputs());
+  Eigen::VectorXd f0(num_states()), f1(num_states());
+  FlowInto(x, probe, f0);
+  for (Eigen::Index j = 0; j < probe.size(); ++j) {
+    probe.setZero();
+    probe[j] = kInputProbe;
+    FlowInto(x, probe, f1);
+    B.col(j) = (f1 - f0) / kInputProbe;
+  }
+}
+
 std::vector<int> HybridModel::PeriodicStates() const {
   std::vector<int> all(num_states());
   for (int i = 0; i < num_states(); ++i) all[i] = i;

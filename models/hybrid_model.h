@@ -91,6 +91,15 @@ class HybridModel {
     xdot = Flow(x, u);
   }
   virtual bool FlowAffineInInput() const { return false; }
+  // For a flow affine in u: B = df/du at x into `B` (sized), column j the difference of the flows
+  // at u = kInputProbe e_j and u = 0, divided by kInputProbe. A large probe (a power of two, so
+  // that the division is exact) keeps the rounding of the difference at the level of B's own. A
+  // model may override it to share the work of the flows (bit for bit the same B).
+  static constexpr double kInputProbe = 1024.0;
+  virtual void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const;
+  // The one state component that Phase reads, or -1 (then Phase may read them all): the phase
+  // search on a tape interpolates that component alone.
+  virtual int PhaseComponent() const { return -1; }
 
   // Derivatives with respect to z = [x; u]; `order` is 1, 2 or 3.
   virtual Derivatives FlowDerivatives(const Eigen::VectorXd& x, const Eigen::VectorXd& u,

@@ -36,9 +36,10 @@ Eigen::Matrix<T, 2, 1> RotateDerivative(const T& s, const T& c, const PlanarVect
   return out;
 }
 
-// Solves M y = b for a symmetric positive definite M (Cholesky, templated so that jets pass).
+// The Cholesky factor of a symmetric positive definite M, in place (lower triangle; templated so
+// that jets pass).
 template <typename T>
-VectorX<T> SolveSpd(MatrixX<T> M, VectorX<T> b) {
+void FactorSpd(MatrixX<T>& M) {
   using std::sqrt;
   const Eigen::Index n = M.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -52,21 +53,36 @@ VectorX<T> SolveSpd(MatrixX<T> M, VectorX<T> b) {
       M(i, j) = s / M(j, j);
     }
   }
+}
+
+// Solves L L' y = b in place, L from FactorSpd.
+template <typename T, typename Vector>
+void SolveFactored(const MatrixX<T>& L, Vector&& b) {
+  const Eigen::Index n = L.rows();
   for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index k = 0; k < i; ++k) b[i] -= M(i, k) * b[k];
-    b[i] = b[i] / M(i, i);
+    for (Eigen::Index k = 0; k < i; ++k) b[i] -= L(i, k) * b[k];
+    b[i] = b[i] / L(i, i);
   }
   for (Eigen::Index i = n - 1; i >= 0; --i) {
-    for (Eigen::Index k = i + 1; k < n; ++k) b[i] -= M(k, i) * b[k];
-    b[i] = b[i] / M(i, i);
+    for (Eigen::Index k = i + 1; k < n; ++k) b[i] -= L(k, i) * b[k];
+    b[i] = b[i] / L(i, i);
   }
+}
+
+// Solves M y = b for a symmetric positive definite M.
+template <typename T>
+VectorX<T> SolveSpd(MatrixX<T> M, VectorX<T> b) {
+  FactorSpd<T>(M);
+  SolveFactored<T>(M, b);
   return b;
 }
 
+// Solves M Y = B, M factored once.
 template <typename T>
-MatrixX<T> SolveSpd(const MatrixX<T>& M, const MatrixX<T>& B) {
-  MatrixX<T> out(B.rows(), B.cols());
-  for (Eigen::Index c = 0; c < B.cols(); ++c) out.col(c) = SolveSpd<T>(M, VectorX<T>(B.col(c)));
+MatrixX<T> SolveSpd(MatrixX<T> M, const MatrixX<T>& B) {
+  FactorSpd<T>(M);
+  MatrixX<T> out = B;
+  for (Eigen::Index c = 0; c < out.cols(); ++c) SolveFactored<T>(M, out.col(c));
   return out;
 }
 
@@ -302,6 +318,15 @@ VectorX<T> PlanarRobot::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
   xdot.head(n_) = qdot;
   xdot.tail(n_) = SolveSpd<T>(M, rhs);
   return xdot;
+}
+
+void PlanarRobot::InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const {
+  // B = [0; M^-1 B_]: M at q once, factored once (the probe flows would build it per input).
+  Eigen::MatrixXd M;
+  Eigen::VectorXd h;
+  MassMatrixAndBias<double>(x.head(n_), x.tail(n_), &M, &h);
+  B.topRows(n_).setZero();
+  B.bottomRows(n_) = SolveSpd<double>(M, B_);
 }
 
 template <typename T>

@@ -125,6 +125,9 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override;
   bool FlowAffineInInput() const override { return true; }  // M qddot + h = B u
+  // The simulator's B: M^-1 B_ from one mass matrix (the probe flows' B to rounding).
+  void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const override;
+  int PhaseComponent() const override { return description_.phase_coordinate; }
   std::vector<std::string> StateUnits() const override;
   std::vector<std::string> InputUnits() const override;
   nlohmann::json DrawingJson() const override;

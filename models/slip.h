@@ -41,6 +41,7 @@ class Slip final : public AutoDiffModel<Slip, 5> {
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   // Ballistic flight: the angle of attack enters only the guard.
   bool FlowAffineInInput() const override { return true; }
+  int PhaseComponent() const override { return 3; }  // the phase is -ydot / g
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
   double Energy(const Eigen::VectorXd& x) const override;
   // The post-take-off state of the gait whose apex is (apex_height, apex_speed) on ground h,

@@ -45,8 +45,8 @@ void TrackingController::ComputeImpactGains(const Eigen::MatrixXd& R) {
 TrackingController::Workspace TrackingController::MakeWorkspace() const {
   const int nx = model_.num_states(), nu = model_.num_inputs();
   Workspace w;
-  for (Eigen::VectorXd* v : {&w.x_ref, &w.f0, &w.f1, &w.error, &w.s_error, &w.phase_state}) v->resize(nx);
-  for (Eigen::VectorXd* v : {&w.u_ref, &w.u_probe, &w.bt_s_error}) v->resize(nu);
+  for (Eigen::VectorXd* v : {&w.x_ref, &w.error, &w.s_error, &w.phase_state}) v->resize(nx);
+  for (Eigen::VectorXd* v : {&w.u_ref, &w.bt_s_error}) v->resize(nu);
   w.S.resize(nx, nx);
   w.A.resize(nx, nx);
   w.B.resize(nx, nu);
@@ -68,18 +68,7 @@ void TrackingController::InputMatrixAt(Workspace* w) const {
     model_.Linearize(w->x_ref, w->u_ref, &w->A, &w->B);
     return;
   }
-  // f(x, u) = a(x) + b(x) u: each column of b from flows at u = 0 and u = probe e_j. A large
-  // probe (a power of two, so the division is exact) keeps the rounding of the difference at the
-  // level of b's own.
-  constexpr double kProbe = 1024.0;
-  w->u_probe.setZero();
-  model_.FlowInto(w->x_ref, w->u_probe, w->f0);
-  for (Eigen::Index j = 0; j < w->u_probe.size(); ++j) {
-    w->u_probe.setZero();
-    w->u_probe[j] = kProbe;
-    model_.FlowInto(w->x_ref, w->u_probe, w->f1);
-    w->B.col(j) = (w->f1 - w->f0) / kProbe;
-  }
+  model_.InputMatrixInto(w->x_ref, w->B);
 }
 
 void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,

@@ -83,7 +83,7 @@ class TrackingController {
 
   // One caller's scratch (the controller is shared between the walkers' threads).
   struct Workspace {
-    Eigen::VectorXd x_ref, u_ref, u_probe, f0, f1, error, s_error, bt_s_error, phase_state;
+    Eigen::VectorXd x_ref, u_ref, error, s_error, bt_s_error, phase_state;
     Eigen::MatrixXd S, A, B, K;
   };
   Workspace MakeWorkspace() const;

@@ -129,12 +129,21 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   // Regula falsi inside the interval on the interpolated state's phase (monotone in practice).
   // (Not Illinois: the solver's initial guess projects through this search, and Ipopt's path from
   // a guess changed by rounding ended on another optimum of the paper's program.)
+  // A model whose phase reads one state component has only that one interpolated (the same
+  // arithmetic as the whole state's, so the same phase).
+  const int c = model.PhaseComponent();
+  if (c >= 0 && scratch->size() != model.num_states()) scratch->setZero(model.num_states());
   double lo = t[i], hi = t[i + 1];
   double p_lo = phase_[i] - phase, p_hi = phase_[i + 1] - phase;
   for (int iteration = 0; iteration < 60 && hi - lo > 1e-13; ++iteration) {
     double mid = lo - p_lo * (hi - lo) / (p_hi - p_lo);
     if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
-    StateInInterval(i, mid, scratch);  // mid is inside interval i
+    if (c >= 0) {
+      const HermiteWeights w = Weights((mid - t[i]) / (t[i + 1] - t[i]), t[i + 1] - t[i]);
+      (*scratch)[c] = w.h00 * x[i][c] + w.h10 * xdot[i][c] + w.h01 * x[i + 1][c] + w.h11 * xdot[i + 1][c];
+    } else {
+      StateInInterval(i, mid, scratch);  // mid is inside interval i
+    }
     const double p_mid = model.Phase(*scratch) - phase;
     if (std::fabs(p_mid) < 1e-14) return mid;
     if (p_mid < 0) {

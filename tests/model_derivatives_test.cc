@@ -268,6 +268,24 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
     const Eigen::MatrixXd flow_jacobian = m.FlowDerivatives(x_of(z), u_of(z), 1).jacobian;
     EXPECT_EQ(A, flow_jacobian.leftCols(nx));
     EXPECT_EQ(B, flow_jacobian.rightCols(nu));
+
+    // The simulator's fast paths: FlowInto is Flow, InputMatrixInto the flow's input Jacobian
+    // (for a flow affine in u), and a phase that names one component reads that one alone.
+    Eigen::VectorXd xdot(nx);
+    m.FlowInto(x_of(z), u_of(z), xdot);
+    EXPECT_EQ(xdot, m.Flow(x_of(z), u_of(z)));
+    if (m.FlowAffineInInput()) {
+      Eigen::MatrixXd fast_B(nx, nu);
+      m.InputMatrixInto(x_of(z), fast_B);
+      const double scale = std::max(1.0, B.cwiseAbs().maxCoeff());
+      EXPECT_LE((fast_B - B).cwiseAbs().maxCoeff(), 1e-12 * scale) << "InputMatrixInto\n" << fast_B << "\nAD:\n" << B;
+    }
+    if (const int c = m.PhaseComponent(); c >= 0) {
+      Eigen::VectorXd only(nx);
+      only.setZero();
+      only[c] = z[c];
+      EXPECT_EQ(m.Phase(only), m.Phase(x_of(z))) << "the phase reads more than component " << c;
+    }
   }
 }
 
