@@ -1,32 +1,46 @@
 #!/usr/bin/env bash
-# Wall time and iterations of the paper's program as the number of intervals N and of samples K
-# grow, and the share of each iteration spent in rlc's own constraint + Jacobian evaluations
-# (the rest is Ipopt: the KKT factorisation with MUMPS, the L-BFGS update, the line search).
-#   bench/solve_scaling.sh            prints a markdown table
+# Iterations and wall time of the paper's program (examples/compass_gait_robust.json from the
+# passive guess) as the number of intervals N and of samples K grow, for each Hessian: the exact
+# one (rlc's default) and Ipopt's limited-memory approximation. Also where the time goes: rlc's
+# constraint/Jacobian/objective evaluations, its Hessian evaluations, and the rest (Ipopt: the KKT
+# factorisations with MUMPS, the line search).
+#   bench/solve_scaling.sh [RLC_BINARY] [METHOD ...]     prints a markdown table
+#   (default: build/release/server/rlc, methods exact limited_memory)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-rlc=build/release/server/rlc
+rlc="${1:-build/release/server/rlc}"
+shift || true
+methods=("$@")
+[ ${#methods[@]} -gt 0 ] || methods=(exact limited_memory)
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
-printf '| N | K | variables | constraints | Jacobian nonzeros | status | iterations | wall s | s / iteration | evaluations | evaluation ms each | Ipopt ms / iteration |\n'
-printf '|---|---|---|---|---|---|---|---|---|---|---|---|\n'
-run() {  # N K [extra label]
-  python3 - "$1" "$2" > "$dir/p.json" <<'PY'
+printf '| Hessian | N | K | variables | constraints | status | verdict | iterations | wall s | ms / iteration | rlc evaluations s | rlc Hessian s | objective | integrated objective |\n'
+printf '|---|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n'
+run() {  # METHOD N K
+  python3 - "$@" > "$dir/p.json" <<'PY'
 import json, sys
 p = json.load(open("examples/compass_gait_robust.json"))
-p["transcription"]["knots"] = int(sys.argv[1])
-p["terrain"]["samples"]["count"] = int(sys.argv[2])
+p["solver"]["hessian"] = sys.argv[1]
+p["transcription"]["knots"] = int(sys.argv[2])
+p["terrain"]["samples"]["count"] = int(sys.argv[3])
 print(json.dumps(p))
 PY
   "$rlc" solve "$dir/p.json" -o "$dir/r.json" 2>/dev/null >/dev/null || true
-  python3 - "$dir/r.json" "$1" "$2" <<'PY'
+  python3 - "$dir/r.json" "$@" <<'PY'
 import json, sys
-s = json.load(open(sys.argv[1]))["solver"]
-it = max(1, s["iterations"]); ev = max(1, s["evaluations"])
-per_eval = s["evaluation_seconds"] / ev
-ipopt = (s["seconds"] - s["evaluation_seconds"]) / it
-print(f"| {sys.argv[2]} | {sys.argv[3]} | {s['variables']} | {s['constraints']} | {s['jacobian_nonzeros']} | {s['status']} | {s['iterations']} | {s['seconds']:.2f} | {s['seconds']/it*1e3:.1f} ms | {ev} | {per_eval*1e3:.2f} | {ipopt*1e3:.2f} |")
+r = json.load(open(sys.argv[1]))
+s = r["solver"]
+it = max(1, s["iterations"])
+obj = r.get("objective_value")
+integrated = r.get("integrated_objective_value")
+fmt = lambda v: "-" if v is None else f"{v:.7g}"
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {sys.argv[4]} | {s['variables']} | {s['constraints']} | {s['status']} | "
+      f"{r.get('status', '-')} | {s['iterations']} | {s['seconds']:.2f} | {s['seconds'] / it * 1e3:.1f} | "
+      f"{s['evaluation_seconds']:.2f} | {s.get('hessian_seconds', 0):.2f} | {fmt(obj)} | {fmt(integrated)} |")
 PY
 }
-for n in 20 40 80 160; do run "$n" 5; done
-for k in 3 9; do run 34 "$k"; done
+for method in "${methods[@]}"; do
+  for n in 20 34 80 160; do run "$method" "$n" 5; done
+  for k in 3 9 15; do run "$method" 34 "$k"; done
+  run "$method" 160 15
+done
