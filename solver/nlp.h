@@ -184,6 +184,9 @@ class NlpProblem {
     std::string description;
   };
   Violation LargestViolation() const;
+  // The largest relative violation of a solution that holds its constraints: the robust cycle's
+  // success, the nominal stage's and the verdict's (VerdictTolerances) threshold.
+  static constexpr double kFeasibleViolation = 1e-5;
   std::string DescribeRow(int row) const;
   // The variable set and index within it of global variable `index` ("x[3][2]").
   std::string DescribeVariable(int index) const;

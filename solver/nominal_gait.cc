@@ -97,7 +97,7 @@ NominalGait FindNominalGait(const Problem& problem, const ProgressCallback& prog
   const NlpProblem::Violation worst = nlp.LargestViolation();
   gait.largest_violation = worst.relative;
   gait.largest_violation_row = worst.description;
-  if (!gait.ipopt.converged || worst.relative > 1e-5) {
+  if (!gait.ipopt.converged || worst.relative > NlpProblem::kFeasibleViolation) {
     throw std::runtime_error("the nominal stage found no periodic gait from the guess (Ipopt status " +
                              gait.ipopt.status_name + ", largest violation " + FormatNumber(worst.relative) + " at " +
                              worst.description + "); reshape initial_guess's pre_impact_posture or step_duration");

@@ -307,7 +307,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   report.smallest_cost_to_go_eigenvalue =
       SmallestRelativeEigenvalue(report.solution.S, &report.smallest_cost_to_go_eigenvalue_knot);
   report.cost_to_go_definite = report.smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo;
-  report.success = report.ipopt.converged && report.largest_violation.relative <= 1e-5 && report.cost_to_go_definite;
+  report.success = report.ipopt.converged && report.largest_violation.relative <= NlpProblem::kFeasibleViolation && report.cost_to_go_definite;
   return report;
 }
 

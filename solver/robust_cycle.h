@@ -77,7 +77,7 @@ struct SolveReport {
   double smallest_cost_to_go_eigenvalue = 0.0;
   int smallest_cost_to_go_eigenvalue_knot = 0;
   bool cost_to_go_definite = false;  // smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo
-  bool success = false;  // Ipopt converged, constraints hold (relative 1e-5), S definite
+  bool success = false;  // Ipopt converged, constraints hold (NlpProblem::kFeasibleViolation), S definite
   double evaluation_seconds = 0.0;  // inside the program's own evaluations (rows, Jacobian)
   int evaluations = 0;
   double hessian_seconds = 0.0;     // inside the Hessian's evaluations

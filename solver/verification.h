@@ -44,7 +44,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
 // that converged but failed a check is `unverified`, with the checks it failed; one that did not
 // converge is `failed`.
 struct VerdictTolerances {
-  double constraint_violation = 1e-5;  // largest violation relative to its constraint's scale
+  double constraint_violation = NlpProblem::kFeasibleViolation;  // largest relative to its constraint's scale
   double cost_to_go_eigenvalue = kIndefiniteCostToGo;  // S's smallest eigenvalue >= -this x largest
   double closure = 1e-3;               // Verification::closure_scaled of the re-integrated tape
   // |collocated - integrated objective| <= objective_gap x max(|either|) + 1e-9 x |initial|: the
