@@ -38,6 +38,7 @@ nlohmann::json ParameterModelSchema(const std::string& description) {
               {"description", "[lower, upper] of the input, lower < upper (default [" + FormatNumber(limits[0]) +
                                   ", " + FormatNumber(limits[1]) + "])"},
               {"items", {{"type", "number"}}},
+              {"default", {limits[0], limits[1]}},
               {"minItems", 2},
               {"maxItems", 2}}}}}};
 }

@@ -97,6 +97,17 @@ class Flags {
     const auto it = values_.find(name);
     return it == values_.end() ? fallback : it->second;
   }
+  // A flag naming a value of E (common/enum_names.h), or nothing when absent.
+  template <typename E>
+  std::optional<E> Named(const std::string& name) const {
+    const auto it = values_.find(name);
+    if (it == values_.end()) return std::nullopt;
+    try {
+      return ParseName<E>(it->second, "--" + name);
+    } catch (const InputError& error) {
+      throw UsageError("--" + name + " " + error.detail(), command_);
+    }
+  }
   const std::string& command() const { return command_; }
 
  private:
@@ -238,10 +249,7 @@ int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
 int Analyze(const CommandLine& line, std::ostream& out, std::ostream& err) {
   const Flags& flags = line.flags;
   // Flags first: a bad one is reported before any work.
-  const std::string index = flags.String("index", "");
-  if (!index.empty() && index != "time" && index != "phase") {
-    throw UsageError("--index must be time or phase (got " + index + ")", "analyze");
-  }
+  const std::optional<TrackingIndex> index = flags.Named<TrackingIndex>("index");
   AnalysisOptions options;
   options.walkers = static_cast<int>(flags.Integer("walkers", 20, 1, 100000));
   options.steps = static_cast<int>(flags.Integer("steps", 1000, 1, 100000000));
@@ -249,7 +257,7 @@ int Analyze(const CommandLine& line, std::ostream& out, std::ostream& err) {
   options.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
   options.constant_steps = static_cast<int>(flags.Integer("constant-steps", 200, 1, 1000000));
   const TrackedReference ref = LoadTrackedReference(ReadJsonFile(line.argument), &err);
-  options.index = index.empty() ? ref.problem.tracking_index : ParseTrackingIndex(index, "--index");
+  options.index = index.value_or(ref.problem.tracking_index);
   const CycleAnalysis analysis = AnalyzeCycle(ref.problem, ref.tape, options);
   nlohmann::json j = CycleAnalysisJson(analysis, ref.problem, options);
   j["reference"] = ref.is_result ? "result" : "passive";
@@ -269,15 +277,9 @@ int Simulate(const CommandLine& line, std::ostream& out, std::ostream& err) {
   request.threads = static_cast<int>(flags.Integer("threads", 0, 0, 1024));
   request.record_walkers = static_cast<int>(flags.Integer("record-walkers", 0, 0, limits.max_record_walkers));
   request.record_steps = static_cast<int>(flags.Integer("record-steps", 0, 0, limits.max_record_steps));
-  if (const std::string index = flags.String("index", ""); !index.empty()) {
-    if (index != "time" && index != "phase") throw UsageError("--index must be time or phase (got " + index + ")", "simulate");
-    request.index = ParseTrackingIndex(index, "--index");
-  }
-  if (const std::string scuffing = flags.String("scuffing", ""); !scuffing.empty()) {
-    if (scuffing != "fall" && scuffing != "ignored") {
-      throw UsageError("--scuffing must be fall or ignored (got " + scuffing + ")", "simulate");
-    }
-    request.scuffing = ParseScuffing(scuffing, "--scuffing");
+  request.index = flags.Named<TrackingIndex>("index");
+  if (const std::optional<Scuffing> scuffing = flags.Named<Scuffing>("scuffing")) {
+    request.scuffing = *scuffing;
   }
   const nlohmann::json result = RunSimulation(ReadJsonFile(line.argument), request, &err);
   out << result.dump(2) << "\n";

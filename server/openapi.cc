@@ -11,6 +11,7 @@
 
 #include "common/version.h"
 #include "server/api.h"
+#include "solver/hybrid_step.h"
 #include "solver/problem.h"
 
 namespace rlc {
@@ -149,12 +150,12 @@ Schema ResultSchema() {
                                                       {"value", Type("number")},
                                                       {"tolerance", Type("number")},
                                                       {"passed", Type("boolean")}}))}})},
-       {"objective", Enum({"expected_cost_to_go", "worst_case_cost_to_go", "effort"})},
+       {"objective", Enum(Names<Objective>())},
        {"objective_value", Type("number")},
        {"initial_objective_value", Type("number")},
        {"integrated_objective_value", {{"type", "number"}, {"nullable", true}, {"description", "null when the re-integration failed"}}},
        {"problem", Ref("Problem")},
-       {"initial_guess", Record({{"type", Enum({"passive", "result"})}, {"objective_value", Nullable("number")}}, {"objective_value"})},
+       {"initial_guess", Record({{"type", Enum(Names<InitialGuessType>())}, {"objective_value", Nullable("number")}}, {"objective_value"})},
        {"model", Record({{"name", Type("string")},
                          {"parameters", {{"type", "object"}, {"additionalProperties", Type("number")}}},
                          {"input_limits", Numbers()},
@@ -163,12 +164,12 @@ Schema ResultSchema() {
        {"terrain", Record({{"parameter", Type("string")},
                            {"unit", Type("string")},
                            {"nominal", Type("number")},
-                           {"distribution", Type("string")},
-                           {"sample_rule", Type("string")}})},
+                           {"distribution", Enum(Names<TerrainDistribution::Type>())},
+                           {"sample_rule", Enum(Names<SampleRule>())}})},
        {"lqr", lqr},
        {"tracking", [&] {
           Schema tracking = weights;
-          tracking["properties"]["index"] = Enum({"time", "phase"});
+          tracking["properties"]["index"] = Enum(Names<TrackingIndex>());
           tracking["required"].push_back("index");
           return tracking;
         }()},
@@ -223,15 +224,15 @@ Schema SimulationSchema() {
   return Record({{"walkers", ArrayOf(walker)},
                  {"steps", Type("integer")},
                  {"seed", Type("integer")},
-                 {"index", Enum({"time", "phase"})},
-                 {"scuffing", Enum({"fall", "ignored"})},
+                 {"index", Enum(Names<TrackingIndex>())},
+                 {"scuffing", Enum(Names<Scuffing>())},
                  {"terrain_unit", Type("string")},
                  {"mean_steps", Type("number")},
                  {"median_steps", Type("number")},
                  {"survivors", Type("integer")},
                  {"walker_count", Type("integer")},
                  {"reference", Enum({"result", "passive"})},
-                 {"terrain", Record({{"distribution", Type("string")}, {"low", Type("number")}, {"high", Type("number")}, {"unit", Type("string")}})},
+                 {"terrain", Record({{"distribution", Enum(Names<TerrainDistribution::Type>())}, {"low", Type("number")}, {"high", Type("number")}, {"unit", Type("string")}})},
                  {"rlc", BuildSchema()}},
                 {"scuffing", "rlc"}, "Rough-terrain walkers of a result's tape");
 }
@@ -242,8 +243,8 @@ Schema SimulationRequestSchema(const ApiLimits& limits) {
        {"walkers", Integer(1, limits.max_walkers)},
        {"steps", {{"type", "integer"}, {"minimum", 1}, {"description", "per walker; walkers x steps <= " + std::to_string(limits.max_simulated_steps)}}},
        {"seed", Integer(0, 1LL << 62)},
-       {"index", Enum({"time", "phase"})},
-       {"scuffing", {{"type", "string"}, {"enum", {"fall", "ignored"}},
+       {"index", Enum(Names<TrackingIndex>())},
+       {"scuffing", {{"type", "string"}, {"enum", Names<Scuffing>()},
                      {"description", "fall (default): a swing foot below the ground where the legs cross is a trip; ignored: it passes through"}}},
        {"terrain", Closed({{"low", Type("number")}, {"high", Type("number")}}, {"low", "high"},
                           "a uniform terrain range in the solve's unit (low < high) instead of the problem's")},
@@ -266,7 +267,7 @@ Schema SweepRequestSchema(const ApiLimits& limits) {
                    {"description", "a list of points, each {JSON pointer: value}"},
                    {"items", {{"type", "object"}, {"minProperties", 1}}}}},
        {"simulation", Closed({{"walkers", Integer(1, limits.max_walkers)}, {"steps", {{"type", "integer"}, {"minimum", 1}}}, {"seed", Integer(0, 1LL << 62)},
-                              {"scuffing", Enum({"fall", "ignored"})}},
+                              {"scuffing", Enum(Names<Scuffing>())}},
                              {}, "how each solved point is walked")},
        {"warm_start", Closed({{"along", {{"type", "string"}, {"description", "the pointer of a grid axis"}}}}, {"along"},
                              "start each point from its neighbour's result along a grid axis")}},

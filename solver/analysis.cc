@@ -185,7 +185,7 @@ nlohmann::json CycleAnalysisJson(const CycleAnalysis& a, const Problem& problem,
   }
   const SimulationReport& mc = a.monte_carlo;
   return {
-      {"index", TrackingIndexName(options.index)},
+      {"index", Name(options.index)},
       {"terrain_unit", problem.terrain_unit},
       {"state_names", problem.model->StateNames()},
       {"return_map",

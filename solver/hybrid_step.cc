@@ -6,13 +6,15 @@
 
 namespace rlc {
 
-std::string ScuffingName(Scuffing scuffing) { return scuffing == Scuffing::kIgnored ? "ignored" : "fall"; }
-
-Scuffing ParseScuffing(const std::string& name, const std::string& pointer) {
-  if (name == "fall") return Scuffing::kFall;
-  if (name == "ignored") return Scuffing::kIgnored;
-  throw InputError(pointer, "must be \"fall\" or \"ignored\" (got \"" + name + "\")");
+template <>
+const EnumNames<Scuffing>& NamesOf<Scuffing>() {
+  static const EnumNames<Scuffing> names = {{Scuffing::kFall, "fall"}, {Scuffing::kIgnored, "ignored"}};
+  return names;
 }
+
+std::string ScuffingName(Scuffing scuffing) { return Name(scuffing); }
+
+Scuffing ParseScuffing(const std::string& name, const std::string& pointer) { return ParseName<Scuffing>(name, pointer); }
 
 namespace {
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "models/hybrid_model.h"
 #include "solver/ode.h"
 
@@ -24,6 +25,8 @@ enum class Scuffing {
   kIgnored,  // the foot passes through the ground (scuffing, which analyses of knee-less walkers
              // ignore); the heel strike is the guard's next zero from above
 };
+template <>
+const EnumNames<Scuffing>& NamesOf<Scuffing>();
 std::string ScuffingName(Scuffing scuffing);
 // "fall" or "ignored"; InputError at `pointer` otherwise.
 Scuffing ParseScuffing(const std::string& name, const std::string& pointer);

@@ -33,7 +33,7 @@ LqrWeights ParseWeights(JsonObjectReader& reader, const HybridModel& model) {
   }
   w.Q = Eigen::Map<const Eigen::VectorXd>(q.data(), q.size()).asDiagonal();
   w.R = Eigen::Map<const Eigen::VectorXd>(r.data(), r.size()).asDiagonal();
-  w.discount = reader.Number("discount", 1.0);
+  w.discount = reader.Number("discount", w.discount);
   RequireAbove(w.discount, 0.0, reader.PointerTo("discount"));
   RequireAtMost(w.discount, 1.0, reader.PointerTo("discount"));
   return w;
@@ -41,8 +41,9 @@ LqrWeights ParseWeights(JsonObjectReader& reader, const HybridModel& model) {
 
 TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::string& pointer,
                                       double scale, const TerrainSpec& spec) {
+  using Type = TerrainDistribution::Type;
   JsonObjectReader reader(value, pointer);
-  const std::string type = reader.String("type");
+  const Type type = ParseName<Type>(reader.String("type"), reader.PointerTo("type"));
   const auto in_range = [&](double si, const std::string& field) {
     if (si < spec.lower || si > spec.upper) {
       throw InputError(field, "must lie in the model's " + spec.parameter + " range [" +
@@ -51,7 +52,7 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
     }
   };
   TerrainDistribution out;
-  if (type == "uniform" || type == "normal") {
+  if (type == Type::kUniform || type == Type::kNormal) {
     const double low = reader.Number("low") * scale;
     const double high = reader.Number("high") * scale;
     if (!(low < high)) {
@@ -60,7 +61,7 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
     }
     in_range(low, reader.PointerTo("low"));
     in_range(high, reader.PointerTo("high"));
-    if (type == "uniform") {
+    if (type == Type::kUniform) {
       out = TerrainDistribution::Uniform(low, high);
     } else {
       const double mean = reader.Number("mean") * scale;
@@ -74,7 +75,7 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
       }
       out = TerrainDistribution::Normal(mean, stddev, low, high);
     }
-  } else if (type == "discrete") {
+  } else {
     std::vector<double> values = reader.NumberArray("values");
     const std::string values_pointer = reader.PointerTo("values");
     if (values.size() > 64) throw InputError(values_pointer, "must have at most 64 entries");
@@ -96,9 +97,6 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
       }
     }
     out = TerrainDistribution::Discrete(values, probabilities);
-  } else {
-    throw InputError(reader.PointerTo("type"),
-                     "must be one of uniform, discrete, normal (got \"" + type + "\")");
   }
   reader.Finish();
   return out;
@@ -106,36 +104,42 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
 
 }  // namespace
 
-std::string ObjectiveName(Objective objective) {
-  switch (objective) {
-    case Objective::kExpectedCostToGo: return "expected_cost_to_go";
-    case Objective::kEffort: return "effort";
-    case Objective::kWorstCaseCostToGo: return "worst_case_cost_to_go";
-  }
-  return "expected_cost_to_go";
+template <>
+const EnumNames<Objective>& NamesOf<Objective>() {
+  static const EnumNames<Objective> names = {{Objective::kExpectedCostToGo, "expected_cost_to_go"},
+                                             {Objective::kEffort, "effort"},
+                                             {Objective::kWorstCaseCostToGo, "worst_case_cost_to_go"}};
+  return names;
 }
 
-std::string InitialGuessTypeName(InitialGuessType type) {
-  switch (type) {
-    case InitialGuessType::kPassive: return "passive";
-    case InitialGuessType::kResult: return "result";
-    case InitialGuessType::kNominalGait: return "nominal_gait";
-  }
-  return "passive";
+template <>
+const EnumNames<InitialGuessType>& NamesOf<InitialGuessType>() {
+  static const EnumNames<InitialGuessType> names = {{InitialGuessType::kPassive, "passive"},
+                                                    {InitialGuessType::kResult, "result"},
+                                                    {InitialGuessType::kNominalGait, "nominal_gait"}};
+  return names;
 }
 
-std::string HessianName(Hessian hessian) {
-  return hessian == Hessian::kExact ? "exact" : "limited_memory";
+template <>
+const EnumNames<Hessian>& NamesOf<Hessian>() {
+  static const EnumNames<Hessian> names = {{Hessian::kExact, "exact"}, {Hessian::kLimitedMemory, "limited_memory"}};
+  return names;
 }
 
-std::string TrackingIndexName(TrackingIndex index) {
-  return index == TrackingIndex::kTime ? "time" : "phase";
+template <>
+const EnumNames<Durations>& NamesOf<Durations>() {
+  static const EnumNames<Durations> names = {{Durations::kFree, "free"}, {Durations::kUniformBody, "uniform_body"}};
+  return names;
+}
+
+template <>
+const EnumNames<TrackingIndex>& NamesOf<TrackingIndex>() {
+  static const EnumNames<TrackingIndex> names = {{TrackingIndex::kTime, "time"}, {TrackingIndex::kPhase, "phase"}};
+  return names;
 }
 
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer) {
-  if (name == "time") return TrackingIndex::kTime;
-  if (name == "phase") return TrackingIndex::kPhase;
-  throw InputError(pointer, "must be \"time\" or \"phase\" (got \"" + name + "\")");
+  return ParseName<TrackingIndex>(name, pointer);
 }
 
 double Problem::TerrainToSi(double value) const { return value * UnitScale(terrain_unit); }
@@ -169,11 +173,8 @@ Problem ParseProblem(const nlohmann::json& document) {
       JsonObjectReader samples(*samples_json, terrain.PointerTo("samples"));
       const long long count = samples.Integer("count", problem.samples.count, 1, kMaxSamples);
       problem.samples.count = static_cast<int>(count);
-      problem.samples.rule = samples.String("rule", problem.samples.rule);
-      if (problem.samples.rule != "equally_spaced" && problem.samples.rule != "gauss_legendre") {
-        throw InputError(samples.PointerTo("rule"), "must be \"equally_spaced\" or \"gauss_legendre\" (got \"" +
-                                                        problem.samples.rule + "\")");
-      }
+      problem.samples.rule =
+          ParseName<SampleRule>(samples.String("rule", Name(problem.samples.rule)), samples.PointerTo("rule"));
       samples.Finish();
     }
     problem.terrain_nominal = terrain.Number("nominal") * scale;
@@ -195,23 +196,12 @@ Problem ParseProblem(const nlohmann::json& document) {
   problem.tracking = problem.lqr;
   if (const nlohmann::json* tracking_json = root.Child("tracking")) {
     JsonObjectReader tracking(*tracking_json, "/tracking");
-    problem.tracking_index = ParseTrackingIndex(tracking.String("index", "time"), tracking.PointerTo("index"));
+    problem.tracking_index = ParseTrackingIndex(tracking.String("index", Name(problem.tracking_index)), tracking.PointerTo("index"));
     if (tracking.Has("Q") || tracking.Has("R")) problem.tracking = ParseWeights(tracking, model);
-    problem.impact_feedback = tracking.Bool("impact_feedback", false);
+    problem.impact_feedback = tracking.Bool("impact_feedback", problem.impact_feedback);
     tracking.Finish();
   }
-  if (root.Has("objective")) {
-    const std::string name = root.String("objective");
-    if (name == "expected_cost_to_go") {
-      problem.objective = Objective::kExpectedCostToGo;
-    } else if (name == "effort") {
-      problem.objective = Objective::kEffort;
-    } else if (name == "worst_case_cost_to_go") {
-      problem.objective = Objective::kWorstCaseCostToGo;
-    } else {
-      throw InputError("/objective", "must be one of expected_cost_to_go, effort, worst_case_cost_to_go (got \"" + name + "\")");
-    }
-  }
+  problem.objective = ParseName<Objective>(root.String("objective", Name(problem.objective)), "/objective");
   if (const nlohmann::json* value = root.Child("transcription")) {
     JsonObjectReader t(*value, "/transcription");
     TranscriptionOptions& o = problem.transcription;
@@ -229,10 +219,7 @@ Problem ParseProblem(const nlohmann::json& document) {
     o.max_duration = t.Number("max_duration", o.max_duration);
     RequireAbove(o.max_duration, o.min_duration, t.PointerTo("max_duration"));
     RequireAtMost(o.max_duration, 10.0, t.PointerTo("max_duration"));
-    o.durations = t.String("durations", o.durations);
-    if (o.durations != "free" && o.durations != "uniform_body") {
-      throw InputError(t.PointerTo("durations"), "must be \"free\" or \"uniform_body\" (got \"" + o.durations + "\")");
-    }
+    o.durations = ParseName<Durations>(t.String("durations", Name(o.durations)), t.PointerTo("durations"));
     o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
     RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
     o.input_headroom = t.Number("input_headroom", o.input_headroom);
@@ -263,14 +250,7 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("solver")) {
     JsonObjectReader s(*value, "/solver");
     SolverSettings& o = problem.solver;
-    const std::string hessian = s.String("hessian", HessianName(o.hessian));
-    if (hessian == "exact") {
-      o.hessian = Hessian::kExact;
-    } else if (hessian == "limited_memory") {
-      o.hessian = Hessian::kLimitedMemory;
-    } else {
-      throw InputError(s.PointerTo("hessian"), "must be \"exact\" or \"limited_memory\" (got \"" + hessian + "\")");
-    }
+    o.hessian = ParseName<Hessian>(s.String("hessian", Name(o.hessian)), s.PointerTo("hessian"));
     const long long iterations = s.Integer("max_iterations", o.max_iterations, 1, 100000);
     o.max_iterations = static_cast<int>(iterations);
     o.tolerance = s.Number("tolerance", o.tolerance);
@@ -290,14 +270,12 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("initial_guess")) {
     JsonObjectReader g(*value, "/initial_guess");
     InitialGuessSettings& guess = problem.initial_guess;
-    const std::string type = g.String("type", "passive");
-    if (type == "result") {
-      guess.type = InitialGuessType::kResult;
+    guess.type = ParseName<InitialGuessType>(g.String("type", Name(guess.type)), g.PointerTo("type"));
+    if (guess.type == InitialGuessType::kResult) {
       const nlohmann::json& result = g.RequiredChild("result");
       if (!result.is_object()) throw InputError(g.PointerTo("result"), "must be a result object");
       guess.result = result;
-    } else if (type == "nominal_gait") {
-      guess.type = InitialGuessType::kNominalGait;
+    } else if (guess.type == InitialGuessType::kNominalGait) {
       // The posture by coordinate name: every one of the state's first half.
       const std::vector<std::string> names = model.StateNames();
       const int n = model.num_states() / 2;
@@ -325,9 +303,7 @@ Problem ParseProblem(const nlohmann::json& document) {
       RequireAtMost(guess.nominal.step_duration, 10.0, g.PointerTo("step_duration"));
       guess.nominal.knots = static_cast<int>(g.Integer("knots", guess.nominal.knots, 6, kMaxKnots));
       guess.nominal.max_iterations = static_cast<int>(g.Integer("max_iterations", guess.nominal.max_iterations, 1, 100000));
-      guess.nominal.clearance_from_lift_off = g.Bool("clearance_from_lift_off", true);
-    } else if (type != "passive") {
-      throw InputError(g.PointerTo("type"), "must be \"passive\", \"result\" or \"nominal_gait\" (got \"" + type + "\")");
+      guess.nominal.clearance_from_lift_off = g.Bool("clearance_from_lift_off", guess.nominal.clearance_from_lift_off);
     }
     g.Finish();
   }
@@ -378,6 +354,23 @@ Schema Enum(const std::vector<std::string>& values, const std::string& descripti
   return {{"type", "string"}, {"enum", values}, {"description", description}};
 }
 
+// Every name of E, with the parser's default (the default-constructed settings' value).
+template <typename E>
+Schema EnumOf(E default_value, const std::string& description) {
+  Schema schema = Enum(Names<E>(), description);
+  schema["default"] = Name(default_value);
+  return schema;
+}
+
+Schema WithDefault(Schema schema, const nlohmann::json& default_value) {
+  schema["default"] = default_value;
+  return schema;
+}
+
+Schema Boolean(bool default_value, const std::string& description) {
+  return {{"type", "boolean"}, {"default", default_value}, {"description", description}};
+}
+
 Schema Object(Schema properties, std::vector<std::string> required, const std::string& description) {
   Schema schema = {{"type", "object"}, {"additionalProperties", false}, {"properties", std::move(properties)},
                    {"description", description}};
@@ -395,19 +388,20 @@ Schema WeightProperties() {
                             "diagonal of the state weight, one entry per state, each in [0, 1e8]")},
           {"R", NumberArray(Bounded({{"type", "number"}}, 1e-8, false, 1e8, false),
                             "diagonal of the input weight, one entry per input, each in [1e-8, 1e8]")},
-          {"discount", Bounded(Number("per-step discount of the cost-to-go at the jump (default 1)"), 0.0, true, 1.0,
-                               false)}};
+          {"discount", WithDefault(Bounded(Number("per-step discount of the cost-to-go at the jump"), 0.0, true, 1.0, false),
+                                   LqrWeights{}.discount)}};
 }
 
 Schema DistributionSchema() {
+  using Type = TerrainDistribution::Type;
   const Schema low = Number("lower end of the range, in the terrain's unit (< high)");
   const Schema high = Number("upper end of the range, in the terrain's unit");
   return {
       {"description", "the terrain parameter's distribution, in the terrain's unit, within the model's range"},
       {"oneOf",
-       {Object({{"type", Enum({"uniform"}, "uniform on [low, high]")}, {"low", low}, {"high", high}},
+       {Object({{"type", Enum({Name(Type::kUniform)}, "uniform on [low, high]")}, {"low", low}, {"high", high}},
                {"type", "low", "high"}, "uniform"),
-        Object({{"type", Enum({"discrete"}, "the listed values")},
+        Object({{"type", Enum({Name(Type::kDiscrete)}, "the listed values")},
                 {"values", [] {
                    Schema values = NumberArray({{"type", "number"}}, "the values (at most 64)");
                    values["maxItems"] = 64;
@@ -416,7 +410,7 @@ Schema DistributionSchema() {
                 {"probabilities", NumberArray(Bounded({{"type", "number"}}, 0.0, false, std::nullopt, false),
                                               "one per value, summing to 1 (default: equal)")}},
                {"type", "values"}, "discrete"),
-        Object({{"type", Enum({"normal"}, "normal, truncated to [low, high]")},
+        Object({{"type", Enum({Name(Type::kNormal)}, "normal, truncated to [low, high]")},
                 {"mean", Number("mean, within 4 stddev of [low, high]")},
                 {"stddev", Bounded(Number("standard deviation"), 0.0, true, std::nullopt, false)},
                 {"low", low},
@@ -442,12 +436,13 @@ Schema PerModelSchema(const ModelEntry& entry) {
   const int nu = static_cast<int>(info.at("input_names").size());
   const Schema weights = {{"properties",
                            {{"Q", {{"minItems", nx}, {"maxItems", nx}}}, {"R", {{"minItems", nu}, {"maxItems", nu}}}}}};
+  const nlohmann::json& terrain = info.at("terrain");
+  const Schema parameter = {{"enum", {terrain.at("parameter")}}, {"default", terrain.at("parameter")}};
+  const Schema unit = {{"enum", terrain.at("units")}, {"default", terrain.at("si_unit")}};
   return {{"description", "a " + entry.name + " problem"},
           {"properties",
            {{"model", {{"properties", {{"name", {{"enum", {entry.name}}}}}}}},
-            {"terrain",
-             {{"properties",
-               {{"parameter", {{"enum", {info.at("terrain").at("parameter")}}}}, {"unit", {{"enum", info.at("terrain").at("units")}}}}}}},
+            {"terrain", {{"properties", {{"parameter", parameter}, {"unit", unit}}}}},
             {"lqr", weights},
             {"tracking", weights},
             {"transcription", {{"properties", {{"pinned_states", {{"items", {{"enum", states}}}}}}}}}}}};
@@ -473,21 +468,24 @@ nlohmann::json ProblemSchema() {
       for (const char* u : {"m", "deg", "rad"}) add(units, u);
     }
   }
-  const TranscriptionOptions transcription;
-  const SolverSettings solver;
+  // The defaults are the parser's: those of default-constructed settings.
+  const Problem defaults;
+  const TranscriptionOptions& transcription = defaults.transcription;
+  const SolverSettings& solver = defaults.solver;
+  const NominalGaitSettings& nominal = defaults.initial_guess.nominal;
   Schema tracking = Object(WeightProperties(), {}, "the tracking controller the result is walked with (default: lqr's weights)");
-  tracking["properties"]["index"] = Enum({"time", "phase"}, "the tape's index: reset-then-time (the paper's) or phase");
-  tracking["properties"]["impact_feedback"] = {
-      {"type", "boolean"},
-      {"default", false},
-      {"description", "feedback through the impact too: the input that minimises the cost-to-go after an impact "
-                      "happening now (for an input that acts only there, as the SLIP's angle of attack)"}};
+  tracking["properties"]["index"] =
+      EnumOf(defaults.tracking_index, "the tape's index: reset-then-time (the paper's) or phase");
+  tracking["properties"]["impact_feedback"] =
+      Boolean(defaults.impact_feedback, "feedback through the impact too: the input that minimises the cost-to-go after an "
+                                        "impact happening now (for an input that acts only there, as the SLIP's angle of attack)");
   // Q and R together, or neither (and then no discount).
   const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
   tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
   Schema pinned = {{"type", "array"},
                    {"items", {{"type", "string"}}},
                    {"uniqueItems", true},
+                   {"default", transcription.pinned_states},
                    {"description", "names of states held at the initial guess's value at the nominal post-impact knot"}};
   return {
       {"title", "Problem"},
@@ -505,53 +503,64 @@ nlohmann::json ProblemSchema() {
                  {"unit", Enum(units, "the unit of every terrain value (default: the model's SI unit)")},
                  {"nominal", Number("the nominal terrain, in the distribution's range")},
                  {"distribution", DistributionSchema()},
-                 {"samples", Object({{"count", Integer(1, kMaxSamples, 5, "K, the number of terrain samples")},
-                                     {"rule", Enum({"equally_spaced", "gauss_legendre"}, "where the samples lie")}},
+                 {"samples", Object({{"count", Integer(1, kMaxSamples, defaults.samples.count, "K, the number of terrain samples")},
+                                     {"rule", EnumOf(defaults.samples.rule, "where the samples lie")}},
                                     {}, "the terrain samples of the program")}},
                 {"distribution", "nominal"}, "the terrain the gait must handle")},
         {"lqr", Object(WeightProperties(), {"Q", "R"}, "the periodic LQR's weights (diagonals)")},
         {"tracking", tracking},
-        {"objective", Enum({"expected_cost_to_go", "worst_case_cost_to_go", "effort"}, "what the program minimises")},
+        {"objective", EnumOf(defaults.objective, "what the program minimises")},
         {"label", {{"type", "string"}, {"maxLength", kMaxLabelCharacters},
                    {"description", "a name for the solve, echoed in its result and shown in lists"}}},
         {"transcription",
          Object({{"knots", Integer(4, kMaxKnots, transcription.knots, "N intervals, knots 0..N")},
-                 {"clearance", {{"type", "boolean"}, {"description", "enforce foot clearance (eq. 6)"}}},
-                 {"clearance_margin", Bounded(Number("clearance margin in mid-swing, in guard units"), 0.0, false, 1.0, false)},
-                 {"max_duration_ratio", Bounded(Number("largest ratio of neighbouring durations"), 1.0, false, 1e3, false)},
-                 {"min_duration", Bounded(Number("shortest interval (s)"), 0.0, true, std::nullopt, false)},
-                 {"max_duration", Bounded(Number("longest interval (s), > min_duration"), 0.0, true, 10.0, false)},
-                 {"durations", Enum({"free", "uniform_body"}, "free durations, or one on each side of the leg crossing")},
-                 {"min_phase_advance", Bounded(Number("smallest phase advance per interval"), 0.0, false, std::nullopt, false)},
-                 {"input_headroom", Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true)},
+                 {"clearance", Boolean(transcription.clearance, "enforce foot clearance (eq. 6)")},
+                 {"clearance_margin", WithDefault(Bounded(Number("clearance margin in mid-swing, in guard units"), 0.0, false, 1.0, false),
+                                                  transcription.clearance_margin)},
+                 {"max_duration_ratio", WithDefault(Bounded(Number("largest ratio of neighbouring durations"), 1.0, false, 1e3, false),
+                                                    transcription.max_duration_ratio)},
+                 {"min_duration", WithDefault(Bounded(Number("shortest interval (s)"), 0.0, true, std::nullopt, false),
+                                              transcription.min_duration)},
+                 {"max_duration", WithDefault(Bounded(Number("longest interval (s), > min_duration"), 0.0, true, 10.0, false),
+                                              transcription.max_duration)},
+                 {"durations", EnumOf(transcription.durations, "free durations, or one on each side of the leg crossing")},
+                 {"min_phase_advance", WithDefault(Bounded(Number("smallest phase advance per interval"), 0.0, false, std::nullopt, false),
+                                                   transcription.min_phase_advance)},
+                 {"input_headroom", WithDefault(Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true),
+                                                transcription.input_headroom)},
                  {"pinned_states", pinned}},
                 {}, "the collocation program")},
         {"initial_guess",
-         [] {
-           Schema guess = Object({{"type", Enum({"passive", "result", "nominal_gait"},
-                                                "the passive cycle (default), a warm start, or the nominal stage's gait")},
+         [&] {
+           Schema guess = Object({{"type", EnumOf(defaults.initial_guess.type,
+                                                  "the passive cycle, a warm start, or the nominal stage's gait")},
                                   {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}},
                                   {"pre_impact_posture", {{"type", "object"},
                                                           {"additionalProperties", {{"type", "number"}}},
                                                           {"description", "nominal_gait: every coordinate's value at the impact (rad)"}}},
                                   {"step_duration", Bounded(Number("nominal_gait: the step's duration (s)"), 0.0, true, 10.0, false)},
-                                  {"knots", Integer(6, kMaxKnots, 24, "nominal_gait: the stage's intervals")},
-                                  {"max_iterations", Integer(1, 100000, 1000, "nominal_gait: the stage's Ipopt iteration limit")},
-                                  {"clearance_from_lift_off", {{"type", "boolean"}, {"default", true},
-                                                               {"description", "nominal_gait: the swing foot above the ground from the step's start (else once the guard is armed)"}}}},
+                                  {"knots", Integer(6, kMaxKnots, nominal.knots, "nominal_gait: the stage's intervals")},
+                                  {"max_iterations", Integer(1, 100000, nominal.max_iterations, "nominal_gait: the stage's Ipopt iteration limit")},
+                                  {"clearance_from_lift_off",
+                                   Boolean(nominal.clearance_from_lift_off,
+                                           "nominal_gait: the swing foot above the ground from the step's start (else once the guard is armed)")}},
                                  {}, "where Ipopt starts");
-           guess["anyOf"] = {{{"properties", {{"type", {{"enum", {"result"}}}}}}, {"required", {"type", "result"}}},
-                             {{"properties", {{"type", {{"enum", {"nominal_gait"}}}}}},
+           const auto type_is = [](InitialGuessType type) {
+             return Schema{{"type", {{"enum", {Name(type)}}}}};
+           };
+           guess["anyOf"] = {{{"properties", type_is(InitialGuessType::kResult)}, {"required", {"type", "result"}}},
+                             {{"properties", type_is(InitialGuessType::kNominalGait)},
                               {"required", {"type", "pre_impact_posture", "step_duration"}}},
-                             {{"properties", {{"type", {{"enum", {"passive"}}}}}}, {"not", {{"required", {"result"}}}}}};
+                             {{"properties", type_is(InitialGuessType::kPassive)}, {"not", {{"required", {"result"}}}}}};
            return guess;
          }()},
         {"solver",
-         Object({{"hessian", Enum({"exact", "limited_memory"}, "the Hessian of the Lagrangian: exact (default) or Ipopt's limited-memory approximation")},
+         Object({{"hessian", EnumOf(solver.hessian, "the Hessian of the Lagrangian: exact or Ipopt's limited-memory approximation")},
                  {"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
-                 {"tolerance", Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false)},
-                 {"max_cpu_seconds", Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false)},
-                 {"ipopt", IpoptOptionsSchema()}},
+                 {"tolerance", WithDefault(Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false), solver.tolerance)},
+                 {"max_cpu_seconds", WithDefault(Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false),
+                                                 solver.max_cpu_seconds)},
+                 {"ipopt", WithDefault(IpoptOptionsSchema(), solver.ipopt)}},
                 {}, "Ipopt's settings")}}},
       {"anyOf", per_model}};
 }

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/enum_names.h"
 #include "models/hybrid_model.h"
 #include "solver/periodic_lqr.h"
 #include "solver/terrain.h"
@@ -29,12 +30,21 @@ enum class TrackingIndex {
   kTime,   // the paper's: reset to the tape time of equal phase at impact, then advance with time
   kPhase,  // the tape point of equal phase at every instant
 };
-std::string TrackingIndexName(TrackingIndex index);
+template <>
+const EnumNames<TrackingIndex>& NamesOf<TrackingIndex>();
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer);
 
-
+// Each option enum's names are declared once, beside its code in problem.cc (common/enum_names.h).
 enum class Objective { kExpectedCostToGo, kEffort, kWorstCaseCostToGo };
-std::string ObjectiveName(Objective objective);
+template <>
+const EnumNames<Objective>& NamesOf<Objective>();
+
+// kFree: every interval has its own duration; kUniformBody: the intervals between the last
+// projected knot and the first pre-impact knot share one (no freedom to move knots along the
+// cycle, which leaves objectives that do not care, like effort, without flat directions).
+enum class Durations { kFree, kUniformBody };
+template <>
+const EnumNames<Durations>& NamesOf<Durations>();
 
 struct TranscriptionOptions {
   int knots = 34;                   // N intervals, knots 0..N
@@ -44,10 +54,7 @@ struct TranscriptionOptions {
   double min_duration = 1e-3;       // s
   double max_duration = 0.06;       // s (long intervals let the optimiser exploit the Riccati defects' error)
   double min_phase_advance = 1e-4;  // per interval, keeps the phase coordinate monotonic
-  // "free": every interval has its own duration; "uniform_body": the intervals between the last
-  // projected knot and the first pre-impact knot share one (no freedom to move knots along the
-  // cycle, which leaves objectives that do not care, like effort, without flat directions).
-  std::string durations = "free";
+  Durations durations = Durations::kFree;
   // State components (indices) of the nominal post-impact knot p0 held at the initial guess's
   // values: the SLIP's apex is pinned this way (y and ydot after lift-off fix its height; the speed
   // then follows) so that its law compares with the deadbeat law of
@@ -61,7 +68,8 @@ struct TranscriptionOptions {
 // How Ipopt gets the Hessian of the Lagrangian: exactly (the model's third derivatives enter
 // through the Riccati constraints), or by its limited-memory quasi-Newton approximation.
 enum class Hessian { kExact, kLimitedMemory };
-std::string HessianName(Hessian hessian);
+template <>
+const EnumNames<Hessian>& NamesOf<Hessian>();
 
 struct SolverSettings {
   Hessian hessian = Hessian::kExact;
@@ -75,13 +83,14 @@ struct SolverSettings {
 
 struct SampleSettings {
   int count = 5;
-  std::string rule = "equally_spaced";  // or "gauss_legendre"
+  SampleRule rule = SampleRule::kEquallySpaced;
 };
 
 // Where the program starts: the passive cycle, a previous result (a warm start), or the nominal
 // stage's periodic gait for robots without a passive one (solver/nominal_gait.h).
 enum class InitialGuessType { kPassive, kResult, kNominalGait };
-std::string InitialGuessTypeName(InitialGuessType type);
+template <>
+const EnumNames<InitialGuessType>& NamesOf<InitialGuessType>();
 
 struct NominalGaitSettings {
   Eigen::VectorXd pre_impact_posture;  // the coordinates (the state's first half) at the impact

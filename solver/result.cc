@@ -99,7 +99,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
   // A warm start embeds a whole previous result; echoing it would nest results without end, so
   // the echoed problem drops it and the result says where it started instead.
   nlohmann::json echoed = problem.source;
-  nlohmann::json started_from = {{"type", InitialGuessTypeName(problem.initial_guess.type)}};
+  nlohmann::json started_from = {{"type", Name(problem.initial_guess.type)}};
   if (problem.initial_guess.type == InitialGuessType::kResult && echoed.is_object()) {
     echoed.erase("initial_guess");
     started_from["objective_value"] = problem.initial_guess.result.value("objective_value", nlohmann::json(nullptr));
@@ -108,7 +108,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
   for (const auto& [name, value] : model.parameters()) parameters[name] = value;
   nlohmann::json out = {
       {"status", report.success ? "solved" : "failed"},
-      {"objective", ObjectiveName(problem.objective)},
+      {"objective", Name(problem.objective)},
       {"objective_value", report.objective},
       {"initial_objective_value", report.initial_objective},
       {"problem", echoed},
@@ -123,11 +123,11 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
        {{"parameter", model.Terrain().parameter},
         {"unit", problem.terrain_unit},
         {"nominal", problem.TerrainFromSi(problem.terrain_nominal)},
-        {"distribution", problem.terrain.TypeName()},
-        {"sample_rule", problem.samples.rule}}},
+        {"distribution", Name(problem.terrain.type())},
+        {"sample_rule", Name(problem.samples.rule)}}},
       {"lqr", {{"Q", Diagonal(problem.lqr.Q)}, {"R", Diagonal(problem.lqr.R)}, {"discount", problem.lqr.discount}}},
       {"tracking",
-       {{"index", TrackingIndexName(problem.tracking_index)},
+       {{"index", Name(problem.tracking_index)},
         {"Q", Diagonal(problem.tracking.Q)},
         {"R", Diagonal(problem.tracking.R)}}},
       {"tape", {{"t", tape.t}, {"x", x}, {"u", u}, {"S", S}}},
@@ -146,7 +146,7 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
         {"seconds", report.ipopt.seconds},
         {"evaluation_seconds", report.evaluation_seconds},
         {"evaluations", report.evaluations},
-        {"hessian", HessianName(problem.solver.hessian)},
+        {"hessian", Name(problem.solver.hessian)},
         {"hessian_seconds", report.hessian_seconds},
         {"hessian_evaluations", report.hessian_evaluations},
         {"hessian_nonzeros", report.num_hessian_entries},

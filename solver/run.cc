@@ -83,7 +83,7 @@ nlohmann::json RunPassive(const nlohmann::json& document) {
 
 nlohmann::json SimulationRequestJson(const SimulationRequest& request) {
   nlohmann::json body = {{"walkers", request.walkers}, {"steps", request.steps}, {"seed", request.seed}};
-  if (request.index) body["index"] = TrackingIndexName(*request.index);
+  if (request.index) body["index"] = Name(*request.index);
   // Only when not the default, so that the requests of sweeps stored before it stay as they were.
   if (request.scuffing != Scuffing::kFall) body["scuffing"] = ScuffingName(request.scuffing);
   if (request.terrain_low && request.terrain_high) {
@@ -188,7 +188,7 @@ nlohmann::json RunSimulation(const nlohmann::json& document, const SimulationReq
       SimulateWalkers(*problem.model, ref.tape, problem.tracking.R, problem.terrain, options);
   nlohmann::json result = SimulationReportJson(report, problem, options);
   result["reference"] = ref.is_result ? "result" : "passive";
-  result["terrain"] = {{"distribution", problem.terrain.TypeName()},
+  result["terrain"] = {{"distribution", Name(problem.terrain.type())},
                        {"low", problem.TerrainFromSi(problem.terrain.low())},
                        {"high", problem.TerrainFromSi(problem.terrain.high())},
                        {"unit", problem.terrain_unit}};

@@ -257,7 +257,7 @@ nlohmann::json SimulationReportJson(const SimulationReport& report, const Proble
   return {{"walkers", walkers},
           {"steps", report.steps},
           {"seed", options.seed},
-          {"index", TrackingIndexName(options.index)},
+          {"index", Name(options.index)},
           {"scuffing", ScuffingName(options.scuffing)},
           {"terrain_unit", problem.terrain_unit},
           {"mean_steps", report.mean_steps},

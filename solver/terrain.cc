@@ -87,13 +87,11 @@ TerrainDistribution TerrainDistribution::Normal(double mean, double stddev, doub
   return d;
 }
 
-std::string TerrainDistribution::TypeName() const {
-  switch (type_) {
-    case Type::kUniform: return "uniform";
-    case Type::kDiscrete: return "discrete";
-    case Type::kNormal: return "normal";
-  }
-  return "uniform";
+template <>
+const EnumNames<TerrainDistribution::Type>& NamesOf<TerrainDistribution::Type>() {
+  using Type = TerrainDistribution::Type;
+  static const EnumNames<Type> names = {{Type::kUniform, "uniform"}, {Type::kDiscrete, "discrete"}, {Type::kNormal, "normal"}};
+  return names;
 }
 
 double TerrainDistribution::Sample(Rng& rng) const {
@@ -152,7 +150,14 @@ void GaussLegendre(int count, std::vector<double>* nodes, std::vector<double>* w
   }
 }
 
-std::vector<TerrainSample> TerrainDistribution::Samples(int count, const std::string& rule) const {
+template <>
+const EnumNames<SampleRule>& NamesOf<SampleRule>() {
+  static const EnumNames<SampleRule> names = {{SampleRule::kEquallySpaced, "equally_spaced"},
+                                              {SampleRule::kGaussLegendre, "gauss_legendre"}};
+  return names;
+}
+
+std::vector<TerrainSample> TerrainDistribution::Samples(int count, SampleRule rule) const {
   std::vector<TerrainSample> out;
   if (type_ == Type::kDiscrete) {
     for (std::size_t i = 0; i < values_.size(); ++i) out.push_back({values_[i], probabilities_[i]});
@@ -163,20 +168,18 @@ std::vector<TerrainSample> TerrainDistribution::Samples(int count, const std::st
     out.push_back({type_ == Type::kNormal ? std::clamp(mean_, low_, high_) : mean_, 1.0});
     return out;
   }
-  if (rule == "gauss_legendre") {
+  if (rule == SampleRule::kGaussLegendre) {
     std::vector<double> nodes, weights;
     GaussLegendre(count, &nodes, &weights);
     for (int i = 0; i < count; ++i) {
       const double h = 0.5 * (low_ + high_) + 0.5 * (high_ - low_) * nodes[i];
       out.push_back({h, weights[i] * Density(h)});
     }
-  } else if (rule == "equally_spaced") {
+  } else {
     for (int i = 0; i < count; ++i) {
       const double h = low_ + (high_ - low_) * i / (count - 1.0);
       out.push_back({h, Density(h)});
     }
-  } else {
-    throw std::invalid_argument("unknown sample rule " + rule);
   }
   double total = 0.0;
   for (const auto& s : out) total += s.probability;

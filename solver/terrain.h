@@ -6,7 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
+
 namespace rlc {
+
+// Where the K samples lie (TerrainDistribution::Samples).
+enum class SampleRule { kEquallySpaced, kGaussLegendre };
+template <>
+const EnumNames<SampleRule>& NamesOf<SampleRule>();
 
 // A small, fully specified generator so that a seed gives the same walk on every platform.
 class Rng {
@@ -37,7 +44,6 @@ class TerrainDistribution {
   static TerrainDistribution Normal(double mean, double stddev, double low, double high);
 
   Type type() const { return type_; }
-  std::string TypeName() const;
   double low() const { return low_; }
   double high() const { return high_; }
   double mean() const { return mean_; }
@@ -47,11 +53,11 @@ class TerrainDistribution {
 
   double Sample(Rng& rng) const;
 
-  // K samples with weights summing to 1. "equally_spaced": K points spanning [low, high] (the
+  // K samples with weights summing to 1. kEquallySpaced: K points spanning [low, high] (the
   // paper: 2, 3.5, 5, 6.5, 8 degrees) weighted by the density (equal for uniform);
-  // "gauss_legendre": the K-point Gauss-Legendre nodes and weights on [low, high] times the
+  // kGaussLegendre: the K-point Gauss-Legendre nodes and weights on [low, high] times the
   // density. A discrete distribution ignores K and the rule and returns its own points.
-  std::vector<TerrainSample> Samples(int count, const std::string& rule) const;
+  std::vector<TerrainSample> Samples(int count, SampleRule rule) const;
 
  private:
   double Density(double h) const;  // unnormalised, on [low, high]
@@ -63,5 +69,8 @@ class TerrainDistribution {
 
 // Nodes and weights of the K-point Gauss-Legendre rule on [-1, 1].
 void GaussLegendre(int count, std::vector<double>* nodes, std::vector<double>* weights);
+
+template <>
+const EnumNames<TerrainDistribution::Type>& NamesOf<TerrainDistribution::Type>();
 
 }  // namespace rlc

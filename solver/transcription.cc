@@ -70,7 +70,7 @@ Transcription::Transcription(const Problem& problem, const CycleLayout& layout, 
       layout.activation_knot > body_start && layout.activation_knot < body_end ? layout.activation_knot : -1;
   int n_dt = 0;
   for (int i = 0; i < N; ++i) {
-    const bool shared = opt.durations == "uniform_body" && i > body_start && i < body_end && i != split;
+    const bool shared = opt.durations == Durations::kUniformBody && i > body_start && i < body_end && i != split;
     duration_of_segment_.push_back(shared ? duration_of_segment_[i - 1] : n_dt++);
   }
   dt_ = nlp->AddVariables("dt", n_dt, Constant(n_dt, opt.min_duration), Constant(n_dt, opt.max_duration),

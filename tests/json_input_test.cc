@@ -5,6 +5,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -15,6 +16,7 @@
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
+#include "models/registry.h"
 #include "solver/problem.h"
 #include "solver/result.h"
 #include "solver/robust_cycle.h"
@@ -292,6 +294,102 @@ TEST(ParseProblemTest, ErrorMessagesReadOnFromThePointer) {
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "/terrain/distribution/low " + e.detail());
     EXPECT_NE(e.detail().find("must be < high"), std::string::npos) << e.detail();
+  }
+}
+
+// ----- The published schema's defaults -----
+
+// Each "default" of `schema` and of its fields (through "properties"), by JSON pointer.
+void CollectDefaults(const json& schema, const std::string& pointer, std::map<std::string, json>* out) {
+  if (schema.contains("default")) (*out)[pointer] = schema.at("default");
+  if (schema.contains("properties")) {
+    for (const auto& [key, child] : schema.at("properties").items()) CollectDefaults(child, pointer + "/" + key, out);
+  }
+}
+
+// A problem of the model `info` describes with only what is required (a uniform terrain in the
+// middle of its range, SI; unit weights) and every optional object empty, so that the parser
+// fills in each of their fields.
+json MinimalProblem(const json& info) {
+  const double low = info.at("terrain").at("minimum"), high = info.at("terrain").at("maximum");
+  return {{"model", {{"name", info.at("name")}, {"parameters", json::object()}}},
+          {"terrain",
+           {{"nominal", 0.5 * (low + high)},
+            {"distribution", {{"type", "uniform"}, {"low", 0.6 * low + 0.4 * high}, {"high", 0.4 * low + 0.6 * high}}},
+            {"samples", json::object()}}},
+          {"lqr",
+           {{"Q", std::vector<double>(info.at("state_names").size(), 1.0)},
+            {"R", std::vector<double>(info.at("input_names").size(), 1.0)}}},
+          {"tracking", json::object()},
+          {"transcription", json::object()},
+          {"solver", json::object()},
+          {"initial_guess", json::object()}};
+}
+
+// The viewer's form fills absent fields from the schema's defaults (GET /api/v1/schemas/problem):
+// each field the parser fills in has a "default" equal to what ParseProblem then holds, and no
+// other field has one.
+TEST(ProblemSchemaTest, TheSchemasDefaultsAreTheParsersDefaults) {
+  const json schema = ProblemSchema();
+  std::map<std::string, json> published;
+  for (const auto& [key, child] : schema.at("properties").items()) {
+    if (key != "model") CollectDefaults(child, "/" + key, &published);  // the models' are below
+  }
+  const json& info = FindModel("compass_gait")->info;
+  const Problem p = ParseProblem(MinimalProblem(info));
+  json nominal_gait = MinimalProblem(info);
+  nominal_gait["initial_guess"] = {{"type", "nominal_gait"},
+                                   {"pre_impact_posture", {{"stance", 0.2}, {"swing", -0.2}}},
+                                   {"step_duration", 0.5}};
+  const NominalGaitSettings g = ParseProblem(nominal_gait).initial_guess.nominal;
+  const TranscriptionOptions& t = p.transcription;
+  const std::map<std::string, json> parsed = {
+      {"/terrain/samples/count", p.samples.count},
+      {"/terrain/samples/rule", Name(p.samples.rule)},
+      {"/lqr/discount", p.lqr.discount},
+      {"/tracking/discount", p.tracking.discount},
+      {"/tracking/index", Name(p.tracking_index)},
+      {"/tracking/impact_feedback", p.impact_feedback},
+      {"/objective", Name(p.objective)},
+      {"/transcription/knots", t.knots},
+      {"/transcription/clearance", t.clearance},
+      {"/transcription/clearance_margin", t.clearance_margin},
+      {"/transcription/max_duration_ratio", t.max_duration_ratio},
+      {"/transcription/min_duration", t.min_duration},
+      {"/transcription/max_duration", t.max_duration},
+      {"/transcription/durations", Name(t.durations)},
+      {"/transcription/min_phase_advance", t.min_phase_advance},
+      {"/transcription/input_headroom", t.input_headroom},
+      {"/transcription/pinned_states", t.pinned_states},
+      {"/solver/hessian", Name(p.solver.hessian)},
+      {"/solver/max_iterations", p.solver.max_iterations},
+      {"/solver/tolerance", p.solver.tolerance},
+      {"/solver/max_cpu_seconds", p.solver.max_cpu_seconds},
+      {"/solver/ipopt", p.solver.ipopt},
+      {"/initial_guess/type", Name(p.initial_guess.type)},
+      {"/initial_guess/knots", g.knots},
+      {"/initial_guess/max_iterations", g.max_iterations},
+      {"/initial_guess/clearance_from_lift_off", g.clearance_from_lift_off},
+  };
+  EXPECT_EQ(published, parsed);
+
+  // Each model with parameters: its parameters, input limits and terrain (parameter, unit).
+  for (const ModelEntry& entry : ModelRegistry()) {
+    if (entry.info.at("kind") != "parameters") continue;
+    SCOPED_TRACE(entry.name);
+    std::map<std::string, json> model_defaults;
+    CollectDefaults(entry.model_schema, "/model", &model_defaults);
+    const Problem problem = ParseProblem(MinimalProblem(entry.info));
+    std::map<std::string, json> model_parsed = {
+        {"/model/input_limits", {problem.model->input_lower()[0], problem.model->input_upper()[0]}}};
+    for (const auto& [name, value] : problem.model->parameters()) model_parsed["/model/parameters/" + name] = value;
+    EXPECT_EQ(model_defaults, model_parsed);
+    for (const json& branch : schema.at("anyOf")) {
+      if (branch.at("properties").at("model").at("properties").at("name").at("enum") != json::array({entry.name})) continue;
+      const json& terrain = branch.at("properties").at("terrain").at("properties");
+      EXPECT_EQ(terrain.at("unit").at("default"), problem.terrain_unit);
+      EXPECT_EQ(terrain.at("parameter").at("default"), problem.model->Terrain().parameter);
+    }
   }
 }
 

@@ -21,7 +21,7 @@ constexpr int kDraws = 100000;
 
 TEST(TerrainSamplesTest, EquallySpacedUniformIsThePapersFiveSlopes) {
   const TerrainDistribution d = TerrainDistribution::Uniform(2.0 * kDeg, 8.0 * kDeg);
-  const std::vector<TerrainSample> samples = d.Samples(5, "equally_spaced");
+  const std::vector<TerrainSample> samples = d.Samples(5, SampleRule::kEquallySpaced);
   const std::vector<double> degrees = {2.0, 3.5, 5.0, 6.5, 8.0};
   ASSERT_EQ(samples.size(), degrees.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -33,12 +33,12 @@ TEST(TerrainSamplesTest, EquallySpacedUniformIsThePapersFiveSlopes) {
 }
 
 TEST(TerrainSamplesTest, OneSampleIsTheMean) {
-  const std::vector<TerrainSample> uniform = TerrainDistribution::Uniform(0.02, 0.1).Samples(1, "equally_spaced");
+  const std::vector<TerrainSample> uniform = TerrainDistribution::Uniform(0.02, 0.1).Samples(1, SampleRule::kEquallySpaced);
   ASSERT_EQ(uniform.size(), 1u);
   EXPECT_DOUBLE_EQ(uniform[0].value, 0.06);
   EXPECT_EQ(uniform[0].probability, 1.0);
   const std::vector<TerrainSample> normal =
-      TerrainDistribution::Normal(0.5, 0.1, 0.0, 0.3).Samples(1, "gauss_legendre");
+      TerrainDistribution::Normal(0.5, 0.1, 0.0, 0.3).Samples(1, SampleRule::kGaussLegendre);
   ASSERT_EQ(normal.size(), 1u);
   EXPECT_EQ(normal[0].value, 0.3);  // the mean clamped into the truncation range
 }
@@ -94,7 +94,7 @@ TEST(TerrainSamplesTest, GaussLegendreOnUniformIntegratesItsPolynomialsExactly) 
   const double low = 2.0 * kDeg, high = 8.0 * kDeg;
   const TerrainDistribution d = TerrainDistribution::Uniform(low, high);
   for (int k = 1; k <= 6; ++k) {
-    const std::vector<TerrainSample> samples = d.Samples(k, "gauss_legendre");
+    const std::vector<TerrainSample> samples = d.Samples(k, SampleRule::kGaussLegendre);
     ASSERT_EQ(samples.size(), static_cast<std::size_t>(k));
     for (int degree = 0; degree <= 2 * k - 1; ++degree) {
       double expectation = 0.0;
@@ -108,7 +108,7 @@ TEST(TerrainSamplesTest, GaussLegendreOnUniformIntegratesItsPolynomialsExactly) 
 
 TEST(TerrainSamplesTest, GaussLegendreOnASymmetricTruncatedNormal) {
   const TerrainDistribution d = TerrainDistribution::Normal(0.05, 0.02, 0.01, 0.09);
-  const std::vector<TerrainSample> samples = d.Samples(6, "gauss_legendre");
+  const std::vector<TerrainSample> samples = d.Samples(6, SampleRule::kGaussLegendre);
   double total = 0.0, mean = 0.0;
   for (const TerrainSample& s : samples) {
     EXPECT_GT(s.value, 0.01);
@@ -127,7 +127,7 @@ TEST(TerrainSamplesTest, DiscreteReturnsItsOwnPointsSortedAndNormalised) {
   EXPECT_EQ(d.low(), 0.02);
   EXPECT_EQ(d.high(), 0.08);
   EXPECT_DOUBLE_EQ(d.mean(), 0.5 * 0.08 + 0.25 * 0.02 + 0.25 * 0.05);
-  for (const std::string rule : {"equally_spaced", "gauss_legendre"}) {
+  for (const SampleRule rule : {SampleRule::kEquallySpaced, SampleRule::kGaussLegendre}) {
     const std::vector<TerrainSample> samples = d.Samples(7, rule);
     ASSERT_EQ(samples.size(), 3u);
     EXPECT_EQ(samples[0].value, 0.02);
@@ -138,8 +138,16 @@ TEST(TerrainSamplesTest, DiscreteReturnsItsOwnPointsSortedAndNormalised) {
   }
 }
 
+// A rule is an enum: an unknown name is rejected where it is read, naming the field.
 TEST(TerrainSamplesTest, UnknownRuleIsRejected) {
-  EXPECT_THROW(TerrainDistribution::Uniform(0.0, 1.0).Samples(3, "monte_carlo"), std::invalid_argument);
+  EXPECT_EQ(ParseName<SampleRule>("gauss_legendre", "/terrain/samples/rule"), SampleRule::kGaussLegendre);
+  try {
+    ParseName<SampleRule>("monte_carlo", "/terrain/samples/rule");
+    FAIL() << "an unknown rule was accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.pointer(), "/terrain/samples/rule");
+    EXPECT_EQ(error.detail(), "must be \"equally_spaced\" or \"gauss_legendre\" (got \"monte_carlo\")");
+  }
 }
 
 // ----- sampling -----

@@ -1,19 +1,11 @@
 // Starting points for the submit form. Model parameters and input limits always come from the
 // registry (GET /api/v1/models); the rest of a problem (terrain, weights, transcription) has no
 // registry default, so the form starts from the model's first example (GET /api/v1/examples,
-// examples/catalog.json) and from neutral values for a model without one.
+// examples/catalog.json) and from neutral values for a model without one. The parser's own
+// defaults (what an absent field means) are the "default"s of the problem schema the server
+// publishes (GET /api/v1/schemas/problem), which the form's sections read.
 
-// Default values of the server's parser (solver/problem.h), used where a field is absent.
-export const PARSER_DEFAULTS = {
-  samples: { count: 5, rule: 'equally_spaced' },
-  transcription: {
-    knots: 34, clearance: true, clearance_margin: 0.0, max_duration_ratio: 1.2,
-    min_duration: 1e-3, max_duration: 0.06, min_phase_advance: 1e-4,
-  },
-  solver: { max_iterations: 3000, tolerance: 1e-6, max_cpu_seconds: 600 },
-  objective: 'expected_cost_to_go',
-  tracking: { index: 'time' },
-};
+import { defaultsAt, schemaAt } from './schema.js';
 
 // An example's problem as the form starts from it: the registry's parameter defaults under the
 // example's own parameters.
@@ -27,8 +19,9 @@ export function exampleProblem(example, model) {
   return problem;
 }
 
-// The first example of the model, else neutral values within the model's terrain range.
-export function defaultProblem(model, examples = []) {
+// The first example of the model, else neutral values within the model's terrain range and the
+// parser's defaults (`schema`: the problem schema) for the fields the form shows.
+export function defaultProblem(model, examples, schema) {
   const example = examples.find((e) => e.problem?.model?.name === model.name);
   if (example) return exampleProblem(example, model);
   // A described family without an example: its model is still to be written.
@@ -47,15 +40,19 @@ export function defaultProblem(model, examples = []) {
     terrain: {
       parameter: model.terrain.parameter, unit, nominal: round(mid),
       distribution: { type: 'uniform', low: round(mid - half), high: round(mid + half) },
-      samples: { ...PARSER_DEFAULTS.samples },
+      samples: defaultsAt(schema, '/terrain/samples'),
     },
     lqr: { Q: model.state_names.map(() => 1), R: model.input_names.map(() => 1) },
-    tracking: { index: 'time' },
-    objective: 'expected_cost_to_go',
-    transcription: { knots: 34, clearance: true, clearance_margin: 0.0, max_duration_ratio: 1.2 },
-    initial_guess: { type: 'passive' },
-    solver: { ...PARSER_DEFAULTS.solver },
+    tracking: { index: schemaAt(schema, '/tracking/index').default },
+    objective: schemaAt(schema, '/objective').default,
+    transcription: pick(defaultsAt(schema, '/transcription'), ['knots', 'clearance', 'clearance_margin', 'max_duration_ratio']),
+    initial_guess: { type: schemaAt(schema, '/initial_guess/type').default },
+    solver: pick(defaultsAt(schema, '/solver'), ['max_iterations', 'tolerance', 'max_cpu_seconds']),
   };
+}
+
+function pick(object, keys) {
+  return Object.fromEntries(keys.map((k) => [k, object[k]]));
 }
 
 function round(v) {

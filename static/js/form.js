@@ -38,7 +38,7 @@ export async function mountForm(view, ctx, params) {
     }
   }
   const first = base && models.find((m) => m.name === base?.model?.name) ? base.model.name : models[0].name;
-  if (!base) base = defaultProblem(models.find((m) => m.name === first), examples);
+  if (!base) base = defaultProblem(models.find((m) => m.name === first), examples, schema);
   // The example the form starts from (none when it starts from a solve).
   let picked = params.from ? null : examples.find((e) => e.problem.model.name === first) || null;
 
@@ -199,7 +199,7 @@ export async function mountForm(view, ctx, params) {
 
   // ---- Events ---------------------------------------------------------------------------------
   model.select.addEventListener('change', () => {
-    base = defaultProblem(model.current(), examples);
+    base = defaultProblem(model.current(), examples, schema);
     picked = examples.find((e) => e.problem.model.name === model.current().name) || null;
     picker.select(picked ? picked.file : '');
     sourceNote.textContent = picked ? `Starting from examples/${picked.file}.` : 'Starting from defaults.';
@@ -208,7 +208,7 @@ export async function mountForm(view, ctx, params) {
   resetButton.addEventListener('click', () => {
     // Back to the example picked (or the model's first), as it is in examples/.
     base = picked && picked.problem.model.name === model.current().name
-      ? exampleProblem(picked, model.current()) : defaultProblem(model.current(), examples);
+      ? exampleProblem(picked, model.current()) : defaultProblem(model.current(), examples, schema);
     fill(base);
     editor.refresh();
     submitted = false;

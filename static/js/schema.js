@@ -315,6 +315,16 @@ function childSchema(node, key) {
   return undefined;
 }
 
+// The defaults the server's parser gives the absent fields of the object at `pointer` (the
+// schema's "default"s): defaultsAt(schema, '/solver') -> {max_iterations: 3000, ...}.
+export function defaultsAt(schema, pointer) {
+  const out = {};
+  for (const [key, child] of Object.entries(schemaAt(schema, pointer)?.properties || {})) {
+    if (child && Object.prototype.hasOwnProperty.call(child, 'default')) out[key] = child.default;
+  }
+  return out;
+}
+
 // A number's range as a reader writes it: "[1, 25]", "(0, 1]", ">= 1", or "" when unbounded.
 export function rangeText(schema) {
   if (!schema) return '';

@@ -5,12 +5,9 @@
 // authority: it also applies its own limits (e.g. the largest knot count it accepts), and its
 // problem+json errors are shown the same way.
 
-import { checkSchema, escapePointer, fmt } from './schema.js';
+import { checkSchema, escapePointer, fmt, schemaAt } from './schema.js';
 
 export { fmt };
-
-// The parser's defaults of the durations (solver/problem.h), for the check max > min.
-const MIN_DURATION = 1e-3, MAX_DURATION = 0.06;
 
 // Relations between a model's parameters (models/*.cc say the same).
 const MODEL_RULES = {
@@ -56,7 +53,8 @@ export function validateProblem(doc, models, schema) {
   }
   const t = doc.transcription || {};
   if (!failed('/transcription/min_duration') && !failed('/transcription/max_duration')) {
-    const low = t.min_duration ?? MIN_DURATION, high = t.max_duration ?? MAX_DURATION;
+    const low = t.min_duration ?? schemaAt(schema, '/transcription/min_duration').default;
+    const high = t.max_duration ?? schemaAt(schema, '/transcription/max_duration').default;
     if (!(high > low)) add('/transcription/max_duration', `must be > ${fmt(low)} (got ${fmt(high)})`);
   }
   return errors;

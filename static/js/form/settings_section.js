@@ -2,9 +2,8 @@
 // problem's tracking and solver objects that the form does not show are kept.
 
 import { el } from '../dom.js';
-import { rangeText, schemaAt } from '../schema.js';
+import { defaultsAt, rangeText, schemaAt } from '../schema.js';
 import { isObject, num, readNum, select, setNum } from './fields.js';
-import { PARSER_DEFAULTS } from '../defaults.js';
 
 export function settingsSection(fields, schema) {
   const index = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
@@ -22,8 +21,8 @@ export function settingsSection(fields, schema) {
   return {
     node,
     fill(problem) {
-      index.value = problem?.tracking?.index || PARSER_DEFAULTS.tracking.index;
-      const s = { ...PARSER_DEFAULTS.solver, ...(problem?.solver || {}) };
+      index.value = problem?.tracking?.index || schemaAt(schema, '/tracking/index').default;
+      const s = { ...defaultsAt(schema, '/solver'), ...(problem?.solver || {}) };
       setNum(iterations, s.max_iterations);
       setNum(tolerance, s.tolerance);
       setNum(cpu, s.max_cpu_seconds);

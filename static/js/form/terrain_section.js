@@ -1,9 +1,8 @@
 // The form's terrain section: the unit, the nominal terrain, the distribution and its samples.
 
 import { clear, el } from '../dom.js';
-import { fmt, rangeText, schemaAt } from '../schema.js';
+import { defaultsAt, fmt, rangeText, schemaAt } from '../schema.js';
 import { num, readList, readNum, select, setNum } from './fields.js';
-import { PARSER_DEFAULTS } from '../defaults.js';
 
 const DEG = 180 / Math.PI;
 const DISTRIBUTIONS = ['uniform', 'normal', 'discrete'];
@@ -82,7 +81,7 @@ export function terrainSection(fields, schema, onChange) {
       setNum(stddev, d.stddev);
       values.value = Array.isArray(d.values) ? d.values.join(', ') : '';
       probabilities.value = Array.isArray(d.probabilities) ? d.probabilities.join(', ') : '';
-      const samples = { ...PARSER_DEFAULTS.samples, ...(terrain.samples || {}) };
+      const samples = { ...defaultsAt(schema, '/terrain/samples'), ...(terrain.samples || {}) };
       setNum(count, samples.count);
       rule.value = samples.rule;
       update();

@@ -2,9 +2,8 @@
 // Fields of the problem's transcription that the form does not show are kept.
 
 import { clear, el } from '../dom.js';
-import { rangeText, schemaAt } from '../schema.js';
+import { defaultsAt, rangeText, schemaAt } from '../schema.js';
 import { isObject, num, readNum, setNum } from './fields.js';
-import { PARSER_DEFAULTS } from '../defaults.js';
 
 const PINNED = '/transcription/pinned_states';
 
@@ -39,7 +38,7 @@ export function transcriptionSection(fields, schema, onEdit) {
     fill(problem) {
       const pinned = Array.isArray(problem?.transcription?.pinned_states) ? problem.transcription.pinned_states : [];
       for (const box of boxes()) box.checked = pinned.includes(box.value);
-      const t = { ...PARSER_DEFAULTS.transcription, ...(problem?.transcription || {}) };
+      const t = { ...defaultsAt(schema, '/transcription'), ...(problem?.transcription || {}) };
       setNum(knots, t.knots);
       clearance.checked = t.clearance !== false;
       setNum(margin, t.clearance_margin);

@@ -4,7 +4,6 @@
 import { clear, el } from '../dom.js';
 import { rangeText, schemaAt } from '../schema.js';
 import { num, readNum, select, setNum } from './fields.js';
-import { PARSER_DEFAULTS } from '../defaults.js';
 
 export function weightsSection(fields, schema) {
   const objective = select([
@@ -38,7 +37,7 @@ export function weightsSection(fields, schema) {
       inputs(model).forEach((name, i) => rBox.append(fields.field(`/lqr/R/${i}`, name, num({ name: `R${i}` }))));
     },
     fill(problem, model) {
-      objective.value = problem?.objective || PARSER_DEFAULTS.objective;
+      objective.value = problem?.objective || schemaAt(schema, '/objective').default;
       const givenQ = problem?.lqr?.Q || [], givenR = problem?.lqr?.R || [];
       states(model).forEach((_, i) => setNum(q(i), givenQ[i] ?? 1));
       inputs(model).forEach((_, i) => setNum(r(i), givenR[i] ?? 1));
