@@ -6,19 +6,6 @@
 #include "common/json_reader.h"
 
 namespace rlc {
-namespace {
-
-std::map<std::string, double> WithDefaults(const std::map<std::string, double>& given) {
-  std::map<std::string, double> out = ParametersWithDefaults(CompassGait::ParameterSpecs(), given, CompassGait::kName);
-  if (!(out["center_of_mass_leg"] < out["length_leg"])) {
-    throw InputError("/model/parameters/center_of_mass_leg",
-                     "must be < length_leg (got " + FormatNumber(out["center_of_mass_leg"]) +
-                         " >= " + FormatNumber(out["length_leg"]) + ")");
-  }
-  return out;
-}
-
-}  // namespace
 
 std::vector<ParameterSpec> CompassGait::ParameterSpecs() {
   return {
@@ -31,6 +18,11 @@ std::vector<ParameterSpec> CompassGait::ParameterSpecs() {
   };
 }
 
+std::vector<ParameterRelation> CompassGait::ParameterRelations() {
+  // The leg's mass lies on the leg (a = l - b > 0).
+  return {{"center_of_mass_leg", ParameterRelation::Comparison::kLess, 1.0, "length_leg", "must be < length_leg"}};
+}
+
 TerrainSpec CompassGait::TerrainParameter() {
   // Slopes beyond 30 degrees are far outside any compass gait gait; reject them early.
   const double limit = 30.0 * std::numbers::pi / 180.0;
@@ -39,7 +31,8 @@ TerrainSpec CompassGait::TerrainParameter() {
 
 CompassGait::CompassGait(const std::map<std::string, double>& parameters,
                          const Eigen::VectorXd& input_lower, const Eigen::VectorXd& input_upper)
-    : AutoDiffModel(kName, 4, 1, ParameterSpecs(), WithDefaults(parameters), input_lower,
+    : AutoDiffModel(kName, 4, 1, ParameterSpecs(),
+                    ParametersWithDefaults(ParameterSpecs(), ParameterRelations(), parameters, kName), input_lower,
                     input_upper) {
   mh_ = parameter("mass_hip");
   m_ = parameter("mass_leg");

@@ -22,6 +22,7 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
  public:
   static constexpr const char* kName = "compass_gait";
   static std::vector<ParameterSpec> ParameterSpecs();
+  static std::vector<ParameterRelation> ParameterRelations();
   static Eigen::Vector2d DefaultInputLimits() { return {-30.0, 30.0}; }
   static TerrainSpec TerrainParameter();
 

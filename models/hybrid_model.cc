@@ -7,7 +7,15 @@
 
 namespace rlc {
 
+template <>
+const EnumNames<ParameterRelation::Comparison>& NamesOf<ParameterRelation::Comparison>() {
+  using Comparison = ParameterRelation::Comparison;
+  static const EnumNames<Comparison> names = {{Comparison::kLess, "<"}, {Comparison::kGreater, ">"}};
+  return names;
+}
+
 std::map<std::string, double> ParametersWithDefaults(const std::vector<ParameterSpec>& specs,
+                                                     const std::vector<ParameterRelation>& relations,
                                                      const std::map<std::string, double>& given,
                                                      const std::string& model_name) {
   std::map<std::string, double> out;
@@ -21,6 +29,14 @@ std::map<std::string, double> ParametersWithDefaults(const std::vector<Parameter
   }
   for (const auto& [name, value] : given) {
     if (!out.count(name)) throw InputError("/model/parameters/" + name, "is not a parameter of " + model_name);
+  }
+  for (const ParameterRelation& r : relations) {
+    const double left = out.at(r.left), bound = r.factor * out.at(r.right);
+    const bool less = r.comparison == ParameterRelation::Comparison::kLess;
+    if (!(less ? left < bound : left > bound)) {
+      throw InputError("/model/parameters/" + r.left, r.requirement + " (got " + FormatNumber(left) +
+                                                          (less ? " >= " : " <= ") + FormatNumber(bound) + ")");
+    }
   }
   return out;
 }

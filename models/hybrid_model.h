@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "common/enum_names.h"
 #include "models/autodiff.h"
 
 namespace rlc {
@@ -33,10 +34,26 @@ struct ParameterSpec {
   std::string description;
 };
 
+// A relation between two parameters that their intervals cannot say: left < factor x right, or
+// left > factor x right (the compass gait's b < l). Declared by the model beside its specs, it is
+// checked by ParametersWithDefaults and published with the model (GET /api/v1/models), where the
+// viewer checks it too. `requirement` is the error's text before "(got ...)".
+struct ParameterRelation {
+  enum class Comparison { kLess, kGreater };
+  std::string left;
+  Comparison comparison;
+  double factor;
+  std::string right;
+  std::string requirement;
+};
+template <>
+const EnumNames<ParameterRelation::Comparison>& NamesOf<ParameterRelation::Comparison>();  // "<", ">"
+
 // The given parameters completed with the specs' defaults, each checked against its open interval
-// (InputError naming "/model/parameters/<name>", also for a name that is not a parameter of
-// `model_name`).
+// and then the relations (InputError naming "/model/parameters/<name>", also for a name that is
+// not a parameter of `model_name`).
 std::map<std::string, double> ParametersWithDefaults(const std::vector<ParameterSpec>& specs,
+                                                     const std::vector<ParameterRelation>& relations,
                                                      const std::map<std::string, double>& given,
                                                      const std::string& model_name);
 

@@ -93,10 +93,19 @@ ModelEntry ParameterFamily(std::string description) {
                       {"unit", p.unit},
                       {"description", p.description}});
   }
+  nlohmann::json relations = nlohmann::json::array();
+  for (const ParameterRelation& r : Model::ParameterRelations()) {
+    relations.push_back({{"left", r.left},
+                         {"operator", Name(r.comparison)},
+                         {"factor", r.factor},
+                         {"right", r.right},
+                         {"requirement", r.requirement}});
+  }
   e.info = {{"name", e.name},
             {"kind", "parameters"},
             {"description", e.description},
             {"parameters", params},
+            {"relations", relations},
             {"state_names", standard->StateNames()},
             {"state_units", standard->StateUnits()},
             {"input_names", standard->InputNames()},

@@ -10,15 +10,6 @@
 namespace rlc {
 namespace {
 
-std::map<std::string, double> WithDefaults(const std::map<std::string, double>& given) {
-  std::map<std::string, double> out = ParametersWithDefaults(Slip::ParameterSpecs(), given, Slip::kName);
-  if (!(out["apex_height"] > out["rest_length"] * 0.5)) {
-    throw InputError("/model/parameters/apex_height",
-                     "must be above half the rest length (got " + FormatNumber(out["apex_height"]) + ")");
-  }
-  return out;
-}
-
 // A T-typed zero with the derivative layout of `like`.
 template <typename T>
 Eigen::Matrix<T, 4, 1> Vector4Like(const T& a, const T& b, const T& c, const T& d) {
@@ -42,6 +33,10 @@ std::vector<ParameterSpec> Slip::ParameterSpecs() {
   };
 }
 
+std::vector<ParameterRelation> Slip::ParameterRelations() {
+  return {{"apex_height", ParameterRelation::Comparison::kGreater, 0.5, "rest_length", "must be above half the rest length"}};
+}
+
 TerrainSpec Slip::TerrainParameter() {
   // Ground heights beyond half a leg are far outside any SLIP gait; reject them early.
   return {"height", "m", {"m"}, -0.5, 0.5};
@@ -49,7 +44,8 @@ TerrainSpec Slip::TerrainParameter() {
 
 Slip::Slip(const std::map<std::string, double>& parameters, const Eigen::VectorXd& input_lower,
            const Eigen::VectorXd& input_upper)
-    : AutoDiffModel(kName, 4, 1, ParameterSpecs(), WithDefaults(parameters), input_lower, input_upper) {
+    : AutoDiffModel(kName, 4, 1, ParameterSpecs(), ParametersWithDefaults(ParameterSpecs(), ParameterRelations(), parameters, kName),
+                    input_lower, input_upper) {
   m_ = parameter("mass");
   l0_ = parameter("rest_length");
   k_ = parameter("stiffness");

@@ -27,6 +27,7 @@ class Slip final : public AutoDiffModel<Slip, 5> {
   static constexpr const char* kName = "slip";
   static constexpr int kStanceSteps = 120;  // RK4 steps per stance (energy drift ~1e-7 of m g l0)
   static std::vector<ParameterSpec> ParameterSpecs();
+  static std::vector<ParameterRelation> ParameterRelations();
   static Eigen::Vector2d DefaultInputLimits() { return {0.0, 1.2}; }
   static TerrainSpec TerrainParameter();
 

@@ -375,12 +375,19 @@ Schema ModelListSchema() {
                                    {"exclusive_maximum", Type("number")},
                                    {"unit", Type("string")},
                                    {"description", Type("string")}});
+  // What the parameters' intervals cannot say (models/hybrid_model.h): left operator factor x right.
+  const Schema relation = Record({{"left", Type("string")},
+                                  {"operator", Enum(Names<ParameterRelation::Comparison>())},
+                                  {"factor", Type("number")},
+                                  {"right", Type("string")},
+                                  {"requirement", {{"type", "string"}, {"description", "the error's text before \"(got ...)\""}}}});
   // A family set by parameters (the compass gait, the SLIP), or one whose model is a description
   // (planar_robot: its states and inputs are the described robot's).
   const Schema parameter_family = Record({{"name", Type("string")},
                                           {"kind", Enum({"parameters"})},
                                           {"description", Type("string")},
                                           {"parameters", ArrayOf(parameter)},
+                                          {"relations", ArrayOf(relation)},
                                           {"state_names", Strings()},
                                           {"state_units", Strings()},
                                           {"input_names", Strings()},

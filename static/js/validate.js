@@ -9,21 +9,6 @@ import { checkSchema, escapePointer, fmt, schemaAt } from './schema.js';
 
 export { fmt };
 
-// Relations between a model's parameters (models/*.cc say the same).
-const MODEL_RULES = {
-  compass_gait: (p, add) => {
-    if (!(p.center_of_mass_leg < p.length_leg)) {
-      add('/model/parameters/center_of_mass_leg',
-          `must be < length_leg (got ${fmt(p.center_of_mass_leg)} >= ${fmt(p.length_leg)})`);
-    }
-  },
-  slip: (p, add) => {
-    if (!(p.apex_height > p.rest_length * 0.5)) {
-      add('/model/parameters/apex_height', `must be above half the rest length (got ${fmt(p.apex_height)})`);
-    }
-  },
-};
-
 const isNum = (v) => typeof v === 'number' && Number.isFinite(v);
 
 // doc: the problem; models: GET /api/v1/models's list; schema: GET /api/v1/schemas/problem.
@@ -38,11 +23,7 @@ export function validateProblem(doc, models, schema) {
   };
   const model = models.find((m) => m.name === doc?.model?.name);
   if (!model || failed('/model/name')) return errors;
-  if (!failed('/model/parameters')) {
-    const values = {};
-    for (const p of model.parameters || []) values[p.name] = doc.model.parameters?.[p.name] ?? p.default;
-    MODEL_RULES[model.name]?.(values, add);
-  }
+  if (!failed('/model/parameters')) checkRelations(model, doc.model.parameters, add);
   const limits = doc.model.input_limits;
   if (Array.isArray(limits) && !failed('/model/input_limits') && !(limits[0] < limits[1])) {
     add('/model/input_limits', `must be [lower, upper] with lower < upper (got [${fmt(limits[0])}, ${fmt(limits[1])}])`);
@@ -58,6 +39,21 @@ export function validateProblem(doc, models, schema) {
     if (!(high > low)) add('/transcription/max_duration', `must be > ${fmt(low)} (got ${fmt(high)})`);
   }
   return errors;
+}
+
+// The relations between the model's parameters that it publishes (GET /api/v1/models; declared
+// beside its parameters in models/*.cc, which the server checks the same way): left < factor x
+// right, or left > factor x right, over the given parameters and the defaults of the others.
+function checkRelations(model, given, add) {
+  const values = {};
+  for (const p of model.parameters || []) values[p.name] = given?.[p.name] ?? p.default;
+  for (const r of model.relations || []) {
+    const left = values[r.left], bound = r.factor * values[r.right];
+    const less = r.operator === '<';
+    if (!(less ? left < bound : left > bound)) {
+      add(`/model/parameters/${escapePointer(r.left)}`, `${r.requirement} (got ${fmt(left)} ${less ? '>=' : '<='} ${fmt(bound)})`);
+    }
+  }
 }
 
 // The distribution within the model's terrain range, low < high, the nominal within the
