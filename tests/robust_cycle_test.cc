@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "common/json_reader.h"
@@ -89,7 +90,11 @@ void ExpectJacobianMatches(NlpProblem& nlp, const Eigen::VectorXd& z) {
   }
 }
 
-TEST(RobustCycleTest, JacobianMatchesFiniteDifferencesAtTwoPoints) {
+// The derivative checks' set-up: for each objective, the small problem's program (with a
+// clearance margin, so that every kind of row is there), and `check` at its initial point and at a
+// perturbed one (inputs nonzero, states moved), with a generator seeded by `seed`.
+void CheckEachObjectiveAtTwoPoints(unsigned seed,
+                                   const std::function<void(NlpProblem&, const Eigen::VectorXd&, std::mt19937*)>& check) {
   for (const std::string objective : {"expected_cost_to_go", "worst_case_cost_to_go", "effort"}) {
     SCOPED_TRACE(objective);
     nlohmann::json doc = SmallProblem();
@@ -100,18 +105,24 @@ TEST(RobustCycleTest, JacobianMatchesFiniteDifferencesAtTwoPoints) {
     const CycleIterate guess = PassiveInitialGuess(problem, &layout);
     RobustCycleProgram program(problem, layout, guess);
     NlpProblem& nlp = program.nlp();
-    const std::vector<int> rows = nlp.jacobian_rows(), cols = nlp.jacobian_cols();
     const Eigen::VectorXd z0 = nlp.initial();
-    ExpectJacobianMatches(nlp, z0);
-    // A second, perturbed point (inputs nonzero, states moved): the same structure holds it.
-    std::mt19937 rng(7);
+    std::mt19937 rng(seed);
+    check(nlp, z0, &rng);
     std::normal_distribution<double> noise(0.0, 1.0);
     Eigen::VectorXd z1 = z0;
-    for (int i = 0; i < z1.size(); ++i) z1[i] += 1e-2 * noise(rng) * (1.0 + std::fabs(z0[i])) * 0.1;
-    ExpectJacobianMatches(nlp, z1);
+    for (int i = 0; i < z1.size(); ++i) z1[i] += 1e-3 * noise(rng) * (1.0 + std::fabs(z0[i]));
+    check(nlp, z1, &rng);
+  }
+}
+
+TEST(RobustCycleTest, JacobianMatchesFiniteDifferencesAtTwoPoints) {
+  CheckEachObjectiveAtTwoPoints(7, [](NlpProblem& nlp, const Eigen::VectorXd& z, std::mt19937*) {
+    const std::vector<int> rows = nlp.jacobian_rows(), cols = nlp.jacobian_cols();
+    ExpectJacobianMatches(nlp, z);
+    // The structure declared once holds at every point.
     EXPECT_EQ(rows, nlp.jacobian_rows());
     EXPECT_EQ(cols, nlp.jacobian_cols());
-  }
+  });
 }
 
 // The gradient of the Lagrangian sigma f + lambda' g at z, from the program's own Jacobian.
@@ -167,24 +178,9 @@ void ExpectHessianMatches(NlpProblem& nlp, const Eigen::VectorXd& z, std::mt1993
 }
 
 TEST(RobustCycleTest, HessianMatchesFiniteDifferencesAtTwoPoints) {
-  for (const std::string objective : {"expected_cost_to_go", "worst_case_cost_to_go", "effort"}) {
-    SCOPED_TRACE(objective);
-    nlohmann::json doc = SmallProblem();
-    doc["objective"] = objective;
-    doc["transcription"]["clearance_margin"] = 0.02;
-    const Problem problem = ParseProblem(doc);
-    CycleLayout layout;
-    const CycleIterate guess = PassiveInitialGuess(problem, &layout);
-    RobustCycleProgram program(problem, layout, guess);
-    NlpProblem& nlp = program.nlp();
-    const Eigen::VectorXd z0 = nlp.initial();
-    std::mt19937 rng(11);
-    ExpectHessianMatches(nlp, z0, &rng);
-    std::normal_distribution<double> noise(0.0, 1.0);
-    Eigen::VectorXd z1 = z0;
-    for (int i = 0; i < z1.size(); ++i) z1[i] += 1e-3 * noise(rng) * (1.0 + std::fabs(z0[i]));
-    ExpectHessianMatches(nlp, z1, &rng);
-  }
+  CheckEachObjectiveAtTwoPoints(11, [](NlpProblem& nlp, const Eigen::VectorXd& z, std::mt19937* rng) {
+    ExpectHessianMatches(nlp, z, rng);
+  });
 }
 
 TEST(RobustCycleTest, InitialGuessIsNearlyFeasibleAndOrdersTheSamples) {

@@ -13,6 +13,32 @@ import { drawRunner, heightText, runnerGeometry, runnerPoseAt } from './runner.j
 
 const SPEEDS = [0.1, 0.25, 0.5, 1, 2];
 
+// The ground under a figure, as both figures draw it (canvas coordinates): the polyline `surface`
+// filled down to below the canvas's `bottom`, and each step's mark, its `text` under `at` and a
+// tick at its `foot`.
+export function drawGround(ctx, surface, marks, bottom) {
+  const trace = () => surface.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+  ctx.beginPath();
+  trace();
+  ctx.lineTo(surface[surface.length - 1][0], bottom + 10);
+  ctx.lineTo(surface[0][0], bottom + 10);
+  ctx.closePath();
+  ctx.fillStyle = '#ece4d8';
+  ctx.fill();
+  ctx.beginPath();
+  trace();
+  ctx.strokeStyle = '#6b5b4b';
+  ctx.lineWidth = 2;
+  ctx.stroke();
+  ctx.font = '12px system-ui, sans-serif';
+  ctx.fillStyle = '#4a3f35';
+  ctx.textAlign = 'center';
+  for (const { text, at, foot } of marks) {
+    ctx.fillText(text, at[0], at[1] + 18);
+    ctx.fillRect(foot[0] - 1, foot[1] - 4, 2, 8);
+  }
+}
+
 // The state at time tau of a step (linear between the recorded samples).
 export function stateAt(step, tau) {
   const t = step.t, x = step.x;

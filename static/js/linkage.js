@@ -13,7 +13,7 @@
 
 import { COLORS } from './charts.js';
 import { formatNumber } from './dom.js';
-import { stateAt } from './animation.js';
+import { drawGround, stateAt } from './animation.js';
 
 const last = (a) => a[a.length - 1];
 const add = (p, q) => [p[0] + q[0], p[1] + q[1]];
@@ -162,28 +162,11 @@ export function drawLinks(ctx, geometry, pose, { width, height, unit }) {
   const cy = drawn.reduce((a, p) => a + p[1], 0) / drawn.length - 0.15 * size;
   const X = (x) => width / 2 + (x - cx) * scale;
   const Y = (y) => height / 2 - (y - cy) * scale;
-  const ground = linkGround(geometry, pose);
-  const trace = () => ground.forEach(([x, y], i) => (i ? ctx.lineTo(X(x), Y(y)) : ctx.moveTo(X(x), Y(y))));
-  ctx.beginPath();
-  trace();
-  ctx.lineTo(X(last(ground)[0]), height + 10);
-  ctx.lineTo(X(ground[0][0]), height + 10);
-  ctx.closePath();
-  ctx.fillStyle = '#ece4d8';
-  ctx.fill();
-  ctx.beginPath();
-  trace();
-  ctx.strokeStyle = '#6b5b4b';
-  ctx.lineWidth = 2;
-  ctx.stroke();
-  ctx.font = '12px system-ui, sans-serif';
-  ctx.fillStyle = '#4a3f35';
-  ctx.textAlign = 'center';
-  for (const s of geometry.steps) {
+  const marks = geometry.steps.map((s) => {
     const a = s.foot, b = s.nextFoot || add(a, [0.4 * size, geometry.slope ? -0.4 * size * Math.tan(s.value) : 0]);
-    ctx.fillText(linkTerrainText(s, unit, geometry.slope), X((a[0] + b[0]) / 2), Y(Math.min(a[1], b[1])) + 18);
-    ctx.fillRect(X(a[0]) - 1, Y(a[1]) - 4, 2, 8);
-  }
+    return { text: linkTerrainText(s, unit, geometry.slope), at: [X((a[0] + b[0]) / 2), Y(Math.min(a[1], b[1]))], foot: [X(a[0]), Y(a[1])] };
+  });
+  drawGround(ctx, linkGround(geometry, pose).map(([x, y]) => [X(x), Y(y)]), marks, height);
   ctx.lineCap = 'round';
   for (const s of pose.segments) {
     ctx.beginPath();

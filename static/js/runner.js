@@ -11,7 +11,7 @@
 
 import { COLORS } from './charts.js';
 import { formatNumber } from './dom.js';
-import { stateAt } from './animation.js';
+import { drawGround, stateAt } from './animation.js';
 
 const last = (a) => a[a.length - 1];
 
@@ -151,26 +151,12 @@ export function drawRunner(ctx, geometry, pose, { width, height, unit }) {
   const X = (x) => width / 2 + (x - cx) * scale;
   const Y = (y) => height * 0.55 - (y - cy) * scale;
   const segments = groundSteps(geometry, pose);
-  ctx.beginPath();
-  ctx.moveTo(X(segments[0].lo), height + 10);
-  for (const g of segments) {
-    ctx.lineTo(X(g.lo), Y(g.h));
-    ctx.lineTo(X(g.hi), Y(g.h));
-  }
-  ctx.lineTo(X(last(segments).hi), height + 10);
-  ctx.closePath();
-  ctx.fillStyle = '#ece4d8';
-  ctx.fill();
-  ctx.strokeStyle = '#6b5b4b';
-  ctx.lineWidth = 2;
-  ctx.stroke();
-  ctx.font = '12px system-ui, sans-serif';
-  ctx.fillStyle = '#4a3f35';
-  ctx.textAlign = 'center';
-  for (const g of segments) {
-    ctx.fillText(`${heightText(g.h)} ${unit}`, X((Math.max(g.lo, g.foot - 1) + Math.min(g.hi, g.foot + 1)) / 2), Y(g.h) + 18);
-    ctx.fillRect(X(g.foot) - 1, Y(g.h) - 4, 2, 8);
-  }
+  const marks = segments.map((g) => ({
+    text: `${heightText(g.h)} ${unit}`,
+    at: [X((Math.max(g.lo, g.foot - 1) + Math.min(g.hi, g.foot + 1)) / 2), Y(g.h)],
+    foot: [X(g.foot), Y(g.h)],
+  }));
+  drawGround(ctx, segments.flatMap((g) => [[X(g.lo), Y(g.h)], [X(g.hi), Y(g.h)]]), marks, height);
   // The nominal apex height, against which the flights' apexes can be judged.
   if (Number.isFinite(geometry.apex)) {
     const ya = Y(geometry.nominal + geometry.apex);
