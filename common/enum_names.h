@@ -1,11 +1,15 @@
 #pragma once
-// An option's values and their names in JSON, declared once per enum: the parser reads a name
-// with ParseName, results and requests write one with Name, a schema's "enum" lists Names. An
-// enum takes part by specialising NamesOf in its own header and defining it beside its code:
+// An option's values and their names in JSON, declared once per enum, beside it: the parser reads
+// a name with ParseName, results and requests write one with Name, a schema's "enum" lists Names.
+// Each enum E declares a constexpr JsonNames(E) (found by argument-dependent lookup) returning
+// its {value, name} pairs in the order errors and schemas list them:
 //
 //   enum class Hessian { kExact, kLimitedMemory };
-//   template <> const EnumNames<Hessian>& NamesOf<Hessian>();  // {{kExact, "exact"}, ...}
+//   constexpr auto JsonNames(Hessian) {
+//     return std::to_array<std::pair<Hessian, const char*>>({{Hessian::kExact, "exact"}, ...});
+//   }
 
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -16,15 +20,8 @@
 namespace rlc {
 
 template <typename E>
-using EnumNames = std::vector<std::pair<E, std::string>>;
-
-// Every value of E with its name, in the order errors and schemas list them.
-template <typename E>
-const EnumNames<E>& NamesOf();
-
-template <typename E>
-const std::string& Name(E value) {
-  for (const auto& [v, name] : NamesOf<E>()) {
+std::string Name(E value) {
+  for (const auto& [v, name] : JsonNames(E{})) {
     if (v == value) return name;
   }
   throw std::logic_error("an enum value without a name");
@@ -33,7 +30,7 @@ const std::string& Name(E value) {
 template <typename E>
 std::vector<std::string> Names() {
   std::vector<std::string> out;
-  for (const auto& entry : NamesOf<E>()) out.push_back(entry.second);
+  for (const auto& entry : JsonNames(E{})) out.push_back(entry.second);
   return out;
 }
 
@@ -41,16 +38,16 @@ std::vector<std::string> Names() {
 // for more than two, must be one of a, b, c (got "d").
 template <typename E>
 E ParseName(const std::string& name, const std::string& pointer) {
-  const EnumNames<E>& names = NamesOf<E>();
-  for (const auto& [v, n] : names) {
+  for (const auto& [v, n] : JsonNames(E{})) {
     if (n == name) return v;
   }
+  const std::vector<std::string> names = Names<E>();
   std::string known;
   if (names.size() == 2) {
-    known = "\"" + names[0].second + "\" or \"" + names[1].second + "\"";
+    known = "\"" + names[0] + "\" or \"" + names[1] + "\"";
   } else {
     known = "one of ";
-    for (std::size_t i = 0; i < names.size(); ++i) known += (i ? ", " : "") + names[i].second;
+    for (std::size_t i = 0; i < names.size(); ++i) known += (i ? ", " : "") + names[i];
   }
   throw InputError(pointer, "must be " + known + " (got \"" + name + "\")");
 }

@@ -7,13 +7,6 @@
 
 namespace rlc {
 
-template <>
-const EnumNames<ParameterRelation::Comparison>& NamesOf<ParameterRelation::Comparison>() {
-  using Comparison = ParameterRelation::Comparison;
-  static const EnumNames<Comparison> names = {{Comparison::kLess, "<"}, {Comparison::kGreater, ">"}};
-  return names;
-}
-
 std::map<std::string, double> ParametersWithDefaults(const std::vector<ParameterSpec>& specs,
                                                      const std::vector<ParameterRelation>& relations,
                                                      const std::map<std::string, double>& given,

@@ -46,8 +46,10 @@ struct ParameterRelation {
   std::string right;
   std::string requirement;
 };
-template <>
-const EnumNames<ParameterRelation::Comparison>& NamesOf<ParameterRelation::Comparison>();  // "<", ">"
+constexpr auto JsonNames(ParameterRelation::Comparison) {
+  using enum ParameterRelation::Comparison;
+  return std::to_array<std::pair<ParameterRelation::Comparison, const char*>>({{kLess, "<"}, {kGreater, ">"}});
+}
 
 // The given parameters completed with the specs' defaults, each checked against its open interval
 // and then the relations (InputError naming "/model/parameters/<name>", also for a name that is

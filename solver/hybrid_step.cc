@@ -6,12 +6,6 @@
 
 namespace rlc {
 
-template <>
-const EnumNames<Scuffing>& NamesOf<Scuffing>() {
-  static const EnumNames<Scuffing> names = {{Scuffing::kFall, "fall"}, {Scuffing::kIgnored, "ignored"}};
-  return names;
-}
-
 std::string ScuffingName(Scuffing scuffing) { return Name(scuffing); }
 
 Scuffing ParseScuffing(const std::string& name, const std::string& pointer) { return ParseName<Scuffing>(name, pointer); }

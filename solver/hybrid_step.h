@@ -25,8 +25,10 @@ enum class Scuffing {
   kIgnored,  // the foot passes through the ground (scuffing, which analyses of knee-less walkers
              // ignore); the heel strike is the guard's next zero from above
 };
-template <>
-const EnumNames<Scuffing>& NamesOf<Scuffing>();
+constexpr auto JsonNames(Scuffing) {
+  using enum Scuffing;
+  return std::to_array<std::pair<Scuffing, const char*>>({{kFall, "fall"}, {kIgnored, "ignored"}});
+}
 std::string ScuffingName(Scuffing scuffing);
 // "fall" or "ignored"; InputError at `pointer` otherwise.
 Scuffing ParseScuffing(const std::string& name, const std::string& pointer);

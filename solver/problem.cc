@@ -104,40 +104,6 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
 
 }  // namespace
 
-template <>
-const EnumNames<Objective>& NamesOf<Objective>() {
-  static const EnumNames<Objective> names = {{Objective::kExpectedCostToGo, "expected_cost_to_go"},
-                                             {Objective::kEffort, "effort"},
-                                             {Objective::kWorstCaseCostToGo, "worst_case_cost_to_go"}};
-  return names;
-}
-
-template <>
-const EnumNames<InitialGuessType>& NamesOf<InitialGuessType>() {
-  static const EnumNames<InitialGuessType> names = {{InitialGuessType::kPassive, "passive"},
-                                                    {InitialGuessType::kResult, "result"},
-                                                    {InitialGuessType::kNominalGait, "nominal_gait"}};
-  return names;
-}
-
-template <>
-const EnumNames<Hessian>& NamesOf<Hessian>() {
-  static const EnumNames<Hessian> names = {{Hessian::kExact, "exact"}, {Hessian::kLimitedMemory, "limited_memory"}};
-  return names;
-}
-
-template <>
-const EnumNames<Durations>& NamesOf<Durations>() {
-  static const EnumNames<Durations> names = {{Durations::kFree, "free"}, {Durations::kUniformBody, "uniform_body"}};
-  return names;
-}
-
-template <>
-const EnumNames<TrackingIndex>& NamesOf<TrackingIndex>() {
-  static const EnumNames<TrackingIndex> names = {{TrackingIndex::kTime, "time"}, {TrackingIndex::kPhase, "phase"}};
-  return names;
-}
-
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer) {
   return ParseName<TrackingIndex>(name, pointer);
 }

@@ -30,21 +30,28 @@ enum class TrackingIndex {
   kTime,   // the paper's: reset to the tape time of equal phase at impact, then advance with time
   kPhase,  // the tape point of equal phase at every instant
 };
-template <>
-const EnumNames<TrackingIndex>& NamesOf<TrackingIndex>();
+constexpr auto JsonNames(TrackingIndex) {
+  using enum TrackingIndex;
+  return std::to_array<std::pair<TrackingIndex, const char*>>({{kTime, "time"}, {kPhase, "phase"}});
+}
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer);
 
-// Each option enum's names are declared once, beside its code in problem.cc (common/enum_names.h).
+// Each option enum's JSON names are declared beside it (common/enum_names.h).
 enum class Objective { kExpectedCostToGo, kEffort, kWorstCaseCostToGo };
-template <>
-const EnumNames<Objective>& NamesOf<Objective>();
+constexpr auto JsonNames(Objective) {
+  using enum Objective;
+  return std::to_array<std::pair<Objective, const char*>>(
+      {{kExpectedCostToGo, "expected_cost_to_go"}, {kEffort, "effort"}, {kWorstCaseCostToGo, "worst_case_cost_to_go"}});
+}
 
 // kFree: every interval has its own duration; kUniformBody: the intervals between the last
 // projected knot and the first pre-impact knot share one (no freedom to move knots along the
 // cycle, which leaves objectives that do not care, like effort, without flat directions).
 enum class Durations { kFree, kUniformBody };
-template <>
-const EnumNames<Durations>& NamesOf<Durations>();
+constexpr auto JsonNames(Durations) {
+  using enum Durations;
+  return std::to_array<std::pair<Durations, const char*>>({{kFree, "free"}, {kUniformBody, "uniform_body"}});
+}
 
 struct TranscriptionOptions {
   int knots = 34;                   // N intervals, knots 0..N
@@ -68,8 +75,11 @@ struct TranscriptionOptions {
 // How Ipopt gets the Hessian of the Lagrangian: exactly (the model's third derivatives enter
 // through the Riccati constraints), or by its limited-memory quasi-Newton approximation.
 enum class Hessian { kExact, kLimitedMemory };
-template <>
-const EnumNames<Hessian>& NamesOf<Hessian>();
+constexpr auto JsonNames(Hessian) {
+  using enum Hessian;
+  return std::to_array<std::pair<Hessian, const char*>>(
+      {{kExact, "exact"}, {kLimitedMemory, "limited_memory"}});
+}
 
 struct SolverSettings {
   Hessian hessian = Hessian::kExact;
@@ -89,8 +99,11 @@ struct SampleSettings {
 // Where the program starts: the passive cycle, a previous result (a warm start), or the nominal
 // stage's periodic gait for robots without a passive one (solver/nominal_gait.h).
 enum class InitialGuessType { kPassive, kResult, kNominalGait };
-template <>
-const EnumNames<InitialGuessType>& NamesOf<InitialGuessType>();
+constexpr auto JsonNames(InitialGuessType) {
+  using enum InitialGuessType;
+  return std::to_array<std::pair<InitialGuessType, const char*>>(
+      {{kPassive, "passive"}, {kResult, "result"}, {kNominalGait, "nominal_gait"}});
+}
 
 struct NominalGaitSettings {
   Eigen::VectorXd pre_impact_posture;  // the coordinates (the state's first half) at the impact

@@ -87,12 +87,7 @@ TerrainDistribution TerrainDistribution::Normal(double mean, double stddev, doub
   return d;
 }
 
-template <>
-const EnumNames<TerrainDistribution::Type>& NamesOf<TerrainDistribution::Type>() {
-  using Type = TerrainDistribution::Type;
-  static const EnumNames<Type> names = {{Type::kUniform, "uniform"}, {Type::kDiscrete, "discrete"}, {Type::kNormal, "normal"}};
-  return names;
-}
+
 
 double TerrainDistribution::Sample(Rng& rng) const {
   switch (type_) {
@@ -148,13 +143,6 @@ void GaussLegendre(int count, std::vector<double>* nodes, std::vector<double>* w
     (*nodes)[count - 1 - i] = x;
     (*weights)[count - 1 - i] = 2.0 / ((1.0 - x * x) * dp * dp);
   }
-}
-
-template <>
-const EnumNames<SampleRule>& NamesOf<SampleRule>() {
-  static const EnumNames<SampleRule> names = {{SampleRule::kEquallySpaced, "equally_spaced"},
-                                              {SampleRule::kGaussLegendre, "gauss_legendre"}};
-  return names;
 }
 
 std::vector<TerrainSample> TerrainDistribution::Samples(int count, SampleRule rule) const {

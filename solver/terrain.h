@@ -12,8 +12,11 @@ namespace rlc {
 
 // Where the K samples lie (TerrainDistribution::Samples).
 enum class SampleRule { kEquallySpaced, kGaussLegendre };
-template <>
-const EnumNames<SampleRule>& NamesOf<SampleRule>();
+constexpr auto JsonNames(SampleRule) {
+  using enum SampleRule;
+  return std::to_array<std::pair<SampleRule, const char*>>(
+      {{kEquallySpaced, "equally_spaced"}, {kGaussLegendre, "gauss_legendre"}});
+}
 
 // A small, fully specified generator so that a seed gives the same walk on every platform.
 class Rng {
@@ -70,7 +73,10 @@ class TerrainDistribution {
 // Nodes and weights of the K-point Gauss-Legendre rule on [-1, 1].
 void GaussLegendre(int count, std::vector<double>* nodes, std::vector<double>* weights);
 
-template <>
-const EnumNames<TerrainDistribution::Type>& NamesOf<TerrainDistribution::Type>();
+constexpr auto JsonNames(TerrainDistribution::Type) {
+  using enum TerrainDistribution::Type;
+  return std::to_array<std::pair<TerrainDistribution::Type, const char*>>(
+      {{kUniform, "uniform"}, {kDiscrete, "discrete"}, {kNormal, "normal"}});
+}
 
 }  // namespace rlc
