@@ -102,6 +102,181 @@ TerrainDistribution ParseDistribution(const nlohmann::json& value, const std::st
   return out;
 }
 
+// terrain: the parameter and unit (the model's), the distribution, the samples and the nominal.
+void ParseTerrain(const nlohmann::json& value, const HybridModel& model, Problem* out) {
+  Problem& problem = *out;
+  const TerrainSpec spec = model.Terrain();
+  JsonObjectReader terrain(value, "/terrain");
+  const std::string parameter = terrain.String("parameter", spec.parameter);
+  if (parameter != spec.parameter) {
+    throw InputError(terrain.PointerTo("parameter"), "must be \"" + spec.parameter + "\" for " +
+                                                         model.name() + " (got \"" + parameter + "\")");
+  }
+  problem.terrain_unit = terrain.String("unit", spec.si_unit);
+  if (std::find(spec.units.begin(), spec.units.end(), problem.terrain_unit) == spec.units.end()) {
+    std::string known;
+    for (const auto& u : spec.units) known += (known.empty() ? "" : ", ") + u;
+    throw InputError(terrain.PointerTo("unit"), "must be one of " + known + " (got \"" + problem.terrain_unit + "\")");
+  }
+  const double scale = UnitScale(problem.terrain_unit);
+  problem.terrain = ParseDistribution(terrain.RequiredChild("distribution"),
+                                      terrain.PointerTo("distribution"), scale, spec);
+  if (const nlohmann::json* samples_json = terrain.Child("samples")) {
+    JsonObjectReader samples(*samples_json, terrain.PointerTo("samples"));
+    const long long count = samples.Integer("count", problem.samples.count, 1, kMaxSamples);
+    problem.samples.count = static_cast<int>(count);
+    problem.samples.rule =
+        ParseName<SampleRule>(samples.String("rule", Name(problem.samples.rule)), samples.PointerTo("rule"));
+    samples.Finish();
+  }
+  problem.terrain_nominal = terrain.Number("nominal") * scale;
+  if (problem.terrain_nominal < problem.terrain.low() - 1e-12 ||
+      problem.terrain_nominal > problem.terrain.high() + 1e-12) {
+    throw InputError(terrain.PointerTo("nominal"),
+                     "must lie in the distribution's range [" +
+                         FormatNumber(problem.terrain.low() / scale) + ", " +
+                         FormatNumber(problem.terrain.high() / scale) + "] (got " +
+                         FormatNumber(problem.terrain_nominal / scale) + ")");
+  }
+  terrain.Finish();
+}
+
+void ParseTracking(const nlohmann::json& value, const HybridModel& model, Problem* out) {
+  Problem& problem = *out;
+  JsonObjectReader tracking(value, "/tracking");
+  problem.tracking_index = ParseName<TrackingIndex>(tracking.String("index", Name(problem.tracking_index)), tracking.PointerTo("index"));
+  if (tracking.Has("Q") || tracking.Has("R")) problem.tracking = ParseWeights(tracking, model);
+  problem.impact_feedback = tracking.Bool("impact_feedback", problem.impact_feedback);
+  tracking.Finish();
+}
+
+// The states named by transcription.pinned_states (at `pointer`), as indices.
+std::vector<int> ParsePinnedStates(const nlohmann::json& pinned, const std::string& pointer, const HybridModel& model) {
+  if (!pinned.is_array()) throw InputError(pointer, "must be an array of state names (got " + JsonTypeName(pinned) + ")");
+  const std::vector<std::string> names = model.StateNames();
+  std::vector<int> out;
+  for (std::size_t i = 0; i < pinned.size(); ++i) {
+    const nlohmann::json& item = pinned[i];
+    const std::string item_pointer = pointer + "/" + std::to_string(i);
+    const auto it = item.is_string() ? std::find(names.begin(), names.end(), item.get<std::string>()) : names.end();
+    if (it == names.end()) {
+      std::string known;
+      for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
+      throw InputError(item_pointer, "must name a state of " + model.name() + " (" + known + ")");
+    }
+    const int index = static_cast<int>(it - names.begin());
+    if (std::find(out.begin(), out.end(), index) != out.end()) throw InputError(item_pointer, "names \"" + *it + "\" twice");
+    out.push_back(index);
+  }
+  return out;
+}
+
+void ParseTranscription(const nlohmann::json& value, const HybridModel& model, TranscriptionOptions* out) {
+  TranscriptionOptions& o = *out;
+  JsonObjectReader t(value, "/transcription");
+  const long long knots = t.Integer("knots", o.knots, 4, kMaxKnots);
+  o.knots = static_cast<int>(knots);
+  o.clearance = t.Bool("clearance", o.clearance);
+  o.clearance_margin = t.Number("clearance_margin", o.clearance_margin);
+  RequireAtLeast(o.clearance_margin, 0.0, t.PointerTo("clearance_margin"));
+  RequireAtMost(o.clearance_margin, 1.0, t.PointerTo("clearance_margin"));
+  o.max_duration_ratio = t.Number("max_duration_ratio", o.max_duration_ratio);
+  RequireAtLeast(o.max_duration_ratio, 1.0, t.PointerTo("max_duration_ratio"));
+  RequireAtMost(o.max_duration_ratio, 1e3, t.PointerTo("max_duration_ratio"));
+  o.min_duration = t.Number("min_duration", o.min_duration);
+  RequireAbove(o.min_duration, 0.0, t.PointerTo("min_duration"));
+  o.max_duration = t.Number("max_duration", o.max_duration);
+  RequireAbove(o.max_duration, o.min_duration, t.PointerTo("max_duration"));
+  RequireAtMost(o.max_duration, 10.0, t.PointerTo("max_duration"));
+  o.durations = ParseName<Durations>(t.String("durations", Name(o.durations)), t.PointerTo("durations"));
+  o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
+  RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
+  o.input_headroom = t.Number("input_headroom", o.input_headroom);
+  RequireAtLeast(o.input_headroom, 0.0, t.PointerTo("input_headroom"));
+  RequireBelow(o.input_headroom, 1.0, t.PointerTo("input_headroom"));
+  if (const nlohmann::json* pinned = t.Child("pinned_states")) {
+    o.pinned_states = ParsePinnedStates(*pinned, t.PointerTo("pinned_states"), model);
+  }
+  t.Finish();
+}
+
+void ParseSolver(const nlohmann::json& value, SolverSettings* out) {
+  SolverSettings& o = *out;
+  JsonObjectReader s(value, "/solver");
+  o.hessian = ParseName<Hessian>(s.String("hessian", Name(o.hessian)), s.PointerTo("hessian"));
+  const long long iterations = s.Integer("max_iterations", o.max_iterations, 1, 100000);
+  o.max_iterations = static_cast<int>(iterations);
+  o.tolerance = s.Number("tolerance", o.tolerance);
+  RequireAbove(o.tolerance, 0.0, s.PointerTo("tolerance"));
+  // Below this no double-precision iterate can satisfy it: Ipopt would only run out of time.
+  RequireAtLeast(o.tolerance, 1e-12, s.PointerTo("tolerance"));
+  RequireAtMost(o.tolerance, 1.0, s.PointerTo("tolerance"));
+  o.max_cpu_seconds = s.Number("max_cpu_seconds", o.max_cpu_seconds);
+  RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
+  RequireAtMost(o.max_cpu_seconds, 86400.0, s.PointerTo("max_cpu_seconds"));
+  if (const nlohmann::json* ipopt = s.Child("ipopt")) {
+    ValidateIpoptOptions(*ipopt, s.PointerTo("ipopt"));  // an allow-list: clients send these
+    o.ipopt = *ipopt;
+  }
+  s.Finish();
+}
+
+// initial_guess.pre_impact_posture: a value for every coordinate (the state's first half), by name.
+Eigen::VectorXd ParsePosture(JsonObjectReader& g, const HybridModel& model) {
+  const std::vector<std::string> names = model.StateNames();
+  const int n = model.num_states() / 2;
+  const nlohmann::json& posture = g.RequiredChild("pre_impact_posture");
+  const std::string at = g.PointerTo("pre_impact_posture");
+  if (!posture.is_object()) throw InputError(at, "must be an object {coordinate: value} of the posture at the impact");
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(n);
+  std::set<std::string> given;
+  for (const auto& [name, v] : posture.items()) {
+    const std::string item = at + "/" + EscapePointerToken(name);
+    const auto it = std::find(names.begin(), names.begin() + n, name);
+    if (it == names.begin() + n) {
+      std::string known;
+      for (int i = 0; i < n; ++i) known += (known.empty() ? "" : ", ") + names[i];
+      throw InputError(item, "names no coordinate of the model (" + known + ")");
+    }
+    out[it - names.begin()] = RequireFiniteNumber(v, item);
+    given.insert(name);
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!given.count(names[i])) throw InputError(at, "must give coordinate \"" + names[i] + "\"");
+  }
+  return out;
+}
+
+void ParseInitialGuess(const nlohmann::json& value, const HybridModel& model, InitialGuessSettings* out) {
+  InitialGuessSettings& guess = *out;
+  JsonObjectReader g(value, "/initial_guess");
+  guess.type = ParseName<InitialGuessType>(g.String("type", Name(guess.type)), g.PointerTo("type"));
+  if (guess.type == InitialGuessType::kResult) {
+    const nlohmann::json& result = g.RequiredChild("result");
+    if (!result.is_object()) throw InputError(g.PointerTo("result"), "must be a result object");
+    guess.result = result;
+  } else if (guess.type == InitialGuessType::kNominalGait) {
+    guess.nominal.pre_impact_posture = ParsePosture(g, model);
+    guess.nominal.step_duration = g.Number("step_duration");
+    RequireAbove(guess.nominal.step_duration, 0.0, g.PointerTo("step_duration"));
+    RequireAtMost(guess.nominal.step_duration, 10.0, g.PointerTo("step_duration"));
+    guess.nominal.knots = static_cast<int>(g.Integer("knots", guess.nominal.knots, 6, kMaxKnots));
+    guess.nominal.max_iterations = static_cast<int>(g.Integer("max_iterations", guess.nominal.max_iterations, 1, 100000));
+    guess.nominal.clearance_from_lift_off = g.Bool("clearance_from_lift_off", guess.nominal.clearance_from_lift_off);
+  }
+  g.Finish();
+}
+
+// An optional name the user gives a solve, echoed in its result and shown in lists.
+void CheckLabel(const std::string& label) {
+  // Characters as JSON Schema's maxLength counts them: code points (UTF-8 lead bytes).
+  const auto characters = std::count_if(label.begin(), label.end(), [](char c) { return (c & 0xC0) != 0x80; });
+  if (characters > kMaxLabelCharacters) {
+    throw InputError("/label", "must be at most " + std::to_string(kMaxLabelCharacters) + " characters (got " +
+                                   std::to_string(characters) + ")");
+  }
+}
+
 }  // namespace
 
 TrackingIndex ParseTrackingIndex(const std::string& name, const std::string& pointer) {
@@ -117,172 +292,19 @@ Problem ParseProblem(const nlohmann::json& document) {
   JsonObjectReader root(document, "");
   problem.model = MakeModel(root.RequiredChild("model"), "/model");
   const HybridModel& model = *problem.model;
-  const TerrainSpec spec = model.Terrain();
-
-  {
-    JsonObjectReader terrain(root.RequiredChild("terrain"), "/terrain");
-    const std::string parameter = terrain.String("parameter", spec.parameter);
-    if (parameter != spec.parameter) {
-      throw InputError(terrain.PointerTo("parameter"), "must be \"" + spec.parameter + "\" for " +
-                                                           model.name() + " (got \"" + parameter + "\")");
-    }
-    problem.terrain_unit = terrain.String("unit", spec.si_unit);
-    if (std::find(spec.units.begin(), spec.units.end(), problem.terrain_unit) == spec.units.end()) {
-      std::string known;
-      for (const auto& u : spec.units) known += (known.empty() ? "" : ", ") + u;
-      throw InputError(terrain.PointerTo("unit"), "must be one of " + known + " (got \"" + problem.terrain_unit + "\")");
-    }
-    const double scale = UnitScale(problem.terrain_unit);
-    problem.terrain = ParseDistribution(terrain.RequiredChild("distribution"),
-                                        terrain.PointerTo("distribution"), scale, spec);
-    if (const nlohmann::json* samples_json = terrain.Child("samples")) {
-      JsonObjectReader samples(*samples_json, terrain.PointerTo("samples"));
-      const long long count = samples.Integer("count", problem.samples.count, 1, kMaxSamples);
-      problem.samples.count = static_cast<int>(count);
-      problem.samples.rule =
-          ParseName<SampleRule>(samples.String("rule", Name(problem.samples.rule)), samples.PointerTo("rule"));
-      samples.Finish();
-    }
-    problem.terrain_nominal = terrain.Number("nominal") * scale;
-    if (problem.terrain_nominal < problem.terrain.low() - 1e-12 ||
-        problem.terrain_nominal > problem.terrain.high() + 1e-12) {
-      throw InputError(terrain.PointerTo("nominal"),
-                       "must lie in the distribution's range [" +
-                           FormatNumber(problem.terrain.low() / scale) + ", " +
-                           FormatNumber(problem.terrain.high() / scale) + "] (got " +
-                           FormatNumber(problem.terrain_nominal / scale) + ")");
-    }
-    terrain.Finish();
-  }
+  ParseTerrain(root.RequiredChild("terrain"), model, &problem);
   {
     JsonObjectReader lqr(root.RequiredChild("lqr"), "/lqr");
     problem.lqr = ParseWeights(lqr, model);
     lqr.Finish();
   }
   problem.tracking = problem.lqr;
-  if (const nlohmann::json* tracking_json = root.Child("tracking")) {
-    JsonObjectReader tracking(*tracking_json, "/tracking");
-    problem.tracking_index = ParseTrackingIndex(tracking.String("index", Name(problem.tracking_index)), tracking.PointerTo("index"));
-    if (tracking.Has("Q") || tracking.Has("R")) problem.tracking = ParseWeights(tracking, model);
-    problem.impact_feedback = tracking.Bool("impact_feedback", problem.impact_feedback);
-    tracking.Finish();
-  }
+  if (const nlohmann::json* value = root.Child("tracking")) ParseTracking(*value, model, &problem);
   problem.objective = ParseName<Objective>(root.String("objective", Name(problem.objective)), "/objective");
-  if (const nlohmann::json* value = root.Child("transcription")) {
-    JsonObjectReader t(*value, "/transcription");
-    TranscriptionOptions& o = problem.transcription;
-    const long long knots = t.Integer("knots", o.knots, 4, kMaxKnots);
-    o.knots = static_cast<int>(knots);
-    o.clearance = t.Bool("clearance", o.clearance);
-    o.clearance_margin = t.Number("clearance_margin", o.clearance_margin);
-    RequireAtLeast(o.clearance_margin, 0.0, t.PointerTo("clearance_margin"));
-    RequireAtMost(o.clearance_margin, 1.0, t.PointerTo("clearance_margin"));
-    o.max_duration_ratio = t.Number("max_duration_ratio", o.max_duration_ratio);
-    RequireAtLeast(o.max_duration_ratio, 1.0, t.PointerTo("max_duration_ratio"));
-    RequireAtMost(o.max_duration_ratio, 1e3, t.PointerTo("max_duration_ratio"));
-    o.min_duration = t.Number("min_duration", o.min_duration);
-    RequireAbove(o.min_duration, 0.0, t.PointerTo("min_duration"));
-    o.max_duration = t.Number("max_duration", o.max_duration);
-    RequireAbove(o.max_duration, o.min_duration, t.PointerTo("max_duration"));
-    RequireAtMost(o.max_duration, 10.0, t.PointerTo("max_duration"));
-    o.durations = ParseName<Durations>(t.String("durations", Name(o.durations)), t.PointerTo("durations"));
-    o.min_phase_advance = t.Number("min_phase_advance", o.min_phase_advance);
-    RequireAtLeast(o.min_phase_advance, 0.0, t.PointerTo("min_phase_advance"));
-    o.input_headroom = t.Number("input_headroom", o.input_headroom);
-    RequireAtLeast(o.input_headroom, 0.0, t.PointerTo("input_headroom"));
-    RequireBelow(o.input_headroom, 1.0, t.PointerTo("input_headroom"));
-    if (const nlohmann::json* pinned = t.Child("pinned_states")) {
-      const std::string pointer = t.PointerTo("pinned_states");
-      if (!pinned->is_array()) throw InputError(pointer, "must be an array of state names (got " + JsonTypeName(*pinned) + ")");
-      const std::vector<std::string> names = model.StateNames();
-      for (std::size_t i = 0; i < pinned->size(); ++i) {
-        const nlohmann::json& item = (*pinned)[i];
-        const std::string item_pointer = pointer + "/" + std::to_string(i);
-        const auto it = item.is_string() ? std::find(names.begin(), names.end(), item.get<std::string>()) : names.end();
-        if (it == names.end()) {
-          std::string known;
-          for (const std::string& n : names) known += (known.empty() ? "" : ", ") + n;
-          throw InputError(item_pointer, "must name a state of " + model.name() + " (" + known + ")");
-        }
-        const int index = static_cast<int>(it - names.begin());
-        if (std::find(o.pinned_states.begin(), o.pinned_states.end(), index) != o.pinned_states.end()) {
-          throw InputError(item_pointer, "names \"" + *it + "\" twice");
-        }
-        o.pinned_states.push_back(index);
-      }
-    }
-    t.Finish();
-  }
-  if (const nlohmann::json* value = root.Child("solver")) {
-    JsonObjectReader s(*value, "/solver");
-    SolverSettings& o = problem.solver;
-    o.hessian = ParseName<Hessian>(s.String("hessian", Name(o.hessian)), s.PointerTo("hessian"));
-    const long long iterations = s.Integer("max_iterations", o.max_iterations, 1, 100000);
-    o.max_iterations = static_cast<int>(iterations);
-    o.tolerance = s.Number("tolerance", o.tolerance);
-    RequireAbove(o.tolerance, 0.0, s.PointerTo("tolerance"));
-    // Below this no double-precision iterate can satisfy it: Ipopt would only run out of time.
-    RequireAtLeast(o.tolerance, 1e-12, s.PointerTo("tolerance"));
-    RequireAtMost(o.tolerance, 1.0, s.PointerTo("tolerance"));
-    o.max_cpu_seconds = s.Number("max_cpu_seconds", o.max_cpu_seconds);
-    RequireAbove(o.max_cpu_seconds, 0.0, s.PointerTo("max_cpu_seconds"));
-    RequireAtMost(o.max_cpu_seconds, 86400.0, s.PointerTo("max_cpu_seconds"));
-    if (const nlohmann::json* ipopt = s.Child("ipopt")) {
-      ValidateIpoptOptions(*ipopt, s.PointerTo("ipopt"));  // an allow-list: clients send these
-      o.ipopt = *ipopt;
-    }
-    s.Finish();
-  }
-  if (const nlohmann::json* value = root.Child("initial_guess")) {
-    JsonObjectReader g(*value, "/initial_guess");
-    InitialGuessSettings& guess = problem.initial_guess;
-    guess.type = ParseName<InitialGuessType>(g.String("type", Name(guess.type)), g.PointerTo("type"));
-    if (guess.type == InitialGuessType::kResult) {
-      const nlohmann::json& result = g.RequiredChild("result");
-      if (!result.is_object()) throw InputError(g.PointerTo("result"), "must be a result object");
-      guess.result = result;
-    } else if (guess.type == InitialGuessType::kNominalGait) {
-      // The posture by coordinate name: every one of the state's first half.
-      const std::vector<std::string> names = model.StateNames();
-      const int n = model.num_states() / 2;
-      const nlohmann::json& posture = g.RequiredChild("pre_impact_posture");
-      const std::string at = g.PointerTo("pre_impact_posture");
-      if (!posture.is_object()) throw InputError(at, "must be an object {coordinate: value} of the posture at the impact");
-      guess.nominal.pre_impact_posture = Eigen::VectorXd::Zero(n);
-      std::set<std::string> given;
-      for (const auto& [name, v] : posture.items()) {
-        const std::string item = at + "/" + EscapePointerToken(name);
-        const auto it = std::find(names.begin(), names.begin() + n, name);
-        if (it == names.begin() + n) {
-          std::string known;
-          for (int i = 0; i < n; ++i) known += (known.empty() ? "" : ", ") + names[i];
-          throw InputError(item, "names no coordinate of the model (" + known + ")");
-        }
-        guess.nominal.pre_impact_posture[it - names.begin()] = RequireFiniteNumber(v, item);
-        given.insert(name);
-      }
-      for (int i = 0; i < n; ++i) {
-        if (!given.count(names[i])) throw InputError(at, "must give coordinate \"" + names[i] + "\"");
-      }
-      guess.nominal.step_duration = g.Number("step_duration");
-      RequireAbove(guess.nominal.step_duration, 0.0, g.PointerTo("step_duration"));
-      RequireAtMost(guess.nominal.step_duration, 10.0, g.PointerTo("step_duration"));
-      guess.nominal.knots = static_cast<int>(g.Integer("knots", guess.nominal.knots, 6, kMaxKnots));
-      guess.nominal.max_iterations = static_cast<int>(g.Integer("max_iterations", guess.nominal.max_iterations, 1, 100000));
-      guess.nominal.clearance_from_lift_off = g.Bool("clearance_from_lift_off", guess.nominal.clearance_from_lift_off);
-    }
-    g.Finish();
-  }
-  // An optional name the user gives a solve, echoed in its result and shown in lists.
-  if (root.Has("label")) {
-    const std::string label = root.String("label");
-    // Characters as JSON Schema's maxLength counts them: code points (UTF-8 lead bytes).
-    const auto characters = std::count_if(label.begin(), label.end(), [](char c) { return (c & 0xC0) != 0x80; });
-    if (characters > kMaxLabelCharacters) {
-      throw InputError("/label", "must be at most " + std::to_string(kMaxLabelCharacters) + " characters (got " +
-                                     std::to_string(characters) + ")");
-    }
-  }
+  if (const nlohmann::json* value = root.Child("transcription")) ParseTranscription(*value, model, &problem.transcription);
+  if (const nlohmann::json* value = root.Child("solver")) ParseSolver(*value, &problem.solver);
+  if (const nlohmann::json* value = root.Child("initial_guess")) ParseInitialGuess(*value, model, &problem.initial_guess);
+  if (root.Has("label")) CheckLabel(root.String("label"));
   root.Finish();
   return problem;
 }
@@ -414,6 +436,80 @@ Schema PerModelSchema(const ModelEntry& entry) {
             {"transcription", {{"properties", {{"pinned_states", {{"items", {{"enum", states}}}}}}}}}}}};
 }
 
+// The sections' schemas, with the parser's defaults: those of default-constructed settings.
+Schema TrackingSchema(const Problem& defaults) {
+  Schema tracking = Object(WeightProperties(), {}, "the tracking controller the result is walked with (default: lqr's weights)");
+  tracking["properties"]["index"] =
+      EnumOf(defaults.tracking_index, "the tape's index: reset-then-time (the paper's) or phase");
+  tracking["properties"]["impact_feedback"] =
+      Boolean(defaults.impact_feedback, "feedback through the impact too: the input that minimises the cost-to-go after an "
+                                        "impact happening now (for an input that acts only there, as the SLIP's angle of attack)");
+  // Q and R together, or neither (and then no discount).
+  const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
+  tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
+  return tracking;
+}
+
+Schema TranscriptionSchema(const TranscriptionOptions& transcription) {
+  Schema pinned = {{"type", "array"},
+                   {"items", {{"type", "string"}}},
+                   {"uniqueItems", true},
+                   {"default", transcription.pinned_states},
+                   {"description", "names of states held at the initial guess's value at the nominal post-impact knot"}};
+  return Object({{"knots", Integer(4, kMaxKnots, transcription.knots, "N intervals, knots 0..N")},
+                 {"clearance", Boolean(transcription.clearance, "enforce foot clearance (eq. 6)")},
+                 {"clearance_margin", WithDefault(Bounded(Number("clearance margin in mid-swing, in guard units"), 0.0, false, 1.0, false),
+                                                  transcription.clearance_margin)},
+                 {"max_duration_ratio", WithDefault(Bounded(Number("largest ratio of neighbouring durations"), 1.0, false, 1e3, false),
+                                                    transcription.max_duration_ratio)},
+                 {"min_duration", WithDefault(Bounded(Number("shortest interval (s)"), 0.0, true, std::nullopt, false),
+                                              transcription.min_duration)},
+                 {"max_duration", WithDefault(Bounded(Number("longest interval (s), > min_duration"), 0.0, true, 10.0, false),
+                                              transcription.max_duration)},
+                 {"durations", EnumOf(transcription.durations, "free durations, or one on each side of the leg crossing")},
+                 {"min_phase_advance", WithDefault(Bounded(Number("smallest phase advance per interval"), 0.0, false, std::nullopt, false),
+                                                   transcription.min_phase_advance)},
+                 {"input_headroom", WithDefault(Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true),
+                                                transcription.input_headroom)},
+                 {"pinned_states", pinned}},
+                 {}, "the collocation program");
+}
+
+Schema InitialGuessSchema(const InitialGuessSettings& defaults) {
+  const NominalGaitSettings& nominal = defaults.nominal;
+  Schema guess = Object({{"type", EnumOf(defaults.type,
+                                         "the passive cycle, a warm start, or the nominal stage's gait")},
+                         {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}},
+                         {"pre_impact_posture", {{"type", "object"},
+                                                 {"additionalProperties", {{"type", "number"}}},
+                                                 {"description", "nominal_gait: every coordinate's value at the impact (rad)"}}},
+                         {"step_duration", Bounded(Number("nominal_gait: the step's duration (s)"), 0.0, true, 10.0, false)},
+                         {"knots", Integer(6, kMaxKnots, nominal.knots, "nominal_gait: the stage's intervals")},
+                         {"max_iterations", Integer(1, 100000, nominal.max_iterations, "nominal_gait: the stage's Ipopt iteration limit")},
+                         {"clearance_from_lift_off",
+                          Boolean(nominal.clearance_from_lift_off,
+                                  "nominal_gait: the swing foot above the ground from the step's start (else once the guard is armed)")}},
+                        {}, "where Ipopt starts");
+  const auto type_is = [](InitialGuessType type) {
+    return Schema{{"type", {{"enum", {Name(type)}}}}};
+  };
+  guess["anyOf"] = {{{"properties", type_is(InitialGuessType::kResult)}, {"required", {"type", "result"}}},
+                    {{"properties", type_is(InitialGuessType::kNominalGait)},
+                     {"required", {"type", "pre_impact_posture", "step_duration"}}},
+                    {{"properties", type_is(InitialGuessType::kPassive)}, {"not", {{"required", {"result"}}}}}};
+  return guess;
+}
+
+Schema SolverSchema(const SolverSettings& solver) {
+  return Object({{"hessian", EnumOf(solver.hessian, "the Hessian of the Lagrangian: exact or Ipopt's limited-memory approximation")},
+                 {"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
+                 {"tolerance", WithDefault(Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false), solver.tolerance)},
+                 {"max_cpu_seconds", WithDefault(Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false),
+                                                 solver.max_cpu_seconds)},
+                 {"ipopt", WithDefault(IpoptOptionsSchema(), solver.ipopt)}},
+                 {}, "Ipopt's settings");
+}
+
 }  // namespace
 
 nlohmann::json ProblemSchema() {
@@ -434,25 +530,7 @@ nlohmann::json ProblemSchema() {
       for (const char* u : {"m", "deg", "rad"}) add(units, u);
     }
   }
-  // The defaults are the parser's: those of default-constructed settings.
-  const Problem defaults;
-  const TranscriptionOptions& transcription = defaults.transcription;
-  const SolverSettings& solver = defaults.solver;
-  const NominalGaitSettings& nominal = defaults.initial_guess.nominal;
-  Schema tracking = Object(WeightProperties(), {}, "the tracking controller the result is walked with (default: lqr's weights)");
-  tracking["properties"]["index"] =
-      EnumOf(defaults.tracking_index, "the tape's index: reset-then-time (the paper's) or phase");
-  tracking["properties"]["impact_feedback"] =
-      Boolean(defaults.impact_feedback, "feedback through the impact too: the input that minimises the cost-to-go after an "
-                                        "impact happening now (for an input that acts only there, as the SLIP's angle of attack)");
-  // Q and R together, or neither (and then no discount).
-  const Schema any_weight = {{"anyOf", {{{"required", {"Q"}}}, {{"required", {"R"}}}, {{"required", {"discount"}}}}}};
-  tracking["anyOf"] = {{{"required", {"Q", "R"}}}, {{"not", any_weight}}};
-  Schema pinned = {{"type", "array"},
-                   {"items", {{"type", "string"}}},
-                   {"uniqueItems", true},
-                   {"default", transcription.pinned_states},
-                   {"description", "names of states held at the initial guess's value at the nominal post-impact knot"}};
+  const Problem defaults;  // the parser's defaults
   return {
       {"title", "Problem"},
       {"description",
@@ -474,60 +552,13 @@ nlohmann::json ProblemSchema() {
                                     {}, "the terrain samples of the program")}},
                 {"distribution", "nominal"}, "the terrain the gait must handle")},
         {"lqr", Object(WeightProperties(), {"Q", "R"}, "the periodic LQR's weights (diagonals)")},
-        {"tracking", tracking},
+        {"tracking", TrackingSchema(defaults)},
         {"objective", EnumOf(defaults.objective, "what the program minimises")},
         {"label", {{"type", "string"}, {"maxLength", kMaxLabelCharacters},
                    {"description", "a name for the solve, echoed in its result and shown in lists"}}},
-        {"transcription",
-         Object({{"knots", Integer(4, kMaxKnots, transcription.knots, "N intervals, knots 0..N")},
-                 {"clearance", Boolean(transcription.clearance, "enforce foot clearance (eq. 6)")},
-                 {"clearance_margin", WithDefault(Bounded(Number("clearance margin in mid-swing, in guard units"), 0.0, false, 1.0, false),
-                                                  transcription.clearance_margin)},
-                 {"max_duration_ratio", WithDefault(Bounded(Number("largest ratio of neighbouring durations"), 1.0, false, 1e3, false),
-                                                    transcription.max_duration_ratio)},
-                 {"min_duration", WithDefault(Bounded(Number("shortest interval (s)"), 0.0, true, std::nullopt, false),
-                                              transcription.min_duration)},
-                 {"max_duration", WithDefault(Bounded(Number("longest interval (s), > min_duration"), 0.0, true, 10.0, false),
-                                              transcription.max_duration)},
-                 {"durations", EnumOf(transcription.durations, "free durations, or one on each side of the leg crossing")},
-                 {"min_phase_advance", WithDefault(Bounded(Number("smallest phase advance per interval"), 0.0, false, std::nullopt, false),
-                                                   transcription.min_phase_advance)},
-                 {"input_headroom", WithDefault(Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true),
-                                                transcription.input_headroom)},
-                 {"pinned_states", pinned}},
-                {}, "the collocation program")},
-        {"initial_guess",
-         [&] {
-           Schema guess = Object({{"type", EnumOf(defaults.initial_guess.type,
-                                                  "the passive cycle, a warm start, or the nominal stage's gait")},
-                                  {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}},
-                                  {"pre_impact_posture", {{"type", "object"},
-                                                          {"additionalProperties", {{"type", "number"}}},
-                                                          {"description", "nominal_gait: every coordinate's value at the impact (rad)"}}},
-                                  {"step_duration", Bounded(Number("nominal_gait: the step's duration (s)"), 0.0, true, 10.0, false)},
-                                  {"knots", Integer(6, kMaxKnots, nominal.knots, "nominal_gait: the stage's intervals")},
-                                  {"max_iterations", Integer(1, 100000, nominal.max_iterations, "nominal_gait: the stage's Ipopt iteration limit")},
-                                  {"clearance_from_lift_off",
-                                   Boolean(nominal.clearance_from_lift_off,
-                                           "nominal_gait: the swing foot above the ground from the step's start (else once the guard is armed)")}},
-                                 {}, "where Ipopt starts");
-           const auto type_is = [](InitialGuessType type) {
-             return Schema{{"type", {{"enum", {Name(type)}}}}};
-           };
-           guess["anyOf"] = {{{"properties", type_is(InitialGuessType::kResult)}, {"required", {"type", "result"}}},
-                             {{"properties", type_is(InitialGuessType::kNominalGait)},
-                              {"required", {"type", "pre_impact_posture", "step_duration"}}},
-                             {{"properties", type_is(InitialGuessType::kPassive)}, {"not", {{"required", {"result"}}}}}};
-           return guess;
-         }()},
-        {"solver",
-         Object({{"hessian", EnumOf(solver.hessian, "the Hessian of the Lagrangian: exact or Ipopt's limited-memory approximation")},
-                 {"max_iterations", Integer(1, 100000, solver.max_iterations, "Ipopt's iteration limit")},
-                 {"tolerance", WithDefault(Bounded(Number("Ipopt's tolerance"), 1e-12, false, 1.0, false), solver.tolerance)},
-                 {"max_cpu_seconds", WithDefault(Bounded(Number("Ipopt's CPU time limit (s)"), 0.0, true, 86400.0, false),
-                                                 solver.max_cpu_seconds)},
-                 {"ipopt", WithDefault(IpoptOptionsSchema(), solver.ipopt)}},
-                {}, "Ipopt's settings")}}},
+        {"transcription", TranscriptionSchema(defaults.transcription)},
+        {"initial_guess", InitialGuessSchema(defaults.initial_guess)},
+        {"solver", SolverSchema(defaults.solver)}}},
       {"anyOf", per_model}};
 }
 
