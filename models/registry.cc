@@ -38,6 +38,7 @@ nlohmann::json ParameterModelSchema(const std::string& description) {
               {"description", "[lower, upper] of the input, lower < upper (default [" + FormatNumber(limits[0]) +
                                   ", " + FormatNumber(limits[1]) + "])"},
               {"items", {{"type", "number"}}},
+              {"default", {limits[0], limits[1]}},
               {"minItems", 2},
               {"maxItems", 2}}}}}};
 }
@@ -92,10 +93,19 @@ ModelEntry ParameterFamily(std::string description) {
                       {"unit", p.unit},
                       {"description", p.description}});
   }
+  nlohmann::json relations = nlohmann::json::array();
+  for (const ParameterRelation& r : Model::ParameterRelations()) {
+    relations.push_back({{"left", r.left},
+                         {"operator", Name(r.comparison)},
+                         {"factor", r.factor},
+                         {"right", r.right},
+                         {"requirement", r.requirement}});
+  }
   e.info = {{"name", e.name},
             {"kind", "parameters"},
             {"description", e.description},
             {"parameters", params},
+            {"relations", relations},
             {"state_names", standard->StateNames()},
             {"state_units", standard->StateUnits()},
             {"input_names", standard->InputNames()},
