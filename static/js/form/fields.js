@@ -3,9 +3,14 @@
 // their own when no shown field has that pointer.
 
 import { clear, el } from '../dom.js';
+import { schemaAt } from '../schema.js';
 
 export const num = (attrs = {}) => el('input', { type: 'number', step: 'any', inputmode: 'decimal', ...attrs });
 export const select = (options, attrs = {}) => el('select', attrs, options.map(([value, text]) => el('option', { value, text })));
+// A select of the values the served schema allows at `pointer` (its enum, in its order), each
+// shown by its label in `labels` (else as it is).
+export const enumSelect = (schema, pointer, labels, attrs = {}) =>
+  select(schemaAt(schema, pointer).enum.map((value) => [value, labels[value] ?? value]), attrs);
 export const setNum = (input, v) => { input.value = v === undefined || v === null ? '' : String(v); };
 export const readNum = (input) => (input.value.trim() === '' ? null : Number(input.value));
 export const readList = (input) => input.value.split(/[\s,;]+/).filter(Boolean).map((s) => {

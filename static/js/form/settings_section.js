@@ -3,10 +3,10 @@
 
 import { el } from '../dom.js';
 import { defaultsAt, rangeText, schemaAt } from '../schema.js';
-import { isObject, num, readNum, select, setNum } from './fields.js';
+import { enumSelect, isObject, num, readNum, setNum } from './fields.js';
 
 export function settingsSection(fields, schema) {
-  const index = select([['time', 'time (the paper)'], ['phase', 'phase']], { name: 'tracking_index' });
+  const index = enumSelect(schema, '/tracking/index', { time: 'time (the paper)' }, { name: 'tracking_index' });
   const iterations = num({ name: 'max_iterations', step: '1', inputmode: 'numeric' });
   const tolerance = num({ name: 'tolerance' });
   const cpu = num({ name: 'max_cpu_seconds' });

@@ -2,7 +2,7 @@
 
 import { clear, el } from '../dom.js';
 import { defaultsAt, fmt, rangeText, schemaAt } from '../schema.js';
-import { num, readList, readNum, select, setNum } from './fields.js';
+import { enumSelect, num, readList, readNum, select, setNum } from './fields.js';
 
 const DEG = 180 / Math.PI;
 const DISTRIBUTIONS = ['uniform', 'normal', 'discrete'];
@@ -16,7 +16,7 @@ export function terrainSection(fields, schema, onChange) {
   const values = el('input', { type: 'text', name: 'values', placeholder: 'e.g. 2, 5, 8', spellcheck: 'false' });
   const probabilities = el('input', { type: 'text', name: 'probabilities', placeholder: 'blank: equal', spellcheck: 'false' });
   const count = num({ name: 'samples', step: '1', min: '1', inputmode: 'numeric' });
-  const rule = select([['equally_spaced', 'equally spaced'], ['gauss_legendre', 'Gauss-Legendre']], { name: 'rule' });
+  const rule = enumSelect(schema, '/terrain/samples/rule', { equally_spaced: 'equally spaced', gauss_legendre: 'Gauss-Legendre' }, { name: 'rule' });
   const rangeHint = el('p', { class: 'hint', id: 'terrain-range-hint' });
   const at = (key) => `/terrain/distribution/${key}`;
   const distribution = {

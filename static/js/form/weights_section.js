@@ -3,14 +3,14 @@
 
 import { clear, el } from '../dom.js';
 import { rangeText, schemaAt } from '../schema.js';
-import { num, readNum, select, setNum } from './fields.js';
+import { enumSelect, num, readNum, setNum } from './fields.js';
 
 export function weightsSection(fields, schema) {
-  const objective = select([
-    ['expected_cost_to_go', 'expected cost-to-go (robust, the paper)'],
-    ['worst_case_cost_to_go', 'worst-case cost-to-go'],
-    ['effort', 'effort (energy-optimal)'],
-  ], { name: 'objective' });
+  const objective = enumSelect(schema, '/objective', {
+    expected_cost_to_go: 'expected cost-to-go (robust, the paper)',
+    worst_case_cost_to_go: 'worst-case cost-to-go',
+    effort: 'effort (energy-optimal)',
+  }, { name: 'objective' });
   const qBox = el('div', { class: 'weights' }), rBox = el('div', { class: 'weights' });
   const discount = num({ name: 'discount', placeholder: '1' });
   const each = (pointer) => `each in ${rangeText(schemaAt(schema, pointer))}`;
