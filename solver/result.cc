@@ -60,15 +60,9 @@ Problem ParseEchoedProblem(const nlohmann::json& problem) {
   }
 }
 
-}  // namespace
-
-bool LooksLikeResult(const nlohmann::json& document) {
-  return document.is_object() && document.contains("tape") && document.contains("problem");
-}
-
-nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, const Tape& tape,
-                          const std::optional<Verification>& verification) {
-  const HybridModel& model = *problem.model;
+// Each sample: its terrain, weight, knots, impact states and costs (collocated, integrated, initial).
+nlohmann::json SamplesJson(const Problem& problem, const SolveReport& report,
+                           const std::optional<Verification>& verification) {
   const CycleLayout& layout = report.layout;
   const CycleIterate& it = report.solution;
   nlohmann::json samples = nlohmann::json::array();
@@ -90,12 +84,67 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
     if (n < report.initial_sample_costs.size()) j["initial_cost"] = report.initial_sample_costs[n];
     samples.push_back(j);
   }
+  return samples;
+}
+
+nlohmann::json TapeJson(const Tape& tape) {
   nlohmann::json x = nlohmann::json::array(), u = nlohmann::json::array(), S = nlohmann::json::array();
   for (int k = 0; k < tape.size(); ++k) {
     x.push_back(Vec(tape.x[k]));
     u.push_back(Vec(tape.u[k]));
     S.push_back(Mat(tape.S[k]));
   }
+  return {{"t", tape.t}, {"x", x}, {"u", u}, {"S", S}};
+}
+
+// What Ipopt did: status, counts, times, the largest violation and the multipliers.
+nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
+  return {{"status", report.ipopt.status_name},
+          {"iterations", report.ipopt.iterations},
+          {"smallest_cost_to_go_eigenvalue", report.smallest_cost_to_go_eigenvalue},
+          {"smallest_cost_to_go_eigenvalue_knot", report.smallest_cost_to_go_eigenvalue_knot},
+          {"seconds", report.ipopt.seconds},
+          {"evaluation_seconds", report.evaluation_seconds},
+          {"evaluations", report.evaluations},
+          {"hessian", Name(problem.solver.hessian)},
+          {"hessian_seconds", report.hessian_seconds},
+          {"hessian_evaluations", report.hessian_evaluations},
+          {"hessian_nonzeros", report.num_hessian_entries},
+          {"variables", report.num_variables},
+          {"constraints", report.num_constraints},
+          {"jacobian_nonzeros", report.num_jacobian_entries},
+          {"largest_violation",
+           {{"constraint", report.largest_violation.description},
+            {"amount", report.largest_violation.amount},
+            {"relative", report.largest_violation.relative}}},
+          // For warm starts of a program of the same size.
+          {"multipliers",
+           {{"constraints", Vec(report.ipopt.multipliers.constraints)},
+            {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
+            {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}}};
+}
+
+nlohmann::json VerificationJson(const Verification& verification) {
+  return {{"closure_error", verification.closure_error},
+          {"closure_scaled", verification.closure_scaled},
+          {"riccati_sweep_difference", verification.riccati_sweep_difference},
+          {"riccati_sweeps", verification.riccati_sweeps},
+          {"integrated_expected_cost_to_go", verification.integrated_expected_cost},
+          {"integrated_worst_case_cost_to_go", verification.integrated_worst_cost},
+          {"integrated_period", verification.integrated_period},
+          {"feedback_correction", verification.feedback_correction}};
+}
+
+}  // namespace
+
+bool LooksLikeResult(const nlohmann::json& document) {
+  return document.is_object() && document.contains("tape") && document.contains("problem");
+}
+
+nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, const Tape& tape,
+                          const std::optional<Verification>& verification) {
+  const HybridModel& model = *problem.model;
+  const CycleLayout& layout = report.layout;
   // A warm start embeds a whole previous result; echoing it would nest results without end, so
   // the echoed problem drops it and the result says where it started instead.
   nlohmann::json echoed = problem.source;
@@ -130,52 +179,19 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
        {{"index", Name(problem.tracking_index)},
         {"Q", Diagonal(problem.tracking.Q)},
         {"R", Diagonal(problem.tracking.R)}}},
-      {"tape", {{"t", tape.t}, {"x", x}, {"u", u}, {"S", S}}},
+      {"tape", TapeJson(tape)},
       {"nominal",
        {{"post_impact_knot", layout.post_impact_knot()},
         {"pre_impact_knot", layout.pre_impact_knot()},
         {"clearance_start_knot", layout.clearance_start},
         {"activation_knot", layout.activation_knot},
         {"period", tape.t[layout.pre_impact_knot()] - tape.t[layout.post_impact_knot()]}}},
-      {"samples", samples},
-      {"solver",
-       {{"status", report.ipopt.status_name},
-        {"iterations", report.ipopt.iterations},
-        {"smallest_cost_to_go_eigenvalue", report.smallest_cost_to_go_eigenvalue},
-        {"smallest_cost_to_go_eigenvalue_knot", report.smallest_cost_to_go_eigenvalue_knot},
-        {"seconds", report.ipopt.seconds},
-        {"evaluation_seconds", report.evaluation_seconds},
-        {"evaluations", report.evaluations},
-        {"hessian", Name(problem.solver.hessian)},
-        {"hessian_seconds", report.hessian_seconds},
-        {"hessian_evaluations", report.hessian_evaluations},
-        {"hessian_nonzeros", report.num_hessian_entries},
-        {"variables", report.num_variables},
-        {"constraints", report.num_constraints},
-        {"jacobian_nonzeros", report.num_jacobian_entries},
-        {"largest_violation",
-         {{"constraint", report.largest_violation.description},
-          {"amount", report.largest_violation.amount},
-          {"relative", report.largest_violation.relative}}},
-        // For warm starts of a program of the same size.
-        {"multipliers",
-         {{"constraints", Vec(report.ipopt.multipliers.constraints)},
-          {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
-          {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}}}},
+      {"samples", SamplesJson(problem, report, verification)},
+      {"solver", SolverJson(problem, report)},
   };
-  if (verification) {
-    out["integrated_objective_value"] = verification->integrated_objective;
-    out["verification"] = {{"closure_error", verification->closure_error},
-                           {"closure_scaled", verification->closure_scaled},
-                           {"riccati_sweep_difference", verification->riccati_sweep_difference},
-                           {"riccati_sweeps", verification->riccati_sweeps},
-                           {"integrated_expected_cost_to_go", verification->integrated_expected_cost},
-                           {"integrated_worst_case_cost_to_go", verification->integrated_worst_cost},
-                           {"integrated_period", verification->integrated_period},
-                           {"feedback_correction", verification->feedback_correction}};
-  } else {
-    out["integrated_objective_value"] = nullptr;
-  }
+  out["integrated_objective_value"] =
+      verification ? nlohmann::json(verification->integrated_objective) : nlohmann::json(nullptr);
+  if (verification) out["verification"] = VerificationJson(*verification);
   // The SLIP's reference (the paper's Fig. 7): the law against the deadbeat law of its own apex.
   if (const auto* slip = dynamic_cast<const Slip*>(&model)) {
     try {
