@@ -124,17 +124,6 @@ nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
             {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}}};
 }
 
-nlohmann::json VerificationJson(const Verification& verification) {
-  return {{"closure_error", verification.closure_error},
-          {"closure_scaled", verification.closure_scaled},
-          {"riccati_sweep_difference", verification.riccati_sweep_difference},
-          {"riccati_sweeps", verification.riccati_sweeps},
-          {"integrated_expected_cost_to_go", verification.integrated_expected_cost},
-          {"integrated_worst_case_cost_to_go", verification.integrated_worst_cost},
-          {"integrated_period", verification.integrated_period},
-          {"feedback_correction", verification.feedback_correction}};
-}
-
 }  // namespace
 
 bool LooksLikeResult(const nlohmann::json& document) {
@@ -189,9 +178,19 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
       {"samples", SamplesJson(problem, report, verification)},
       {"solver", SolverJson(problem, report)},
   };
-  out["integrated_objective_value"] =
-      verification ? nlohmann::json(verification->integrated_objective) : nlohmann::json(nullptr);
-  if (verification) out["verification"] = VerificationJson(*verification);
+  if (verification) {
+    out["integrated_objective_value"] = verification->integrated_objective;
+    out["verification"] = {{"closure_error", verification->closure_error},
+                           {"closure_scaled", verification->closure_scaled},
+                           {"riccati_sweep_difference", verification->riccati_sweep_difference},
+                           {"riccati_sweeps", verification->riccati_sweeps},
+                           {"integrated_expected_cost_to_go", verification->integrated_expected_cost},
+                           {"integrated_worst_case_cost_to_go", verification->integrated_worst_cost},
+                           {"integrated_period", verification->integrated_period},
+                           {"feedback_correction", verification->feedback_correction}};
+  } else {
+    out["integrated_objective_value"] = nullptr;
+  }
   // The SLIP's reference (the paper's Fig. 7): the law against the deadbeat law of its own apex.
   if (const auto* slip = dynamic_cast<const Slip*>(&model)) {
     try {
