@@ -6,6 +6,7 @@
 # factorisations with MUMPS, the line search).
 #   bench/solve_scaling.sh [RLC_BINARY] [METHOD ...]     prints a markdown table
 #   (default: build/release/server/rlc, methods exact limited_memory)
+#   RLC_IPOPT='{"mu_strategy": "monotone", "mu_init": 0.001}' bench/solve_scaling.sh   adds solver.ipopt
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rlc="${1:-build/release/server/rlc}"
@@ -18,11 +19,12 @@ printf '| Hessian | N | K | variables | constraints | status | verdict | iterati
 printf '|---|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n'
 run() {  # METHOD N K
   python3 - "$@" > "$dir/p.json" <<'PY'
-import json, sys
+import json, os, sys
 p = json.load(open("examples/compass_gait_robust.json"))
 p["solver"]["hessian"] = sys.argv[1]
 p["transcription"]["knots"] = int(sys.argv[2])
 p["terrain"]["samples"]["count"] = int(sys.argv[3])
+if os.environ.get("RLC_IPOPT"): p["solver"]["ipopt"] = json.loads(os.environ["RLC_IPOPT"])
 print(json.dumps(p))
 PY
   "$rlc" solve "$dir/p.json" -o "$dir/r.json" 2>/dev/null >/dev/null || true
