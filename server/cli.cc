@@ -35,10 +35,9 @@
 #include "server/store/open_job_store.h"
 #include "server/sweep.h"
 #include "server/worker.h"
-#include "models/slip.h"
 #include "solver/analysis.h"
-#include "solver/deadbeat.h"
 #include "solver/export.h"
+#include "solver/reference_law.h"
 #include "solver/simulator.h"
 
 namespace rlc {
@@ -126,17 +125,22 @@ int Passive(const CommandLine& line, std::ostream& out, std::ostream&) {
   return 0;
 }
 
-// The deadbeat law of the SLIP's nominal apex (its apex_height and apex_speed parameters) over the
-// problem's terrain range.
+// The deadbeat law of the model's nominal gait (the SLIP's apex) over the problem's terrain range,
+// for the families that register one (solver/reference_law.h).
 int Deadbeat(const CommandLine& line, std::ostream& out, std::ostream&) {
   const Flags& flags = line.flags;
   const Problem problem = ParseProblem(ReadJsonFile(line.argument));
-  const auto* slip = dynamic_cast<const Slip*>(problem.model.get());
-  if (!slip) throw InputError("/model/name", "the deadbeat law is defined for the slip model (got \"" + problem.model->name() + "\")");
+  const ReferenceLaw* law = FindReferenceLaw(problem.model->name(), "deadbeat");
+  if (!law) {
+    std::string families;
+    for (const ReferenceLaw& l : ReferenceLaws()) {
+      if (l.name == "deadbeat") families += (families.empty() ? "" : ", ") + l.model;
+    }
+    throw InputError("/model/name", "the deadbeat law is defined for the " + families + " model (got \"" +
+                                        problem.model->name() + "\")");
+  }
   const int points = static_cast<int>(flags.Integer("points", 21, 2, 10001));
-  const DeadbeatLaw law = ComputeDeadbeatLaw(*slip, slip->NominalApex(), problem.terrain_nominal,
-                                             problem.terrain.low(), problem.terrain.high(), points);
-  out << DeadbeatLawJson(law).dump(2) << "\n";
+  out << law->law(problem, points).dump(2) << "\n";
   return 0;
 }
 

@@ -106,4 +106,22 @@ nlohmann::json DeadbeatComparisonJson(const DeadbeatComparison& c) {
           {"max_difference_deg", c.max_difference * 180.0 / 3.14159265358979323846}};
 }
 
+ReferenceLaw SlipDeadbeatLaw() {
+  // Found by the family's name, so the model is a Slip (models/registry.cc makes "slip" ones only).
+  const auto slip = [](const Problem& problem) -> const Slip& { return dynamic_cast<const Slip&>(*problem.model); };
+  ReferenceLaw out;
+  out.model = Slip::kName;
+  out.name = "deadbeat";
+  out.law = [slip](const Problem& problem, int points) {
+    const Slip& model = slip(problem);
+    return DeadbeatLawJson(ComputeDeadbeatLaw(model, model.NominalApex(), problem.terrain_nominal,
+                                              problem.terrain.low(), problem.terrain.high(), points));
+  };
+  out.compare = [slip](const Problem& problem, const Tape& tape) {
+    return DeadbeatComparisonJson(CompareWithDeadbeat(slip(problem), tape, problem.terrain_nominal,
+                                                      problem.terrain.low(), problem.terrain.high()));
+  };
+  return out;
+}
+
 }  // namespace rlc

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "models/slip.h"
+#include "solver/reference_law.h"
 #include "solver/tape.h"
 
 namespace rlc {
@@ -51,5 +52,9 @@ struct DeadbeatComparison {
 DeadbeatComparison CompareWithDeadbeat(const Slip& model, const Tape& tape, double nominal, double low,
                                        double high, int count = 41);
 nlohmann::json DeadbeatComparisonJson(const DeadbeatComparison& comparison);
+
+// The SLIP's entry in ReferenceLaws(): "deadbeat", the law of the nominal apex (its apex_height and
+// apex_speed parameters) and a solved tape against the law of its own apex (the paper's Fig. 7).
+ReferenceLaw SlipDeadbeatLaw();
 
 }  // namespace rlc

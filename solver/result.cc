@@ -1,11 +1,9 @@
 #include "solver/result.h"
 
-#include "models/slip.h"
-#include "solver/deadbeat.h"
-
 #include "common/input_error.h"
 #include "common/json_reader.h"
 #include "solver/periodic_lqr.h"
+#include "solver/reference_law.h"
 
 namespace rlc {
 namespace {
@@ -191,13 +189,13 @@ nlohmann::json ResultJson(const Problem& problem, const SolveReport& report, con
   } else {
     out["integrated_objective_value"] = nullptr;
   }
-  // The SLIP's reference (the paper's Fig. 7): the law against the deadbeat law of its own apex.
-  if (const auto* slip = dynamic_cast<const Slip*>(&model)) {
+  // The family's reference laws (the SLIP's deadbeat law, the paper's Fig. 7) against the tape.
+  for (const ReferenceLaw& law : ReferenceLaws()) {
+    if (law.model != model.name()) continue;
     try {
-      out["deadbeat"] = DeadbeatComparisonJson(CompareWithDeadbeat(
-          *slip, tape, problem.terrain_nominal, problem.terrain.low(), problem.terrain.high()));
+      out[law.name] = law.compare(problem, tape);
     } catch (const std::runtime_error& e) {
-      out["deadbeat"] = {{"error", e.what()}};
+      out[law.name] = {{"error", e.what()}};
     }
   }
   return out;

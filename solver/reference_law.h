@@ -1,0 +1,33 @@
+#pragma once
+// Reference laws particular to a model family, which generic code (the result JSON, the CLI's
+// `deadbeat` command) finds by the model's family name without naming the model: today the SLIP's
+// deadbeat law (solver/deadbeat.h). Kept in solver/ because the laws use the solver's problem and
+// tape; models/ stays independent of them.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/problem.h"
+#include "solver/tape.h"
+
+namespace rlc {
+
+struct ReferenceLaw {
+  std::string model;  // the family, HybridModel::name()
+  std::string name;   // the result JSON's field and the CLI command: "deadbeat"
+  // The law of the problem's nominal gait over its terrain range at `points` points.
+  std::function<nlohmann::json(const Problem& problem, int points)> law;
+  // A solved tape's law against the reference; throws std::runtime_error when none can be formed.
+  std::function<nlohmann::json(const Problem& problem, const Tape& tape)> compare;
+};
+
+// Every family's reference laws, one line each in reference_law.cc.
+const std::vector<ReferenceLaw>& ReferenceLaws();
+
+// The law `name` of the family `model`, or nullptr when it has none.
+const ReferenceLaw* FindReferenceLaw(const std::string& model, const std::string& name);
+
+}  // namespace rlc
