@@ -246,6 +246,7 @@ TEST(RobustCycleTest, AFailedSolveNamesItsLargestViolation) {
   const nlohmann::json result = ResultJson(problem, report, tape, std::nullopt);
   EXPECT_EQ(result["status"], "failed");
   EXPECT_EQ(result["solver"]["largest_violation"]["constraint"], report.largest_violation.description);
+  EXPECT_FALSE(result.contains("deadbeat")) << "the compass gait has no reference law";
 }
 
 TEST(RobustCycleTest, NominalAloneGivesAPeriodicOrbitWhoseSEqualsTheSweep) {

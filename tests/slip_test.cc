@@ -2,6 +2,7 @@
 // and against bad states, its constant-angle gait, the deadbeat law, and the paper's section III-A
 // result: the robust program recovers the deadbeat law (slow suite).
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -15,6 +16,7 @@
 #include "solver/passive_gait.h"
 #include "solver/periodic_lqr.h"
 #include "solver/problem.h"
+#include "solver/result.h"
 #include "solver/robust_cycle.h"
 #include "solver/simulator.h"
 #include "solver/verification.h"
@@ -211,6 +213,33 @@ TEST(SlipTest, DeadbeatAnglesReturnTheApexOnEveryGround) {
   }
   EXPECT_NEAR(law.AngleAt(law.points[3].time_since_apex), law.points[3].angle, 1e-12);
   EXPECT_THROW(law.AngleAt(law.points.back().time_since_apex + 0.1), std::out_of_range);
+}
+
+// A SLIP result carries its deadbeat comparison, found by the family's name (solver/reference_law.h);
+// a one-iteration solve is tape enough.
+TEST(SlipTest, TheResultComparesTheTapeWithTheDeadbeatLaw) {
+  nlohmann::json doc = nlohmann::json::parse(test_support::ReadSourceFile("examples/slip_robust.json"));
+  doc["transcription"]["knots"] = 12;
+  doc["solver"]["max_iterations"] = 1;
+  const Problem problem = ParseProblem(doc);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const nlohmann::json result = ResultJson(problem, report, tape, std::nullopt);
+  const Slip& slip = dynamic_cast<const Slip&>(*problem.model);
+  ASSERT_TRUE(result.contains("deadbeat"));
+  // Not recomputed here (41 root findings take seconds): the law is of the tape's own apex, and
+  // its largest difference is the largest of the listed ones.
+  const nlohmann::json& d = result["deadbeat"];
+  ASSERT_FALSE(d.contains("error")) << d["error"];
+  const Slip::Apex apex = TapeApex(slip, tape);
+  EXPECT_EQ(d["deadbeat"]["apex_height"], apex.height);
+  EXPECT_EQ(d["deadbeat"]["apex_speed"], apex.speed);
+  ASSERT_EQ(d["time_since_apex"].size(), 41u);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < 41; ++i) {
+    largest = std::max(largest, std::fabs(d["optimised_angle"][i].get<double>() - d["deadbeat_angle"][i].get<double>()));
+  }
+  EXPECT_EQ(d["max_difference"], largest);
 }
 
 // The paper's section III-A: the general program, on examples/slip_robust.json, recovers the
