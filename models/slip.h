@@ -42,6 +42,8 @@ class Slip final : public AutoDiffModel<Slip, 5> {
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   // Ballistic flight: the angle of attack enters only the guard.
   bool FlowAffineInInput() const override { return true; }
+  // B = 0 (the input is not in the flow): no probe flows, and no allocation on the simulator's path.
+  void InputMatrixInto(const Eigen::VectorXd&, Eigen::MatrixXd& B) const override { B.setZero(); }
   int PhaseComponent() const override { return 3; }  // the phase is -ydot / g
   std::optional<std::string> FallReason(const Eigen::VectorXd& x, double h) const override;
   double Energy(const Eigen::VectorXd& x) const override;
