@@ -23,6 +23,15 @@ std::vector<int> Ranks(const std::vector<double>& keys) {
   return rank;
 }
 
+// The indices of a layout's samples in increasing order of value: a new sample set takes the
+// old one's knots (or ends) by rank.
+std::vector<int> SamplesByValue(const CycleLayout& layout) {
+  std::vector<int> order(layout.samples.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return layout.samples[a].value < layout.samples[b].value; });
+  return order;
+}
+
 }  // namespace
 
 void RequireKnotsForSamples(const Problem& problem, int K) {
@@ -163,6 +172,27 @@ CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallb
   return GuessFromCycleTape(problem, dense, gait.post_impact_state, layout);
 }
 
+CycleIterate RefinedInitialGuess(const Problem& problem, const CycleLayout& solved_layout, const Tape& solved_tape,
+                                 const std::vector<Eigen::VectorXd>& solved_post_impact, CycleLayout* layout) {
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  if (static_cast<int>(solved_layout.samples.size()) != K) {
+    throw std::invalid_argument("mesh refinement needs the same samples on both meshes");
+  }
+  RequireKnotsForSamples(problem, K);
+  const std::vector<int> old = SamplesByValue(solved_layout);
+  SampleEnds ends;
+  for (int n = 0; n < K; ++n) {
+    if (layout->samples[n].nominal) layout->nominal_sample = n;
+    const CycleSample& was = solved_layout.samples[old[n]];
+    ends.t_pre.push_back(solved_tape.t[was.pre_impact_knot]);
+    ends.x_pre.push_back(solved_tape.x[was.pre_impact_knot]);
+    ends.t_proj.push_back(solved_tape.t[was.projected_knot]);
+    ends.x_post.push_back(solved_post_impact[old[n]]);
+  }
+  return LayOutKnots(problem, solved_tape, ends, layout);
+}
+
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,
                                 Multipliers* multipliers) {
   const std::string where = "/initial_guess/result";
@@ -185,26 +215,11 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     throw InputError(where + "/samples", "must hold " + std::to_string(K) + " samples for a warm start (got " +
                                              std::to_string(loaded.layout.samples.size()) + ")");
   }
-  // Samples by rank of value: the new sample set keeps the old one's knots (or ends).
-  std::vector<int> old(K);
-  std::iota(old.begin(), old.end(), 0);
-  std::sort(old.begin(), old.end(),
-            [&](int a, int b) { return loaded.layout.samples[a].value < loaded.layout.samples[b].value; });
+  const std::vector<int> old = SamplesByValue(loaded.layout);
   if (loaded.tape.size() != N + 1) {
-    // Mesh refinement (or coarsening): the old cycle's ends kept, its tape resampled on the new
-    // knots. Its multipliers belong to a program of another size and are dropped.
-    RequireKnotsForSamples(problem, K);
-    SampleEnds ends;
-    for (int n = 0; n < K; ++n) {
-      if (layout->samples[n].nominal) layout->nominal_sample = n;
-      const CycleSample& was = loaded.layout.samples[old[n]];
-      ends.t_pre.push_back(loaded.tape.t[was.pre_impact_knot]);
-      ends.x_pre.push_back(loaded.tape.x[was.pre_impact_knot]);
-      ends.t_proj.push_back(loaded.tape.t[was.projected_knot]);
-      ends.x_post.push_back(loaded.post_impact[old[n]]);
-    }
+    // Its multipliers belong to a program of another size and are dropped.
     *multipliers = Multipliers{};
-    return LayOutKnots(problem, loaded.tape, ends, layout);
+    return RefinedInitialGuess(problem, loaded.layout, loaded.tape, loaded.post_impact, layout);
   }
   layout->knots = N;
   CycleIterate guess;

@@ -19,11 +19,16 @@ CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout);
 // nominal stage's iterations.
 CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallback& progress, CycleLayout* layout);
 
+// Mesh refinement (or coarsening): a solution of the same problem on another number of knots (its
+// layout, tape and post-impact states) laid out on this problem's knots, each sample's ends kept
+// and the tape resampled between them.
+CycleIterate RefinedInitialGuess(const Problem& problem, const CycleLayout& solved_layout, const Tape& solved_tape,
+                                 const std::vector<Eigen::VectorXd>& solved_post_impact, CycleLayout* layout);
+
 // A warm start from a previous result (read by LoadResult, errors under /initial_guess/result)
 // with the same number of samples: the new samples keep the old ones' knots by rank of value. With
 // the same number of knots the iterate is the result's and its Ipopt multipliers go to
-// `multipliers`; with another number (mesh refinement) each sample's ends are kept, the tape is
-// resampled on the new knots, and there are no multipliers.
+// `multipliers`; with another number it is RefinedInitialGuess, without multipliers.
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,
                                 Multipliers* multipliers);
 

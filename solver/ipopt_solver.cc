@@ -222,6 +222,12 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   // violations differ from rlc's.
   app->Options()->SetStringValue("nlp_scaling_method", "none");
   app->Options()->SetStringValue("sb", "yes");  // no banner
+  if (options.start_near_solution && !use_warm) {
+    app->Options()->SetStringValue("mu_strategy", "monotone");
+    app->Options()->SetNumericValue("mu_init", 1e-6);
+    app->Options()->SetNumericValue("bound_push", 1e-8);
+    app->Options()->SetNumericValue("bound_frac", 1e-8);
+  }
   if (use_warm) {
     app->Options()->SetStringValue("warm_start_init_point", "yes");
     app->Options()->SetNumericValue("mu_init", 1e-6);

@@ -32,6 +32,12 @@ struct IpoptOptions {
   // constraints' curvature (the paper's example did not converge in 3,000 iterations); 30
   // converges it in a few hundred.
   int limited_memory_history = 30;
+  // The start is a solution of a nearby program without its multipliers (the same problem on a
+  // coarser mesh): the barrier starts small and decreases monotonically, and the start is barely
+  // pushed into its bounds, so that Ipopt refines it instead of leaving it. With the cold settings
+  // the paper's example at N = 80 from its N = 34 solution ran out of 3,000 iterations; with these
+  // it takes 32 (BENCHMARKS.md, "Mesh refinement").
+  bool start_near_solution = false;
   nlohmann::json extra = nlohmann::json::object();  // further Ipopt options by name
 };
 

@@ -150,6 +150,25 @@ void ParseTracking(const nlohmann::json& value, const HybridModel& model, Proble
   tracking.Finish();
 }
 
+// transcription.mesh_refinement (at `pointer`): increasing knot counts, each at least 4 and below
+// the problem's `knots`.
+std::vector<int> ParseMeshRefinement(const nlohmann::json& meshes, const std::string& pointer, int knots) {
+  if (!meshes.is_array()) throw InputError(pointer, "must be an array of knot counts (got " + JsonTypeName(meshes) + ")");
+  std::vector<int> out;
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const std::string item_pointer = pointer + "/" + std::to_string(i);
+    const long long n = RequireInteger(meshes[i], item_pointer);
+    const long long lowest = out.empty() ? 4 : out.back() + 1;
+    if (n < lowest || n >= knots) {
+      throw InputError(item_pointer, "must be an integer in [" + std::to_string(lowest) + ", " + std::to_string(knots - 1) +
+                                         "]: the meshes increase, and each is coarser than /transcription/knots (got " +
+                                         std::to_string(n) + ")");
+    }
+    out.push_back(static_cast<int>(n));
+  }
+  return out;
+}
+
 // The states named by transcription.pinned_states (at `pointer`), as indices.
 std::vector<int> ParsePinnedStates(const nlohmann::json& pinned, const std::string& pointer, const HybridModel& model) {
   if (!pinned.is_array()) throw InputError(pointer, "must be an array of state names (got " + JsonTypeName(pinned) + ")");
@@ -196,6 +215,9 @@ void ParseTranscription(const nlohmann::json& value, const HybridModel& model, T
   RequireBelow(o.input_headroom, 1.0, t.PointerTo("input_headroom"));
   if (const nlohmann::json* pinned = t.Child("pinned_states")) {
     o.pinned_states = ParsePinnedStates(*pinned, t.PointerTo("pinned_states"), model);
+  }
+  if (const nlohmann::json* meshes = t.Child("mesh_refinement")) {
+    o.mesh_refinement = ParseMeshRefinement(*meshes, t.PointerTo("mesh_refinement"), o.knots);
   }
   t.Finish();
 }
@@ -471,7 +493,11 @@ Schema TranscriptionSchema(const TranscriptionOptions& transcription) {
                                                    transcription.min_phase_advance)},
                  {"input_headroom", WithDefault(Bounded(Number("share of the input limits kept free for feedback"), 0.0, false, 1.0, true),
                                                 transcription.input_headroom)},
-                 {"pinned_states", pinned}},
+                 {"pinned_states", pinned},
+                 {"mesh_refinement", {{"type", "array"},
+                                      {"items", {{"type", "integer"}, {"minimum", 4}, {"maximum", kMaxKnots - 1}}},
+                                      {"default", transcription.mesh_refinement},
+                                      {"description", "coarser knot counts solved first, increasing, each solution starting the next"}}}},
                  {}, "the collocation program");
 }
 

@@ -70,6 +70,11 @@ struct TranscriptionOptions {
   // The nominal tape's input stays within (1 - input_headroom) of the model's input limits, so
   // that the tracking controller, clipped at the limits themselves, keeps room for feedback.
   double input_headroom = 0.0;
+  // Mesh refinement: knot counts solved first, increasing and below `knots`, each solution starting
+  // the next mesh (the problem's own initial guess starts the first). From the passive guess the
+  // iterations grow fast with N; from a coarse solution they stay few (BENCHMARKS.md, "Mesh
+  // refinement").
+  std::vector<int> mesh_refinement;
 };
 
 // How Ipopt gets the Hessian of the Lagrangian: exactly (the model's third derivatives enter

@@ -95,13 +95,26 @@ nlohmann::json TapeJson(const Tape& tape) {
   return {{"t", tape.t}, {"x", x}, {"u", u}, {"S", S}};
 }
 
-// What Ipopt did: status, counts, times, the largest violation and the multipliers.
+// The meshes solved, coarsest first, the problem's own last.
+nlohmann::json MeshRefinementJson(const SolveReport& report) {
+  nlohmann::json meshes = nlohmann::json::array();
+  for (const MeshStage& stage : report.coarser_meshes) {
+    meshes.push_back({{"knots", stage.knots}, {"iterations", stage.iterations}, {"seconds", stage.seconds},
+                      {"status", stage.status}, {"objective", stage.objective}, {"succeeded", stage.success}});
+  }
+  meshes.push_back({{"knots", report.layout.knots}, {"iterations", report.ipopt.iterations}, {"seconds", report.ipopt.seconds},
+                    {"status", report.ipopt.status_name}, {"objective", report.objective}, {"succeeded", report.success}});
+  return meshes;
+}
+
+// What Ipopt did: status, counts (iterations and seconds over every mesh), times, the largest
+// violation and the multipliers (of the last mesh).
 nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
   return {{"status", report.ipopt.status_name},
-          {"iterations", report.ipopt.iterations},
+          {"iterations", report.total_iterations()},
           {"smallest_cost_to_go_eigenvalue", report.smallest_cost_to_go_eigenvalue},
           {"smallest_cost_to_go_eigenvalue_knot", report.smallest_cost_to_go_eigenvalue_knot},
-          {"seconds", report.ipopt.seconds},
+          {"seconds", report.total_seconds()},
           {"evaluation_seconds", report.evaluation_seconds},
           {"evaluations", report.evaluations},
           {"hessian", Name(problem.solver.hessian)},
@@ -119,7 +132,8 @@ nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
           {"multipliers",
            {{"constraints", Vec(report.ipopt.multipliers.constraints)},
             {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
-            {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}}};
+            {"upper_bounds", Vec(report.ipopt.multipliers.upper_bounds)}}},
+          {"mesh_refinement", MeshRefinementJson(report)}};
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
@@ -264,20 +265,14 @@ double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* kn
   return relative;
 }
 
-SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress) {
+namespace {
+
+// One mesh of the solve: the program built from `initial` on `layout` and solved.
+SolveReport SolveOnMesh(const Problem& problem, CycleLayout layout, CycleIterate initial, const Multipliers& warm,
+                        bool start_near_solution, const ProgressCallback& progress) {
   SolveReport report;
-  Multipliers warm;
-  switch (problem.initial_guess.type) {
-    case InitialGuessType::kResult:
-      report.initial = ResultInitialGuess(problem, problem.initial_guess.result, &report.layout, &warm);
-      break;
-    case InitialGuessType::kNominalGait:
-      report.initial = NominalGaitInitialGuess(problem, progress, &report.layout);
-      break;
-    case InitialGuessType::kPassive:
-      report.initial = PassiveInitialGuess(problem, &report.layout);
-      break;
-  }
+  report.layout = std::move(layout);
+  report.initial = std::move(initial);
   RobustCycleProgram program(problem, report.layout, report.initial);
   report.initial_objective = program.Objective(report.initial);
   report.initial_sample_costs = program.SampleCosts(report.initial);
@@ -286,6 +281,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   options.tolerance = problem.solver.tolerance;
   options.max_cpu_seconds = problem.solver.max_cpu_seconds;
   options.hessian_approximation = problem.solver.hessian == Hessian::kExact ? "exact" : "limited-memory";
+  options.start_near_solution = start_near_solution;
   options.extra = problem.solver.ipopt;
   NlpProblem& nlp = program.nlp();
   report.ipopt = SolveNlp(nlp, options, progress, warm);
@@ -309,6 +305,86 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   report.cost_to_go_definite = report.smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo;
   report.success = report.ipopt.converged && report.largest_violation.relative <= NlpProblem::kFeasibleViolation && report.cost_to_go_definite;
   return report;
+}
+
+// The problem's own starting point, on its own mesh.
+CycleIterate ProblemInitialGuess(const Problem& problem, const ProgressCallback& progress, CycleLayout* layout,
+                                 Multipliers* warm) {
+  switch (problem.initial_guess.type) {
+    case InitialGuessType::kResult: return ResultInitialGuess(problem, problem.initial_guess.result, layout, warm);
+    case InitialGuessType::kNominalGait: return NominalGaitInitialGuess(problem, progress, layout);
+    case InitialGuessType::kPassive: break;
+  }
+  return PassiveInitialGuess(problem, layout);
+}
+
+// Iterations and times counted on from the meshes solved before, so that progress reads as one solve.
+ProgressCallback Continued(const ProgressCallback& progress, int iterations_before, double seconds_before) {
+  if (!progress) return progress;
+  return [=](const IterationProgress& p) {
+    IterationProgress q = p;
+    q.iteration += iterations_before;
+    q.elapsed_seconds += seconds_before;
+    return progress(q);
+  };
+}
+
+}  // namespace
+
+int SolveReport::total_iterations() const {
+  int total = ipopt.iterations;
+  for (const MeshStage& stage : coarser_meshes) total += stage.iterations;
+  return total;
+}
+
+double SolveReport::total_seconds() const {
+  double total = ipopt.seconds;
+  for (const MeshStage& stage : coarser_meshes) total += stage.seconds;
+  return total;
+}
+
+SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress) {
+  // Mesh refinement: the coarser meshes first, each solution starting the next mesh; the problem's
+  // own starting point is used on the first mesh (and again on the next after a mesh that failed).
+  std::vector<MeshStage> stages;
+  std::optional<SolveReport> solved;  // the last coarser mesh, when it succeeded
+  int iterations = 0;
+  double seconds = 0.0;
+  std::vector<int> meshes = problem.transcription.mesh_refinement;
+  meshes.push_back(problem.transcription.knots);
+  for (std::size_t m = 0; m < meshes.size(); ++m) {
+    Problem on_mesh = problem;
+    on_mesh.transcription.knots = meshes[m];
+    on_mesh.transcription.mesh_refinement.clear();
+    on_mesh.solver.max_cpu_seconds = std::max(problem.solver.max_cpu_seconds - seconds, 1e-3);
+    const ProgressCallback continued = Continued(progress, iterations, seconds);
+    CycleLayout layout;
+    Multipliers warm;
+    CycleIterate initial;
+    if (solved) {
+      initial = RefinedInitialGuess(on_mesh, solved->layout, TapeOf(*problem.model, problem.lqr, solved->layout, solved->solution),
+                                    solved->solution.post_impact, &layout);
+    } else {
+      initial = ProblemInitialGuess(on_mesh, continued, &layout, &warm);
+    }
+    // A result of another mesh comes without multipliers, as a coarser mesh's solution does.
+    const bool near_solution = solved || (on_mesh.initial_guess.type == InitialGuessType::kResult && warm.empty());
+    SolveReport report = SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, continued);
+    if (m + 1 == meshes.size()) {
+      report.coarser_meshes = std::move(stages);
+      return report;
+    }
+    stages.push_back(MeshStage{meshes[m], report.ipopt.iterations, report.ipopt.seconds, report.ipopt.status_name,
+                               report.objective, report.success});
+    iterations += report.ipopt.iterations;
+    seconds += report.ipopt.seconds;
+    if (report.success) {
+      solved = std::move(report);
+    } else {
+      solved.reset();
+    }
+  }
+  throw std::logic_error("unreachable: the problem's own mesh is always solved");
 }
 
 }  // namespace rlc

@@ -63,6 +63,16 @@ class RobustCycleProgram {
 // the Riccati equation up to c0 and zero after).
 Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& layout, const CycleIterate& iterate);
 
+// A coarser mesh solved first (TranscriptionOptions::mesh_refinement).
+struct MeshStage {
+  int knots = 0;
+  int iterations = 0;
+  double seconds = 0.0;
+  std::string status;  // Ipopt's
+  double objective = 0.0;
+  bool success = false;  // as SolveReport::success; only a success starts the next mesh
+};
+
 struct SolveReport {
   IpoptOutcome ipopt;
   CycleLayout layout;
@@ -83,6 +93,10 @@ struct SolveReport {
   double hessian_seconds = 0.0;     // inside the Hessian's evaluations
   int hessian_evaluations = 0;
   int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0, num_hessian_entries = 0;
+  // Everything above is the problem's own mesh; these are the coarser ones solved before it.
+  std::vector<MeshStage> coarser_meshes;
+  int total_iterations() const;  // over every mesh
+  double total_seconds() const;
 };
 
 // A periodic solution of the Riccati equation with an eigenvalue below -kIndefiniteCostToGo times
@@ -95,7 +109,8 @@ inline constexpr double kIndefiniteCostToGo = 1e-4;
 // (+inf for none), and in *knot (if given) the k where it is.
 double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot);
 
-// Builds the program from the problem's initial guess and solves it. `progress` sees every Ipopt
+// Builds the program from the problem's initial guess and solves it; with mesh refinement, on each
+// coarser mesh first. `progress` sees every Ipopt
 // iteration and may stop the solve.
 SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress);
 

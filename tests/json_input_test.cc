@@ -361,6 +361,7 @@ TEST(ProblemSchemaTest, TheSchemasDefaultsAreTheParsersDefaults) {
       {"/transcription/min_phase_advance", t.min_phase_advance},
       {"/transcription/input_headroom", t.input_headroom},
       {"/transcription/pinned_states", t.pinned_states},
+      {"/transcription/mesh_refinement", t.mesh_refinement},
       {"/solver/hessian", Name(p.solver.hessian)},
       {"/solver/max_iterations", p.solver.max_iterations},
       {"/solver/tolerance", p.solver.tolerance},

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -395,6 +396,41 @@ TEST_F(RobustCycleSlowTest, WarmStartOnAFinerMeshConvergesQuicklyToTheFinerCycle
   const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
   const Verification v = VerifySolution(fine, refined.layout, tape);
   EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-3);
+  EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
+}
+
+// Issue "Speed": from the passive guess the paper's program at N = 80 takes about 2,900
+// iterations; solved on the N = 34 mesh first, the N = 80 program starts from that solution and
+// converges in 32 (BENCHMARKS.md, "Mesh refinement").
+TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution) {
+  nlohmann::json doc = PaperProblem();
+  doc["transcription"]["knots"] = 80;
+  doc["transcription"]["mesh_refinement"] = {34};
+  const Problem fine = ParseProblem(doc);
+  std::vector<int> streamed;
+  const SolveReport refined = SolveRobustCycle(fine, [&](const IterationProgress& p) {
+    streamed.push_back(p.iteration);
+    return true;
+  });
+  ASSERT_TRUE(refined.success) << refined.ipopt.status_name;
+  ASSERT_EQ(refined.layout.knots, 80);
+  ASSERT_EQ(refined.coarser_meshes.size(), 1u);
+  // The coarse mesh is the fixture's own solve, from the passive guess.
+  EXPECT_EQ(refined.coarser_meshes[0].knots, 34);
+  EXPECT_EQ(refined.coarser_meshes[0].iterations, report_->ipopt.iterations);
+  EXPECT_DOUBLE_EQ(refined.coarser_meshes[0].objective, report_->objective);
+  EXPECT_TRUE(refined.coarser_meshes[0].success);
+  EXPECT_LT(refined.ipopt.iterations, 60);
+  EXPECT_EQ(refined.total_iterations(), report_->ipopt.iterations + refined.ipopt.iterations);
+  // Progress reads as one solve: counted on across the meshes.
+  ASSERT_FALSE(streamed.empty());
+  EXPECT_TRUE(std::is_sorted(streamed.begin(), streamed.end()));
+  EXPECT_EQ(streamed.back(), refined.total_iterations());
+  // The N = 80 cycle (the cold N = 80 solve reaches 0.0165151, another local optimum 6e-4 away).
+  EXPECT_NEAR(refined.objective, 0.0165251, 2e-4 * 0.0165251);
+  const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
+  const Verification v = VerifySolution(fine, refined.layout, tape);
+  EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-4);
   EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
 }
 
