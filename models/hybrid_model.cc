@@ -76,4 +76,18 @@ void HybridModel::Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& u, 
   *B = d.jacobian.rightCols(num_inputs_);
 }
 
+nlohmann::json ViewerJson(const HybridModel& model) {
+  const ViewerSpec v = model.Viewer();
+  // The terrain parameter is a slope or a ground height (TerrainSpec).
+  const std::string terrain = model.Terrain().parameter == "slope" ? "slopes" : "ground heights";
+  return {{"words",
+           {{"impact", v.impact},
+            {"pre_impact", v.pre_impact},
+            {"post_impact", v.post_impact},
+            {"resets", v.resets},
+            {"terrain", terrain}}},
+          {"recording", v.recording},
+          {"phase", {{"view", Name(v.phase_view)}, {"label", v.phase_label}}}};
+}
+
 }  // namespace rlc

@@ -68,6 +68,29 @@ struct TerrainSpec {
   double upper;
 };
 
+// How the viewer presents the model, so that it names no model: its words for a step's events and
+// the figures of its phase tab (published with the model by ViewerJson, below). The defaults are
+// the paper's walker's: an impact with an instantaneous reset, each coordinate against its rate
+// (Fig. 9). A model whose event is not an impact declares its own (the SLIP: touchdown, lift-off,
+// the whole stance as the reset, its flight drawn as in Fig. 6).
+struct ViewerSpec {
+  enum class PhaseView { kCoordinates, kFlight };
+  std::string impact = "impact";            // the guard's event
+  std::string pre_impact = "pre-impact";    // the state at it
+  std::string post_impact = "post-impact";  // the state after the reset
+  std::string resets = "impacts";           // the resets, the gaps of a recorded trajectory
+  // What a recorded step holds, for a reset that is not an instant (else empty): the rollouts say it.
+  std::string recording;
+  // The phase tab: each coordinate against its rate, or (kFlight) a point mass's flight against its
+  // vertical velocity, the phase of the flight (states y, xdot, ydot); and the tab's label.
+  PhaseView phase_view = PhaseView::kCoordinates;
+  std::string phase_label = "Phase portraits";
+};
+constexpr auto JsonNames(ViewerSpec::PhaseView) {
+  using enum ViewerSpec::PhaseView;
+  return std::to_array<std::pair<ViewerSpec::PhaseView, const char*>>({{kCoordinates, "coordinates"}, {kFlight, "flight"}});
+}
+
 class HybridModel {
  public:
   HybridModel(std::string name, int num_states, int num_inputs, std::vector<ParameterSpec> specs,
@@ -94,8 +117,11 @@ class HybridModel {
   virtual std::vector<std::string> InputUnits() const = 0;
   virtual TerrainSpec Terrain() const = 0;
   // What the viewer needs to draw the model: {"type": "links", ...} (a planar link tree, drawn by
-  // forward kinematics from the state) or {"type": "slip", "rest_length": l0}.
+  // forward kinematics from the state) or {"type": "spring_leg", "rest_length": l0} (a point mass
+  // on a massless spring leg).
   virtual nlohmann::json DrawingJson() const = 0;
+  // The viewer's words and phase figures for the model (a walker's unless it says otherwise).
+  virtual ViewerSpec Viewer() const { return {}; }
 
   // Values, on the hot paths of the simulator.
   virtual Eigen::VectorXd Flow(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const = 0;
@@ -173,6 +199,11 @@ class HybridModel {
   Eigen::VectorXd input_lower_;
   Eigen::VectorXd input_upper_;
 };
+
+// The model's Viewer() as GET /api/v1/models and a solve's phase data publish it: {"words":
+// {"impact", "pre_impact", "post_impact", "resets", "terrain"}, "recording", "phase": {"view",
+// "label"}}, "terrain" naming the terrain's values as figures do ("slopes", "ground heights").
+nlohmann::json ViewerJson(const HybridModel& model);
 
 // Derives every derivative of HybridModel from templated closed forms in Derived:
 //   template <typename T> VectorX<T> DoFlow(const VectorX<T>& x, const VectorX<T>& u) const;

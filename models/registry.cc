@@ -112,7 +112,8 @@ ModelEntry ParameterFamily(std::string description) {
             {"input_units", standard->InputUnits()},
             {"input_limits", {standard->input_lower()[0], standard->input_upper()[0]}},
             {"terrain", TerrainJson(standard->Terrain())},
-            {"drawing", standard->DrawingJson()}};
+            {"drawing", standard->DrawingJson()},
+            {"viewer", ViewerJson(*standard)}};
   return e;
 }
 

@@ -22,7 +22,7 @@ struct ModelEntry {
   // Builds the model from its JSON object at `pointer` (errors name the field below it).
   std::function<std::unique_ptr<HybridModel>(const nlohmann::json& model, const std::string& pointer)> make;
   // What GET /api/v1/models says of the family (its parameters or description schema, names,
-  // units, terrain), for the viewer and for clients.
+  // units, terrain, drawing and the viewer's words), for the viewer and for clients.
   nlohmann::json info;
   // The JSON Schema (OpenAPI 3.0 dialect) of the family's "model" object in a problem, which the
   // problem's schema (ProblemSchema) embeds.

@@ -38,7 +38,18 @@ class Slip final : public AutoDiffModel<Slip, 5> {
   std::vector<std::string> InputNames() const override { return {"angle_of_attack"}; }
   std::vector<std::string> StateUnits() const override { return {"m", "m", "m/s", "m/s"}; }
   std::vector<std::string> InputUnits() const override { return {"rad"}; }
-  nlohmann::json DrawingJson() const override { return {{"type", "slip"}, {"rest_length", l0_}}; }
+  nlohmann::json DrawingJson() const override { return {{"type", "spring_leg"}, {"rest_length", l0_}}; }
+  // A runner's words: the guard is the touchdown and the reset the whole stance, so a recorded
+  // step is a flight, drawn against its vertical velocity as in the paper's Fig. 6.
+  ViewerSpec Viewer() const override {
+    return {.impact = "touchdown",
+            .pre_impact = "touchdown",
+            .post_impact = "lift-off",
+            .resets = "stances",
+            .recording = "A SLIP step records its flight; the stance is the reset, so each gap is a stance",
+            .phase_view = ViewerSpec::PhaseView::kFlight,
+            .phase_label = "Flight phase (Fig. 6)"};
+  }
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   // Ballistic flight: the angle of attack enters only the guard.
   bool FlowAffineInInput() const override { return true; }

@@ -676,7 +676,11 @@ HttpResponse Api::GetExamples(const HttpRequest&, const std::vector<std::string>
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
-  return JsonResponse(200, {{"models", ModelRegistryJson()}});
+  nlohmann::json models = ModelRegistryJson();
+  for (nlohmann::json& family : models) {
+    if (family.contains("viewer")) family["viewer"] = ViewerWithLaws(family["viewer"], family.at("name"));
+  }
+  return JsonResponse(200, {{"models", models}});
 }
 
 HttpResponse Api::DescribeModel(const HttpRequest& request, const std::vector<std::string>&) const {

@@ -311,7 +311,8 @@ Schema SweepTableSchema() {
                 {}, "A sweep's table, one row per point");
 }
 
-// What the viewer draws a model from (HybridModel::DrawingJson): a planar link tree or the SLIP.
+// What the viewer draws a model from (HybridModel::DrawingJson): a planar link tree or a point mass
+// on a spring leg.
 Schema DrawingSchema() {
   const Schema vector = {{"type", "array"}, {"items", Type("number")}, {"minItems", 2}, {"maxItems", 2},
                          {"description", "(along, across) in the link's frame (models/planar_robot.h)"}};
@@ -326,7 +327,7 @@ Schema DrawingSchema() {
                               {"masses", ArrayOf(vector)},
                               {"points", {{"type", "object"}, {"additionalProperties", vector}}}},
                              {"coordinate_sign", "angle_offset", "points"});
-  return Record({{"type", Enum({"links", "slip"})},
+  return Record({{"type", Enum({"links", "spring_leg"})},
                  {"angles", Enum({"absolute", "relative"})},
                  {"links", ArrayOf(link)},
                  {"stance_foot", point},
@@ -335,7 +336,24 @@ Schema DrawingSchema() {
                 {"angles", "links", "stance_foot", "swing_foot", "rest_length"},
                 "links: a planar tree drawn by forward kinematics from the state (each link's angle "
                 "coordinate_sign * q[coordinate] + angle_offset, added to its parent's when angles are relative); "
-                "slip: a point mass on a leg of rest_length");
+                "spring_leg: a point mass on a massless spring leg of rest_length");
+}
+
+// How the viewer presents a model (HybridModel::Viewer, ViewerWithLaws), so that it names none.
+Schema ViewerSchema() {
+  const Schema words = Record({{"impact", {{"type", "string"}, {"description", "the guard's event: impact, touchdown"}}},
+                               {"pre_impact", {{"type", "string"}, {"description", "the state at it"}}},
+                               {"post_impact", {{"type", "string"}, {"description", "the state after the reset"}}},
+                               {"resets", {{"type", "string"}, {"description", "the resets, the gaps of a recorded trajectory"}}},
+                               {"terrain", {{"type", "string"}, {"description", "the terrain's values: slopes, ground heights"}}}});
+  const Schema law = Record({{"name", {{"type", "string"}, {"description", "the result's field holding it"}}},
+                             {"label", {{"type", "string"}, {"description", "the tab that draws it"}}}});
+  return Record({{"words", words},
+                 {"recording", {{"type", "string"}, {"description", "what a recorded step holds when the reset is not an instant, or empty"}}},
+                 {"phase", Record({{"view", Enum(Names<ViewerSpec::PhaseView>())}, {"label", Type("string")}},
+                                  {}, "the phase tab: each coordinate against its rate, or a point mass's flight")},
+                 {"laws", {{"type", "array"}, {"items", law}, {"description", "the family's reference laws, each an extra tab"}}}},
+                {}, "The model's words for a step's events and the views the viewer draws of it");
 }
 
 Schema PhaseDataSchema() {
@@ -358,6 +376,7 @@ Schema PhaseDataSchema() {
                  {"input_names", Strings()},
                  {"input_units", Strings()},
                  {"drawing", DrawingSchema()},
+                 {"viewer", ViewerSchema()},
                  {"terrain_unit", Type("string")},
                  {"pairs", ArrayOf(pair)},
                  {"control", Record({{"t", Numbers()},
@@ -365,7 +384,7 @@ Schema PhaseDataSchema() {
                                      {"inputs", ArrayOf(input)}})},
                  {"nominal_cycle", Record({{"start", Type("number")}, {"end", Type("number")}})}},
                 {}, "Each coordinate against its rate along the tape, with the samples' impacts (the paper's Fig. 9), "
-                    "the control, and the model's names, units and drawing");
+                    "the control, and the model's names, units, drawing and viewer block");
 }
 
 Schema ModelListSchema() {
@@ -398,7 +417,8 @@ Schema ModelListSchema() {
                                                               {"units", Strings()},
                                                               {"minimum", Type("number")},
                                                               {"maximum", Type("number")}})},
-                                          {"drawing", DrawingSchema()}});
+                                          {"drawing", DrawingSchema()},
+                                          {"viewer", ViewerSchema()}});
   const Schema described_family = Record({{"name", Type("string")},
                                           {"kind", Enum({"description"})},
                                           {"description", Type("string")},
@@ -425,8 +445,10 @@ Schema ModelDescriptionSchema() {
                                      {"units", Strings()},
                                      {"minimum", Type("number")},
                                      {"maximum", Type("number")}})},
-                 {"drawing", DrawingSchema()}},
-                {}, "The model's states, inputs and their units and limits, its terrain parameter and range, and its drawing");
+                 {"drawing", DrawingSchema()},
+                 {"viewer", ViewerSchema()}},
+                {}, "The model's states, inputs and their units and limits, its terrain parameter and range, its drawing "
+                    "and how the viewer presents it");
 }
 
 Schema ErrorSchema() {

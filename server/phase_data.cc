@@ -1,5 +1,6 @@
 #include "server/phase_data.h"
 
+#include "solver/reference_law.h"
 #include "solver/result.h"
 
 namespace rlc {
@@ -9,7 +10,13 @@ nlohmann::json ModelFiguresJson(const HybridModel& model) {
           {"state_units", model.StateUnits()},
           {"input_names", model.InputNames()},
           {"input_units", model.InputUnits()},
-          {"drawing", model.DrawingJson()}};
+          {"drawing", model.DrawingJson()},
+          {"viewer", ViewerWithLaws(ViewerJson(model), model.name())}};
+}
+
+nlohmann::json ViewerWithLaws(nlohmann::json viewer, const std::string& family) {
+  viewer["laws"] = ReferenceLawsJson(family);
+  return viewer;
 }
 
 nlohmann::json PhaseData(const nlohmann::json& result, int points_per_interval) {

@@ -112,6 +112,7 @@ ReferenceLaw SlipDeadbeatLaw() {
   ReferenceLaw out;
   out.model = Slip::kName;
   out.name = "deadbeat";
+  out.label = "Leg-angle law (Fig. 7)";
   out.law = [slip](const Problem& problem, int points) {
     const Slip& model = slip(problem);
     return DeadbeatLawJson(ComputeDeadbeatLaw(model, model.NominalApex(), problem.terrain_nominal,

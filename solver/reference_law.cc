@@ -16,4 +16,12 @@ const ReferenceLaw* FindReferenceLaw(const std::string& model, const std::string
   return nullptr;
 }
 
+nlohmann::json ReferenceLawsJson(const std::string& model) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const ReferenceLaw& law : ReferenceLaws()) {
+    if (law.model == model) out.push_back({{"name", law.name}, {"label", law.label}});
+  }
+  return out;
+}
+
 }  // namespace rlc

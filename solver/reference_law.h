@@ -18,6 +18,7 @@ namespace rlc {
 struct ReferenceLaw {
   std::string model;  // the family, HybridModel::name()
   std::string name;   // the result JSON's field and the CLI command: "deadbeat"
+  std::string label;  // the viewer's tab that draws it: "Leg-angle law (Fig. 7)"
   // The law of the problem's nominal gait over its terrain range at `points` points.
   std::function<nlohmann::json(const Problem& problem, int points)> law;
   // A solved tape's law against the reference; throws std::runtime_error when none can be formed.
@@ -29,5 +30,8 @@ const std::vector<ReferenceLaw>& ReferenceLaws();
 
 // The law `name` of the family `model`, or nullptr when it has none.
 const ReferenceLaw* FindReferenceLaw(const std::string& model, const std::string& name);
+
+// The family's laws as the viewer lists its extra tabs: [{"name", "label"}] (empty for most).
+nlohmann::json ReferenceLawsJson(const std::string& model);
 
 }  // namespace rlc

@@ -808,6 +808,8 @@ TEST_F(ApiTest, PhaseDataCarryTheModelsNamesUnitsDrawingAndEveryInput) {
   EXPECT_EQ(phase.at("drawing"), drawing);
   EXPECT_EQ(drawing.at("type"), "links");
   EXPECT_EQ(drawing.at("links").size(), 2u);
+  EXPECT_EQ(phase.at("viewer").at("words").at("impact"), "impact");  // a walker's words
+  EXPECT_EQ(phase.at("viewer").at("phase").at("view"), "coordinates");
 
   const json& tape = solved.result.at("tape");
   const json& control = phase.at("control");
@@ -836,7 +838,7 @@ TEST_F(ApiTest, PhaseDataCarryTheModelsNamesUnitsDrawingAndEveryInput) {
   const json models = BodyOf(Handle(Request("GET", "/api/v1/models"))).at("models");
   const auto entry = std::find_if(models.begin(), models.end(), [](const json& m) { return m.at("name") == "compass_gait"; });
   ASSERT_NE(entry, models.end());
-  for (const char* key : {"state_names", "state_units", "input_names", "input_units", "drawing"}) {
+  for (const char* key : {"state_names", "state_units", "input_names", "input_units", "drawing", "viewer"}) {
     EXPECT_EQ(compass_phase.at(key), entry->at(key)) << key;
   }
 }
@@ -1043,6 +1045,51 @@ TEST_F(ApiTest, DescribeSaysWhatAModelIsBeforeASolve) {
     }
   }
   EXPECT_EQ(Dump(), before);
+}
+
+// How the viewer presents a model is declared by the model and published with it (HybridModel::
+// Viewer, the reference laws of solver/reference_law.h), so that the viewer names no model: the
+// SLIP's touchdown words, its flight portraits and its leg-angle law tab; a walker's impact words,
+// whatever robot it is (the five-link biped on ground heights says "ground heights").
+TEST_F(ApiTest, ModelsSayHowTheViewerPresentsThem) {
+  const json models = BodyOf(Handle(Request("GET", "/api/v1/models"))).at("models");
+  const auto family = [&](const std::string& name) {
+    const auto it = std::find_if(models.begin(), models.end(), [&](const json& m) { return m.at("name") == name; });
+    return it == models.end() ? json() : *it;
+  };
+  const json walker_words = {{"impact", "impact"}, {"pre_impact", "pre-impact"}, {"post_impact", "post-impact"},
+                             {"resets", "impacts"}, {"terrain", "slopes"}};
+  const json compass = family("compass_gait").at("viewer");
+  EXPECT_EQ(compass.at("words"), walker_words);
+  EXPECT_EQ(compass.at("recording"), "");
+  EXPECT_EQ(compass.at("phase"), (json{{"view", "coordinates"}, {"label", "Phase portraits"}}));
+  EXPECT_EQ(compass.at("laws"), json::array());
+
+  const json slip = family("slip").at("viewer");
+  EXPECT_EQ(slip.at("words"), (json{{"impact", "touchdown"}, {"pre_impact", "touchdown"}, {"post_impact", "lift-off"},
+                                    {"resets", "stances"}, {"terrain", "ground heights"}}));
+  EXPECT_EQ(slip.at("recording"), "A SLIP step records its flight; the stance is the reset, so each gap is a stance");
+  EXPECT_EQ(slip.at("phase"), (json{{"view", "flight"}, {"label", "Flight phase (Fig. 6)"}}));
+  EXPECT_EQ(slip.at("laws"), (json{{{"name", "deadbeat"}, {"label", "Leg-angle law (Fig. 7)"}}}));
+  // The drawing says its kind of geometry, not the model's name.
+  EXPECT_EQ(family("slip").at("drawing").at("type"), "spring_leg");
+  // A family described per problem has no words of its own; each of its robots has.
+  EXPECT_FALSE(family("planar_robot").contains("viewer"));
+
+  // A model's description says the same as the registry, and a described robot's are a walker's
+  // on its own terrain.
+  const auto describe = [&](const json& model) {
+    return BodyOf(Handle(Request("POST", "/api/v1/models/describe", json{{"model", model}}.dump())));
+  };
+  EXPECT_EQ(describe({{"name", "slip"}}).at("viewer"), slip);
+  EXPECT_EQ(describe({{"name", "compass_gait"}}).at("viewer"), compass);
+  const json five = describe(ExampleModel("five_link_biped_stairs.json")).at("viewer");
+  json five_words = walker_words;
+  five_words["terrain"] = "ground heights";
+  EXPECT_EQ(five.at("words"), five_words);
+  EXPECT_EQ(five.at("phase").at("view"), "coordinates");
+  EXPECT_EQ(five.at("laws"), json::array());
+  EXPECT_EQ(describe(ExampleModel("compass_gait_links.json")).at("viewer").at("words"), walker_words);
 }
 
 TEST_F(ApiTest, HealthAndReadiness) {

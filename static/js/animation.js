@@ -54,8 +54,9 @@ export function stateAt(step, tau) {
   return x[lo].map((v, i) => v + a * (x[hi][i] - v));
 }
 
-// What the animation needs of a model: its geometry from a walker, the pose at a time, one frame,
-// the heads-up words, and what the test reads of each step.
+// What the animation needs of a model, by the kind of its drawing (the phase data's drawing.type):
+// its geometry from a walker, the pose at a time, one frame, the heads-up words, and what the test
+// reads of each step. A link tree (any walker), or a point mass on a spring leg (the SLIP runner).
 const SCENES = {
   links: {
     title: 'Walker on the terrain',
@@ -66,7 +67,7 @@ const SCENES = {
     terrainText: (step, unit, pose, geometry) => `${geometry.slope ? 'slope' : 'ground'} ${linkTerrainText(step, unit, geometry.slope)}`,
     stepInfo: (s) => ({ terrain: s.terrain, foot: s.foot, nextFoot: s.nextFoot || null, impact: s.impact, duration: s.duration }),
   },
-  slip: {
+  spring_leg: {
     title: 'Runner on the ground heights',
     who: 'runner',
     geometry: (walker, { result }) => runnerGeometry(walker, result),
@@ -217,7 +218,7 @@ export function mountAnimation(panel, { id, result, phase, shared }) {
     const atEnd = time >= geometry.duration - 1e-9;
     const who = walkerIndex === 'tape' ? 'nominal tape' : `${scene.who} ${walkerIndex + 1}`;
     let text = `${who} · step ${pose.step + 1} of ${geometry.steps.length} ${walkerIndex === 'tape' ? 'cycles' : 'recorded'} · ${scene.terrainText(step, unit, pose, geometry)} · t = ${time.toFixed(3)} s`;
-    if (atEnd) text += walker.survived || step.impact ? ' · end of the steps' : ` · fell: ${fallReasonText(result.model.name, walker.fall_reason)}`;
+    if (atEnd) text += walker.survived || step.impact ? ' · end of the steps' : ` · fell: ${fallReasonText(phase.viewer.words, walker.fall_reason)}`;
     ctx.textAlign = 'left';
     ctx.font = '14px system-ui, sans-serif';
     ctx.fillStyle = COLORS.black;

@@ -5,7 +5,7 @@
 import { api, listAll } from './api.js';
 import { axis, chartCard, lineDataset, makeChart, pointDataset, SERIES, withAlpha, xy } from './charts.js';
 import { el, formatNumber, formatTime, tableWrap } from './dom.js';
-import { eventWords, inputDisplay, stateTitle, withUnit } from './figures.js';
+import { inputDisplay, stateTitle, withUnit } from './figures.js';
 import { labelText, SameModelSelection, terrainRangeText, weightsText } from './summary.js';
 
 const MAX_COMPARED = SERIES.length;
@@ -80,8 +80,7 @@ export async function mountCompare(view, ctx, ids) {
 
   const grid = el('div', { class: 'chart-grid' });
   output.append(grid);
-  const model = loaded[0].result.model.name;
-  const words = eventWords(model);
+  const words = loaded[0].phase.viewer.words;
   loaded[0].phase.pairs.forEach((pair, p) => {
     const id = `compare-${pair.name}`;
     const { card, canvas } = chartCard(`Phase portraits: ${pair.name}`, id, {

@@ -22,19 +22,14 @@ export function inputDisplay(unit) {
   return { unit, scale: 1 };
 }
 
-// A model's events in its own words: the compass gait's impact is the SLIP runner's touchdown,
-// and its post-impact state the runner's lift-off.
-export function eventWords(model) {
-  if (model === 'slip') {
-    return { impact: 'touchdown', pre_impact: 'touchdown', post_impact: 'lift-off', impacts: 'stances' };
-  }
-  return { impact: 'impact', pre_impact: 'pre-impact', post_impact: 'post-impact', impacts: 'impacts' };
-}
+// A model's events are said in its own words, which the model declares (HybridModel::Viewer) and
+// the phase data carry as viewer.words: {impact, pre_impact, post_impact, resets, terrain} (a
+// walker's impact is the runner's touchdown, its post-impact state the runner's lift-off).
 
 // A fall reason of the simulator (which speaks of impacts) in the model's words.
-export function fallReasonText(model, reason) {
-  if (typeof reason !== 'string' || model !== 'slip') return reason;
-  return reason.replace(/\bimpact\b/g, 'touchdown');
+export function fallReasonText(words, reason) {
+  if (typeof reason !== 'string') return reason;
+  return reason.replace(/\bimpact\b/g, words.impact);
 }
 
 function sampleTooltip(unit) {
@@ -283,12 +278,12 @@ function thin(items, n) {
   return Array.from({ length: n }, (_, i) => items[Math.round((i * (items.length - 1)) / (n - 1))]);
 }
 
-export function renderSamplesTable(container, result) {
+export function renderSamplesTable(container, result, words) {
   const unit = result.terrain.unit;
   container.append(el('section', { class: 'card' },
     el('div', { class: 'card-head' }, el('h3', { text: 'Terrain samples' })),
     tableWrap(el('table', { class: 'jobs', id: 'samples-table' },
-      el('thead', {}, el('tr', {}, ['terrain', 'probability', result.model.name === 'slip' ? 'touchdown knot' : 'pre-impact knot', 'projected knot', 'cost', 'integrated cost']
+      el('thead', {}, el('tr', {}, ['terrain', 'probability', `${words.pre_impact} knot`, 'projected knot', 'cost', 'integrated cost']
         .map((h) => el('th', { scope: 'col', class: h === 'terrain' ? '' : 'num', text: h === 'terrain' ? `${result.terrain.parameter} (${unit})` : h })))),
       el('tbody', {}, result.samples.map((s) => el('tr', { class: s.nominal ? 'nominal' : '' },
         el('td', { text: `${formatNumber(s.value)}${s.nominal ? ' (nominal)' : ''}` }),
@@ -301,9 +296,9 @@ export function renderSamplesTable(container, result) {
 
 // Every input against time as the model names it (the first keyed "u", the others "u1", "u2"...),
 // in its unit (an angle in degrees).
-export function renderControl(container, phase, result, id = 'control') {
+export function renderControl(container, phase, id = 'control') {
   const inputs = phase.control.inputs.map((input) => ({ ...input, ...inputDisplay(input.unit) }));
-  const words = eventWords(result.model.name);
+  const words = phase.viewer.words;
   const what = inputs.length === 1 ? inputs[0].name : `${inputs.length} inputs`;
   const limits = inputs.map((u) => `${inputs.length > 1 ? `${u.name} ` : ''}[${u.limits.map((v) => formatNumber(v * u.scale, 4)).join(', ')}]${u.unit ? ` ${u.unit}` : ''}`);
   const { card, canvas } = chartCard(`Control: ${what} against time`, id, {

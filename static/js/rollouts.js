@@ -20,6 +20,7 @@ export function terrainRange(problem) {
 
 export function mountRollouts(panel, { id, result, phase, shared, models }) {
   const unit = result.terrain.unit;
+  const words = phase.viewer.words;  // the model's (HybridModel::Viewer)
   const [lo, hi] = terrainRange(result.problem);
   const fields = {};
   const num = (name, label, value, hint, pointer, attrs = {}) => {
@@ -60,7 +61,7 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     el('section', { class: 'card' },
       el('div', { class: 'card-head' }, el('h3', { text: 'Rough-terrain rollouts' }),
         el('div', { class: 'toolbar' }, el('label', { for: 'previous-simulations', class: 'toolbar-label', text: 'Show:' }), previous)),
-      el('p', { class: 'hint', text: `Walkers track the tape with the time-varying LQR controller on ${result.model.name === 'slip' ? 'ground heights' : 'slopes'} drawn per step; recorded walkers' trajectories are drawn over the nominal tape (the paper's Figs. 10 and 11)${result.model.name === 'slip' ? '. A SLIP step records its flight; the stance is the reset, so each gap is a stance' : ''}.` }),
+      el('p', { class: 'hint', text: `Walkers track the tape with the time-varying LQR controller on ${words.terrain} drawn per step; recorded walkers' trajectories are drawn over the nominal tape (the paper's Figs. 10 and 11)${phase.viewer.recording ? `. ${phase.viewer.recording}` : ''}.` }),
       form),
     output);
 
@@ -209,7 +210,7 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     const reasons = {};
     for (const w of sim.walkers) {
       if (!w.survived) {
-        const reason = fallReasonText(result.model.name, w.fall_reason);
+        const reason = fallReasonText(words, w.fall_reason);
         reasons[reason] = (reasons[reason] || 0) + 1;
       }
     }
@@ -228,7 +229,7 @@ export function mountRollouts(panel, { id, result, phase, shared, models }) {
     phase.pairs.forEach((pair, i) => {
       const idChart = `rollout-${pair.name}`;
       const { card, canvas } = chartCard(`Rollouts: ${pair.name}`, idChart, {
-        description: `${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'} (gaps at ${result.model.name === 'slip' ? 'stances' : 'impacts'}) over the nominal tape.`,
+        description: `${recorded.length} recorded walker${recorded.length === 1 ? '' : 's'} (gaps at ${words.resets}) over the nominal tape.`,
         height: 380,
       });
       card.dataset.figure = idChart;

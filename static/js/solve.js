@@ -19,9 +19,27 @@ const TABS = [
   ['animation', 'Animation'],
 ];
 const FINISHED = new Set(['succeeded', 'failed', 'cancelled']);
-// Tabs that only some models have, and model-specific tab names (the paper's figure numbers).
-const MODEL_TABS = { law: ['slip'] };
-const TAB_LABELS = { slip: { phase: 'Flight phase (Fig. 6)', law: 'Leg-angle law (Fig. 7)' } };
+
+// What the phase tab draws, by the view the model declares (the phase data's viewer.phase.view,
+// HybridModel::Viewer): each coordinate against its rate as in the paper's Fig. 9, or a point
+// mass's flight against its vertical velocity as in Fig. 6.
+const PHASE_VIEWS = {
+  coordinates(panel, { result, phase, words }) {
+    panel.append(el('p', { class: 'hint', text: `Markers as in the paper's Fig. 9: the nominal tape, its part that may hit the ground (from the first ${words.pre_impact} knot), the ${words.pre_impact} states of the terrain samples (red circles), their ${words.post_impact} states (black plus signs) and the knots they are projected onto (green asterisks).` }));
+    renderPickedPortrait(panel, phase);
+    renderPhasePortraits(panel, phase);
+    renderSamplesTable(panel, result, words);
+  },
+  flight(panel, { result, phase, words }) {
+    panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples (red circles), their lift-off states (black plus signs) and the knots they are projected onto (green asterisks; by vertical velocity, i.e. the time since the apex). A robust gait puts every lift-off on the nominal tape.' }));
+    renderFlightPortraits(panel, phase);
+    renderPickedPortrait(panel, phase, { labels: FLIGHT_LABELS });
+    renderSamplesTable(panel, result, words);
+  },
+};
+// The reference laws this viewer draws, by the law's name (the phase data's viewer.laws, each
+// with its tab's label; solver/reference_law.h): a model with one gets the law tab.
+const LAW_VIEWS = { deadbeat: renderLegAngleLaw };
 
 export function mountSolve(view, ctx, id, initialTab) {
   let job = null;
@@ -49,7 +67,7 @@ export function mountSolve(view, ctx, id, initialTab) {
   for (const [key, label] of TABS) {
     const button = el('button', {
       type: 'button', role: 'tab', id: `tab-${key}`, 'aria-controls': `panel-${key}`, 'aria-selected': 'false',
-      tabindex: '-1', text: label, dataset: { tab: key }, disabled: key !== 'progress', hidden: key in MODEL_TABS,
+      tabindex: '-1', text: label, dataset: { tab: key }, disabled: key !== 'progress', hidden: key === 'law',
     });
     button.addEventListener('click', () => select(key));
     button.addEventListener('keydown', (e) => {
@@ -169,10 +187,12 @@ export function mountSolve(view, ctx, id, initialTab) {
     } else {
       message.hidden = true;
     }
+    // The model's own tab labels and its law tab, from the phase data (a succeeded solve's).
+    const labels = { phase: phase?.viewer.phase.label, law: lawView()?.label };
     for (const [key, label] of TABS) {
       if (key === 'progress') continue;
-      tabButtons[key].hidden = key in MODEL_TABS && !MODEL_TABS[key].includes(job.model);
-      tabButtons[key].textContent = TAB_LABELS[job.model]?.[key] || label;
+      if (key === 'law') tabButtons[key].hidden = !lawView();
+      tabButtons[key].textContent = labels[key] || label;
       tabButtons[key].disabled = !(job.state === 'succeeded' && result && phase);
       tabButtons[key].title = job.state === 'succeeded' ? '' : 'available when the solve has succeeded';
     }
@@ -181,6 +201,11 @@ export function mountSolve(view, ctx, id, initialTab) {
   }
 
   // ---- Tabs ------------------------------------------------------------------------------------
+  // The first of the model's reference laws that this viewer draws, or undefined.
+  function lawView() {
+    return phase?.viewer.laws.find((law) => law.name in LAW_VIEWS);
+  }
+
   function select(key) {
     if (tabButtons[key].disabled || tabButtons[key].hidden) key = 'progress';
     current = key;
@@ -200,20 +225,12 @@ export function mountSolve(view, ctx, id, initialTab) {
     if (!result || !phase) return;
     built.add(key);
     const panel = panels[key];
-    if (key === 'phase' && result.model.name === 'slip') {
-      panel.append(el('p', { class: 'hint', text: 'As in the paper\'s Fig. 6: the nominal flight, its part that may touch down (from the first touchdown knot), the touchdown states of the ground-height samples (red circles), their lift-off states (black plus signs) and the knots they are projected onto (green asterisks; by vertical velocity, i.e. the time since the apex). A robust gait puts every lift-off on the nominal tape.' }));
-      renderFlightPortraits(panel, phase);
-      renderPickedPortrait(panel, phase, { labels: FLIGHT_LABELS });
-      renderSamplesTable(panel, result);
-    } else if (key === 'phase') {
-      panel.append(el('p', { class: 'hint', text: 'Markers as in the paper\'s Fig. 9: the nominal tape, its part that may hit the ground (from the first pre-impact knot), the pre-impact states of the terrain samples (red circles), their post-impact states (black plus signs) and the knots they are projected onto (green asterisks).' }));
-      renderPickedPortrait(panel, phase);
-      renderPhasePortraits(panel, phase);
-      renderSamplesTable(panel, result);
+    if (key === 'phase') {
+      PHASE_VIEWS[phase.viewer.phase.view](panel, { result, phase, words: phase.viewer.words });
     } else if (key === 'law') {
-      renderLegAngleLaw(panel, result);
+      LAW_VIEWS[lawView().name](panel, result);
     } else if (key === 'control') {
-      renderControl(panel, phase, result);
+      renderControl(panel, phase);
     } else if (key === 'rollouts') {
       cleanups.push(mountRollouts(panel, { id, result, phase, shared, models: ctx.models }));
     } else if (key === 'animation') {

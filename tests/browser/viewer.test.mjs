@@ -636,6 +636,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       assert.deepEqual(dataset(chart, 'projected').map((p) => [p.x, p.y]), result.samples.map((s) => [result.tape.x[s.projected_knot][i], result.tape.x[s.projected_knot][j]]));
     }
     assert.equal(await page.locator('#samples-table tbody tr').count(), result.samples.length);
+    // The walker's tabs and words, as its phase data publish them (HybridModel::Viewer): no law tab.
+    assert.equal(phase.viewer.phase.label, 'Phase portraits');
+    assert.equal(await page.textContent('#tab-phase'), phase.viewer.phase.label);
+    assert.equal(await page.isVisible('#tab-law'), false, 'the compass gait has no leg-angle tab');
+    assert.equal(await page.textContent('#samples-table thead th:nth-child(3)'), 'pre-impact knot');
     // The portrait of the user's choice: first the first angle against its rate, then any two
     // states, titled with the units the phase data give.
     const picked = async () => chartData('phase-pick');
@@ -693,6 +698,10 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const settings = { walkers: 12, steps: 30, seed: 7, low: 3, high: 7, 'record-walkers': 2, 'record-steps': 15 };
     const { id, sim, body } = await runSimulation(settings, state.result, state.phase);
     assert.deepEqual(body, { solve_id: state.solve, walkers: 12, steps: 30, seed: 7, terrain: { low: 3, high: 7 }, index: 'time', record: { walkers: 2, steps: 15 } });
+    // In the walker's words: slopes, gaps at impacts, nothing said of a recorded step.
+    const hint = await page.textContent('#panel-rollouts section.card > p.hint');
+    assert.ok(hint.includes('on slopes drawn per step') && hint.endsWith('(the paper\'s Figs. 10 and 11).'), hint);
+    assert.match(await page.textContent(`[data-figure="rollout-${state.phase.pairs[0].name}"]`), /gaps at impacts/);
     state.simulation = id;
     state.sim = sim;
     assert.equal(sim.walker_count, 12);
@@ -830,6 +839,11 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const { slipResult: result, slipPhase: phase } = state;
     assert.match(await page.textContent('#tab-phase'), /Fig\. 6/);
     assert.equal(await page.isVisible('#tab-law'), true, 'the SLIP has the leg-angle tab');
+    // Its tabs and words are those its phase data serve (HybridModel::Viewer and its reference
+    // law), not chosen by its name.
+    assert.deepEqual([phase.viewer.phase.label, phase.viewer.laws.map((l) => l.label)], ['Flight phase (Fig. 6)', ['Leg-angle law (Fig. 7)']]);
+    assert.equal(await page.textContent('#tab-phase'), phase.viewer.phase.label);
+    assert.equal(await page.textContent('#tab-law'), phase.viewer.laws[0].label);
     await openTab('phase');
     const names = result.model.state_names;
     const units = { y: 'm', xdot: 'm/s', ydot: 'm/s' };
@@ -852,6 +866,7 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       }
     }
     assert.equal(await page.locator('#samples-table tbody tr').count(), result.samples.length);
+    assert.equal(await page.textContent('#samples-table thead th:nth-child(3)'), 'touchdown knot');
     await shot('15-slip-flight-phase');
   });
 
@@ -902,10 +917,14 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     const fallen = sim.walkers.filter((w) => !w.survived).map((w) => w.fall_reason.replace(/\bimpact\b/g, 'touchdown'));
     const listed = await page.$$eval('#rollout-summary .reasons li', (items) => items.map((li) => li.textContent));
     assert.deepEqual(listed.map((t) => t.replace(/^\d+ × /, '')).sort(), [...new Set(fallen)].sort());
-    assert.deepEqual(await page.evaluate(async () => {
+    assert.deepEqual(await page.evaluate(async (words) => {
       const { fallReasonText } = await import('/js/figures.js');
-      return [fallReasonText('slip', 'no impact within 0.78 s'), fallReasonText('compass_gait', 'no impact within 0.78 s')];
-    }), ['no touchdown within 0.78 s', 'no impact within 0.78 s']);
+      return words.map((w) => fallReasonText(w, 'no impact within 0.78 s'));
+    }, [phase.viewer.words, state.phase.viewer.words]), ['no touchdown within 0.78 s', 'no impact within 0.78 s']);
+    // The runner's rollouts in its words: ground heights, a recorded step is a flight, gaps at stances.
+    const hint = await page.textContent('#panel-rollouts section.card > p.hint');
+    assert.ok(hint.includes('on ground heights drawn per step') && hint.endsWith('A SLIP step records its flight; the stance is the reset, so each gap is a stance.'), hint);
+    assert.match(await page.textContent(`[data-figure="rollout-${phase.pairs[0].name}"]`), /gaps at stances/);
     await openTab('animation');
     await page.waitForFunction((simId) => window.rlcAnimation && window.rlcAnimation.simulationId === simId, id);
     const walker = sim.walkers.find((w) => w.trajectory.length > 0);
