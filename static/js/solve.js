@@ -44,6 +44,10 @@ const LAW_VIEWS = { deadbeat: renderLegAngleLaw };
 export function mountSolve(view, ctx, id, initialTab) {
   let job = null;
   let result = null, phase = null;
+  // How the model is presented (HybridModel::Viewer): the phase data's once the solve has
+  // succeeded, before that its family's in GET /api/v1/models (a described robot's has none).
+  let familyViewer = null;
+  const viewer = () => phase?.viewer || familyViewer;
   let current = null;
   const built = new Set();
   const cleanups = [];
@@ -187,8 +191,8 @@ export function mountSolve(view, ctx, id, initialTab) {
     } else {
       message.hidden = true;
     }
-    // The model's own tab labels and its law tab, from the phase data (a succeeded solve's).
-    const labels = { phase: phase?.viewer.phase.label, law: lawView()?.label };
+    // The model's own tab labels and its law tab.
+    const labels = { phase: viewer()?.phase.label, law: lawView()?.label };
     for (const [key, label] of TABS) {
       if (key === 'progress') continue;
       if (key === 'law') tabButtons[key].hidden = !lawView();
@@ -203,7 +207,7 @@ export function mountSolve(view, ctx, id, initialTab) {
   // ---- Tabs ------------------------------------------------------------------------------------
   // The first of the model's reference laws that this viewer draws, or undefined.
   function lawView() {
-    return phase?.viewer.laws.find((law) => law.name in LAW_VIEWS);
+    return viewer()?.laws.find((law) => law.name in LAW_VIEWS);
   }
 
   function select(key) {
@@ -278,6 +282,7 @@ export function mountSolve(view, ctx, id, initialTab) {
       for (const panel of Object.values(panels)) panel.hidden = true;
       return false;
     }
+    if (!familyViewer) familyViewer = (await ctx.models().catch(() => [])).find((m) => m.name === job.model)?.viewer || null;
     updateProgress(await api.progress(id));
     if (FINISHED.has(job.state) && !loadedFinal) {
       loadedFinal = true;
