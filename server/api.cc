@@ -14,6 +14,7 @@
 #include "server/sweep.h"
 #include "solver/export.h"
 #include "solver/problem.h"
+#include "solver/reference_law.h"
 #include "solver/robust_cycle.h"
 #include "solver/run.h"
 
@@ -676,11 +677,7 @@ HttpResponse Api::GetExamples(const HttpRequest&, const std::vector<std::string>
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
-  nlohmann::json models = ModelRegistryJson();
-  for (nlohmann::json& family : models) {
-    if (family.contains("viewer")) family["viewer"] = ViewerWithLaws(family["viewer"], family.at("name"));
-  }
-  return JsonResponse(200, {{"models", models}});
+  return JsonResponse(200, {{"models", ModelCatalogJson()}});
 }
 
 HttpResponse Api::DescribeModel(const HttpRequest& request, const std::vector<std::string>&) const {

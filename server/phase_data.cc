@@ -14,11 +14,6 @@ nlohmann::json ModelFiguresJson(const HybridModel& model) {
           {"viewer", ViewerWithLaws(ViewerJson(model), model.name())}};
 }
 
-nlohmann::json ViewerWithLaws(nlohmann::json viewer, const std::string& family) {
-  viewer["laws"] = ReferenceLawsJson(family);
-  return viewer;
-}
-
 nlohmann::json PhaseData(const nlohmann::json& result, int points_per_interval) {
   const LoadedResult loaded = LoadResult(result);
   const Tape& tape = loaded.tape;

@@ -5,8 +5,6 @@
 // against time, every input; and what a figure needs of the model: its state and input names and
 // units, and its drawing (HybridModel::DrawingJson, the link geometry the animation draws).
 
-#include <string>
-
 #include <nlohmann/json.hpp>
 
 #include "models/hybrid_model.h"
@@ -15,13 +13,9 @@ namespace rlc {
 
 // What a figure needs of a model, in the model's own words: state_names, state_units,
 // input_names, input_units, its drawing (HybridModel::DrawingJson) and how the viewer presents it
-// (`viewer`, below). Part of the phase data and of POST /api/v1/models/describe.
+// (`viewer`: HybridModel::Viewer with its reference laws, solver/reference_law.h's
+// ViewerWithLaws). Part of the phase data and of POST /api/v1/models/describe.
 nlohmann::json ModelFiguresJson(const HybridModel& model);
-
-// A model's viewer block (models/hybrid_model.h's ViewerJson) completed with its family's
-// reference laws, the extra tabs: "laws": [{"name", "label"}] (solver/reference_law.h, which
-// models/ cannot see). In the phase data, the description and GET /api/v1/models.
-nlohmann::json ViewerWithLaws(nlohmann::json viewer, const std::string& family);
 
 // Throws InputError when `result` is not a result.
 nlohmann::json PhaseData(const nlohmann::json& result, int points_per_interval = 8);

@@ -1,5 +1,6 @@
 #include "solver/reference_law.h"
 
+#include "models/registry.h"
 #include "solver/deadbeat.h"
 
 namespace rlc {
@@ -16,12 +17,22 @@ const ReferenceLaw* FindReferenceLaw(const std::string& model, const std::string
   return nullptr;
 }
 
-nlohmann::json ReferenceLawsJson(const std::string& model) {
-  nlohmann::json out = nlohmann::json::array();
+nlohmann::json ViewerWithLaws(nlohmann::json viewer, const std::string& family) {
+  nlohmann::json laws = nlohmann::json::array();
   for (const ReferenceLaw& law : ReferenceLaws()) {
-    if (law.model == model) out.push_back({{"name", law.name}, {"label", law.label}});
+    if (law.model == family) laws.push_back({{"name", law.name}, {"label", law.label}});
   }
-  return out;
+  viewer["laws"] = laws;
+  return viewer;
+}
+
+nlohmann::json ModelCatalogJson() {
+  nlohmann::json models = ModelRegistryJson();
+  // A family described per problem (planar_robot) has no viewer block of its own.
+  for (nlohmann::json& family : models) {
+    if (family.contains("viewer")) family["viewer"] = ViewerWithLaws(family["viewer"], family.at("name"));
+  }
+  return models;
 }
 
 }  // namespace rlc

@@ -31,7 +31,13 @@ const std::vector<ReferenceLaw>& ReferenceLaws();
 // The law `name` of the family `model`, or nullptr when it has none.
 const ReferenceLaw* FindReferenceLaw(const std::string& model, const std::string& name);
 
-// The family's laws as the viewer lists its extra tabs: [{"name", "label"}] (empty for most).
-nlohmann::json ReferenceLawsJson(const std::string& model);
+// A model's viewer block (models/hybrid_model.h's ViewerJson) completed with its family's laws,
+// the viewer's extra tabs: "laws": [{"name", "label"}] (empty for most), which models/ cannot see.
+// In the phase data, POST /api/v1/models/describe and GET /api/v1/models.
+nlohmann::json ViewerWithLaws(nlohmann::json viewer, const std::string& family);
+
+// The model registry (models/registry.h's ModelRegistryJson) with each family's viewer block so
+// completed: GET /api/v1/models and the Python package's rlc.models().
+nlohmann::json ModelCatalogJson();
 
 }  // namespace rlc

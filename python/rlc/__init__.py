@@ -141,7 +141,8 @@ def passive(problem):
 
 
 def models():
-    """The model registry: names, parameters (defaults, bounds, units), states, inputs, terrain."""
+    """The model registry, as GET /api/v1/models: names, parameters (defaults, bounds, units),
+    states, inputs, terrain, drawing, and the viewer's words and tabs (with the reference laws)."""
     return _core.models()
 
 

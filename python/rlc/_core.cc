@@ -19,6 +19,7 @@
 #include "models/registry.h"
 #include "solver/export.h"
 #include "solver/problem.h"
+#include "solver/reference_law.h"
 #include "solver/result.h"
 #include "solver/run.h"
 
@@ -149,7 +150,7 @@ PYBIND11_MODULE(_core, m) {
     return rlc::RunPassive(problem);
   });
   m.def("with_warm_start", &rlc::WithWarmStart);
-  m.def("models", &rlc::ModelRegistryJson);
+  m.def("models", &rlc::ModelCatalogJson);
   m.def("problem_schema", &rlc::ProblemSchema);
   m.def("export_csv", &rlc::ExportCsv);
   m.def("export_npz", [](const nlohmann::json& document) { return py::bytes(rlc::ExportNpz(document)); });

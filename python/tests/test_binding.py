@@ -23,6 +23,9 @@ def solved():
 def test_models_is_the_registry():
     names = [m["name"] for m in rlc.models()]
     assert "compass_gait" in names and "slip" in names
+    # With the reference laws the server adds to the viewer block (solver/reference_law.h).
+    slip = next(m for m in rlc.models() if m["name"] == "slip")
+    assert slip["viewer"]["laws"] == [{"name": "deadbeat", "label": "Leg-angle law (Fig. 7)"}]
 
 
 def test_passive_is_what_the_cli_prints():
