@@ -14,6 +14,7 @@
 #include "server/sweep.h"
 #include "solver/export.h"
 #include "solver/problem.h"
+#include "solver/reference_law.h"
 #include "solver/robust_cycle.h"
 #include "solver/run.h"
 
@@ -676,7 +677,7 @@ HttpResponse Api::GetExamples(const HttpRequest&, const std::vector<std::string>
 }
 
 HttpResponse Api::GetModels(const HttpRequest&, const std::vector<std::string>&) const {
-  return JsonResponse(200, {{"models", ModelRegistryJson()}});
+  return JsonResponse(200, {{"models", ModelCatalogJson()}});
 }
 
 HttpResponse Api::DescribeModel(const HttpRequest& request, const std::vector<std::string>&) const {

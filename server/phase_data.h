@@ -12,8 +12,9 @@
 namespace rlc {
 
 // What a figure needs of a model, in the model's own words: state_names, state_units,
-// input_names, input_units and its drawing (HybridModel::DrawingJson). Part of the phase data and
-// of POST /api/v1/models/describe.
+// input_names, input_units, its drawing (HybridModel::DrawingJson) and how the viewer presents it
+// (`viewer`: HybridModel::Viewer with its reference laws, solver/reference_law.h's
+// ViewerWithLaws). Part of the phase data and of POST /api/v1/models/describe.
 nlohmann::json ModelFiguresJson(const HybridModel& model);
 
 // Throws InputError when `result` is not a result.
