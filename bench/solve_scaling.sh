@@ -8,6 +8,7 @@
 #   bench/solve_scaling.sh [RLC_BINARY] [METHOD ...]     prints a markdown table
 #   (default: build/release/server/rlc, methods exact limited_memory)
 #   RLC_IPOPT='{"mu_strategy": "monotone", "mu_init": 0.001}' bench/solve_scaling.sh   adds solver.ipopt
+#   RLC_ROWS=refinement bench/solve_scaling.sh   only the mesh-refinement rows (minutes, not hours)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rlc="${1:-build/release/server/rlc}"
@@ -46,11 +47,15 @@ print(f"| {method} | {sys.argv[3]} | {sys.argv[4]} | {s['variables']} | {s['cons
 PY
 }
 for method in "${methods[@]}"; do
-  for n in 20 34 80 160; do run "$method" "$n" 5; done
-  for k in 3 9 15; do run "$method" 34 "$k"; done
-  run "$method" 160 15
+  if [ "${RLC_ROWS:-all}" != refinement ]; then
+    for n in 20 34 80 160; do run "$method" "$n" 5; done
+    for k in 3 9 15; do run "$method" 34 "$k"; done
+    run "$method" 60 15
+    run "$method" 160 15
+  fi
   # Mesh refinement: the coarse mesh from the passive guess, then the fine one from its solution.
   run "$method" 80 5 34
   run "$method" 160 5 34
+  for k in 3 9; do run "$method" 160 "$k" 34; done
   run "$method" 160 15 60
 done

@@ -422,7 +422,7 @@ const std::vector<CommandSpec>& Commands() {
        "a slip problem", {{"points", "P", "ground heights (default 21)"}}, &Deadbeat},
       {"solve", "the robust limit cycle (Ipopt's iterations on stderr)", "PROBLEM.json", "the problem",
        {{"output", "RESULT.json", "write the result there and print a summary (-o)"},
-        {"warm-start", "RESULT.json", "start from a previous result (same knots and samples)"}},
+        {"warm-start", "RESULT.json", "start from a previous result (of the same model; other knots or samples are laid out on its cycle)"}},
        &Solve},
       {"simulate", "walkers on rough terrain", "FILE",
        "a problem (its passive cycle is walked) or a solve result (its tape and S)",

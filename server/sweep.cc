@@ -161,23 +161,12 @@ Problem PointProblem(const nlohmann::json& base, const std::vector<Override>& po
   }
 }
 
-// A warm start reuses the neighbour's tape and samples as they are: the two problems must share
-// the model, the knots and the number of samples.
+// A warm start reuses the neighbour's cycle: its tape resampled on other knots, its samples' ends
+// kept and new samples located on its tape (solver/initial_guess.h), but not another model's.
 void RequireWarmStartable(const Problem& point, const Problem& neighbour, std::size_t index, int from) {
-  const std::string pair = "cannot start point " + std::to_string(index) + " from point " + std::to_string(from) +
-                           ": a warm start needs the same model, knots and sample count, and ";
   if (point.model->name() != neighbour.model->name()) {
-    throw InputError("/warm_start/along", pair + "their models differ");
-  }
-  if (point.transcription.knots != neighbour.transcription.knots) {
-    throw InputError("/warm_start/along", pair + "they have " + std::to_string(point.transcription.knots) + " and " +
-                                              std::to_string(neighbour.transcription.knots) + " knots");
-  }
-  const std::size_t samples = MakeSamples(point).size(), before = MakeSamples(neighbour).size();
-  if (samples != before) {
-    throw InputError("/warm_start/along", pair + "they have " + std::to_string(samples) + " and " +
-                                              std::to_string(before) +
-                                              " samples (the nominal terrain counts when the rule does not produce it)");
+    throw InputError("/warm_start/along", "cannot start point " + std::to_string(index) + " from point " +
+                                              std::to_string(from) + ": a warm start needs the same model, and their models differ");
   }
 }
 
@@ -289,8 +278,25 @@ std::vector<int> WarmStartNeighbours(const nlohmann::json& request) {
 
 namespace {
 
+// The point's problem started from its neighbour's result, or left cold when that cycle cannot
+// start it (a new sample's impact beyond the old tape, say).
+nlohmann::json StartedFrom(nlohmann::json problem, const nlohmann::json& result) {
+  nlohmann::json warm;
+  try {
+    warm = WithWarmStart(problem, result);
+    const Problem parsed = ParseProblem(warm);
+    CycleLayout layout;
+    Multipliers multipliers;
+    ResultInitialGuess(parsed, parsed.initial_guess.result, &layout, &multipliers);
+  } catch (const std::exception&) {
+    return problem;
+  }
+  return warm;
+}
+
 // A point that waits for its neighbour: once the neighbour's solve has ended, the point's own,
-// from the neighbour's result if it succeeded and from the base's initial guess otherwise.
+// from the neighbour's result if it succeeded and can start it, and from the base's initial guess
+// otherwise.
 void SubmitWaitingSolve(JobStore& store, const SweepRecord& sweep, int neighbour, SweepPoint& point) {
   if (neighbour < 0 || neighbour >= static_cast<int>(sweep.points.size())) return;
   const SweepPoint& before = sweep.points[neighbour];
@@ -300,7 +306,7 @@ void SubmitWaitingSolve(JobStore& store, const SweepRecord& sweep, int neighbour
   nlohmann::json problem = ApplyOverrides(sweep.request.at("base"), point.overrides);
   if (job && job->state == JobState::kSucceeded) {
     if (const std::optional<nlohmann::json> result = store.Result(job->id)) {
-      problem["initial_guess"] = {{"type", "result"}, {"result", *result}};
+      problem = StartedFrom(std::move(problem), *result);
     }
   }
   SubmitRequest solve;
@@ -477,10 +483,14 @@ nlohmann::json SweepTableJson(JobStore& store, const SweepRecord& sweep) {
       if (view.solve->objective_value) row["objective"] = *view.solve->objective_value;
       if (IsFinal(view.solve->state) && view.solve->progress_iteration) row["iterations"] = *view.solve->progress_iteration;
       if (view.solve->finished_at > 0) row["solve_seconds"] = view.solve->finished_at - view.solve->started_at;
-      // Submitted from the neighbour's result exactly when the neighbour had succeeded.
+      // Submitted from the neighbour's result when the neighbour had succeeded and its result
+      // could start the point (the request is then not the point's cold problem).
       const int neighbour = from.at(point.index);
       const std::optional<JobRecord>* before = neighbour >= 0 ? &views.at(neighbour).solve : nullptr;
-      if (before && *before && (*before)->state == JobState::kSucceeded) row["warm_start_from"] = neighbour;
+      if (before && *before && (*before)->state == JobState::kSucceeded &&
+          view.solve->request != ApplyOverrides(sweep.request.at("base"), point.overrides)) {
+        row["warm_start_from"] = neighbour;
+      }
     }
     // Why a point failed or was cancelled: its solve's reason, else its simulation's.
     if ((view.state == "failed" || view.state == "cancelled") && view.solve) {

@@ -114,40 +114,78 @@ CycleIterate LayOutKnots(const Problem& problem, const Tape& dense, const Sample
   return guess;
 }
 
-// The program's starting point from a cycle's dense tape (with S, extended on both sides to cover
-// every sample) whose nominal post-impact state is `post_impact`: each sample's impact located on
-// the tape, its reset projected back onto it, and the knots laid out between.
-CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const Eigen::VectorXd& post_impact,
-                                CycleLayout* layout) {
-  const HybridModel& model = *problem.model;
-  layout->samples = MakeSamples(problem);
-  const int K = static_cast<int>(layout->samples.size());
-  RequireKnotsForSamples(problem, K);
+// Where sample n's step begins and ends on a cycle's dense tape (with S, covering the sample's
+// step) whose nominal post-impact state is `post_impact`: its impact located on the tape, its reset
+// projected back onto it.
+void LocateSampleEnds(const HybridModel& model, const Tape& dense, const Eigen::VectorXd& post_impact,
+                      const CycleSample& s, int n, SampleEnds* ends) {
+  if (s.nominal) {
+    ends->t_pre[n] = dense.t[dense.pre_impact_knot];
+    ends->x_pre[n] = dense.x[dense.pre_impact_knot];
+  } else {
+    ends->t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
+    ends->x_pre[n] = dense.State(ends->t_pre[n]);
+  }
+  ends->x_post[n] = s.nominal ? post_impact : model.Reset(ends->x_pre[n], dense.Input(ends->t_pre[n]));
+  const double phase = model.Phase(ends->x_post[n]);
+  if (phase <= dense.phases().front()) {
+    throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
+                             " lies before the cycle's tape; narrow the terrain range");
+  }
+  ends->t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
+}
 
+SampleEnds SizedEnds(int K) {
   SampleEnds ends;
   ends.t_pre.resize(K);
   ends.t_proj.resize(K);
   ends.x_pre.resize(K);
   ends.x_post.resize(K);
+  return ends;
+}
+
+// The program's starting point from a cycle's dense tape (with S, extended on both sides to cover
+// every sample) whose nominal post-impact state is `post_impact`: each sample's ends located on the
+// tape, and the knots laid out between.
+CycleIterate GuessFromCycleTape(const Problem& problem, const Tape& dense, const Eigen::VectorXd& post_impact,
+                                CycleLayout* layout) {
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  RequireKnotsForSamples(problem, K);
+  SampleEnds ends = SizedEnds(K);
   for (int n = 0; n < K; ++n) {
-    const CycleSample& s = layout->samples[n];
-    if (s.nominal) {
-      layout->nominal_sample = n;
-      ends.t_pre[n] = dense.t[dense.pre_impact_knot];
-      ends.x_pre[n] = dense.x[dense.pre_impact_knot];
-    } else {
-      ends.t_pre[n] = FirstGuardCrossing(model, dense, dense.post_impact_knot + 1, s.value);
-      ends.x_pre[n] = dense.State(ends.t_pre[n]);
-    }
-    ends.x_post[n] = s.nominal ? post_impact : model.Reset(ends.x_pre[n], dense.Input(ends.t_pre[n]));
-    const double phase = model.Phase(ends.x_post[n]);
-    if (phase <= dense.phases().front()) {
-      throw std::runtime_error("the post-impact state of terrain " + std::to_string(s.value) +
-                               " lies before the extended passive tape; narrow the terrain range");
-    }
-    ends.t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
+    if (layout->samples[n].nominal) layout->nominal_sample = n;
+    LocateSampleEnds(*problem.model, dense, post_impact, layout->samples[n], n, &ends);
   }
   return LayOutKnots(problem, dense, ends, layout);
+}
+
+// A warm start on another sample set (a terrain step of a sweep): a sample the previous result had
+// keeps its ends there (the lowest sample's foot grazes the ground at the legs' crossing, where
+// locating its impact again on the tape is ill-posed); a new one is located on the result's tape.
+CycleIterate GuessForNewSamples(const Problem& problem, const LoadedResult& previous, CycleLayout* layout) {
+  layout->samples = MakeSamples(problem);
+  const int K = static_cast<int>(layout->samples.size());
+  RequireKnotsForSamples(problem, K);
+  const Tape& tape = previous.tape;
+  const Eigen::VectorXd& post_impact = previous.post_impact[previous.layout.nominal_sample];
+  SampleEnds ends = SizedEnds(K);
+  for (int n = 0; n < K; ++n) {
+    const CycleSample& s = layout->samples[n];
+    if (s.nominal) layout->nominal_sample = n;
+    const auto same = std::find_if(previous.layout.samples.begin(), previous.layout.samples.end(), [&](const CycleSample& old) {
+      return std::fabs(old.value - s.value) <= 1e-9 * std::max(1.0, std::fabs(s.value));
+    });
+    if (same == previous.layout.samples.end()) {
+      LocateSampleEnds(*problem.model, tape, post_impact, s, n, &ends);
+      continue;
+    }
+    ends.t_pre[n] = tape.t[same->pre_impact_knot];
+    ends.x_pre[n] = tape.x[same->pre_impact_knot];
+    ends.t_proj[n] = tape.t[same->projected_knot];
+    ends.x_post[n] = previous.post_impact[same - previous.layout.samples.begin()];
+  }
+  return LayOutKnots(problem, tape, ends, layout);
 }
 
 CycleIterate PassiveInitialGuess(const Problem& problem, CycleLayout* layout) {
@@ -212,8 +250,15 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
   layout->samples = MakeSamples(problem);
   const int K = static_cast<int>(layout->samples.size());
   if (static_cast<int>(loaded.layout.samples.size()) != K) {
-    throw InputError(where + "/samples", "must hold " + std::to_string(K) + " samples for a warm start (got " +
-                                             std::to_string(loaded.layout.samples.size()) + ")");
+    // Another sample set (a terrain step of a sweep): the new samples' impacts located on the old
+    // cycle's tape, as on the passive guess's; no multipliers carry over.
+    *multipliers = Multipliers{};
+    try {
+      return GuessForNewSamples(problem, loaded, layout);
+    } catch (const std::runtime_error& e) {
+      throw InputError(where + "/samples", "holds " + std::to_string(loaded.layout.samples.size()) + " samples, this problem " +
+                                               std::to_string(K) + ", and its cycle cannot start them: " + e.what());
+    }
   }
   const std::vector<int> old = SamplesByValue(loaded.layout);
   if (loaded.tape.size() != N + 1) {

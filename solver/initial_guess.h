@@ -25,8 +25,10 @@ CycleIterate NominalGaitInitialGuess(const Problem& problem, const ProgressCallb
 CycleIterate RefinedInitialGuess(const Problem& problem, const CycleLayout& solved_layout, const Tape& solved_tape,
                                  const std::vector<Eigen::VectorXd>& solved_post_impact, CycleLayout* layout);
 
-// A warm start from a previous result (read by LoadResult, errors under /initial_guess/result)
-// with the same number of samples: the new samples keep the old ones' knots by rank of value. With
+// A warm start from a previous result (read by LoadResult, errors under /initial_guess/result).
+// With the same number of samples the new samples keep the old ones' knots by rank of value; with
+// another, the samples the result shares keep their ends and new ones are located on its tape
+// (InputError at /initial_guess/result/samples when it does not reach them), without multipliers. With
 // the same number of knots the iterate is the result's and its Ipopt multipliers go to
 // `multipliers`; with another number it is RefinedInitialGuess, without multipliers.
 CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& result, CycleLayout* layout,

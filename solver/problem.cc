@@ -505,7 +505,7 @@ Schema InitialGuessSchema(const InitialGuessSettings& defaults) {
   const NominalGaitSettings& nominal = defaults.nominal;
   Schema guess = Object({{"type", EnumOf(defaults.type,
                                          "the passive cycle, a warm start, or the nominal stage's gait")},
-                         {"result", {{"type", "object"}, {"description", "a previous result of the same knots and samples"}}},
+                         {"result", {{"type", "object"}, {"description", "a previous result of the same model (other knots or samples are laid out on its cycle)"}}},
                          {"pre_impact_posture", {{"type", "object"},
                                                  {"additionalProperties", {{"type", "number"}}},
                                                  {"description", "nominal_gait: every coordinate's value at the impact (rad)"}}},

@@ -348,8 +348,8 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   // own starting point is used on the first mesh (and again on the next after a mesh that failed).
   std::vector<MeshStage> stages;
   std::optional<SolveReport> solved;  // the last coarser mesh, when it succeeded
-  int iterations = 0;
-  double seconds = 0.0;
+  int iterations = 0, evaluations = 0, hessian_evaluations = 0;
+  double seconds = 0.0, evaluation_seconds = 0.0, hessian_seconds = 0.0;
   std::vector<int> meshes = problem.transcription.mesh_refinement;
   meshes.push_back(problem.transcription.knots);
   for (std::size_t m = 0; m < meshes.size(); ++m) {
@@ -371,9 +371,17 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
     const bool near_solution = solved || (on_mesh.initial_guess.type == InitialGuessType::kResult && warm.empty());
     SolveReport report = SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, continued);
     if (m + 1 == meshes.size()) {
+      report.evaluation_seconds += evaluation_seconds;
+      report.evaluations += evaluations;
+      report.hessian_seconds += hessian_seconds;
+      report.hessian_evaluations += hessian_evaluations;
       report.coarser_meshes = std::move(stages);
       return report;
     }
+    evaluation_seconds += report.evaluation_seconds;
+    evaluations += report.evaluations;
+    hessian_seconds += report.hessian_seconds;
+    hessian_evaluations += report.hessian_evaluations;
     stages.push_back(MeshStage{meshes[m], report.ipopt.iterations, report.ipopt.seconds, report.ipopt.status_name,
                                report.objective, report.success});
     iterations += report.ipopt.iterations;

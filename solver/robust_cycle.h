@@ -93,7 +93,8 @@ struct SolveReport {
   double hessian_seconds = 0.0;     // inside the Hessian's evaluations
   int hessian_evaluations = 0;
   int num_variables = 0, num_constraints = 0, num_jacobian_entries = 0, num_hessian_entries = 0;
-  // Everything above is the problem's own mesh; these are the coarser ones solved before it.
+  // Everything above is the problem's own mesh, but for the evaluation and Hessian counts and
+  // times, which are totals over every mesh; these are the coarser ones solved before it.
   std::vector<MeshStage> coarser_meshes;
   int total_iterations() const;  // over every mesh
   double total_seconds() const;

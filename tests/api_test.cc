@@ -1472,15 +1472,6 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
        422, "/warm_start/from", ""},
       {"warm start along no axis", with([](json& s) { s["warm_start"] = {{"along", "/lqr/R/0"}}; }), 422,
        "/warm_start/along", "one of /grid's axes"},
-      // The neighbour's tape and samples are reused as they are: an axis that changes them cannot chain.
-      {"warm start along the sample count", with([](json& s) { s["warm_start"] = {{"along", "/terrain/samples/count"}}; }),
-       422, "/warm_start/along", "same model, knots and sample count"},
-      // [2, 7] degrees gets the nominal 5 added to its 3 samples, [2, 8] has it.
-      {"warm start across the nominal", with([](json& s) {
-         s["grid"][1]["values"] = {3};
-         s["warm_start"] = {{"along", "/terrain/distribution/high"}};
-       }),
-       422, "/warm_start/along", "they have 3 and 4 samples"},
       {"warm start of a list", with([](json& s) {
          s.erase("grid");
          s["points"] = {{{"/terrain/distribution/high", 8}}};
@@ -1712,8 +1703,10 @@ TEST_F(ApiTest, AWarmStartedSweepQueuesEachPointFromItsNeighboursResult) {
   EXPECT_EQ(table["rows"][2]["state"], "queued");
 
   // Point 0 (high 6, R 1) succeeds: point 2 (high 7, R 1) is queued from its result, however
-  // often the sweep is read; point 3 (high 7, R 2) still waits for point 1.
-  const json result = {{"tape", {{"t", {0, 1}}}}, {"objective_value", 1.25}};
+  // often the sweep is read; point 3 (high 7, R 2) still waits for point 1. (A real result, of
+  // 3 samples on 12 knots: it starts the 4 samples on 20 knots of point 2.)
+  json result = json::parse(ReadText(std::string(RLC_SOURCE_DIR) + "/tests/fuzz/corpus/result/small_result.json"));
+  result["objective_value"] = 1.25;
   Succeed(sweep.points[0].solve_id, result);
   BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
   BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
@@ -1750,6 +1743,26 @@ TEST_F(ApiTest, AWarmStartedSweepQueuesEachPointFromItsNeighboursResult) {
   EXPECT_TRUE(table["rows"][0]["warm_start_from"].is_null());
   EXPECT_EQ(table["rows"][0]["objective"], 1.25);
   EXPECT_EQ(table["rows"][3]["state"], "queued");
+}
+
+// A neighbour's result that cannot start the point (here not a result at all) leaves it cold.
+TEST_F(ApiTest, AWarmStartThatCannotStartThePointLeavesItCold) {
+  json body = SmallSweep();
+  body["grid"] = {{{"pointer", "/terrain/distribution/high"}, {"values", {6, 7}}}};
+  body["warm_start"] = {{"along", "/terrain/distribution/high"}};
+  const HttpResponse r = Handle(Request("POST", "/api/v1/sweeps", body.dump()));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = BodyOf(r).value("id", "");
+  SweepRecord sweep = *store_.GetSweep(id);
+  Succeed(sweep.points[0].solve_id, {{"tape", {{"t", {0, 1}}}}, {"objective_value", 1.25}});
+  BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id)));
+  sweep = *store_.GetSweep(id);
+  ASSERT_NE(sweep.points[1].solve_id, "");
+  json expected = SmallProblem();
+  expected["terrain"]["distribution"]["high"] = 7;
+  EXPECT_EQ(store_.Get(sweep.points[1].solve_id)->request, expected);
+  const json table = BodyOf(Handle(Request("GET", "/api/v1/sweeps/" + id + "/result")));
+  EXPECT_TRUE(table["rows"][1]["warm_start_from"].is_null());
 }
 
 // Sweep states: failed when nothing succeeded, cancelled when nothing failed.

@@ -422,6 +422,8 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
   EXPECT_TRUE(refined.coarser_meshes[0].success);
   EXPECT_LT(refined.ipopt.iterations, 60);
   EXPECT_EQ(refined.total_iterations(), report_->ipopt.iterations + refined.ipopt.iterations);
+  EXPECT_GT(refined.hessian_evaluations, report_->hessian_evaluations) << "totals over both meshes";
+  EXPECT_GT(refined.evaluations, report_->evaluations);
   // Progress reads as one solve: counted on across the meshes.
   ASSERT_FALSE(streamed.empty());
   EXPECT_TRUE(std::is_sorted(streamed.begin(), streamed.end()));
@@ -432,6 +434,37 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
   const Verification v = VerifySolution(fine, refined.layout, tape);
   EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-4);
   EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
+}
+
+// Issue "Speed": a terrain step of a sweep changes the sample set. The old cycle starts it (the
+// shared samples keep their ends, new ones are located on its tape): 7 samples on [2, 8] degrees
+// from the 5-sample result in 40 iterations, against 98 from the passive guess (and to a lower
+// expected cost-to-go, 0.013688 against 0.013868).
+TEST_F(RobustCycleSlowTest, WarmStartOnAnotherSampleSetConvergesQuickly) {
+  const nlohmann::json result = ResultJson(*problem_, *report_, *tape_, *verification_);
+  nlohmann::json doc = PaperProblem();
+  doc["terrain"]["samples"]["count"] = 7;
+  doc["initial_guess"] = {{"type", "result"}, {"result", result}};
+  const Problem seven = ParseProblem(doc);
+  const SolveReport warm = SolveRobustCycle(seven, nullptr);
+  ASSERT_TRUE(warm.success) << warm.ipopt.status_name;
+  ASSERT_EQ(warm.layout.samples.size(), 7u);
+  EXPECT_LT(warm.ipopt.iterations, 80);
+  EXPECT_NEAR(warm.objective, 0.0136885, 1e-4 * 0.0136885);
+  const Tape tape = TapeOf(*seven.model, seven.lqr, warm.layout, warm.solution);
+  const Verification v = VerifySolution(seven, warm.layout, tape);
+  EXPECT_EQ(JudgeSolve(warm, &v, "").status, "solved");
+
+  // A range the old cycle does not reach is refused naming the samples.
+  doc["terrain"]["distribution"]["high"] = 11.0;
+  const Problem beyond = ParseProblem(doc);
+  try {
+    SolveRobustCycle(beyond, nullptr);
+    ADD_FAILURE() << "a sample beyond the old tape was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/initial_guess/result/samples");
+    EXPECT_NE(std::string(e.what()).find("cannot start them"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(RobustCycleSlowTest, WorstCaseObjectiveLowersTheWorstSample) {
