@@ -12,7 +12,7 @@ trap 'rm -rf "$dir"' EXIT
 "$rlc" solve examples/compass_gait_robust.json -o "$dir/base.json" >/dev/null 2>&1 || true
 printf '| neighbour (JSON pointer = value) | cold iterations | cold s | cold objective (verdict) | warm iterations | warm s | warm objective (verdict) | warm |\n'
 printf '|---|---:|---:|---:|---:|---:|---:|---|\n'
-for change in "/lqr/Q/0=11" "/lqr/Q/0=20" "/lqr/R/0=1.5" "/terrain/distribution/high=7" "/terrain/distribution/low=3" "/terrain/samples/count=7" "/terrain/samples/count=3"; do
+for change in "/lqr/Q/0=11" "/lqr/Q/0=20" "/lqr/R/0=1.5" "/terrain/distribution/high=7" "/terrain/distribution/low=3" "/terrain/samples/count=7" "/terrain/samples/count=3" "/transcription/knots=40"; do
   python3 - "$change" > "$dir/p.json" <<'PY'
 import json, sys
 pointer, value = sys.argv[1].split("=")
@@ -20,7 +20,7 @@ p = json.load(open("examples/compass_gait_robust.json"))
 *path, last = [int(s) if s.isdigit() else s for s in pointer.strip("/").split("/")]
 node = p
 for key in path: node = node[key]
-node[last] = int(value) if last == "count" else float(value)
+node[last] = int(value) if last in ("count", "knots") else float(value)
 print(json.dumps(p))
 PY
   rm -f "$dir/cold.json" "$dir/warm.json"
