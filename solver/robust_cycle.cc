@@ -318,14 +318,17 @@ CycleIterate ProblemInitialGuess(const Problem& problem, const ProgressCallback&
   return PassiveInitialGuess(problem, layout);
 }
 
-// Iterations and times counted on from the meshes solved before, so that progress reads as one solve.
-ProgressCallback Continued(const ProgressCallback& progress, int iterations_before, double seconds_before) {
+// Iterations and times counted on from the meshes solved before, so that progress reads as one
+// solve; *stopped is set when the caller stops it (a cancelled solve solves no further mesh).
+ProgressCallback Continued(const ProgressCallback& progress, int iterations_before, double seconds_before, bool* stopped) {
   if (!progress) return progress;
   return [=](const IterationProgress& p) {
     IterationProgress q = p;
     q.iteration += iterations_before;
     q.elapsed_seconds += seconds_before;
-    return progress(q);
+    const bool go_on = progress(q);
+    if (!go_on) *stopped = true;
+    return go_on;
   };
 }
 
@@ -357,7 +360,8 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
     on_mesh.transcription.knots = meshes[m];
     on_mesh.transcription.mesh_refinement.clear();
     on_mesh.solver.max_cpu_seconds = std::max(problem.solver.max_cpu_seconds - seconds, 1e-3);
-    const ProgressCallback continued = Continued(progress, iterations, seconds);
+    bool stopped = false;
+    const ProgressCallback continued = Continued(progress, iterations, seconds, &stopped);
     CycleLayout layout;
     Multipliers warm;
     CycleIterate initial;
@@ -370,7 +374,7 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
     // A result of another mesh comes without multipliers, as a coarser mesh's solution does.
     const bool near_solution = solved || (on_mesh.initial_guess.type == InitialGuessType::kResult && warm.empty());
     SolveReport report = SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, continued);
-    if (m + 1 == meshes.size()) {
+    if (m + 1 == meshes.size() || stopped) {
       report.evaluation_seconds += evaluation_seconds;
       report.evaluations += evaluations;
       report.hessian_seconds += hessian_seconds;

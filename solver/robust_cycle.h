@@ -111,8 +111,8 @@ inline constexpr double kIndefiniteCostToGo = 1e-4;
 double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot);
 
 // Builds the program from the problem's initial guess and solves it; with mesh refinement, on each
-// coarser mesh first. `progress` sees every Ipopt
-// iteration and may stop the solve.
+// coarser mesh first. `progress` sees every Ipopt iteration and may stop the solve: then no
+// further mesh is solved, and the report is the stopped mesh's.
 SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& progress);
 
 }  // namespace rlc

@@ -234,6 +234,20 @@ TEST(RobustCycleTest, GaussLegendreAddsTheNominalWithZeroWeight) {
   EXPECT_NEAR(total, 1.0, 1e-12);
 }
 
+// A solve stopped by its caller (a cancelled job) on a coarse mesh solves no finer one.
+TEST(RobustCycleTest, AStopOnACoarseMeshSolvesNoFinerMesh) {
+  nlohmann::json doc = PaperProblem();
+  doc["transcription"]["knots"] = 80;
+  doc["transcription"]["mesh_refinement"] = {34};
+  int calls = 0;
+  const SolveReport report = SolveRobustCycle(ParseProblem(doc), [&](const IterationProgress&) { return ++calls < 5; });
+  EXPECT_EQ(calls, 5);
+  EXPECT_EQ(report.ipopt.status_name, "user_requested_stop");
+  EXPECT_EQ(report.layout.knots, 34);
+  EXPECT_TRUE(report.coarser_meshes.empty());
+  EXPECT_FALSE(report.success);
+}
+
 TEST(RobustCycleTest, AFailedSolveNamesItsLargestViolation) {
   nlohmann::json doc = SmallProblem();
   doc["solver"]["max_iterations"] = 2;
