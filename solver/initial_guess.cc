@@ -177,6 +177,8 @@ CycleIterate GuessForNewSamples(const Problem& problem, const LoadedResult& prev
       return std::fabs(old.value - s.value) <= 1e-9 * std::max(1.0, std::fabs(s.value));
     });
     if (same == previous.layout.samples.end()) {
+      // The nominal's impact closes the cycle: a new nominal needs another cycle, not this one.
+      if (s.nominal) throw std::runtime_error("the nominal terrain is not one of the result's samples");
       LocateSampleEnds(*problem.model, tape, post_impact, s, n, &ends);
       continue;
     }
@@ -255,6 +257,8 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     *multipliers = Multipliers{};
     try {
       return GuessForNewSamples(problem, loaded, layout);
+    } catch (const InputError&) {
+      throw;  // names its own field
     } catch (const std::runtime_error& e) {
       throw InputError(where + "/samples", "holds " + std::to_string(loaded.layout.samples.size()) + " samples, this problem " +
                                                std::to_string(K) + ", and its cycle cannot start them: " + e.what());

@@ -7,6 +7,7 @@
 
 #include "common/json_reader.h"
 #include "models/registry.h"
+#include "solver/cycle_layout.h"
 #include "solver/ipopt_options.h"
 
 namespace rlc {
@@ -158,6 +159,9 @@ std::vector<int> ParseMeshRefinement(const nlohmann::json& meshes, const std::st
   for (std::size_t i = 0; i < meshes.size(); ++i) {
     const std::string item_pointer = pointer + "/" + std::to_string(i);
     const long long n = RequireInteger(meshes[i], item_pointer);
+    if (i >= kMaxCoarserMeshes) {
+      throw InputError(item_pointer, "is one mesh too many: at most " + std::to_string(kMaxCoarserMeshes) + " coarser meshes");
+    }
     const long long lowest = out.empty() ? 4 : out.back() + 1;
     if (n < lowest || n >= knots) {
       throw InputError(item_pointer, "must be an integer in [" + std::to_string(lowest) + ", " + std::to_string(knots - 1) +
@@ -328,6 +332,17 @@ Problem ParseProblem(const nlohmann::json& document) {
   if (const nlohmann::json* value = root.Child("initial_guess")) ParseInitialGuess(*value, model, &problem.initial_guess);
   if (root.Has("label")) CheckLabel(root.String("label"));
   root.Finish();
+  // Each coarser mesh holds every sample's projection and impact on knots of their own, as the
+  // problem's own mesh must (checked when it is laid out).
+  const std::vector<int>& meshes = problem.transcription.mesh_refinement;
+  const int K = static_cast<int>(MakeSamples(problem).size());
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    if (meshes[i] < 2 * K) {
+      throw InputError("/transcription/mesh_refinement/" + std::to_string(i),
+                       "must be at least " + std::to_string(2 * K) + " for " + std::to_string(K) + " samples (got " +
+                           std::to_string(meshes[i]) + ")");
+    }
+  }
   return problem;
 }
 

@@ -153,6 +153,7 @@ struct Problem {
 
 // Limits that keep one solve within a worker's means (the HTTP layer may lower them further).
 constexpr int kMaxKnots = 400;
+constexpr std::size_t kMaxCoarserMeshes = 8;  // transcription.mesh_refinement
 constexpr int kMaxSamples = 25;
 
 Problem ParseProblem(const nlohmann::json& document);

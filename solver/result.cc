@@ -111,10 +111,10 @@ nlohmann::json MeshRefinementJson(const SolveReport& report) {
 // violation and the multipliers (of the last mesh).
 nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
   return {{"status", report.ipopt.status_name},
-          {"iterations", report.total_iterations()},
+          {"iterations", report.TotalIterations()},
           {"smallest_cost_to_go_eigenvalue", report.smallest_cost_to_go_eigenvalue},
           {"smallest_cost_to_go_eigenvalue_knot", report.smallest_cost_to_go_eigenvalue_knot},
-          {"seconds", report.total_seconds()},
+          {"seconds", report.TotalSeconds()},
           {"evaluation_seconds", report.evaluation_seconds},
           {"evaluations", report.evaluations},
           {"hessian", Name(problem.solver.hessian)},

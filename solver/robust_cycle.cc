@@ -334,13 +334,13 @@ ProgressCallback Continued(const ProgressCallback& progress, int iterations_befo
 
 }  // namespace
 
-int SolveReport::total_iterations() const {
+int SolveReport::TotalIterations() const {
   int total = ipopt.iterations;
   for (const MeshStage& stage : coarser_meshes) total += stage.iterations;
   return total;
 }
 
-double SolveReport::total_seconds() const {
+double SolveReport::TotalSeconds() const {
   double total = ipopt.seconds;
   for (const MeshStage& stage : coarser_meshes) total += stage.seconds;
   return total;
@@ -353,7 +353,9 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
   std::optional<SolveReport> solved;  // the last coarser mesh, when it succeeded
   int iterations = 0, evaluations = 0, hessian_evaluations = 0;
   double seconds = 0.0, evaluation_seconds = 0.0, hessian_seconds = 0.0;
-  std::vector<int> meshes = problem.transcription.mesh_refinement;
+  // A warm start is already a solution: it starts the problem's own mesh.
+  std::vector<int> meshes;
+  if (problem.initial_guess.type != InitialGuessType::kResult) meshes = problem.transcription.mesh_refinement;
   meshes.push_back(problem.transcription.knots);
   for (std::size_t m = 0; m < meshes.size(); ++m) {
     Problem on_mesh = problem;
@@ -371,10 +373,13 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
     } else {
       initial = ProblemInitialGuess(on_mesh, continued, &layout, &warm);
     }
-    // A result of another mesh comes without multipliers, as a coarser mesh's solution does.
-    const bool near_solution = solved || (on_mesh.initial_guess.type == InitialGuessType::kResult && warm.empty());
+    // A result, or a coarser mesh's solution: SolveNlp takes the near-solution settings where it
+    // cannot take multipliers of the program's size.
+    const bool near_solution = solved || on_mesh.initial_guess.type == InitialGuessType::kResult;
     SolveReport report = SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, continued);
-    if (m + 1 == meshes.size() || stopped) {
+    // Stopped by the caller, or out of time: no further mesh.
+    const bool out_of_time = report.ipopt.status_name == "maximum_cpu_time_exceeded";
+    if (m + 1 == meshes.size() || stopped || out_of_time) {
       report.evaluation_seconds += evaluation_seconds;
       report.evaluations += evaluations;
       report.hessian_seconds += hessian_seconds;

@@ -96,8 +96,8 @@ struct SolveReport {
   // Everything above is the problem's own mesh, but for the evaluation and Hessian counts and
   // times, which are totals over every mesh; these are the coarser ones solved before it.
   std::vector<MeshStage> coarser_meshes;
-  int total_iterations() const;  // over every mesh
-  double total_seconds() const;
+  int TotalIterations() const;  // over every mesh
+  double TotalSeconds() const;
 };
 
 // A periodic solution of the Riccati equation with an eigenvalue below -kIndefiniteCostToGo times

@@ -435,13 +435,13 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
   EXPECT_DOUBLE_EQ(refined.coarser_meshes[0].objective, report_->objective);
   EXPECT_TRUE(refined.coarser_meshes[0].success);
   EXPECT_LT(refined.ipopt.iterations, 60);
-  EXPECT_EQ(refined.total_iterations(), report_->ipopt.iterations + refined.ipopt.iterations);
+  EXPECT_EQ(refined.TotalIterations(), report_->ipopt.iterations + refined.ipopt.iterations);
   EXPECT_GT(refined.hessian_evaluations, report_->hessian_evaluations) << "totals over both meshes";
   EXPECT_GT(refined.evaluations, report_->evaluations);
   // Progress reads as one solve: counted on across the meshes.
   ASSERT_FALSE(streamed.empty());
   EXPECT_TRUE(std::is_sorted(streamed.begin(), streamed.end()));
-  EXPECT_EQ(streamed.back(), refined.total_iterations());
+  EXPECT_EQ(streamed.back(), refined.TotalIterations());
   // The N = 80 cycle (the cold N = 80 solve reaches 0.0165151, another local optimum 6e-4 away).
   EXPECT_NEAR(refined.objective, 0.0165251, 2e-4 * 0.0165251);
   const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
@@ -459,25 +459,33 @@ TEST_F(RobustCycleSlowTest, WarmStartOnAnotherSampleSetConvergesQuickly) {
   nlohmann::json doc = PaperProblem();
   doc["terrain"]["samples"]["count"] = 7;
   doc["initial_guess"] = {{"type", "result"}, {"result", result}};
+  // A warm start is a solution already: it starts the problem's own mesh, no coarser one.
+  doc["transcription"]["mesh_refinement"] = {20};
   const Problem seven = ParseProblem(doc);
   const SolveReport warm = SolveRobustCycle(seven, nullptr);
   ASSERT_TRUE(warm.success) << warm.ipopt.status_name;
   ASSERT_EQ(warm.layout.samples.size(), 7u);
+  EXPECT_TRUE(warm.coarser_meshes.empty());
   EXPECT_LT(warm.ipopt.iterations, 80);
   EXPECT_NEAR(warm.objective, 0.0136885, 1e-4 * 0.0136885);
   const Tape tape = TapeOf(*seven.model, seven.lqr, warm.layout, warm.solution);
   const Verification v = VerifySolution(seven, warm.layout, tape);
   EXPECT_EQ(JudgeSolve(warm, &v, "").status, "solved");
 
-  // A range the old cycle does not reach is refused naming the samples.
-  doc["terrain"]["distribution"]["high"] = 11.0;
-  const Problem beyond = ParseProblem(doc);
-  try {
-    SolveRobustCycle(beyond, nullptr);
-    ADD_FAILURE() << "a sample beyond the old tape was accepted";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.pointer(), "/initial_guess/result/samples");
-    EXPECT_NE(std::string(e.what()).find("cannot start them"), std::string::npos) << e.what();
+  // A range the old cycle does not reach, and a nominal it did not sample (its impact closes the
+  // cycle), are refused naming the samples.
+  nlohmann::json beyond = doc;
+  beyond["terrain"]["distribution"]["high"] = 11.0;
+  nlohmann::json new_nominal = doc;
+  new_nominal["terrain"]["nominal"] = 4.0;
+  for (const auto& [bad, why] : {std::pair{beyond, "never reaches the guard"}, std::pair{new_nominal, "nominal terrain"}}) {
+    try {
+      SolveRobustCycle(ParseProblem(bad), nullptr);
+      ADD_FAILURE() << "accepted: " << why;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.pointer(), "/initial_guess/result/samples");
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -58,6 +58,7 @@ nlohmann::json Solve(const nlohmann::json& problem, const py::object& progress) 
   rlc::SolveOptions options;
   options.progress = [&](const rlc::IterationProgress& p) {
     py::gil_scoped_acquire gil;
+    if (raised) return false;  // stopped already (a solve may ask again, on its next mesh)
     try {
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
       if (progress.is_none()) return true;

@@ -38,6 +38,17 @@ export function validateProblem(doc, models, schema) {
     const high = t.max_duration ?? schemaAt(schema, '/transcription/max_duration').default;
     if (!(high > low)) add('/transcription/max_duration', `must be > ${fmt(low)} (got ${fmt(high)})`);
   }
+  // The coarser meshes increase and lie below the problem's own knots (solver/problem.cc).
+  if (Array.isArray(t.mesh_refinement) && !failed('/transcription/mesh_refinement') && !failed('/transcription/knots')) {
+    const knots = t.knots ?? schemaAt(schema, '/transcription/knots').default;
+    t.mesh_refinement.forEach((n, i) => {
+      const lowest = i === 0 ? 4 : t.mesh_refinement[i - 1] + 1;
+      if (!(n >= lowest && n < knots)) {
+        add(`/transcription/mesh_refinement/${i}`, `must be an integer in [${lowest}, ${knots - 1}]: the meshes increase, ` +
+          `and each is coarser than /transcription/knots (got ${fmt(n)})`);
+      }
+    });
+  }
   return errors;
 }
 

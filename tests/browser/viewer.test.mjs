@@ -319,6 +319,10 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
       'clearance_margin = 2': (p) => { p.transcription.clearance_margin = 2; },
       'max_duration = 20': (p) => { p.transcription.max_duration = 20; },
       'max_duration_ratio = 0.5': (p) => { p.transcription.max_duration_ratio = 0.5; },
+      'mesh_refinement = 12': (p) => { p.transcription.mesh_refinement = 12; },
+      'mesh_refinement = [3]': (p) => { p.transcription.mesh_refinement = [3]; },
+      'mesh_refinement = [10, 8]': (p) => { p.transcription.mesh_refinement = [10, 8]; },
+      'mesh_refinement = [12, 20] (not below knots)': (p) => { p.transcription.mesh_refinement = [12, 20]; },
       'solver.tolerance = 0': (p) => { p.solver.tolerance = 0; },
       'solver.max_iterations = 0': (p) => { p.solver.max_iterations = 0; },
       'solver.ipopt.max_iter': (p) => { p.solver.ipopt = { max_iter: 5 }; },
@@ -542,6 +546,13 @@ describe('rlc viewer in headless Chromium', { timeout: 240000 }, () => {
     await knots.waitFor({ state: 'visible' });
     assert.equal(await knots.textContent(), 'must be an integer (got 20.5)');
     await page.fill('[data-pointer="/transcription/knots"] input', '34');
+    // Coarser meshes below N, increasing: a relation the schema cannot say, shown at the field.
+    await page.fill('[data-pointer="/transcription/mesh_refinement"] input', '12, 40');
+    await page.click('#submit-solve');
+    const meshes = page.locator('[data-pointer="/transcription/mesh_refinement"] .field-error');
+    await meshes.waitFor({ state: 'visible' });
+    assert.match(await meshes.textContent(), /^\/transcription\/mesh_refinement\/1: must be an integer in \[13, 33\]/);
+    await page.fill('[data-pointer="/transcription/mesh_refinement"] input', '');
     await page.fill('[data-pointer="/terrain/nominal"] input', '50');
     assert.equal(posts, 0, 'nothing was sent');
     page.off('request', countPosts);
