@@ -319,10 +319,12 @@ CycleIterate ProblemInitialGuess(const Problem& problem, const ProgressCallback&
 }
 
 // Iterations and times counted on from the meshes solved before, so that progress reads as one
-// solve; *stopped is set when the caller stops it (a cancelled solve solves no further mesh).
+// solve (a later mesh's iteration 0 is its start, the last mesh's end: not streamed twice);
+// *stopped is set when the caller stops it (a cancelled solve solves no further mesh).
 ProgressCallback Continued(const ProgressCallback& progress, int iterations_before, double seconds_before, bool* stopped) {
   if (!progress) return progress;
   return [=](const IterationProgress& p) {
+    if (iterations_before > 0 && p.iteration == 0) return true;
     IterationProgress q = p;
     q.iteration += iterations_before;
     q.elapsed_seconds += seconds_before;

@@ -440,7 +440,8 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
   EXPECT_GT(refined.evaluations, report_->evaluations);
   // Progress reads as one solve: counted on across the meshes.
   ASSERT_FALSE(streamed.empty());
-  EXPECT_TRUE(std::is_sorted(streamed.begin(), streamed.end()));
+  EXPECT_EQ(std::adjacent_find(streamed.begin(), streamed.end(), std::greater_equal<int>()), streamed.end())
+      << "increasing, no iteration twice";
   EXPECT_EQ(streamed.back(), refined.TotalIterations());
   // The N = 80 cycle (the cold N = 80 solve reaches 0.0165151, another local optimum 6e-4 away).
   EXPECT_NEAR(refined.objective, 0.0165251, 2e-4 * 0.0165251);
