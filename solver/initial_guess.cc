@@ -135,6 +135,15 @@ void LocateSampleEnds(const HybridModel& model, const Tape& dense, const Eigen::
   ends->t_proj[n] = s.nominal ? dense.t[dense.post_impact_knot] : dense.TimeOfPhase(model, phase);
 }
 
+// Sample n's ends as a solved cycle had them: the tape at its pre-impact and projected knots.
+void KeepSampleEnds(const Tape& tape, const CycleSample& was, const Eigen::VectorXd& post_impact, int n,
+                    SampleEnds* ends) {
+  ends->t_pre[n] = tape.t[was.pre_impact_knot];
+  ends->x_pre[n] = tape.x[was.pre_impact_knot];
+  ends->t_proj[n] = tape.t[was.projected_knot];
+  ends->x_post[n] = post_impact;
+}
+
 SampleEnds SizedEnds(int K) {
   SampleEnds ends;
   ends.t_pre.resize(K);
@@ -182,10 +191,7 @@ CycleIterate GuessForNewSamples(const Problem& problem, const LoadedResult& prev
       LocateSampleEnds(*problem.model, tape, post_impact, s, n, &ends);
       continue;
     }
-    ends.t_pre[n] = tape.t[same->pre_impact_knot];
-    ends.x_pre[n] = tape.x[same->pre_impact_knot];
-    ends.t_proj[n] = tape.t[same->projected_knot];
-    ends.x_post[n] = previous.post_impact[same - previous.layout.samples.begin()];
+    KeepSampleEnds(tape, *same, previous.post_impact[same - previous.layout.samples.begin()], n, &ends);
   }
   return LayOutKnots(problem, tape, ends, layout);
 }
@@ -221,14 +227,10 @@ CycleIterate RefinedInitialGuess(const Problem& problem, const CycleLayout& solv
   }
   RequireKnotsForSamples(problem, K);
   const std::vector<int> old = SamplesByValue(solved_layout);
-  SampleEnds ends;
+  SampleEnds ends = SizedEnds(K);
   for (int n = 0; n < K; ++n) {
     if (layout->samples[n].nominal) layout->nominal_sample = n;
-    const CycleSample& was = solved_layout.samples[old[n]];
-    ends.t_pre.push_back(solved_tape.t[was.pre_impact_knot]);
-    ends.x_pre.push_back(solved_tape.x[was.pre_impact_knot]);
-    ends.t_proj.push_back(solved_tape.t[was.projected_knot]);
-    ends.x_post.push_back(solved_post_impact[old[n]]);
+    KeepSampleEnds(solved_tape, solved_layout.samples[old[n]], solved_post_impact[old[n]], n, &ends);
   }
   return LayOutKnots(problem, solved_tape, ends, layout);
 }

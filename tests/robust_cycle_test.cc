@@ -313,6 +313,14 @@ TEST(IndefiniteCostToGoSlowTest, TheFormerIndefinitePointReachesTheStabilisingSo
 }
 
 // The paper's example (section III-B), from the passive guess.
+// The report's solution re-integrated and judged, expecting the verdict "solved".
+Verification ExpectSolved(const Problem& problem, const SolveReport& report) {
+  const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
+  const Verification v = VerifySolution(problem, report.layout, tape);
+  EXPECT_EQ(JudgeSolve(report, &v, "").status, "solved");
+  return v;
+}
+
 class RobustCycleSlowTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -407,10 +415,8 @@ TEST_F(RobustCycleSlowTest, WarmStartOnAFinerMeshConvergesQuicklyToTheFinerCycle
   ASSERT_EQ(refined.layout.knots, 50);
   EXPECT_LT(refined.ipopt.iterations, 150);
   EXPECT_NEAR(refined.objective, 0.0155614, 1e-3 * 0.0155614);
-  const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
-  const Verification v = VerifySolution(fine, refined.layout, tape);
+  const Verification v = ExpectSolved(fine, refined);
   EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-3);
-  EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
 }
 
 // Issue "Speed": from the passive guess the paper's program at N = 80 takes about 2,900
@@ -445,10 +451,8 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
   EXPECT_EQ(streamed.back(), refined.TotalIterations());
   // The N = 80 cycle (the cold N = 80 solve reaches 0.0165151, another local optimum 6e-4 away).
   EXPECT_NEAR(refined.objective, 0.0165251, 2e-4 * 0.0165251);
-  const Tape tape = TapeOf(*fine.model, fine.lqr, refined.layout, refined.solution);
-  const Verification v = VerifySolution(fine, refined.layout, tape);
+  const Verification v = ExpectSolved(fine, refined);
   EXPECT_NEAR(v.integrated_objective / refined.objective, 1.0, 1e-4);
-  EXPECT_EQ(JudgeSolve(refined, &v, "").status, "solved");
 }
 
 // Issue "Speed": a terrain step of a sweep changes the sample set. The old cycle starts it (the
@@ -469,9 +473,7 @@ TEST_F(RobustCycleSlowTest, WarmStartOnAnotherSampleSetConvergesQuickly) {
   EXPECT_TRUE(warm.coarser_meshes.empty());
   EXPECT_LT(warm.ipopt.iterations, 80);
   EXPECT_NEAR(warm.objective, 0.0136885, 1e-4 * 0.0136885);
-  const Tape tape = TapeOf(*seven.model, seven.lqr, warm.layout, warm.solution);
-  const Verification v = VerifySolution(seven, warm.layout, tape);
-  EXPECT_EQ(JudgeSolve(warm, &v, "").status, "solved");
+  ExpectSolved(seven, warm);
 
   // A range the old cycle does not reach, and a nominal it did not sample (its impact closes the
   // cycle), are refused naming the samples.
