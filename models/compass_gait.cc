@@ -81,12 +81,14 @@ void CompassGait::FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, E
 }
 
 void CompassGait::InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const {
-  const FlowTerms<double> terms = TermsOfFlow(x[0], x[1], x[2], x[3]);
-  // As the two probe flows' difference: rows 0 and 1 (the velocities) cancel exactly.
-  B(0, 0) = (x[2] - x[2]) / kInputProbe;
-  B(1, 0) = (x[3] - x[3]) / kInputProbe;
-  B(2, 0) = (StanceAcceleration(terms, kInputProbe) - StanceAcceleration(terms, 0.0)) / kInputProbe;
-  B(3, 0) = (SwingAcceleration(terms, kInputProbe) - SwingAcceleration(terms, 0.0)) / kInputProbe;
+  // B = M^-1 [-1; 1] on the accelerations in closed form: it needs M alone (one cosine), where a
+  // flow needs four sines and cosines.
+  const double m12 = -m_ * l_ * b_ * std::cos(x[1] - x[0]);
+  const double det = m11_ * m22_ - m12 * m12;
+  B(0, 0) = 0.0;
+  B(1, 0) = 0.0;
+  B(2, 0) = -(m22_ + m12) / det;
+  B(3, 0) = (m11_ + m12) / det;
 }
 
 template <typename T>

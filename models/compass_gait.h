@@ -39,8 +39,8 @@ class CompassGait final : public AutoDiffModel<CompassGait, 5> {
   TerrainSpec Terrain() const override { return TerrainParameter(); }
   // M qddot = B u - bias: affine in the hip torque.
   bool FlowAffineInInput() const override { return true; }
-  // The simulator's path: DoFlow<double>'s arithmetic without its allocation, and B from the two
-  // probe flows sharing one evaluation of M and the bias (bit for bit the same values).
+  // The simulator's path: DoFlow<double>'s arithmetic without its allocation, and B = M^-1 [-1; 1]
+  // in closed form (the probe flows' difference to rounding).
   void FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const override;
   void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const override;
   int PhaseComponent() const override { return 0; }

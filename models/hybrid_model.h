@@ -139,7 +139,8 @@ class HybridModel {
   // For a flow affine in u: B = df/du at x into `B` (sized), column j the difference of the flows
   // at u = kInputProbe e_j and u = 0, divided by kInputProbe. A large probe (a power of two, so
   // that the division is exact) keeps the rounding of the difference at the level of B's own. A
-  // model may override it to share the work of the flows (bit for bit the same B).
+  // model may override it with B in closed form (the same to rounding) or sharing the work of the
+  // two flows.
   static constexpr double kInputProbe = 1024.0;
   virtual void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const;
   // The one state component that Phase reads, or -1 (then Phase may read them all): the phase

@@ -1,5 +1,6 @@
 #include "solver/hybrid_step.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/input_error.h"
@@ -31,6 +32,8 @@ void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRh
   const auto state_at = [&](double t, Eigen::VectorXd* x) {
     if (t == step.t0) {
       *x = step.x0;
+    } else if (t == step.t1) {
+      *x = step.x1;  // the accepted step itself (a sub-step of t1 - t0 may differ by rounding)
     } else {
       Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0, &s->sub_step, x);
     }
@@ -74,6 +77,41 @@ void TrimRecording(const StepOptions& options, const OdeRhsInto& rhs, StepOutcom
   rhs(out->t_end, out->x_end, last.f1);
 }
 
+// Where the integrator's next step should end: at the predicted time of the next kink when the
+// step would otherwise pass it, else at t_limit. The prediction is quadratic in time, from the
+// coordinate's rate along the flow now and at the last step's start (`last`, or linear without
+// one). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
+// straddling it by a sliver costs nothing.
+double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, const OdeStep* last,
+                   double t_limit) {
+  if (kinks.at.empty()) return t_limit;
+  const double t = integrator.t();
+  const Eigen::VectorXd& x = integrator.x();
+  // The coordinate's rate along the flow, by a forward difference along f.
+  const auto rate_at = [&](double time, const Eigen::VectorXd& state, const Eigen::VectorXd& flow, double value) {
+    const double epsilon = 1e-7;
+    return (kinks.coordinate(time + epsilon, state + epsilon * flow) - value) / epsilon;
+  };
+  const double s = kinks.coordinate(t, x);
+  const double rate = rate_at(t, x, integrator.f(), s);
+  if (!(rate > 0.0)) return t_limit;
+  double acceleration = 0.0;
+  if (last && last->t1 > last->t0) {
+    const double rate0 = rate_at(last->t0, last->x0, last->f0, kinks.coordinate(last->t0, last->x0));
+    acceleration = (rate - rate0) / (last->t1 - last->t0);
+  }
+  const double h = integrator.proposed_step();
+  for (auto next = std::upper_bound(kinks.at.begin(), kinks.at.end(), s); next != kinks.at.end(); ++next) {
+    // The root of s + rate dt + acceleration dt^2 / 2 = next, in the form without cancellation.
+    const double distance = *next - s;
+    const double discriminant = rate * rate + 2.0 * acceleration * distance;
+    const double dt = discriminant > 0.0 ? 2.0 * distance / (rate + std::sqrt(discriminant)) : distance / rate;
+    if (dt >= h) break;  // the step ends before this kink
+    if (dt > 1e-3 * h) return std::min(t + dt, t_limit);
+  }
+  return t_limit;
+}
+
 }  // namespace
 
 StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, double t0,
@@ -83,7 +121,8 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
 }
 
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
-                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options) {
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
+                          const KinkSchedule* kinks) {
   Eigen::VectorXd u_rhs(model.num_inputs());
   const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
     input(t, x, u_rhs);
@@ -102,8 +141,10 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   // Whether a guard that is active strikes when it reaches zero; off while a scuffing foot is below
   // the ground (Scuffing::kIgnored).
   bool armed = true;
+  const OdeStep* last = nullptr;
   while (true) {
-    const OdeStep& step = integrator.Advance(t_limit);
+    const OdeStep& step = integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, last, t_limit) : t_limit);
+    last = &step;
     if (options.record) out.trajectory.push_back(step);
     const Eigen::VectorXd& x1 = step.x1;
     if (auto fall = model.FallReason(x1, terrain)) {

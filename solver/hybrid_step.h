@@ -33,6 +33,15 @@ std::string ScuffingName(Scuffing scuffing);
 // "fall" or "ignored"; InputError at `pointer` otherwise.
 Scuffing ParseScuffing(const std::string& name, const std::string& pointer);
 
+// The kinks of an input law as the values `at` (increasing) of a coordinate s(t, x) that increases
+// along a step: a tracker's tape knots, in time (s = t) or in phase (s = phase(x)). Each step is
+// aimed at the next kink, its time predicted from the coordinate's rate along the flow (exact for
+// s = t). Empty `at`: no kinks.
+struct KinkSchedule {
+  std::function<double(double t, const Eigen::VectorXd& x)> coordinate;
+  std::vector<double> at;
+};
+
 struct StepOutcome {
   enum class Kind { kImpact, kFall, kTimeout };
   Kind kind = Kind::kTimeout;
@@ -53,8 +62,11 @@ struct StepOptions {
   Scuffing scuffing = Scuffing::kFall;
 };
 
+// With `kinks` (where the input law has kinks), integration steps end at them rather than straddle
+// them (a step across a kink is rejected, and the step size collapses).
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
-                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
+                          const KinkSchedule* kinks = nullptr);
 StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
 

@@ -2,6 +2,8 @@
 // Dormand-Prince 5(4) with adaptive steps: the accurate integrator behind the passive-gait search,
 // the Riccati sweeps, the rough-terrain simulator and the re-integration checks of solutions.
 
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <vector>
 
@@ -55,6 +57,9 @@ class Dopri5Integrator {
   const OdeStep& Advance(double t_end);
   double t() const { return t_; }
   const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::VectorXd& f() const { return f_; }  // the right-hand side at (t(), x())
+  // The size the next step will try (before it is cut short at the end bound).
+  double proposed_step() const { return std::min(std::fabs(h_), options_.max_step); }
   const OdeRhsInto& rhs() const { return rhs_; }
   long steps_taken() const { return steps_; }
 

@@ -54,13 +54,27 @@ TrackingController::Workspace TrackingController::MakeWorkspace() const {
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
-  if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhase(model_, model_.Phase(x), &work->phase_state);
+  if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhaseByNewton(model_, model_.Phase(x), &work->phase_state);
   return std::min(tau0 + t, tape_.end());
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x) const {
   Workspace work = MakeWorkspace();
   return TapeTime(tau0, t, x, &work);
+}
+
+KinkSchedule TrackingController::Kinks(double tau0) const {
+  KinkSchedule kinks;
+  if (index_ == TrackingIndex::kPhase) {
+    kinks.coordinate = [this](double, const Eigen::VectorXd& x) { return model_.Phase(x); };
+    kinks.at = tape_.phases();
+    return kinks;
+  }
+  kinks.coordinate = [](double t, const Eigen::VectorXd&) { return t; };
+  for (double knot : tape_.t) {
+    if (knot > tau0) kinks.at.push_back(knot - tau0);
+  }
+  return kinks;
 }
 
 void TrackingController::InputMatrixAt(Workspace* w) const {
@@ -115,9 +129,10 @@ TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& 
     controller.InputInto(controller.TapeTime(tau0, t, state, &work), state, &work, u, max_abs_demand);
     if (max_abs_input) *max_abs_input = std::max(*max_abs_input, u.cwiseAbs().maxCoeff());
   };
+  const KinkSchedule kinks = controller.Kinks(tau0);
   TrackedStep out;
   try {
-    out.outcome = IntegrateStep(model, law, 0.0, x, h, options);
+    out.outcome = IntegrateStep(model, law, 0.0, x, h, options, &kinks);
   } catch (const std::runtime_error& e) {
     out.outcome.kind = StepOutcome::Kind::kFall;
     out.fall_reason = std::string("integration failed: ") + e.what();

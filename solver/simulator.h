@@ -96,6 +96,9 @@ class TrackingController {
   // Tape time to track at step time t, for a step that began at tape time tau0.
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const;
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
+  // The kinks of the input (the tape's knots) for a step that began at tape time tau0: in step time
+  // for the time index, in phase for the phase index.
+  KinkSchedule Kinks(double tau0) const;
   const Tape& tape() const { return tape_; }
   // K at the tape's knots (empty without impact feedback).
   const std::vector<Eigen::MatrixXd>& impact_gains() const { return impact_gains_; }

@@ -157,6 +157,31 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   return 0.5 * (lo + hi);
 }
 
+double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const {
+  const int c = model.PhaseComponent();
+  if (c < 0) return TimeOfPhase(model, phase, scratch);
+  if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhaseByNewton before ComputePhases");
+  if (phase <= phase_.front()) return t.front();
+  if (phase >= phase_.back()) return t.back();
+  const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
+  const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
+  const double h = t[i + 1] - t[i];
+  double lo = t[i], hi = t[i + 1];
+  double time = lo + h * (phase - phase_[i]) / (phase_[i + 1] - phase_[i]);
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const HermiteWeights w = Weights((time - t[i]) / h, h);
+    const double p = w.h00 * x[i][c] + w.h10 * xdot[i][c] + w.h01 * x[i + 1][c] + w.h11 * xdot[i + 1][c] - phase;
+    if (std::fabs(p) < 1e-14) return time;
+    (p < 0 ? lo : hi) = time;
+    const double rate = w.d00 * x[i][c] + w.d10 * xdot[i][c] + w.d01 * x[i + 1][c] + w.d11 * xdot[i + 1][c];
+    double next = rate > 0.0 ? time - p / rate : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // a Newton step out of the bracket
+    if (std::fabs(next - time) <= 1e-15 * std::max(1.0, std::fabs(time))) return next;
+    time = next;
+  }
+  return time;
+}
+
 GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h) {
   const auto guard = [&](double time) { return model.Guard(tape.State(time), tape.Input(time), h); };
   GuardStrike strike;

@@ -41,6 +41,11 @@ class Tape {
   // the interpolated states of the search.
   double TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
   double TimeOfPhase(const HybridModel& model, double phase) const;
+  // The same time, to rounding, by safeguarded Newton steps on the interval's cubic: 3-4 evaluations
+  // of it where regula falsi takes tens (the simulator's phase index, at every right-hand side). The
+  // solver's initial guess keeps TimeOfPhase, whose rounding its Ipopt path depends on. Models whose
+  // phase is not one state component get TimeOfPhase.
+  double TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
   const std::vector<double>& phases() const { return phase_; }
 
   // Index i of the interval [t_i, t_i+1] holding `time` (clamped).

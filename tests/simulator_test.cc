@@ -250,6 +250,71 @@ TEST(SimulatorTest, ControllerIsTheReferenceInputOnTheTape) {
 }
 
 
+// The phase search of the simulator's hot path finds the same tape time as the solver's, to
+// rounding, over the whole tape, and clamps at its ends.
+TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_survival.result.json")));
+  const Tape& tape = loaded.tape;
+  const HybridModel& model = *loaded.problem.model;
+  ASSERT_GE(model.PhaseComponent(), 0);
+  Eigen::VectorXd scratch;
+  const double first = tape.phases().front(), last = tape.phases().back();
+  double largest = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    const double phase = first + (last - first) * k / 1000.0;
+    largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
+                                          tape.TimeOfPhase(model, phase, &scratch)));
+  }
+  EXPECT_LT(largest, 1e-12);
+  EXPECT_EQ(tape.TimeOfPhaseByNewton(model, first - 0.1, &scratch), tape.start());
+  EXPECT_EQ(tape.TimeOfPhaseByNewton(model, last + 0.1, &scratch), tape.end());
+}
+
+// The tracker's input has a kink at every tape knot. Integration steps end there (a step across
+// one is rejected and its successors start small): with the time index exactly at the knots'
+// step times, with the phase index where the state's phase reaches a knot's (predicted from its
+// rate, so up to a sliver).
+TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_survival.result.json")));
+  const Tape& tape = loaded.tape;
+  const HybridModel& model = *loaded.problem.model;
+  for (const TrackingIndex index : {TrackingIndex::kTime, TrackingIndex::kPhase}) {
+    SCOPED_TRACE(Name(index));
+    const TrackingController controller(model, tape, loaded.problem.tracking.R, index);
+    const Eigen::VectorXd& x0 = tape.x[tape.post_impact_knot];
+    const double tau0 = tape.t[tape.post_impact_knot];
+    StepOptions options{SimulationOptions().ode, 2.0, true};
+    const TrackedStep step = TakeTrackedStep(model, controller, x0, loaded.problem.terrain_nominal, options);
+    ASSERT_TRUE(step.x_post.has_value()) << step.fall_reason;
+    const std::vector<OdeStep>& steps = step.outcome.trajectory;
+    ASSERT_GT(steps.size(), 20u);
+    // The knot coordinate at a step's ends: step time or phase.
+    const auto coordinate = [&](double t, const Eigen::VectorXd& x) {
+      return index == TrackingIndex::kTime ? t + tau0 : model.Phase(x);
+    };
+    const std::vector<double>& knots = index == TrackingIndex::kTime ? tape.t : tape.phases();
+    int inside = 0, ends = 0;
+    for (const OdeStep& s : steps) {
+      const double a = coordinate(s.t0, s.x0), b = coordinate(s.t1, s.x1);
+      const double width = b - a;
+      for (double knot : knots) {
+        if (knot <= a || knot >= b) continue;
+        // A knot strictly inside a step: allowed only within a sliver of its ends.
+        const double from_end = std::min(knot - a, b - knot) / width;
+        if (from_end > (index == TrackingIndex::kTime ? 1e-6 : 1e-3)) ++inside;
+      }
+      for (double knot : knots) {
+        if (std::fabs(knot - b) <= 1e-6 * std::fabs(width)) ++ends;
+      }
+    }
+    EXPECT_EQ(inside, 0);
+    // The step crosses most of the tape's knots, each at a step's end (the time index exactly).
+    if (index == TrackingIndex::kTime) EXPECT_GT(ends, 20);
+  }
+}
+
 // The simulator against the build of 8c83171 (before its allocation-free path): the files in
 // tests/data/reference_outcomes are `rlc simulate` outputs of that build (on results it solved,
 // and on two problems' own passive references). The controller's B now comes from flow
