@@ -32,8 +32,6 @@ void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRh
   const auto state_at = [&](double t, Eigen::VectorXd* x) {
     if (t == step.t0) {
       *x = step.x0;
-    } else if (t == step.t1) {
-      *x = step.x1;  // the accepted step itself (a sub-step of t1 - t0 may differ by rounding)
     } else {
       Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0, &s->sub_step, x);
     }

@@ -113,6 +113,14 @@ void Tape::ComputePhases(const HybridModel& model) {
     }
   }
   phase_ = std::move(phase);
+  phase_cubic_.clear();
+  const int c = model.PhaseComponent();
+  if (c < 0) return;
+  for (int i = 0; i + 1 < size(); ++i) {
+    const double h = t[i + 1] - t[i];
+    const double p0 = x[i][c], m0 = h * xdot[i][c], p1 = x[i + 1][c], m1 = h * xdot[i + 1][c];
+    phase_cubic_.push_back({p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1});
+  }
 }
 
 double Tape::TimeOfPhase(const HybridModel& model, double phase) const {
@@ -158,28 +166,28 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
 }
 
 double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const {
-  const int c = model.PhaseComponent();
-  if (c < 0) return TimeOfPhase(model, phase, scratch);
   if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhaseByNewton before ComputePhases");
+  if (phase_cubic_.empty()) return TimeOfPhase(model, phase, scratch);
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
   const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
-  const double h = t[i + 1] - t[i];
-  double lo = t[i], hi = t[i + 1];
-  double time = lo + h * (phase - phase_[i]) / (phase_[i + 1] - phase_[i]);
+  const std::array<double, 4>& a = phase_cubic_[i];
+  // Newton on the cubic in s, from the chord's root, kept inside the bracket [lo, hi].
+  double lo = 0.0, hi = 1.0;
+  double s = (phase - phase_[i]) / (phase_[i + 1] - phase_[i]);
   for (int iteration = 0; iteration < 30; ++iteration) {
-    const HermiteWeights w = Weights((time - t[i]) / h, h);
-    const double p = w.h00 * x[i][c] + w.h10 * xdot[i][c] + w.h01 * x[i + 1][c] + w.h11 * xdot[i + 1][c] - phase;
-    if (std::fabs(p) < 1e-14) return time;
-    (p < 0 ? lo : hi) = time;
-    const double rate = w.d00 * x[i][c] + w.d10 * xdot[i][c] + w.d01 * x[i + 1][c] + w.d11 * xdot[i + 1][c];
-    double next = rate > 0.0 ? time - p / rate : 0.5 * (lo + hi);
+    const double p = a[0] + s * (a[1] + s * (a[2] + s * a[3])) - phase;
+    if (std::fabs(p) < 1e-14) break;
+    (p < 0 ? lo : hi) = s;
+    const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
+    double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // a Newton step out of the bracket
-    if (std::fabs(next - time) <= 1e-15 * std::max(1.0, std::fabs(time))) return next;
-    time = next;
+    const bool converged = std::fabs(next - s) <= 1e-16;
+    s = next;
+    if (converged) break;
   }
-  return time;
+  return t[i] + s * (t[i + 1] - t[i]);
 }
 
 GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h) {

@@ -5,6 +5,7 @@
 // from the post-impact knot p0 to the pre-impact knot c0; knots before p0 and after c0 are the
 // margins that off-nominal steps need.
 
+#include <array>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -55,6 +56,9 @@ class Tape {
   void StateInInterval(int i, double time, Eigen::VectorXd* out) const;
 
   std::vector<double> phase_;
+  // For a model whose phase is one state component: that component's cubic on each interval in
+  // powers of s = (time - t_i) / h_i, for TimeOfPhaseByNewton.
+  std::vector<std::array<double, 4>> phase_cubic_;
 };
 
 // Where the tape strikes the guard of terrain h after knot `from_knot`: the first zero the guard
