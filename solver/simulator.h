@@ -3,7 +3,9 @@
 // terrain value drawn afresh for every step, tracked by the paper's controller
 //   u = clip(u*(tau) - R^-1 B(tau)' S(tau) (x - x*(tau)))
 // with tau reset at every impact to the tape time of equal phase and then advancing with time
-// (TrackingIndex::kTime), or tau chosen by phase at every instant (kPhase). Walkers run in
+// (TrackingIndex::kTime), or tau chosen by phase at every instant (kPhase). The input has a kink at
+// every tape knot (u* is linear between knots, x* and S cubic), so integration steps end at the
+// knots (TrackingController::Kinks) rather than being rejected across them. Walkers run in
 // parallel threads, each with its own generator stream, so a seed gives the same answer whatever
 // the thread count.
 

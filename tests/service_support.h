@@ -38,6 +38,14 @@ inline nlohmann::json SmallProblem(int knots = 20) {
   return problem;
 }
 
+// Small problems that differ by their knots, each of which solves. Not N = 21: with K = 3 it is
+// infeasible under the reference BLAS that a fresh Debian 12 installs (it solves under OpenBLAS):
+// Ipopt's path there turns on rounding.
+inline nlohmann::json DistinctSmallProblem(int i) {
+  constexpr int kKnots[] = {18, 19, 20, 22};
+  return SmallProblem(kKnots[i % 4]);
+}
+
 // A directory removed with everything in it at the end of the test.
 class TempDir {
  public:

@@ -55,6 +55,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test_support::PaperProblem;
 using test_support::ReadText;
+using test_support::DistinctSmallProblem;
 using test_support::SmallProblem;
 using test_support::WriteText;
 using TempDir = test_support::TempDir;
@@ -1306,7 +1307,7 @@ TEST(ServiceSlowTest, StopAndRestartWithJobsQueuedAndRunningLosesNoneAndRunsNone
     Server server(dir.path(), {"--workers", "1"});
     Client client = server.client();
     ids.push_back(Submit(client, PaperProblem()));
-    for (int i = 0; i < 3; ++i) ids.push_back(Submit(client, SmallProblem(19 + i)));
+    for (int i = 0; i < 3; ++i) ids.push_back(Submit(client, DistinctSmallProblem(1 + i)));
     const json running = WaitForJob(
         client, "/api/v1/solves/" + ids[0],
         [](const json& s) { return s.value("state", "") != "queued" && !s.at("progress").is_null(); }, 120);
@@ -1404,8 +1405,8 @@ TEST(ServiceSlowTest, TwentyConcurrentSubmissionsWithTwoWorkersAllFinishWithThei
   std::vector<std::string> ids(kJobs);
   std::vector<int> statuses(kJobs, 0);
   for (int i = 0; i < kJobs; ++i) {
-    problems[i] = SmallProblem(18 + i % 5);
-    problems[i]["solver"]["tolerance"] = 1e-6 * (1 + i / 5);
+    problems[i] = DistinctSmallProblem(i % 4);
+    problems[i]["solver"]["tolerance"] = 1e-6 * (1 + i / 4);
   }
   {
     std::vector<std::thread> threads;
@@ -1432,7 +1433,7 @@ TEST(ServiceSlowTest, TwentyConcurrentSubmissionsWithTwoWorkersAllFinishWithThei
     EXPECT_EQ(done.value("attempts", 0), 1);
     const json result = client.Get("/api/v1/solves/" + ids[i] + "/result").Json();
     EXPECT_EQ(result.at("problem"), problems[i]) << "the result is not of its own problem";
-    EXPECT_EQ(result.at("tape").at("t").size(), static_cast<std::size_t>(19 + i % 5));
+    EXPECT_EQ(result.at("tape").at("t").size(), problems[i].at("transcription").at("knots").get<std::size_t>() + 1);
     EXPECT_EQ(result.at("objective_value").get<double>(), done.at("objective_value").get<double>());
   }
   std::cerr << "[ service ] 20 small solves on 2 workers took " << SecondsSince(start) << " s after submission\n";
@@ -1513,7 +1514,7 @@ TEST(ServiceSlowTest, PostgresWorkersSomeKilledMidSolveEveryJobEndsOnce) {
         dir.path() / (name + ".out"), dir.path() / (name + ".err")));
   }
   std::vector<std::string> ids;
-  for (int i = 0; i < 8; ++i) ids.push_back(Submit(client, SmallProblem(19 + i % 4)));
+  for (int i = 0; i < 8; ++i) ids.push_back(Submit(client, DistinctSmallProblem(i)));
 
   // Kill two stand-alone workers while each runs a solve that has made progress.
   const auto running_job = [&](const Process& worker) -> std::string {
@@ -1600,7 +1601,7 @@ TEST(ServiceSlowTest, PostgresConnectionsLostAndReopened) {
   Sleep(3);  // the idle worker notices (its claim fails), waits and retries
   Reply submitted;
   for (int attempt = 0; attempt < 2 && submitted.status != 202; ++attempt) {
-    submitted = client.Post("/api/v1/solves", SmallProblem(21).dump());
+    submitted = client.Post("/api/v1/solves", DistinctSmallProblem(3).dump());
     if (submitted.status != 202) {
       EXPECT_EQ(submitted.status, 503) << submitted.body;
     }
@@ -1692,7 +1693,7 @@ TEST(ServiceSlowTest, AStandAloneWorkerDrainsAQueueTheServerMade) {
     Server server(dir.path(), {"--workers", "1"});
     db_path = server.db();
     Client client = server.client();
-    for (int i = 0; i < 4; ++i) ids.push_back(Submit(client, SmallProblem(19 + i % 3)));
+    for (int i = 0; i < 4; ++i) ids.push_back(Submit(client, DistinctSmallProblem(1 + i % 3)));
     WaitForJob(client, "/api/v1/solves/" + ids[0], [](const json& s) { return s.value("state", "") != "queued"; }, 60, nullptr,
                0.01);
     const std::optional<int> stopped = server.Stop(90);
