@@ -16,11 +16,12 @@ data=tests/data/reference_outcomes
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-# name | input | walkers | steps | extra flags
+# name | input | walkers | steps | extra flags (the falling cases with many walkers: they fall within
+# about 7 and 3 steps, and the CPU time must be well above the timer's 10 ms)
 cases=(
   "survival_phase|$data/compass_gait_survival.result.json|10|$((300 * scale))|"
-  "paper_time|$data/compass_gait_robust.result.json|20|$((100 * scale))|--index time"
-  "passive_time|examples/compass_gait_rough.json|20|$((100 * scale))|"
+  "paper_time|$data/compass_gait_robust.result.json|200|$((100 * scale))|--index time"
+  "passive_time|examples/compass_gait_rough.json|200|$((100 * scale))|"
 )
 printf '%-16s %-8s %8s %10s %14s\n' case build cpu_s steps steps_per_cpu_s
 for c in "${cases[@]}"; do

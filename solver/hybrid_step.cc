@@ -79,7 +79,7 @@ void TrimRecording(const StepOptions& options, const OdeRhsInto& rhs, StepOutcom
 // step would otherwise pass it, else at t_limit. The prediction is quadratic in time, from the
 // coordinate's rate along the flow now and at the last step's start (`last`, or linear without
 // one). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
-// straddling it by a sliver costs nothing.
+// straddling it by a sliver costs nothing; so are kinks closer together than a step.
 double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, const OdeStep* last,
                    double t_limit) {
   if (kinks.at.empty()) return t_limit;
@@ -105,7 +105,10 @@ double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator
     const double discriminant = rate * rate + 2.0 * acceleration * distance;
     const double dt = discriminant > 0.0 ? 2.0 * distance / (rate + std::sqrt(discriminant)) : distance / rate;
     if (dt >= h) break;  // the step ends before this kink
-    if (dt > 1e-3 * h) return std::min(t + dt, t_limit);
+    // Kinks closer together than a step (a tape of many short intervals, as an integrated
+    // reference's) are too slight to cost a rejection: stopping at each would only shorten steps.
+    const bool isolated = next == kinks.at.begin() || (*next - *(next - 1)) / rate > h;
+    if (isolated && dt > 1e-3 * h) return std::min(t + dt, t_limit);
   }
   return t_limit;
 }
