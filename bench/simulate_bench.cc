@@ -169,7 +169,27 @@ void BM_CompassGaitFlowDerivatives(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_CompassGaitFlowDerivatives)->ArgName("order")->Arg(1)->Arg(2);
+BENCHMARK(BM_CompassGaitFlowDerivatives)->ArgName("order")->Arg(1)->Arg(2)->Arg(3);
+
+// The exact Hessian's inner loop (CollocationPoint::AddHessian): the curvature of <m, f> + <K, df/dz>
+// with every column of K in use, as at a point whose cost-to-go is collocated.
+void BM_CompassGaitFlowCurvature(benchmark::State& state) {
+  const Eigen::VectorXd x = BenchState();
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 1.5);
+  Eigen::VectorXd m(4);
+  m << 0.3, -0.7, 1.1, 0.2;
+  Eigen::MatrixXd K(4, 5);
+  for (int i = 0; i < 4; ++i) {
+    for (int c = 0; c < 5; ++c) K(i, c) = 0.1 * (i + 1) - 0.05 * c;
+  }
+  for (auto _ : state) {
+    Eigen::MatrixXd h = Model().FlowCurvature(x, u, m, K);
+    benchmark::DoNotOptimize(h.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_CompassGaitFlowCurvature);
 
 void BM_CompassGaitReset(benchmark::State& state) {
   const Eigen::VectorXd x = BenchState();

@@ -7,11 +7,13 @@
 // A function is given as a generic callable fn(const VectorX<T>& z) -> VectorX<T>, instantiated
 // for the Jet types of capacity Cap (Cap >= z.size()).
 
+#include <algorithm>
 #include <vector>
 
 #include <Eigen/Dense>
 
 #include "models/jet.h"
+#include "models/symmetric_jet.h"
 
 namespace rlc {
 
@@ -147,34 +149,52 @@ Derivatives Differentiate(const Eigen::VectorXd& z, int order, const Fn& fn) {
   return out;
 }
 
+namespace autodiff_detail {
+
+template <int Cap>
+VectorX<SymmetricJet3<Cap>> SeedSymmetric3(const Eigen::VectorXd& z) {
+  const int n = static_cast<int>(z.size());
+  VectorX<SymmetricJet3<Cap>> out(n);
+  for (int i = 0; i < n; ++i) out[i] = SymmetricJet3<Cap>(z[i], n, i);
+  return out;
+}
+
+}  // namespace autodiff_detail
+
 // The Hessian in z of <m, y(z)> + <K, dy/dz(z)>, i.e. of sum_i m_i y_i + sum_ic K_ic dy_i/dz_c
-// (m: one weight per output, K: outputs x z). Third derivatives along each z_c whose column of K
-// is not zero; second derivatives for m.
+// (m: one weight per output, K: outputs x z), from one pass of third-order symmetric jets
+// (models/symmetric_jet.h); with K zero, from second-order jets alone.
 template <int Cap, typename Fn>
 Eigen::MatrixXd WeightedCurvature(const Eigen::VectorXd& z, const Eigen::VectorXd& m,
                                   const Eigen::MatrixXd& K, const Fn& fn) {
   using namespace autodiff_detail;
+  using J = SymmetricJet3<Cap>;
   const int n = static_cast<int>(z.size());
-  Eigen::MatrixXd total = Eigen::MatrixXd::Zero(n, n), h;
-  bool have_second = m.isZero(0.0);
-  for (int c = 0; c < n; ++c) {
-    if (K.col(c).isZero(0.0)) continue;
-    const VectorX<Jet3<Cap>> y = fn(Seed3<Cap>(z, c));
-    Jet2<Cap> weighted(0.0);
-    for (Eigen::Index i = 0; i < y.size(); ++i) {
-      if (!have_second && m[i] != 0.0) weighted = weighted + y[i].v * m[i];
-      if (K(i, c) != 0.0 && y[i].n > 0) weighted = weighted + y[i].d[0] * K(i, c);
-    }
-    have_second = true;
-    ReadHessian<Cap>(weighted, n, &h);
-    total += h;
-  }
-  if (!have_second) {  // K was zero: the second-order part alone
+  Eigen::MatrixXd total = Eigen::MatrixXd::Zero(n, n);
+  if (K.isZero(0.0)) {
     const VectorX<Jet2<Cap>> y = fn(Seed2<Cap>(z));
     Jet2<Cap> weighted(0.0);
     for (Eigen::Index i = 0; i < y.size(); ++i) weighted = weighted + y[i] * m[i];
-    ReadHessian<Cap>(weighted, n, &h);
-    total += h;
+    ReadHessian<Cap>(weighted, n, &total);
+    return total;
+  }
+  const VectorX<J> y = fn(SeedSymmetric3<Cap>(z));
+  for (Eigen::Index i = 0; i < y.size(); ++i) {
+    if (y[i].n == 0) continue;  // a constant output
+    const J yi = y[i].Widened(n);
+    for (int b = 0; b < n; ++b) {
+      for (int a = 0; a <= b; ++a) {
+        double sum = m[i] * yi.h[J::SecondIndex(a, b)];
+        // d^3 y_i / dz_c dz_a dz_b, its indices sorted.
+        for (int c = 0; c < n; ++c) {
+          if (K(i, c) == 0.0) continue;
+          const int lo = std::min(a, c), hi = std::max(b, c), mid = a + b + c - lo - hi;
+          sum += K(i, c) * yi.t[J::ThirdIndex(lo, mid, hi)];
+        }
+        total(a, b) += sum;
+        if (a != b) total(b, a) += sum;
+      }
+    }
   }
   return total;
 }

@@ -37,6 +37,7 @@ function(rlc_add_test name)
   endif()
 endfunction()
 
+rlc_add_test(symmetric_jet_test LIBS rlc_models)
 rlc_add_test(model_derivatives_test LIBS rlc_solver)
 rlc_add_test(planar_robot_test LIBS rlc_solver)
 rlc_add_test(nominal_gait_test LIBS rlc_solver)

@@ -253,7 +253,19 @@ TEST_P(ModelDerivativesTest, AutoDiffMatchesFiniteDifferences) {
         return g;
       };
       const Eigen::MatrixXd fd = CentralDifferenceJacobian(gradient, z);
-      EXPECT_TRUE(MatricesClose(m.FlowCurvature(x_of(z), u_of(z), weights, K), fd, "flow curvature"));
+      const Eigen::MatrixXd curvature = m.FlowCurvature(x_of(z), u_of(z), weights, K);
+      EXPECT_TRUE(MatricesClose(curvature, fd, "flow curvature"));
+      // The curvature's one-pass symmetric jets against the nested jets' third derivatives, one
+      // direction per pass (two implementations of the same numbers: equal to rounding).
+      const Derivatives third = m.FlowDerivatives(x_of(z), u_of(z), 3);
+      Eigen::MatrixXd nested = Eigen::MatrixXd::Zero(nz, nz);
+      for (int i = 0; i < nx; ++i) {
+        nested += weights[i] * third.hessian[i];
+        for (int c = 0; c < nz; ++c) nested += K(i, c) * third.third[i][c];
+      }
+      const double size = std::max(1.0, nested.cwiseAbs().maxCoeff());
+      EXPECT_LE((curvature - nested).cwiseAbs().maxCoeff(), 1e-11 * size)
+          << "flow curvature\n" << curvature << "\nnested jets:\n" << nested;
       // The second-order part alone (K = 0) is the weighted sum of the Hessians.
       const Derivatives d = m.FlowDerivatives(x_of(z), u_of(z), 2);
       Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(nz, nz);
