@@ -13,7 +13,7 @@ RUN scripts/build.sh release && ctest --test-dir build/release --output-on-failu
 
 FROM debian:12-slim AS runtime
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      coinor-libipopt1v5 libcpp-httplib0.11 libsqlite3-0 libpq5 curl ca-certificates \
+      coinor-libipopt1v5 libopenblas0-serial libcpp-httplib0.11 libsqlite3-0 libpq5 curl ca-certificates \
     && rm -rf /var/lib/apt/lists/*
 RUN useradd --system --create-home --home-dir /home/rlc rlc && mkdir -p /data && chown rlc /data
 COPY --from=build /src/build/release/server/rlc /usr/local/bin/rlc

@@ -20,6 +20,10 @@ group_build=(
   # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran; -lquadmath
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
+  # The libblas.so.3 that Ipopt's MUMPS calls at run time (Debian's alternative; it outranks the
+  # reference BLAS of libblas3): a faster factorisation, and the rounding the solves were tuned
+  # on (BENCHMARKS.md, "The paper's example in a second").
+  libopenblas0-serial
   libeigen3-dev                  # find_package(Eigen3)
   liburdfdom-dev                 # robots described by a URDF document (models/urdf_robot.h)
   nlohmann-json3-dev             # find_package(nlohmann_json)
