@@ -21,8 +21,9 @@ group_build=(
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
   # The libblas.so.3 that Ipopt's MUMPS calls at run time (Debian's alternative; it outranks the
-  # reference BLAS of libblas3): a faster factorisation, and the rounding the solves were tuned
-  # on (BENCHMARKS.md, "The paper's example in a second").
+  # reference BLAS of libblas3): a faster factorisation, and the same BLAS on a fresh machine as on
+  # the machines the results were measured on, since Ipopt's path on the hard problems turns on its
+  # rounding (BENCHMARKS.md, "The paper's example in a second").
   libopenblas0-serial
   libeigen3-dev                  # find_package(Eigen3)
   liburdfdom-dev                 # robots described by a URDF document (models/urdf_robot.h)
