@@ -317,10 +317,10 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
 
 // The simulator against the build of 8c83171 (before its allocation-free path): the files in
 // tests/data/reference_outcomes are `rlc simulate` outputs of that build (on results it solved,
-// and on two problems' own passive references). The controller's B now comes from flow
-// differences instead of AD, which changes it by rounding (1e-13 relative), and the arithmetic's
-// order differs, so the integrator can take other steps; states then agree to about its
-// tolerance. And a trip is now caught inside an integration step. Every walker must take the same
+// and on two problems' own passive references). The controller's B now comes in closed form
+// instead of AD, which changes it by rounding (1e-13 relative), the arithmetic's order differs,
+// and the integrator's steps end at the tape's knots, so it takes other steps; states then agree
+// to about its tolerance. And a trip is now caught inside an integration step. Every walker must take the same
 // number of steps and fall for the same reason, except a walker that trips inside one step, or
 // whose outcome the tolerance does not determine: one that changes when the integration is made
 // tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a trip is
