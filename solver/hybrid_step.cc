@@ -81,14 +81,15 @@ void TrimRecording(const StepOptions& options, const OdeRhsInto& rhs, StepOutcom
 // one). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
 // straddling it by a sliver costs nothing; so are kinks closer together than a step.
 double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, const OdeStep* last,
-                   double t_limit) {
+                   double t_limit, Eigen::VectorXd* probe) {
   if (kinks.at.empty()) return t_limit;
   const double t = integrator.t();
   const Eigen::VectorXd& x = integrator.x();
   // The coordinate's rate along the flow, by a forward difference along f.
   const auto rate_at = [&](double time, const Eigen::VectorXd& state, const Eigen::VectorXd& flow, double value) {
     const double epsilon = 1e-7;
-    return (kinks.coordinate(time + epsilon, state + epsilon * flow) - value) / epsilon;
+    *probe = state + epsilon * flow;  // into storage sized once: no allocation per step
+    return (kinks.coordinate(time + epsilon, *probe) - value) / epsilon;
   };
   const double s = kinks.coordinate(t, x);
   const double rate = rate_at(t, x, integrator.f(), s);
@@ -144,7 +145,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   bool armed = true;
   const OdeStep* last = nullptr;
   while (true) {
-    const OdeStep& step = integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, last, t_limit) : t_limit);
+    const OdeStep& step = integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, last, t_limit, &scratch.x) : t_limit);
     last = &step;
     if (options.record) out.trajectory.push_back(step);
     const Eigen::VectorXd& x1 = step.x1;
