@@ -214,7 +214,7 @@ void BM_CompassGaitResetDerivatives(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_CompassGaitResetDerivatives)->ArgName("order")->Arg(1)->Arg(2);
+BENCHMARK(BM_CompassGaitResetDerivatives)->ArgName("order")->Arg(1)->Arg(2)->Arg(3);
 
 }  // namespace
 }  // namespace rlc

@@ -1,8 +1,8 @@
 #pragma once
 // Derivatives of a model's vector functions y(z), z = [x; u], by forward-mode automatic
 // differentiation with Jets (models/jet.h): order 1 (Jacobian), 2 (Hessians) and 3 (the Hessians'
-// derivatives, one direction per pass), and the curvature of a weighted Jacobian, which the exact
-// Hessian of the Riccati constraints needs.
+// derivatives, by symmetric jets, models/symmetric_jet.h), and the curvature of a weighted
+// Jacobian, which the exact Hessian of the Riccati constraints needs.
 //
 // A function is given as a generic callable fn(const VectorX<T>& z) -> VectorX<T>, instantiated
 // for the Jet types of capacity Cap (Cap >= z.size()).
@@ -64,17 +64,11 @@ VectorX<Jet2<Cap>> Seed2(const Eigen::VectorXd& z) {
   return out;
 }
 
-// Third order along z_c.
 template <int Cap>
-VectorX<Jet3<Cap>> Seed3(const Eigen::VectorXd& z, int c) {
+VectorX<SymmetricJet3<Cap>> SeedSymmetric3(const Eigen::VectorXd& z) {
   const int n = static_cast<int>(z.size());
-  VectorX<Jet3<Cap>> out(n);
-  for (int i = 0; i < n; ++i) {
-    Jet3<Cap> j(Seed2<Cap>(z[i], n, i));
-    j.n = 1;
-    j.d[0] = Jet2<Cap>(i == c ? 1.0 : 0.0);
-    out[i] = j;
-  }
+  VectorX<SymmetricJet3<Cap>> out(n);
+  for (int i = 0; i < n; ++i) out[i] = SymmetricJet3<Cap>(z[i], n, i);
   return out;
 }
 
@@ -130,36 +124,35 @@ Derivatives Differentiate(const Eigen::VectorXd& z, int order, const Fn& fn) {
     read2(fn(Seed2<Cap>(z)));
     return out;
   }
-  for (int c = 0; c < n; ++c) {
-    const VectorX<Jet3<Cap>> y = fn(Seed3<Cap>(z, c));
-    if (c == 0) {
-      VectorX<Jet2<Cap>> lower(y.size());
-      for (Eigen::Index i = 0; i < y.size(); ++i) lower[i] = y[i].v;
-      read2(lower);
-      out.third.assign(y.size(), std::vector<Eigen::MatrixXd>(n));
+  // Third order: one pass of symmetric jets (every partial once) instead of n passes of nested
+  // jets along one direction each.
+  using J = SymmetricJet3<Cap>;
+  const VectorX<J> y = fn(SeedSymmetric3<Cap>(z));
+  out.value.resize(y.size());
+  out.jacobian.resize(y.size(), n);
+  out.hessian.assign(y.size(), Eigen::MatrixXd(n, n));
+  out.third.assign(y.size(), std::vector<Eigen::MatrixXd>(n, Eigen::MatrixXd(n, n)));
+  for (Eigen::Index i = 0; i < y.size(); ++i) {
+    const J yi = y[i].Widened(n);  // a constant output has no partials stored
+    out.value[i] = yi.v;
+    for (int a = 0; a < n; ++a) out.jacobian(i, a) = yi.g[a];
+    for (int b = 0; b < n; ++b) {
+      for (int a = 0; a <= b; ++a) out.hessian[i](a, b) = out.hessian[i](b, a) = yi.h[J::SecondIndex(a, b)];
     }
-    for (Eigen::Index i = 0; i < y.size(); ++i) {
-      if (y[i].n > 0) {
-        ReadHessian<Cap>(y[i].d[0], n, &out.third[i][c]);
-      } else {
-        out.third[i][c].setZero(n, n);
+    // d^3 y_i / dz_a dz_b dz_c, stored once per sorted triple a <= b <= c, into every ordering.
+    for (int c = 0; c < n; ++c) {
+      for (int b = 0; b <= c; ++b) {
+        for (int a = 0; a <= b; ++a) {
+          const double t = yi.t[J::ThirdIndex(a, b, c)];
+          out.third[i][a](b, c) = out.third[i][a](c, b) = t;
+          out.third[i][b](a, c) = out.third[i][b](c, a) = t;
+          out.third[i][c](a, b) = out.third[i][c](b, a) = t;
+        }
       }
     }
   }
   return out;
 }
-
-namespace autodiff_detail {
-
-template <int Cap>
-VectorX<SymmetricJet3<Cap>> SeedSymmetric3(const Eigen::VectorXd& z) {
-  const int n = static_cast<int>(z.size());
-  VectorX<SymmetricJet3<Cap>> out(n);
-  for (int i = 0; i < n; ++i) out[i] = SymmetricJet3<Cap>(z[i], n, i);
-  return out;
-}
-
-}  // namespace autodiff_detail
 
 // The Hessian in z of <m, y(z)> + <K, dy/dz(z)>, i.e. of sum_i m_i y_i + sum_ic K_ic dy_i/dz_c
 // (m: one weight per output, K: outputs x z), from one pass of third-order symmetric jets

@@ -210,10 +210,7 @@ double CompassGait::AngularMomentumAbout(const Eigen::Vector4d& q, const Eigen::
 RLC_COMPASS_GAIT_INSTANTIATE(double)
 RLC_COMPASS_GAIT_INSTANTIATE(Jet1<CompassGait::kJetCapacity>)
 RLC_COMPASS_GAIT_INSTANTIATE(Jet2<CompassGait::kJetCapacity>)
-RLC_COMPASS_GAIT_INSTANTIATE(Jet3<CompassGait::kJetCapacity>)
+RLC_COMPASS_GAIT_INSTANTIATE(SymmetricJet3<CompassGait::kJetCapacity>)
 #undef RLC_COMPASS_GAIT_INSTANTIATE
-// The exact Hessian's curvature (AutoDiffModel::FlowCurvature).
-template VectorX<SymmetricJet3<CompassGait::kJetCapacity>> CompassGait::DoFlow(
-    const VectorX<SymmetricJet3<CompassGait::kJetCapacity>>&, const VectorX<SymmetricJet3<CompassGait::kJetCapacity>>&) const;
 
 }  // namespace rlc

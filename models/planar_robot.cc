@@ -574,10 +574,7 @@ double PlanarRobot::AngularMomentumAbout(const Eigen::VectorXd& q_e, const Eigen
 RLC_PLANAR_ROBOT_INSTANTIATE(double)
 RLC_PLANAR_ROBOT_INSTANTIATE(Jet1<PlanarRobot::kJetCapacity>)
 RLC_PLANAR_ROBOT_INSTANTIATE(Jet2<PlanarRobot::kJetCapacity>)
-RLC_PLANAR_ROBOT_INSTANTIATE(Jet3<PlanarRobot::kJetCapacity>)
+RLC_PLANAR_ROBOT_INSTANTIATE(SymmetricJet3<PlanarRobot::kJetCapacity>)
 #undef RLC_PLANAR_ROBOT_INSTANTIATE
-// The exact Hessian's curvature (AutoDiffModel::FlowCurvature).
-template VectorX<SymmetricJet3<PlanarRobot::kJetCapacity>> PlanarRobot::DoFlow(
-    const VectorX<SymmetricJet3<PlanarRobot::kJetCapacity>>&, const VectorX<SymmetricJet3<PlanarRobot::kJetCapacity>>&) const;
 
 }  // namespace rlc

@@ -261,7 +261,7 @@ template VectorX<Jet1<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet1<Slip
                                                          const VectorX<Jet1<Slip::kJetCapacity>>&) const;
 template VectorX<Jet2<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet2<Slip::kJetCapacity>>&,
                                                          const VectorX<Jet2<Slip::kJetCapacity>>&) const;
-template VectorX<Jet3<Slip::kJetCapacity>> Slip::DoReset(const VectorX<Jet3<Slip::kJetCapacity>>&,
-                                                         const VectorX<Jet3<Slip::kJetCapacity>>&) const;
+template VectorX<SymmetricJet3<Slip::kJetCapacity>> Slip::DoReset(const VectorX<SymmetricJet3<Slip::kJetCapacity>>&,
+                                                                  const VectorX<SymmetricJet3<Slip::kJetCapacity>>&) const;
 
 }  // namespace rlc

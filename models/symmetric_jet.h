@@ -18,6 +18,8 @@
 
 #include <Eigen/Core>
 
+#include "models/jet.h"
+
 namespace rlc {
 
 template <int Cap>
@@ -93,6 +95,12 @@ class SymmetricJet3 {
     std::copy(o.h.begin(), o.h.begin() + SecondCount(n), h.begin());
     std::copy(o.t.begin(), o.t.begin() + ThirdCount(n), t.begin());
   }
+};
+
+// Model code that iterates once per derivative order (the SLIP's implicit stance time) reads it here.
+template <int Cap>
+struct JetOrder<SymmetricJet3<Cap>> {
+  static constexpr int value = 3;
 };
 
 template <int Cap>
