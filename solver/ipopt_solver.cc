@@ -129,8 +129,11 @@ class NlpAdapter : public Ipopt::TNLP {
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr,
                              Number inf_du, Number, Number, Number, Number, Number, Index,
                              const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
+    // regular mode): it is streamed once.
     iterations_ = iter;
-    if (!progress_) return true;
+    if (!progress_ || iter <= last_streamed_) return true;
+    last_streamed_ = iter;
     IterationProgress p;
     p.iteration = iter;
     p.objective = obj_value;
@@ -163,6 +166,7 @@ class NlpAdapter : public Ipopt::TNLP {
   NlpProblem& problem_;
   const ProgressCallback& progress_;
   const Multipliers& warm_;
+  int last_streamed_ = -1;
   bool exact_hessian_;
   Eigen::VectorXd variable_scale_, row_scale_;
   std::vector<double> unscaled_, weights_;

@@ -248,6 +248,23 @@ TEST(RobustCycleTest, AStopOnACoarseMeshSolvesNoFinerMesh) {
   EXPECT_FALSE(report.success);
 }
 
+// Leaving its restoration phase, Ipopt calls back twice with the same iteration number; progress
+// (stderr, the API's stored rows, the viewer) must still count each iteration once.
+TEST(RobustCycleTest, ProgressCountsEachIterationOnceAcrossARestorationPhase) {
+  nlohmann::json doc = SmallProblem();
+  doc["solver"]["max_iterations"] = 40;
+  doc["solver"]["ipopt"] = {{"start_with_resto", "yes"}};
+  std::vector<int> streamed;
+  const SolveReport report = SolveRobustCycle(ParseProblem(doc), [&](const IterationProgress& p) {
+    streamed.push_back(p.iteration);
+    return true;
+  });
+  ASSERT_GT(streamed.size(), 2u);
+  EXPECT_EQ(std::adjacent_find(streamed.begin(), streamed.end(), std::greater_equal<int>()), streamed.end())
+      << "increasing, no iteration twice";
+  EXPECT_EQ(streamed.back(), report.ipopt.iterations);
+}
+
 TEST(RobustCycleTest, AFailedSolveNamesItsLargestViolation) {
   nlohmann::json doc = SmallProblem();
   doc["solver"]["max_iterations"] = 2;
