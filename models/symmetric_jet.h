@@ -3,8 +3,9 @@
 // first, second and third partial derivatives with respect to n seeded variables (n <= Cap), each
 // symmetric set stored once (a <= b, a <= b <= c). The nested Jet3 of models/jet.h carries the
 // third derivatives along one direction per pass and every mixed partial in both orders, so the
-// exact Hessian's curvature (WeightedCurvature) needed n passes that each redid the second order;
-// this type needs one, with about a sixth of the arithmetic for the compass gait's five variables.
+// exact Hessian's curvature (WeightedCurvature) and the third derivatives of Differentiate needed n
+// passes that each redid the second order; this type needs one, with about a sixth of the
+// arithmetic for the compass gait's five variables.
 //
 // Entries are ordered by their largest index (h(a, b) at b (b + 1) / 2 + a, t(a, b, c) at
 // c (c + 1) (c + 2) / 6 + b (b + 1) / 2 + a), so that those of the first n variables come first
