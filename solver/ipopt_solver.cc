@@ -225,13 +225,6 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   // The program is scaled already (NlpAdapter); Ipopt's own gradient-based scaling would make its
   // violations differ from rlc's.
   app->Options()->SetStringValue("nlp_scaling_method", "none");
-  // For the same reason MUMPS does not scale the KKT matrix again at each factorisation (its own
-  // choice, 77, and its permuting scaling): the five-link biped's KKT work per iteration falls by
-  // a third and it solved in 38-60 iterations instead of 157-328, while the paper's example takes
-  // as many iterations as before over 36 perturbed solves (BENCHMARKS.md, "MUMPS without its own
-  // scaling"). `solver.ipopt` may set either back.
-  app->Options()->SetIntegerValue("mumps_scaling", 0);
-  app->Options()->SetIntegerValue("mumps_permuting_scaling", 0);
   app->Options()->SetStringValue("sb", "yes");  // no banner
   if (options.start_near_solution && !use_warm) {
     app->Options()->SetStringValue("mu_strategy", "monotone");
