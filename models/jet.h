@@ -6,7 +6,8 @@
 //
 // A constant has n = 0; operations combine operands of different n by treating missing partials
 // as zero, so constants and variables mix freely (the trap of Eigen's AutoDiffScalar, whose empty
-// derivative vectors meet sized ones, does not exist here). Copies move only the n partials in use.
+// derivative vectors meet sized ones, does not exist here). Copies move only the n partials in use,
+// or all of a small first-order jet's storage (kCopiesWhole).
 //
 // Models are written once, templated on the scalar, and instantiated for double and these types.
 
@@ -26,20 +27,26 @@ class Jet {
   using Scalar = S;
   static constexpr int kCapacity = Cap;
 
-  Jet() : v(), n(0) {}
+  // Small first-order jets copy their whole storage: a copy of n doubles was a call to memmove,
+  // which took a fifth of the SLIP's stance-time search (Jet<double, 1>). Their unused partials
+  // are kept zero, so that the copy reads no indeterminate value.
+  static constexpr bool kCopiesWhole = std::is_same_v<S, double> && Cap <= 8;
+
+  Jet() : v(), n(0) { ZeroUnused(); }
   // A constant.
-  Jet(double value) : v(value), n(0) {}  // NOLINT(google-explicit-constructor): constants mix in
+  Jet(double value) : v(value), n(0) { ZeroUnused(); }  // NOLINT(google-explicit-constructor): constants mix in
   template <typename U = S, typename = std::enable_if_t<!std::is_same_v<U, double>>>
   explicit Jet(const S& value) : v(value), n(0) {}
   // Variable k of n: value `value`, partial 1 along k.
   Jet(const S& value, int num_variables, int k) : v(value), n(num_variables) {
+    ZeroUnused();
     for (int i = 0; i < n; ++i) d[i] = S(i == k ? 1.0 : 0.0);
   }
-  Jet(const Jet& other) : v(other.v), n(other.n) { std::copy(other.d.begin(), other.d.begin() + n, d.begin()); }
+  Jet(const Jet& other) : v(other.v), n(other.n) { CopyPartials(other); }
   Jet& operator=(const Jet& other) {
     v = other.v;
     n = other.n;
-    std::copy(other.d.begin(), other.d.begin() + n, d.begin());
+    CopyPartials(other);
     return *this;
   }
 
@@ -65,6 +72,18 @@ class Jet {
     return *this;
   }
   Jet& operator/=(double b) { return *this *= 1.0 / b; }
+
+ private:
+  void ZeroUnused() {
+    if constexpr (kCopiesWhole) d.fill(0.0);
+  }
+  void CopyPartials(const Jet& other) {
+    if constexpr (kCopiesWhole) {
+      d = other.d;
+    } else {
+      std::copy(other.d.begin(), other.d.begin() + n, d.begin());
+    }
+  }
 };
 
 // The plain value of a double or of any Jet.
