@@ -75,30 +75,32 @@ void TrimRecording(const StepOptions& options, const OdeRhsInto& rhs, StepOutcom
   rhs(out->t_end, out->x_end, last.f1);
 }
 
+// The kink coordinate's rate at the start of the step just taken: it was computed when that step
+// was aimed, and the next prediction's acceleration needs it.
+struct KinkRate {
+  double t = 0.0;
+  double rate = 0.0;
+  bool known = false;
+};
+
 // Where the integrator's next step should end: at the predicted time of the next kink when the
 // step would otherwise pass it, else at t_limit. The prediction is quadratic in time, from the
-// coordinate's rate along the flow now and at the last step's start (`last`, or linear without
-// one). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
+// coordinate's rate along the flow now and at the last step's start (`previous`, or linear without
+// it). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
 // straddling it by a sliver costs nothing; so are kinks closer together than a step.
-double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, const OdeStep* last,
-                   double t_limit, Eigen::VectorXd* probe) {
+double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, double t_limit,
+                   Eigen::VectorXd* probe, KinkRate* previous) {
   if (kinks.at.empty()) return t_limit;
   const double t = integrator.t();
   const Eigen::VectorXd& x = integrator.x();
   // The coordinate's rate along the flow, by a forward difference along f.
-  const auto rate_at = [&](double time, const Eigen::VectorXd& state, const Eigen::VectorXd& flow, double value) {
-    const double epsilon = 1e-7;
-    *probe = state + epsilon * flow;  // into storage sized once: no allocation per step
-    return (kinks.coordinate(time + epsilon, *probe) - value) / epsilon;
-  };
+  const double epsilon = 1e-7;
+  *probe = x + epsilon * integrator.f();  // into storage sized once: no allocation per step
   const double s = kinks.coordinate(t, x);
-  const double rate = rate_at(t, x, integrator.f(), s);
+  const double rate = (kinks.coordinate(t + epsilon, *probe) - s) / epsilon;
+  const double acceleration = previous->known && t > previous->t ? (rate - previous->rate) / (t - previous->t) : 0.0;
+  *previous = {t, rate, true};
   if (!(rate > 0.0)) return t_limit;
-  double acceleration = 0.0;
-  if (last && last->t1 > last->t0) {
-    const double rate0 = rate_at(last->t0, last->x0, last->f0, kinks.coordinate(last->t0, last->x0));
-    acceleration = (rate - rate0) / (last->t1 - last->t0);
-  }
   const double h = integrator.proposed_step();
   for (auto next = std::upper_bound(kinks.at.begin(), kinks.at.end(), s); next != kinks.at.end(); ++next) {
     // The root of s + rate dt + acceleration dt^2 / 2 = next, in the form without cancellation.
@@ -143,10 +145,10 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   // Whether a guard that is active strikes when it reaches zero; off while a scuffing foot is below
   // the ground (Scuffing::kIgnored).
   bool armed = true;
-  const OdeStep* last = nullptr;
+  KinkRate kink_rate;
   while (true) {
-    const OdeStep& step = integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, last, t_limit, &scratch.x) : t_limit);
-    last = &step;
+    const OdeStep& step =
+        integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, t_limit, &scratch.x, &kink_rate) : t_limit);
     if (options.record) out.trajectory.push_back(step);
     const Eigen::VectorXd& x1 = step.x1;
     if (auto fall = model.FallReason(x1, terrain)) {
