@@ -13,6 +13,19 @@ int CycleLayout::first_pre_impact_knot() const {
   return first;
 }
 
+double CycleLayout::SampleGap(int segment) const {
+  const CycleSample *projected0 = nullptr, *projected1 = nullptr, *impact0 = nullptr, *impact1 = nullptr;
+  for (const CycleSample& s : samples) {
+    if (s.projected_knot == segment) projected0 = &s;
+    if (s.projected_knot == segment + 1) projected1 = &s;
+    if (s.pre_impact_knot == segment) impact0 = &s;
+    if (s.pre_impact_knot == segment + 1) impact1 = &s;
+  }
+  if (projected0 && projected1) return std::fabs(projected1->value - projected0->value);
+  if (impact0 && impact1) return std::fabs(impact1->value - impact0->value);
+  return 0.0;
+}
+
 std::vector<CycleSample> MakeSamples(const Problem& problem) {
   std::vector<CycleSample> samples;
   bool has_nominal = false;

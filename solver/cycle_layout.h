@@ -38,6 +38,11 @@ struct CycleLayout {
   // Segments whose cost-to-go is collocated (the Riccati equation holds): those before c0. After
   // c0 S is held at S(c0).
   bool collocates_cost_to_go(int segment) const { return segment < pre_impact_knot(); }
+  // The terrain between the two samples whose projected knots, or whose pre-impact knots, bound
+  // `segment` (SI, > 0), or 0 when the segment does not join two samples' knots: such a segment
+  // lasts the time between two samples' projections or impacts, set by the terrain's spacing
+  // rather than chosen for the mesh.
+  double SampleGap(int segment) const;
 };
 
 // A point of the program: everything the decision variables hold, in plain numbers.

@@ -82,7 +82,13 @@ void RobustCycleProgram::AddDynamics() {
     nlp_.AddConstraint(StateCollocation(model, i, v, {knot_points_[i], knot_points_[i + 1], mid_points_[i]}));
     nlp_.AddConstraint(PhaseAdvance(model, opt.min_phase_advance, i, t.state(i), t.state(i + 1)));
     if (i + 1 < N && opt.max_duration_ratio < 1e3 && t.duration(i)[0] != t.duration(i + 1)[0]) {
-      nlp_.AddConstraint(Scaled(DurationRatio(opt.max_duration_ratio, i, t.duration(i), t.duration(i + 1)),
+      // Two segments between samples' knots last in the ratio of the samples' terrain gaps (to
+      // first order): unequal gaps (Gauss-Legendre nodes, the nominal added between two samples)
+      // would otherwise make the plain bound infeasible. Gaps equal to rounding keep it plain.
+      const double gap0 = layout_.SampleGap(i), gap1 = layout_.SampleGap(i + 1);
+      const double expected =
+          gap0 > 0.0 && gap1 > 0.0 && std::fabs(gap1 - gap0) > 1e-9 * std::max(gap0, gap1) ? gap1 / gap0 : 1.0;
+      nlp_.AddConstraint(Scaled(DurationRatio(opt.max_duration_ratio, i, t.duration(i), t.duration(i + 1), expected),
                                 t.duration_scale()));
     }
   }

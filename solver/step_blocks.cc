@@ -507,13 +507,14 @@ std::unique_ptr<NlpBlock> PhaseAdvance(const HybridModel& model, double min_adva
                                            Eigen::MatrixXd::Zero(1, 2 * nx), min_advance, kInfinity);
 }
 
-std::unique_ptr<NlpBlock> DurationRatio(double ratio, int segment, VariableGroup dt0, VariableGroup dt1) {
+std::unique_ptr<NlpBlock> DurationRatio(double ratio, int segment, VariableGroup dt0, VariableGroup dt1,
+                                        double expected) {
   const std::string what =
       "duration ratio, segments " + std::to_string(segment) + "-" + std::to_string(segment + 1);
   RequireSize(dt0, 1, "dt_i", what);
   RequireSize(dt1, 1, "dt_i+1", what);
   Eigen::MatrixXd linear(2, 2);
-  linear << ratio, -1.0, -1.0, ratio;
+  linear << ratio * expected, -1.0, -1.0, ratio / expected;
   return std::make_unique<LinearBlock>(what, Concat({dt0, dt1}), linear, 0.0, kInfinity);
 }
 

@@ -51,7 +51,9 @@ std::unique_ptr<NlpBlock> ActivationKnot(const HybridModel& model, int knot, Var
 // phase(x_i+1) - phase(x_i) >= min_advance (the projection needs a monotonic phase).
 std::unique_ptr<NlpBlock> PhaseAdvance(const HybridModel& model, double min_advance, int segment,
                                        VariableGroup x0, VariableGroup x1);
-// dt_i+1 <= ratio dt_i and dt_i <= ratio dt_i+1.
-std::unique_ptr<NlpBlock> DurationRatio(double ratio, int segment, VariableGroup dt0, VariableGroup dt1);
+// dt_i+1 <= ratio expected dt_i and dt_i <= (ratio / expected) dt_i+1: neighbouring durations
+// within `ratio` of the ratio `expected` of dt_i+1 to dt_i (1 for the mesh's own segments).
+std::unique_ptr<NlpBlock> DurationRatio(double ratio, int segment, VariableGroup dt0, VariableGroup dt1,
+                                        double expected = 1.0);
 
 }  // namespace rlc

@@ -338,6 +338,54 @@ Verification ExpectSolved(const Problem& problem, const SolveReport& report) {
   return v;
 }
 
+// Samples that are not equally spaced: Gauss-Legendre nodes, and the nominal added between two
+// equally spaced samples. The segments between the samples' projections and between their impacts
+// last in the ratio of the terrain gaps, so a duration-ratio bound of 1.2 between them, as for the
+// mesh's own segments, made both programs infeasible (Ipopt: infeasible_problem_detected).
+TEST(RobustCycleTest, UnequallySpacedSamplesSolveAndVerify) {
+  nlohmann::json gauss = PaperProblem();
+  gauss["terrain"]["samples"] = {{"count", 5}, {"rule", "gauss_legendre"}};
+  nlohmann::json nominal_added = PaperProblem();
+  nominal_added["terrain"]["samples"]["count"] = 4;  // 2, 4, 6, 8 degrees and the nominal 5
+  for (const nlohmann::json& doc : {gauss, nominal_added}) {
+    const Problem problem = ParseProblem(doc);
+    const SolveReport report = SolveRobustCycle(problem, nullptr);
+    ASSERT_TRUE(report.success) << report.ipopt.status_name;
+    ExpectSolved(problem, report);
+    // The bound holds relative to the gaps; somewhere the gaps are unequal.
+    const CycleLayout& layout = report.layout;
+    const std::vector<double>& dt = report.solution.dt;
+    int unequal = 0;
+    for (int i = 0; i + 1 < layout.knots; ++i) {
+      const double gap0 = layout.SampleGap(i), gap1 = layout.SampleGap(i + 1);
+      if (gap0 == 0.0 || gap1 == 0.0) continue;
+      const double relative = (dt[i + 1] / gap1) / (dt[i] / gap0);
+      EXPECT_LE(relative, 1.2 * (1 + 1e-6)) << "segments " << i << "-" << i + 1;
+      EXPECT_GE(relative, (1 - 1e-6) / 1.2) << "segments " << i << "-" << i + 1;
+      unequal += std::fabs(gap1 / gap0 - 1.0) > 0.1 ? 1 : 0;
+    }
+    EXPECT_GE(unequal, 2);
+  }
+}
+
+TEST(RobustCycleTest, SampleGapIsTheTerrainBetweenNeighbouringSamplesKnots) {
+  nlohmann::json doc = PaperProblem();
+  doc["terrain"]["samples"]["count"] = 4;
+  const Problem problem = ParseProblem(doc);
+  CycleLayout layout;
+  PassiveInitialGuess(problem, &layout);
+  ASSERT_EQ(layout.samples.size(), 5u);  // 2, 4, 5 (the nominal), 6, 8 degrees
+  const double degree = problem.TerrainToSi(1.0) - problem.TerrainToSi(0.0);
+  const int N = layout.knots;
+  // Projections on knots 0..4 and impacts on N-4..N, both in the order of the slope.
+  const std::vector<double> gaps{2, 1, 1, 2};
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(layout.SampleGap(i), gaps[i] * degree, 1e-12) << "segment " << i;
+    EXPECT_NEAR(layout.SampleGap(N - 4 + i), gaps[i] * degree, 1e-12) << "segment " << N - 4 + i;
+  }
+  for (int i = 4; i < N - 4; ++i) EXPECT_EQ(layout.SampleGap(i), 0.0) << "segment " << i;
+}
+
 class RobustCycleSlowTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
