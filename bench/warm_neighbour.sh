@@ -3,7 +3,7 @@
 # (examples/compass_gait_robust.json) solved cold, then each neighbour solved cold and warm from
 # that result (`rlc solve --warm-start`, Ipopt's multipliers included). Prints a markdown table:
 # neighbour, then iterations, solver seconds and objective cold and warm.
-#   bench/warm_neighbour.sh [RLC_BINARY]
+#   bench/warm_neighbour.sh [RLC_BINARY]   (RLC_CHANGES="/lqr/Q/0=20 ..." for other neighbours)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rlc="${1:-build/release/server/rlc}"
@@ -12,7 +12,8 @@ trap 'rm -rf "$dir"' EXIT
 "$rlc" solve examples/compass_gait_robust.json -o "$dir/base.json" >/dev/null 2>&1 || true
 printf '| neighbour (JSON pointer = value) | cold iterations | cold s | cold objective (verdict) | warm iterations | warm s | warm objective (verdict) | warm |\n'
 printf '|---|---:|---:|---:|---:|---:|---:|---|\n'
-for change in "/lqr/Q/0=11" "/lqr/Q/0=20" "/lqr/R/0=1.5" "/terrain/distribution/high=7" "/terrain/distribution/low=3" "/terrain/samples/count=7" "/terrain/samples/count=3" "/transcription/knots=40"; do
+changes="${RLC_CHANGES:-/lqr/Q/0=11 /lqr/Q/0=20 /lqr/R/0=1.5 /terrain/distribution/high=7 /terrain/distribution/low=3 /terrain/samples/count=7 /terrain/samples/count=3 /transcription/knots=40}"
+for change in $changes; do
   python3 - "$change" > "$dir/p.json" <<'PY'
 import json, sys
 pointer, value = sys.argv[1].split("=")
