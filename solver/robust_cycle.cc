@@ -8,6 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "common/json_reader.h"
 #include "solver/collocation.h"
 #include "solver/cost_blocks.h"
 #include "solver/periodic_lqr.h"
@@ -250,6 +251,53 @@ Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& 
   } catch (const std::runtime_error&) {
   }
   return tape;
+}
+
+std::string MeshGradingShortfall(const Problem& problem, const CycleLayout& layout, const CycleIterate& start) {
+  const TranscriptionOptions& opt = problem.transcription;
+  const int K = static_cast<int>(layout.samples.size());
+  const int first = K - 1, last = layout.knots - K;  // the body's first and last segments
+  if (opt.durations != Durations::kFree || opt.max_duration_ratio >= 1e3 || K < 2 || last < first ||
+      static_cast<int>(start.dt.size()) != layout.knots) {
+    return "";
+  }
+  const double before = start.dt[first - 1], after = start.dt[last + 1];
+  double body = 0.0;
+  for (int i = first; i <= last; ++i) body += start.dt[i];
+  // The longest the body's `segments` can last in all, each within `ratio` of its neighbour.
+  const auto reach = [&](int segments, double ratio) {
+    double sum = 0.0;
+    for (int j = 0; j < segments; ++j) {
+      sum += std::min({before * std::pow(ratio, j + 1), after * std::pow(ratio, segments - j), opt.max_duration});
+    }
+    return sum;
+  };
+  const int segments = last - first + 1;
+  if (reach(segments, opt.max_duration_ratio) >= body) return "";
+  const auto ms = [](double seconds) { return FormatNumber(std::round(1e4 * seconds) / 10.0) + " ms"; };
+  int more = 0;
+  while (more < 10000 && reach(segments + more, opt.max_duration_ratio) < body) ++more;
+  std::string out = "likely because the samples' segments are short (" + ms(std::min(before, after)) +
+                    " at the initial guess) and the body's " + std::to_string(segments) +
+                    " segments, each within max_duration_ratio " + FormatNumber(opt.max_duration_ratio) +
+                    " of the next, span at most " + ms(reach(segments, opt.max_duration_ratio)) +
+                    " of its " + ms(body) + ": try /transcription/knots >= " +
+                    std::to_string(layout.knots + more);
+  if (segments * opt.max_duration >= body) {
+    double low = opt.max_duration_ratio, high = 10.0;
+    if (reach(segments, high) >= body) {
+      for (int i = 0; i < 50; ++i) {
+        const double mid = 0.5 * (low + high);
+        if (reach(segments, mid) >= body) {
+          high = mid;
+        } else {
+          low = mid;
+        }
+      }
+      out += " or /transcription/max_duration_ratio >= " + FormatNumber(std::ceil(100.0 * high) / 100.0);
+    }
+  }
+  return out;
 }
 
 double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot) {

@@ -110,6 +110,13 @@ inline constexpr double kIndefiniteCostToGo = 1e-4;
 // (+inf for none), and in *knot (if given) the k where it is.
 double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot);
 
+// A likely reason for an infeasible program, or "" when there is none: with free durations, the
+// body's segments (between the last sample's projection and the first sample's impact) are
+// graded by at most max_duration_ratio from the samples' segments next to them, which many close
+// samples make short; at `start` (the initial guess) they then cannot span the body's duration.
+// Names the knots, and the ratio, that would give them room.
+std::string MeshGradingShortfall(const Problem& problem, const CycleLayout& layout, const CycleIterate& start);
+
 // Builds the program from the problem's initial guess and solves it; with mesh refinement, on each
 // coarser mesh first. `progress` sees every Ipopt iteration and may stop the solve: then no
 // further mesh is solved, and the report is the stopped mesh's.

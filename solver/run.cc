@@ -43,6 +43,10 @@ SolveOutcome RunSolve(const nlohmann::json& document, const SolveOptions& option
   out.objective_value = report.objective;
   out.solver_status = report.ipopt.status_name;
   out.message = verdict.Explanation();
+  if (verdict.status == "failed") {
+    const std::string hint = MeshGradingShortfall(problem, report.layout, report.initial);
+    if (!hint.empty()) out.message += ", " + hint;
+  }
   return out;
 }
 

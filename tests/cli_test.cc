@@ -375,6 +375,21 @@ TEST(CliTest, ResultsRecordTheVersionAndCommit) {
   EXPECT_EQ(json::parse(solve.out).at("rlc"), rlc);
 }
 
+// A failed solve whose samples crowd the mesh says which knots or ratio would give it room.
+TEST(CliTest, AFailedSolveOnACrowdedMeshNamesTheMeshThatGivesRoom) {
+  json problem = json::parse(test_support::ReadSourceFile("examples/compass_gait_robust.json"));
+  problem["terrain"]["distribution"] = {{"type", "uniform"}, {"low", 4.0}, {"high", 6.0}};
+  problem["terrain"]["samples"]["count"] = 9;
+  problem["solver"]["max_iterations"] = 3;
+  const TempFile file("crowded_solve.json", problem.dump());
+  const CliResult solve = RunInProcess({"solve", file.path()});
+  EXPECT_EQ(solve.code, 1) << solve.err;
+  EXPECT_NE(solve.err.find("the solve failed: Ipopt status maximum_iterations_exceeded, likely because"), std::string::npos)
+      << solve.err;
+  EXPECT_NE(solve.err.find("/transcription/knots >= "), std::string::npos) << solve.err;
+  EXPECT_NE(solve.err.find("/transcription/max_duration_ratio >= "), std::string::npos) << solve.err;
+}
+
 TEST(CliTest, MissingAndMalformedFilesAreBadInput) {
   const std::string missing = TempPath("does_not_exist.json");
   ExpectBadInput(RunInProcess({"passive", missing}), "cannot open");

@@ -386,6 +386,41 @@ TEST(RobustCycleTest, SampleGapIsTheTerrainBetweenNeighbouringSamplesKnots) {
   for (int i = 4; i < N - 4; ++i) EXPECT_EQ(layout.SampleGap(i), 0.0) << "segment " << i;
 }
 
+// Nine samples on [4, 6] degrees put the samples' impacts about 2 ms apart: the body's 18
+// segments, each within 1.2 of the next, cannot span its 0.74 s, and Ipopt reports the program
+// infeasible. The failure names the knots or the ratio that give room, and the ratio it names
+// solves.
+TEST(RobustCycleTest, ShortSamplesSegmentsNameTheMeshThatGivesRoom) {
+  CycleLayout layout;
+  const Problem paper = ParseProblem(PaperProblem());
+  EXPECT_EQ(MeshGradingShortfall(paper, layout, PassiveInitialGuess(paper, &layout)), "");
+
+  nlohmann::json doc = PaperProblem();
+  doc["terrain"]["distribution"] = {{"type", "uniform"}, {"low", 4.0}, {"high", 6.0}};
+  doc["terrain"]["samples"]["count"] = 9;
+  const Problem crowded = ParseProblem(doc);
+  const std::string hint = MeshGradingShortfall(crowded, layout, PassiveInitialGuess(crowded, &layout));
+  const std::string knots = "/transcription/knots >= ", ratio = "/transcription/max_duration_ratio >= ";
+  ASSERT_NE(hint.find(knots), std::string::npos) << hint;
+  ASSERT_NE(hint.find(ratio), std::string::npos) << hint;
+  const int more_knots = std::stoi(hint.substr(hint.find(knots) + knots.size()));
+  const double larger_ratio = std::stod(hint.substr(hint.find(ratio) + ratio.size()));
+  EXPECT_GT(more_knots, 34);
+  EXPECT_GT(larger_ratio, 1.2);
+  for (const auto& [field, value] : {std::pair<std::string, double>{"knots", more_knots}, {"max_duration_ratio", larger_ratio}}) {
+    nlohmann::json roomier = doc;
+    roomier["transcription"][field] = value;
+    const Problem problem = ParseProblem(roomier);
+    EXPECT_EQ(MeshGradingShortfall(problem, layout, PassiveInitialGuess(problem, &layout)), "") << field;
+  }
+  nlohmann::json roomier = doc;
+  roomier["transcription"]["max_duration_ratio"] = larger_ratio;
+  const Problem problem = ParseProblem(roomier);
+  const SolveReport report = SolveRobustCycle(problem, nullptr);
+  ASSERT_TRUE(report.success) << report.ipopt.status_name;
+  ExpectSolved(problem, report);
+}
+
 class RobustCycleSlowTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
