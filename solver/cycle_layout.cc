@@ -26,6 +26,10 @@ double CycleLayout::SampleGap(int segment) const {
   return 0.0;
 }
 
+double GapRatio(double gap, double reference) {
+  return std::fabs(gap - reference) > 1e-9 * std::max(gap, reference) ? gap / reference : 1.0;
+}
+
 std::vector<CycleSample> MakeSamples(const Problem& problem) {
   std::vector<CycleSample> samples;
   bool has_nominal = false;

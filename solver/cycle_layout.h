@@ -55,6 +55,10 @@ struct CycleIterate {
   std::vector<Eigen::VectorXd> post_impact;  // per sample
 };
 
+// gap / reference, or exactly 1 when the two agree to rounding, so that equally spaced samples
+// keep the plain duration bounds (and the program its exact arithmetic).
+double GapRatio(double gap, double reference);
+
 // The samples of the problem's terrain, with the nominal added when missing, sorted by value;
 // their knots unset.
 std::vector<CycleSample> MakeSamples(const Problem& problem);

@@ -51,7 +51,7 @@ RobustCycleProgram::RobustCycleProgram(const Problem& problem, const CycleLayout
     first = last + 1;
   }
   for (auto& u : start.u) u = model.ClipInput(u);
-  for (double& d : start.dt) d = std::clamp(d, opt.min_duration, opt.max_duration);
+  for (int i = 0; i < layout.knots; ++i) start.dt[i] = std::clamp(start.dt[i], t.min_duration(i), opt.max_duration);
   SetMidpoints(model, problem.lqr, layout, &start);
   nlp_.SetInitial(Pack(start));
 }
@@ -87,8 +87,7 @@ void RobustCycleProgram::AddDynamics() {
       // first order): unequal gaps (Gauss-Legendre nodes, the nominal added between two samples)
       // would otherwise make the plain bound infeasible. Gaps equal to rounding keep it plain.
       const double gap0 = layout_.SampleGap(i), gap1 = layout_.SampleGap(i + 1);
-      const double expected =
-          gap0 > 0.0 && gap1 > 0.0 && std::fabs(gap1 - gap0) > 1e-9 * std::max(gap0, gap1) ? gap1 / gap0 : 1.0;
+      const double expected = gap0 > 0.0 && gap1 > 0.0 ? GapRatio(gap1, gap0) : 1.0;
       nlp_.AddConstraint(Scaled(DurationRatio(opt.max_duration_ratio, i, t.duration(i), t.duration(i + 1), expected),
                                 t.duration_scale()));
     }

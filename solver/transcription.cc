@@ -73,8 +73,17 @@ Transcription::Transcription(const Problem& problem, const CycleLayout& layout, 
     const bool shared = opt.durations == Durations::kUniformBody && i > body_start && i < body_end && i != split;
     duration_of_segment_.push_back(shared ? duration_of_segment_[i - 1] : n_dt++);
   }
-  dt_ = nlp->AddVariables("dt", n_dt, Constant(n_dt, opt.min_duration), Constant(n_dt, opt.max_duration),
-                          opt.max_duration);
+  // A segment between two samples' events lasts about its share of their terrain gaps (see the
+  // duration ratio in RobustCycleProgram::AddDynamics): Gauss-Legendre nodes can lie a tenth of a
+  // millisecond from the nominal added between them. Equal gaps keep min_duration.
+  double largest_gap = 0.0;
+  for (int i = 0; i < N; ++i) largest_gap = std::max(largest_gap, layout.SampleGap(i));
+  min_duration_ = Constant(n_dt, opt.min_duration);
+  for (int i = 0; i < N; ++i) {
+    const double gap = layout.SampleGap(i);
+    if (gap > 0.0) min_duration_[duration_of_segment_[i]] = opt.min_duration * std::min(1.0, GapRatio(gap, largest_gap));
+  }
+  dt_ = nlp->AddVariables("dt", n_dt, min_duration_, Constant(n_dt, opt.max_duration), opt.max_duration);
 
   // S grows with Q: its typical magnitude is Q's largest entry.
   const double s_scale = std::max(1.0, problem.lqr.Q.cwiseAbs().maxCoeff());

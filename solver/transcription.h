@@ -33,6 +33,9 @@ class Transcription {
   // The typical magnitude of S (the cost-to-go rows are scaled by it).
   double cost_to_go_scale() const { return S_.scale; }
   double duration_scale() const { return dt_.scale; }
+  // The shortest `segment` may last: min_duration, scaled down between two samples' events by
+  // their terrain gap over the largest such gap (a sample close to the added nominal).
+  double min_duration(int segment) const { return min_duration_[duration_of_segment_.at(segment)]; }
 
   Eigen::VectorXd Pack(const CycleIterate& iterate) const;
   CycleIterate Unpack(const Eigen::VectorXd& z) const;
@@ -44,6 +47,7 @@ class Transcription {
   CycleLayout layout_;
   int nx_, nu_, ns_;
   std::vector<int> duration_of_segment_;   // segment -> its duration variable (shared with uniform_body)
+  Eigen::VectorXd min_duration_;            // per duration variable
   std::vector<int> s_mid_of_segment_;      // segment -> its midpoint S group, or -1
   VariableSet x_, u_, x_mid_, dt_, S_, S_mid_, post_, epigraph_;
 };

@@ -341,13 +341,17 @@ Verification ExpectSolved(const Problem& problem, const SolveReport& report) {
 // Samples that are not equally spaced: Gauss-Legendre nodes, and the nominal added between two
 // equally spaced samples. The segments between the samples' projections and between their impacts
 // last in the ratio of the terrain gaps, so a duration-ratio bound of 1.2 between them, as for the
-// mesh's own segments, made both programs infeasible (Ipopt: infeasible_problem_detected).
+// mesh's own segments, made the first two programs infeasible (Ipopt: infeasible_problem_detected).
+// On [2, 6] degrees a node lies 0.08 degrees from the added nominal, and the segment between their
+// projections lasts less than min_duration: that one ran out of iterations.
 TEST(RobustCycleTest, UnequallySpacedSamplesSolveAndVerify) {
   nlohmann::json gauss = PaperProblem();
   gauss["terrain"]["samples"] = {{"count", 5}, {"rule", "gauss_legendre"}};
   nlohmann::json nominal_added = PaperProblem();
   nominal_added["terrain"]["samples"]["count"] = 4;  // 2, 4, 6, 8 degrees and the nominal 5
-  for (const nlohmann::json& doc : {gauss, nominal_added}) {
+  nlohmann::json close_to_nominal = gauss;
+  close_to_nominal["terrain"]["distribution"]["high"] = 6.0;
+  for (const nlohmann::json& doc : {gauss, nominal_added, close_to_nominal}) {
     const Problem problem = ParseProblem(doc);
     const SolveReport report = SolveRobustCycle(problem, nullptr);
     ASSERT_TRUE(report.success) << report.ipopt.status_name;
@@ -365,6 +369,9 @@ TEST(RobustCycleTest, UnequallySpacedSamplesSolveAndVerify) {
       unequal += std::fabs(gap1 / gap0 - 1.0) > 0.1 ? 1 : 0;
     }
     EXPECT_GE(unequal, 2);
+    if (doc == close_to_nominal) {
+      EXPECT_LT(*std::min_element(dt.begin(), dt.end()), problem.transcription.min_duration);
+    }
   }
 }
 
