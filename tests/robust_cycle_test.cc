@@ -566,6 +566,23 @@ TEST_F(RobustCycleSlowTest, MeshRefinementSolvesTheFineMeshFromTheCoarseSolution
 // shared samples keep their ends, new ones are located on its tape): 7 samples on [2, 8] degrees
 // from the 5-sample result in 40 iterations, against 98 from the passive guess (and to a lower
 // expected cost-to-go, 0.013688 against 0.013868).
+// A sweep's step in the terrain's range: [2, 7] deg with 5 samples leaves out the nominal 5 deg,
+// which is added between 4.5 and 5.5. Cold and warm, this failed while the duration bounds
+// ignored the samples' gaps (BENCHMARKS.md, "Unequally spaced samples").
+TEST_F(RobustCycleSlowTest, WarmStartOnANarrowerTerrainRangeConvergesQuickly) {
+  nlohmann::json doc = PaperProblem();
+  doc["terrain"]["distribution"]["high"] = 7.0;
+  doc["initial_guess"] = {{"type", "result"}, {"result", ResultJson(*problem_, *report_, *tape_, *verification_)}};
+  const Problem narrower = ParseProblem(doc);
+  const SolveReport warm = SolveRobustCycle(narrower, nullptr);
+  ASSERT_TRUE(warm.success) << warm.ipopt.status_name;
+  ASSERT_EQ(warm.layout.samples.size(), 6u);
+  EXPECT_LT(warm.ipopt.iterations, 60);
+  // The cold solve's optimum (0.0114245) or one as good.
+  EXPECT_LT(warm.objective, 0.0114245 * (1 + 1e-3));
+  ExpectSolved(narrower, warm);
+}
+
 TEST_F(RobustCycleSlowTest, WarmStartOnAnotherSampleSetConvergesQuickly) {
   const nlohmann::json result = ResultJson(*problem_, *report_, *tape_, *verification_);
   nlohmann::json doc = PaperProblem();
