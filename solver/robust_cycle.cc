@@ -255,7 +255,7 @@ Tape TapeOf(const HybridModel& model, const LqrWeights& lqr, const CycleLayout& 
 std::string MeshGradingShortfall(const Problem& problem, const CycleLayout& layout, const CycleIterate& start) {
   const TranscriptionOptions& opt = problem.transcription;
   const int K = static_cast<int>(layout.samples.size());
-  const int first = K - 1, last = layout.knots - K;  // the body's first and last segments
+  const int first = K - 1, last = layout.first_pre_impact_knot() - 1;  // the body's first and last segments
   if (opt.durations != Durations::kFree || opt.max_duration_ratio >= 1e3 || K < 2 || last < first ||
       static_cast<int>(start.dt.size()) != layout.knots) {
     return "";
@@ -282,21 +282,18 @@ std::string MeshGradingShortfall(const Problem& problem, const CycleLayout& layo
                     " of the next, span at most " + ms(reach(segments, opt.max_duration_ratio)) +
                     " of its " + ms(body) + ": try /transcription/knots >= " +
                     std::to_string(layout.knots + more);
-  if (segments * opt.max_duration >= body) {
-    double low = opt.max_duration_ratio, high = 10.0;
-    if (reach(segments, high) >= body) {
-      for (int i = 0; i < 50; ++i) {
-        const double mid = 0.5 * (low + high);
-        if (reach(segments, mid) >= body) {
-          high = mid;
-        } else {
-          low = mid;
-        }
-      }
-      out += " or /transcription/max_duration_ratio >= " + FormatNumber(std::ceil(100.0 * high) / 100.0);
+  // A ratio helps only while max_duration leaves the body room (reach saturates at it).
+  double low = opt.max_duration_ratio, high = 10.0;
+  if (reach(segments, high) < body) return out;
+  for (int i = 0; i < 50; ++i) {
+    const double mid = 0.5 * (low + high);
+    if (reach(segments, mid) >= body) {
+      high = mid;
+    } else {
+      low = mid;
     }
   }
-  return out;
+  return out + " or /transcription/max_duration_ratio >= " + FormatNumber(std::ceil(100.0 * high) / 100.0);
 }
 
 double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* knot) {
