@@ -4,6 +4,7 @@
 # each solved cold from the passive guess by every binary given, two solves at a time. Prints a
 # markdown table: the case, then per binary the verdict, the iterations and the objective.
 #   bench/sample_scan.sh [RLC_BINARY ...]   (default build/release/server/rlc; about 3 min each)
+#   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   adds solver.ipopt to every case
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")
@@ -11,8 +12,9 @@ binaries=("$@")
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 python3 - "$dir" <<'PY'
-import json, sys
+import json, os, sys
 base = json.load(open("examples/compass_gait_robust.json"))
+if os.environ.get("RLC_IPOPT"): base.setdefault("solver", {})["ipopt"] = json.loads(os.environ["RLC_IPOPT"])
 names = []
 def case(name, edit):
     p = json.loads(json.dumps(base))

@@ -152,10 +152,7 @@ int Solve(const CommandLine& line, std::ostream& out, std::ostream& err) {
   }
   SolveOptions options;
   options.progress = [&err](const IterationProgress& p) {
-    char text[160];
-    std::snprintf(text, sizeof text, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
-                  p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
-    err << text << std::flush;
+    err << IterationLine(p) << std::flush;
     return true;
   };
   const SolveOutcome outcome = RunSolve(document, options);

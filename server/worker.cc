@@ -99,11 +99,8 @@ int RunSolveJob(JobStore& store, const WorkerOptions& options, const JobRecord& 
   SolveOptions solve;
   solve.max_cpu_seconds = options.cpu_seconds_per_job;
   solve.progress = [&](const IterationProgress& p) {
-    char line[160];
-    std::snprintf(line, sizeof line, "iter %5d  objective %.8e  violation %.3e  dual %.3e  %.1f s\n",
-                  p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.elapsed_seconds);
     try {
-      store.AppendLog(job.id, line);
+      store.AppendLog(job.id, IterationLine(p));
       lost = !store.AppendProgress(job.id, worker, {p.iteration, p.objective, p.constraint_violation, p.elapsed_seconds});
     } catch (const StoreUnavailable&) {
       // The store is full or away: this iteration's progress is not kept, the solve goes on.

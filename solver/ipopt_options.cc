@@ -78,6 +78,11 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules() {
       Number("mu_superlinear_decrease_power", 1.0, 2.0, true, true),
       Positive("barrier_tol_factor", 1e6),
       Integer("quality_function_max_section_steps", 0, 100),
+      // Undocumented in Ipopt: in the adaptive strategy's free mode, mu stays at least this factor
+      // times the primal and dual infeasibilities relative to the start's.
+      Number("adaptive_mu_safeguard_factor", 0.0, 1e3),
+      Positive("adaptive_mu_monotone_init_factor", 1e3),
+      YesNo("adaptive_mu_restore_previous_iterate"),
       // Scaling.
       Choice("nlp_scaling_method", {"none", "gradient-based"}),
       Positive("obj_scaling_factor", 1e10),
@@ -122,6 +127,16 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules() {
       Positive("theta_min_fact", 1.0),
       Number("tiny_step_tol", 0.0, 1.0),
       YesNo("fast_step_computation"),
+      // Inertia correction: the Hessian's perturbation when the KKT matrix has the wrong inertia
+      // (each trial is another factorisation).
+      Positive("first_hessian_perturbation", 1e10),
+      Number("min_hessian_perturbation", 0.0, 1.0),
+      Positive("max_hessian_perturbation", 1e20),
+      Number("perturb_inc_fact_first", 1.0, 1e10, true),
+      Number("perturb_inc_fact", 1.0, 1e10, true),
+      Number("perturb_dec_fact", 0.0, 1.0, true, true),
+      Number("jacobian_regularization_value", 0.0, 1.0),
+      YesNo("perturb_always_cd"),
       // Restoration phase.
       YesNo("expect_infeasible_problem"),
       YesNo("start_with_resto"),

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
@@ -127,8 +128,9 @@ class NlpAdapter : public Ipopt::TNLP {
   }
 
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr,
-                             Number inf_du, Number, Number, Number, Number, Number, Index,
-                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                             Number inf_du, Number mu, Number, Number regularization_size, Number alpha_du,
+                             Number alpha_pr, Index ls_trials, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
     // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
     // regular mode): it is streamed once.
     iterations_ = iter;
@@ -139,6 +141,11 @@ class NlpAdapter : public Ipopt::TNLP {
     p.objective = obj_value;
     p.constraint_violation = inf_pr;
     p.dual_infeasibility = inf_du;
+    p.barrier = mu;
+    p.regularization = regularization_size;
+    p.primal_step = alpha_pr;
+    p.dual_step = alpha_du;
+    p.line_search_trials = ls_trials;
     p.elapsed_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     return progress_(p);
@@ -198,6 +205,15 @@ std::string IpoptStatusName(int status) {
     case Ipopt::Invalid_Number_Detected: return "invalid_number_detected";
     default: return "internal_error";
   }
+}
+
+std::string IterationLine(const IterationProgress& p) {
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "iter %5d  objective %.8e  violation %.3e  dual %.3e  mu %.1e  delta_w %.1e  alpha_pr %.2e  alpha_du %.2e  ls %d  %.1f s\n",
+                p.iteration, p.objective, p.constraint_violation, p.dual_infeasibility, p.barrier, p.regularization,
+                p.primal_step, p.dual_step, p.line_search_trials, p.elapsed_seconds);
+  return text;
 }
 
 IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,

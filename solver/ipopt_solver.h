@@ -53,7 +53,16 @@ struct IterationProgress {
   double constraint_violation = 0.0;
   double dual_infeasibility = 0.0;
   double elapsed_seconds = 0.0;
+  // How Ipopt got there, as its own iteration table shows: what makes a solve slow is visible in
+  // these (a barrier that fell too early, steps cut short near bounds, inertia corrections).
+  double barrier = 0.0;          // mu
+  double regularization = 0.0;   // the Hessian's perturbation delta_w (0: none was needed)
+  double primal_step = 0.0;      // alpha_pr, the fraction of the Newton step taken
+  double dual_step = 0.0;        // alpha_du
+  int line_search_trials = 0;
 };
+// The line the command line and the job log print per iteration.
+std::string IterationLine(const IterationProgress& p);
 // Returns false to stop the solve.
 using ProgressCallback = std::function<bool(const IterationProgress&)>;
 

@@ -68,6 +68,11 @@ nlohmann::json Solve(const nlohmann::json& problem, const py::object& progress) 
       d["constraint_violation"] = p.constraint_violation;
       d["dual_infeasibility"] = p.dual_infeasibility;
       d["elapsed_seconds"] = p.elapsed_seconds;
+      d["barrier"] = p.barrier;
+      d["regularization"] = p.regularization;
+      d["primal_step"] = p.primal_step;
+      d["dual_step"] = p.dual_step;
+      d["line_search_trials"] = p.line_search_trials;
       const py::object answer = progress(d);
       return answer.is_none() || PyObject_IsTrue(answer.ptr()) == 1;  // None or truthy: go on
     } catch (py::error_already_set& e) {

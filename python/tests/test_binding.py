@@ -76,7 +76,10 @@ def test_solve_reports_progress_and_returns_a_result(solved):
     assert result["status"] == "solved" and result.message == ""
     assert iterations and iterations[-1]["iteration"] == result["solver"]["iterations"]
     assert set(iterations[0]) == {"iteration", "objective", "constraint_violation", "dual_infeasibility",
-                                  "elapsed_seconds"}
+                                  "elapsed_seconds", "barrier", "regularization", "primal_step", "dual_step",
+                                  "line_search_trials"}
+    # Ipopt's first iterate has taken no step; every later one a fraction of a Newton step in (0, 1].
+    assert all(0 < p["primal_step"] <= 1 and p["barrier"] > 0 for p in iterations[1:])
     assert len(result["tape"]["t"]) == 13
 
 
