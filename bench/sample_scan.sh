@@ -5,6 +5,7 @@
 # markdown table: the case, then per binary the verdict, the iterations and the objective.
 #   bench/sample_scan.sh [RLC_BINARY ...]   (default build/release/server/rlc; about 3 min each)
 #   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   adds solver.ipopt to every case
+#   RLC_PROBLEM=FILE bench/sample_scan.sh   starts from FILE instead of the paper's example
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")
@@ -13,7 +14,7 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 python3 - "$dir" <<'PY'
 import json, os, sys
-base = json.load(open("examples/compass_gait_robust.json"))
+base = json.load(open(os.environ.get("RLC_PROBLEM") or "examples/compass_gait_robust.json"))
 if os.environ.get("RLC_IPOPT"): base.setdefault("solver", {})["ipopt"] = json.loads(os.environ["RLC_IPOPT"])
 names = []
 def case(name, edit):
