@@ -583,6 +583,22 @@ TEST_F(RobustCycleSlowTest, WarmStartOnANarrowerTerrainRangeConvergesQuickly) {
   ExpectSolved(narrower, warm);
 }
 
+// README's claim for mesh_refinement from the passive guess: on the paper's example a 24-knot
+// start leads the 34-knot mesh to a better optimum (0.0165523 in 36 of 36 perturbed runs, against
+// the cold solve's 0.0165661), and it re-checks. 20 knots lead to the cold solve's optimum.
+TEST_F(RobustCycleSlowTest, ACoarseStartLeadsThePapersExampleToABetterOptimum) {
+  nlohmann::json doc = PaperProblem();
+  doc["transcription"]["mesh_refinement"] = {24};
+  const Problem coarse_first = ParseProblem(doc);
+  const SolveReport report = SolveRobustCycle(coarse_first, nullptr);
+  ASSERT_TRUE(report.success) << report.ipopt.status_name;
+  ASSERT_EQ(report.coarser_meshes.size(), 1u);
+  EXPECT_TRUE(report.coarser_meshes[0].success);
+  EXPECT_NEAR(report.objective, 0.0165523, 1e-5 * 0.0165523);
+  EXPECT_LT(report.objective, report_->objective * (1 - 5e-4));
+  ExpectSolved(coarse_first, report);
+}
+
 TEST_F(RobustCycleSlowTest, WarmStartOnAnotherSampleSetConvergesQuickly) {
   const nlohmann::json result = ResultJson(*problem_, *report_, *tape_, *verification_);
   nlohmann::json doc = PaperProblem();
