@@ -4,8 +4,9 @@
 # each solved cold from the passive guess by every binary given, two solves at a time. Prints a
 # markdown table: the case, then per binary the verdict, the iterations and the objective.
 #   bench/sample_scan.sh [RLC_BINARY ...]   (default build/release/server/rlc; about 3 min each)
-#   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   adds solver.ipopt to every case
-#   RLC_PROBLEM=FILE bench/sample_scan.sh   starts from FILE instead of the paper's example
+#   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   sets every case's solver.ipopt (replacing the problem's)
+#   RLC_PROBLEM=FILE bench/sample_scan.sh   starts from FILE (a path from the repository root, a problem with a
+#                                           uniform terrain distribution) instead of the paper's example
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")

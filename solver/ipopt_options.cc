@@ -78,8 +78,9 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules() {
       Number("mu_superlinear_decrease_power", 1.0, 2.0, true, true),
       Positive("barrier_tol_factor", 1e6),
       Integer("quality_function_max_section_steps", 0, 100),
-      // Undocumented in Ipopt: in the adaptive strategy's free mode, mu stays at least this factor
-      // times the primal and dual infeasibilities relative to the start's.
+      // Undocumented in Ipopt: the adaptive strategy keeps mu at least this factor times the primal
+      // and dual infeasibilities relative to the start's (each over max(1, start)), in free mode and
+      // when it switches to monotone mode (capped by the KKT references under "kkt-error").
       Number("adaptive_mu_safeguard_factor", 0.0, 1e3),
       Positive("adaptive_mu_monotone_init_factor", 1e3),
       YesNo("adaptive_mu_restore_previous_iterate"),

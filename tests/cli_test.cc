@@ -14,7 +14,6 @@
 #include <numbers>
 #include <regex>
 #include <sstream>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -391,7 +390,7 @@ TEST(CliTest, AFailedSolveOnACrowdedMeshNamesTheMeshThatGivesRoom) {
   EXPECT_NE(solve.err.find("/transcription/knots >= "), std::string::npos) << solve.err;
   EXPECT_NE(solve.err.find("/transcription/max_duration_ratio >= "), std::string::npos) << solve.err;
   // Each iteration's line shows how Ipopt got there: the barrier, the perturbation, the step sizes.
-  const std::regex line(R"(iter +3 +objective \S+ +violation \S+ +dual \S+ +mu \d\.\de[-+]\d+ +delta_w \S+ +)"
+  const std::regex line(R"(iter +3 +objective \S+ +violation \S+ +dual \S+ +mu [1-9]\.\de[-+]\d+ +delta_w \S+ +)"
                         R"(alpha_pr ([1-9]\.\d\de-\d+|1\.00e\+00) +alpha_du \S+ +ls [1-9]\d* )");
   EXPECT_TRUE(std::regex_search(solve.err, line)) << solve.err;
 }

@@ -593,6 +593,7 @@ TEST_F(RobustCycleSlowTest, ACoarseStartLeadsThePapersExampleToABetterOptimum) {
   const SolveReport report = SolveRobustCycle(coarse_first, nullptr);
   ASSERT_TRUE(report.success) << report.ipopt.status_name;
   ASSERT_EQ(report.coarser_meshes.size(), 1u);
+  EXPECT_EQ(report.coarser_meshes[0].knots, 24);
   EXPECT_TRUE(report.coarser_meshes[0].success);
   EXPECT_NEAR(report.objective, 0.0165523, 1e-5 * 0.0165523);
   EXPECT_LT(report.objective, report_->objective * (1 - 5e-4));

@@ -88,10 +88,11 @@ def solve(problem, warm_start=None, progress=None):
     """Solves a problem (a dict of the problem JSON) in this process and returns its Result.
 
     ``warm_start``: a previous result of the same model (other knots or samples are laid out on
-    its cycle). ``progress``: None for silence, True for a text line on stderr, or a callable receiving a dict per Ipopt iteration
-    (iteration, objective, constraint_violation, dual_infeasibility, elapsed_seconds, and Ipopt's
-    barrier, regularization, primal_step, dual_step, line_search_trials) that may return False to stop the solve. Ctrl-C stops the solve too (KeyboardInterrupt). A solve that
-    fails returns its result (``solved`` False, ``message`` why); bad input raises InputError."""
+    its cycle). ``progress``: None for silence, True for a text line on stderr, or a callable
+    receiving a dict per Ipopt iteration (iteration, objective, constraint_violation,
+    dual_infeasibility, elapsed_seconds, and Ipopt's barrier, regularization, primal_step,
+    dual_step, line_search_trials) that may return False to stop the solve. Ctrl-C stops the solve
+    too (KeyboardInterrupt). A solve that fails returns its result (``solved`` False, ``message`` why); bad input raises InputError."""
     document = _plain(problem)
     if warm_start is not None:
         document = _core.with_warm_start(document, _plain(warm_start))
