@@ -87,10 +87,9 @@ void TrackingController::InputMatrixAt(Workspace* w) const {
 
 void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
                                    double* demand) const {
-  tape_.InputInto(tau, &w->u_ref);
+  // One interval search for the reference, its cost-to-go and the impact gains.
+  const int i = tape_.ReferenceInto(tau, &w->u_ref, feedback_ ? &w->x_ref : nullptr, feedback_ ? &w->S : nullptr);
   if (feedback_) {
-    tape_.StateInto(tau, &w->x_ref);
-    tape_.CostToGoInto(tau, &w->S);
     InputMatrixAt(w);
     w->error = x - w->x_ref;
     w->s_error.noalias() = w->S * w->error;
@@ -98,7 +97,6 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
     u = w->u_ref;
     u.noalias() -= R_inverse_ * w->bt_s_error;
     if (!impact_gains_.empty()) {
-      const int i = tape_.Interval(tau);
       const double s = std::clamp((tau - tape_.t[i]) / (tape_.t[i + 1] - tape_.t[i]), 0.0, 1.0);
       w->K = (1 - s) * impact_gains_[i] + s * impact_gains_[i + 1];
       u.noalias() += w->K * w->error;

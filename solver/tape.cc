@@ -41,14 +41,29 @@ Eigen::VectorXd Tape::State(double time) const {
   return out;
 }
 
-void Tape::StateInto(double time, Eigen::VectorXd* out) const {
-  if (size() == 1 || time <= t.front()) {
-    *out = x.front();
-  } else if (time >= t.back()) {
-    *out = x.back();
-  } else {
-    StateInInterval(Interval(time), time, out);
+void Tape::StateInto(double time, Eigen::VectorXd* out) const { ReferenceInto(time, nullptr, out, nullptr); }
+
+int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state,
+                        Eigen::MatrixXd* cost_to_go) const {
+  const int i = Interval(time);
+  if (size() == 1 || time <= t.front() || time >= t.back()) {
+    const bool front = size() == 1 || time <= t.front();
+    if (input) *input = front ? u.front() : u.back();
+    if (state) *state = front ? x.front() : x.back();
+    if (cost_to_go) *cost_to_go = front ? S.front() : S.back();
+    return i;
   }
+  if (input) {
+    const double s = (time - t[i]) / (t[i + 1] - t[i]);
+    *input = (1 - s) * u[i] + s * u[i + 1];
+  }
+  if (state) StateInInterval(i, time, state);
+  if (cost_to_go) {
+    const double h = t[i + 1] - t[i];
+    const HermiteWeights w = Weights((time - t[i]) / h, h);
+    *cost_to_go = w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
+  }
+  return i;
 }
 
 void Tape::StateInInterval(int i, double time, Eigen::VectorXd* out) const {
@@ -72,17 +87,7 @@ Eigen::VectorXd Tape::Input(double time) const {
   return out;
 }
 
-void Tape::InputInto(double time, Eigen::VectorXd* out) const {
-  if (size() == 1 || time <= t.front()) {
-    *out = u.front();
-  } else if (time >= t.back()) {
-    *out = u.back();
-  } else {
-    const int i = Interval(time);
-    const double s = (time - t[i]) / (t[i + 1] - t[i]);
-    *out = (1 - s) * u[i] + s * u[i + 1];
-  }
-}
+void Tape::InputInto(double time, Eigen::VectorXd* out) const { ReferenceInto(time, out, nullptr, nullptr); }
 
 Eigen::MatrixXd Tape::CostToGo(double time) const {
   Eigen::MatrixXd out;
@@ -90,18 +95,7 @@ Eigen::MatrixXd Tape::CostToGo(double time) const {
   return out;
 }
 
-void Tape::CostToGoInto(double time, Eigen::MatrixXd* out) const {
-  if (size() == 1 || time <= t.front()) {
-    *out = S.front();
-  } else if (time >= t.back()) {
-    *out = S.back();
-  } else {
-    const int i = Interval(time);
-    const double h = t[i + 1] - t[i];
-    const HermiteWeights w = Weights((time - t[i]) / h, h);
-    *out = w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
-  }
-}
+void Tape::CostToGoInto(double time, Eigen::MatrixXd* out) const { ReferenceInto(time, nullptr, nullptr, out); }
 
 void Tape::ComputePhases(const HybridModel& model) {
   std::vector<double> phase(t.size());

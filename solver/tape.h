@@ -35,6 +35,9 @@ class Tape {
   void StateInto(double time, Eigen::VectorXd* out) const;
   void InputInto(double time, Eigen::VectorXd* out) const;
   void CostToGoInto(double time, Eigen::MatrixXd* out) const;
+  // Any of the three at once, the interval found once (the tracking controller needs all three at
+  // every right-hand side); null pointers are skipped. Returns Interval(time).
+  int ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state, Eigen::MatrixXd* cost_to_go) const;
 
   // Caches Phase(x) at every knot; throws std::runtime_error unless it strictly increases.
   void ComputePhases(const HybridModel& model);
