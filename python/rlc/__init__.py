@@ -92,7 +92,8 @@ def solve(problem, warm_start=None, progress=None):
     receiving a dict per Ipopt iteration (iteration, objective, constraint_violation,
     dual_infeasibility, elapsed_seconds, and Ipopt's barrier, regularization, primal_step,
     dual_step, line_search_trials) that may return False to stop the solve. Ctrl-C stops the solve
-    too (KeyboardInterrupt). A solve that fails returns its result (``solved`` False, ``message`` why); bad input raises InputError."""
+    too (KeyboardInterrupt). A solve that fails returns its result (``solved`` False, ``message``
+    why); bad input raises InputError."""
     document = _plain(problem)
     if warm_start is not None:
         document = _core.with_warm_start(document, _plain(warm_start))
