@@ -38,8 +38,8 @@ Eigen::Matrix<T, 2, 1> RotateDerivative(const T& s, const T& c, const PlanarVect
 
 // The Cholesky factor of a symmetric positive definite M, in place (lower triangle; templated so
 // that jets pass).
-template <typename T>
-void FactorSpd(MatrixX<T>& M) {
+template <typename T, typename Matrix>
+void FactorSpd(Matrix& M) {
   using std::sqrt;
   const Eigen::Index n = M.rows();
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -56,8 +56,8 @@ void FactorSpd(MatrixX<T>& M) {
 }
 
 // Solves L L' y = b in place, L from FactorSpd.
-template <typename T, typename Vector>
-void SolveFactored(const MatrixX<T>& L, Vector&& b) {
+template <typename T, typename Matrix, typename Vector>
+void SolveFactored(const Matrix& L, Vector&& b) {
   const Eigen::Index n = L.rows();
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index k = 0; k < i; ++k) b[i] -= L(i, k) * b[k];
@@ -104,8 +104,8 @@ std::vector<PlanarRobotDescription::PointRef> PlanarRobotDescription::AllPoints(
 
 template <typename T>
 struct PlanarRobot::Kinematics {
-  VectorX<T> s, c;                                // sin and cos of each link's absolute angle
-  std::vector<Eigen::Matrix<T, 2, 1>> joint;      // each link's joint, from the tree's origin
+  SmallVector<T> s, c;      // sin and cos of each link's absolute angle
+  PlanarColumns<T> joint;   // column j: link j's joint, from the tree's origin
 };
 
 PlanarRobot::PlanarRobot(PlanarRobotDescription description)
@@ -113,6 +113,10 @@ PlanarRobot::PlanarRobot(PlanarRobotDescription description)
                     {}, LowerLimits(description), UpperLimits(description)),
       description_(std::move(description)),
       n_(description_.num_coordinates()) {
+  if (n_ > kMaxCoordinatesAndInputs) {
+    throw std::invalid_argument("a planar robot has at most " + std::to_string(kMaxCoordinatesAndInputs) +
+                                " coordinates");
+  }
   const std::vector<PlanarLink>& links = description_.links;
   theta_by_q_ = Eigen::MatrixXd::Zero(n_, n_);
   theta_offset_ = Eigen::VectorXd::Zero(n_);
@@ -128,6 +132,19 @@ PlanarRobot::PlanarRobot(PlanarRobotDescription description)
     }
     theta_by_q_(k, k) += links[k].coordinate_sign;
     theta_offset_[k] += links[k].angle_offset;
+  }
+  theta_terms_.resize(n_);
+  inertia_terms_.resize(n_);
+  for (int j = 0; j < n_; ++j) {
+    for (int c = 0; c < n_; ++c) {
+      if (theta_by_q_(j, c) != 0.0) theta_terms_[j].push_back({c, theta_by_q_(j, c)});
+    }
+    for (int a = 0; a < n_; ++a) {
+      for (int b = 0; b < n_; ++b) {
+        const double w = links[j].inertia * theta_by_q_(j, a) * theta_by_q_(j, b);
+        if (w != 0.0) inertia_terms_[j].push_back({a, b, w});
+      }
+    }
   }
   B_ = Eigen::MatrixXd::Zero(n_, num_inputs());
   for (int a = 0; a < num_inputs(); ++a) {
@@ -203,26 +220,25 @@ TerrainSpec PlanarRobot::Terrain() const {
   return {"height", "m", {"m"}, -0.5, 0.5};
 }
 
-template <typename T>
-PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const VectorX<T>& q) const {
+template <typename T, typename Coordinates>
+PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const Coordinates& q) const {
   using std::cos;
   using std::sin;
   Kinematics<T> k;
   k.s.resize(n_);
   k.c.resize(n_);
-  k.joint.resize(n_);
+  k.joint.resize(2, n_);
   for (int j = 0; j < n_; ++j) {
     T theta(theta_offset_[j]);
-    for (int i = 0; i < n_; ++i) {
-      if (theta_by_q_(j, i) != 0.0) theta += q[i] * theta_by_q_(j, i);
-    }
+    for (const CoordinateWeight& term : theta_terms_[j]) theta += q[term.coordinate] * term.weight;
     k.s[j] = sin(theta);
     k.c[j] = cos(theta);
     const int parent = description_.links[j].parent;
     if (parent < 0) {
-      k.joint[j] << T(0.0), T(0.0);
+      k.joint(0, j) = T(0.0);
+      k.joint(1, j) = T(0.0);
     } else {
-      k.joint[j] = k.joint[parent] + Rotate<T>(k.s[parent], k.c[parent], description_.links[j].joint);
+      k.joint.col(j) = k.joint.col(parent) + Rotate<T>(k.s[parent], k.c[parent], description_.links[j].joint);
     }
   }
   return k;
@@ -230,30 +246,29 @@ PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const VectorX<T>& q) const {
 
 template <typename T>
 Eigen::Matrix<T, 2, 1> PlanarRobot::Position(const Kinematics<T>& k, int link, const PlanarVector& local) const {
-  return k.joint[link] + Rotate<T>(k.s[link], k.c[link], local);
+  return k.joint.col(link) + Rotate<T>(k.s[link], k.c[link], local);
 }
 
 template <typename T>
-MatrixX<T> PlanarRobot::PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const {
+PlanarRobot::PlanarColumns<T> PlanarRobot::PositionJacobian(const Kinematics<T>& k, int link,
+                                                            const PlanarVector& local) const {
   // d position / d theta_j for the links j on the path, then through d theta / d q.
-  MatrixX<T> J = MatrixX<T>::Zero(2, n_);
+  PlanarColumns<T> J = PlanarColumns<T>::Zero(2, n_);
   const std::vector<int>& path = path_[link];
   for (std::size_t i = 0; i < path.size(); ++i) {
     const int j = path[i];
     const PlanarVector& v = i + 1 < path.size() ? description_.links[path[i + 1]].joint : local;
     const Eigen::Matrix<T, 2, 1> d = RotateDerivative<T>(k.s[j], k.c[j], v);
-    for (int c = 0; c < n_; ++c) {
-      if (theta_by_q_(j, c) != 0.0) {
-        J(0, c) += d[0] * theta_by_q_(j, c);
-        J(1, c) += d[1] * theta_by_q_(j, c);
-      }
+    for (const CoordinateWeight& term : theta_terms_[j]) {
+      J(0, term.coordinate) += d[0] * term.weight;
+      J(1, term.coordinate) += d[1] * term.weight;
     }
   }
   return J;
 }
 
-template <typename T>
-Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics<T>& k, const VectorX<T>& qdot,
+template <typename T, typename Rates>
+Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics<T>& k, const Rates& qdot,
                                                                 int link, const PlanarVector& local) const {
   // d^2/dt^2 of R(theta_j) v at fixed thetaddot: -thetadot_j^2 R(theta_j) v.
   Eigen::Matrix<T, 2, 1> a;
@@ -262,9 +277,7 @@ Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics
   for (std::size_t i = 0; i < path.size(); ++i) {
     const int j = path[i];
     T rate(0.0);
-    for (int c = 0; c < n_; ++c) {
-      if (theta_by_q_(j, c) != 0.0) rate += qdot[c] * theta_by_q_(j, c);
-    }
+    for (const CoordinateWeight& term : theta_terms_[j]) rate += qdot[term.coordinate] * term.weight;
     const PlanarVector& v = i + 1 < path.size() ? description_.links[path[i + 1]].joint : local;
     a -= Rotate<T>(k.s[j], k.c[j], v) * (rate * rate);
   }
@@ -272,61 +285,79 @@ Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics
 }
 
 template <typename T>
-void PlanarRobot::MassMatrixAndBias(const VectorX<T>& q, const VectorX<T>& qdot, MatrixX<T>* M, VectorX<T>* h) const {
-  const Kinematics<T> k = Kinematic<T>(q);
+void PlanarRobot::MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, SmallVector<T>* h) const {
+  const Kinematics<T> k = Kinematic<T>(x);
+  const auto qdot = x.segment(h ? n_ : 0, h ? n_ : 0);  // read only with h
   const PlanarRobotDescription::PointRef& foot = description_.stance_foot;
-  const MatrixX<T> J_foot = PositionJacobian<T>(k, foot.link, foot.position);
-  const Eigen::Matrix<T, 2, 1> a_foot = VelocityProductAcceleration<T>(k, qdot, foot.link, foot.position);
-  *M = MatrixX<T>::Zero(n_, n_);
-  *h = VectorX<T>::Zero(n_);
+  const PlanarColumns<T> J_foot = PositionJacobian<T>(k, foot.link, foot.position);
+  Eigen::Matrix<T, 2, 1> a_foot;
+  if (h) a_foot = VelocityProductAcceleration<T>(k, qdot, foot.link, foot.position);
+  *M = SmallMatrix<T>::Zero(n_, n_);
+  if (h) *h = SmallVector<T>::Zero(n_);
   const auto add_body = [&](int link, const PlanarVector& at, double mass) {
     if (mass == 0.0) return;
-    const MatrixX<T> J = PositionJacobian<T>(k, link, at) - J_foot;
+    const PlanarColumns<T> J = PositionJacobian<T>(k, link, at) - J_foot;
+    // M += mass J'J, the lower triangle mirrored (J'J is symmetric to the last bit).
+    for (int j = 0; j < n_; ++j) {
+      for (int i = j; i < n_; ++i) {
+        const T w = (J(0, i) * J(0, j) + J(1, i) * J(1, j)) * T(mass);
+        (*M)(i, j) += w;
+        if (i != j) (*M)(j, i) += w;
+      }
+    }
+    if (!h) return;
     Eigen::Matrix<T, 2, 1> a = VelocityProductAcceleration<T>(k, qdot, link, at) - a_foot;
     a[1] += description_.gravity;
-    *M += (J.transpose() * J) * T(mass);
-    *h += (J.transpose() * a) * T(mass);
+    for (int i = 0; i < n_; ++i) (*h)[i] += (J(0, i) * a[0] + J(1, i) * a[1]) * T(mass);
   };
   for (int j = 0; j < n_; ++j) {
     const PlanarLink& l = description_.links[j];
     add_body(j, l.center_of_mass, l.mass);
     for (const PlanarLink::PointMass& p : l.point_masses) add_body(j, p.position, p.mass);
-    if (l.inertia != 0.0) {
-      for (int a = 0; a < n_; ++a) {
-        for (int b = 0; b < n_; ++b) {
-          const double w = l.inertia * theta_by_q_(j, a) * theta_by_q_(j, b);
-          if (w != 0.0) (*M)(a, b) += T(w);
-        }
-      }
-    }
+    for (const InertiaTerm& term : inertia_terms_[j]) (*M)(term.row, term.column) += T(term.weight);
   }
 }
 
 template <typename T>
-VectorX<T> PlanarRobot::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
-  const VectorX<T> q = x.head(n_), qdot = x.tail(n_);
-  MatrixX<T> M;
-  VectorX<T> h;
-  MassMatrixAndBias<T>(q, qdot, &M, &h);
-  VectorX<T> rhs = -h;
+void PlanarRobot::FlowTo(const VectorX<T>& x, const VectorX<T>& u, VectorX<T>& xdot) const {
+  SmallMatrix<T> M;
+  SmallVector<T> h;
+  MassMatrixAndBias<T>(x, &M, &h);
+  SmallVector<T> qddot = -h;
   for (int i = 0; i < n_; ++i) {
     for (int a = 0; a < num_inputs(); ++a) {
-      if (B_(i, a) != 0.0) rhs[i] += u[a] * B_(i, a);
+      if (B_(i, a) != 0.0) qddot[i] += u[a] * B_(i, a);
     }
   }
+  FactorSpd<T>(M);
+  SolveFactored<T>(M, qddot);
+  xdot.head(n_) = x.tail(n_);
+  xdot.tail(n_) = qddot;
+}
+
+template <typename T>
+VectorX<T> PlanarRobot::DoFlow(const VectorX<T>& x, const VectorX<T>& u) const {
   VectorX<T> xdot(2 * n_);
-  xdot.head(n_) = qdot;
-  xdot.tail(n_) = SolveSpd<T>(M, rhs);
+  FlowTo<T>(x, u, xdot);
   return xdot;
+}
+
+void PlanarRobot::FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const {
+  FlowTo<double>(x, u, xdot);
 }
 
 void PlanarRobot::InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const {
   // B = [0; M^-1 B_]: M at q once, factored once (the probe flows would build it per input).
-  Eigen::MatrixXd M;
-  Eigen::VectorXd h;
-  MassMatrixAndBias<double>(x.head(n_), x.tail(n_), &M, &h);
+  SmallMatrix<double> M;
+  MassMatrixAndBias<double>(x, &M, nullptr);
+  FactorSpd<double>(M);
   B.topRows(n_).setZero();
-  B.bottomRows(n_) = SolveSpd<double>(M, B_);
+  SmallVector<double> column;
+  for (int a = 0; a < num_inputs(); ++a) {
+    column = B_.col(a);
+    SolveFactored<double>(M, column);
+    B.col(a).tail(n_) = column;
+  }
 }
 
 template <typename T>
@@ -339,8 +370,7 @@ T PlanarRobot::DoGuard(const VectorX<T>& x, const VectorX<T>& /*u*/, double h) c
     }
     return g;
   }
-  const VectorX<T> q = x.head(n_);
-  const Kinematics<T> k = Kinematic<T>(q);
+  const Kinematics<T> k = Kinematic<T>(x);
   const Eigen::Matrix<T, 2, 1> swing =
       Position<T>(k, d.swing_foot.link, d.swing_foot.position) - Position<T>(k, d.stance_foot.link, d.stance_foot.position);
   if (slope_terrain_) return swing[1] * std::cos(h) + swing[0] * std::sin(h);  // across the slope
@@ -351,7 +381,7 @@ template <typename T>
 T PlanarRobot::DoGuardActivation(const VectorX<T>& x) const {
   const PlanarRobotDescription& d = description_;
   if (d.armed_plus >= 0) return x[d.armed_plus] - x[d.armed_minus];
-  const Kinematics<T> k = Kinematic<T>(VectorX<T>(x.head(n_)));
+  const Kinematics<T> k = Kinematic<T>(x);
   return Position<T>(k, d.swing_foot.link, d.swing_foot.position)[0] -
          Position<T>(k, d.stance_foot.link, d.stance_foot.position)[0];
 }
@@ -360,7 +390,7 @@ template <typename T>
 T PlanarRobot::DoPhase(const VectorX<T>& x) const {
   const PlanarRobotDescription& d = description_;
   if (d.phase_coordinate >= 0) return x[d.phase_coordinate];
-  const Kinematics<T> k = Kinematic<T>(VectorX<T>(x.head(n_)));
+  const Kinematics<T> k = Kinematic<T>(x);
   return Position<T>(k, d.phase_point->link, d.phase_point->position)[0] -
          Position<T>(k, d.stance_foot.link, d.stance_foot.position)[0];
 }
@@ -373,7 +403,7 @@ VectorX<T> PlanarRobot::DoReset(const VectorX<T>& x, const VectorX<T>& /*u*/) co
   const int ne = n_ + 2;
   // The floating-base mass matrix over q_e = [p, q], p the stance foot's position: a body at
   // p + r(q) - r_foot(q) has the velocity Jacobian [I, J - J_foot].
-  const MatrixX<T> J_foot = PositionJacobian<T>(k, d.stance_foot.link, d.stance_foot.position);
+  const PlanarColumns<T> J_foot = PositionJacobian<T>(k, d.stance_foot.link, d.stance_foot.position);
   MatrixX<T> M = MatrixX<T>::Zero(ne, ne);
   const auto add_body = [&](int link, const PlanarVector& at, double mass) {
     if (mass == 0.0) return;
@@ -427,7 +457,7 @@ PlanarRobot::ImpactReport PlanarRobot::Impact(const Eigen::VectorXd& x) const {
   const Kinematics<double> k = Kinematic<double>(q);
   const PlanarRobotDescription& d = description_;
   const int ne = n_ + 2;
-  const Eigen::MatrixXd J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
+  const PlanarColumns<double> J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(ne, ne);
   for (int j = 0; j < n_; ++j) {
     const PlanarLink& l = d.links[j];
@@ -488,7 +518,7 @@ std::optional<std::string> PlanarRobot::FallReason(const Eigen::VectorXd& x, dou
     if (below(Position<double>(k, point.link, point.position))) return point.name + " below the ground";
   }
   for (int j = 0; j < n_; ++j) {
-    if (d.links[j].parent >= 0 && below(k.joint[j])) return "the joint of " + d.links[j].name + " below the ground";
+    if (d.links[j].parent >= 0 && below(k.joint.col(j))) return "the joint of " + d.links[j].name + " below the ground";
   }
   return std::nullopt;
 }
@@ -529,16 +559,15 @@ Eigen::Vector2d PlanarRobot::PointPosition(const Eigen::VectorXd& q, const std::
 }
 
 Eigen::MatrixXd PlanarRobot::MassMatrix(const Eigen::VectorXd& q) const {
-  Eigen::MatrixXd M;
-  Eigen::VectorXd h;
-  MassMatrixAndBias<double>(q, Eigen::VectorXd::Zero(n_), &M, &h);
+  SmallMatrix<double> M;
+  MassMatrixAndBias<double>(q, &M, nullptr);
   return M;
 }
 
 Eigen::VectorXd PlanarRobot::Bias(const Eigen::VectorXd& x) const {
-  Eigen::MatrixXd M;
-  Eigen::VectorXd h;
-  MassMatrixAndBias<double>(x.head(n_), x.tail(n_), &M, &h);
+  SmallMatrix<double> M;
+  SmallVector<double> h;
+  MassMatrixAndBias<double>(x, &M, &h);
   return h;
 }
 
@@ -548,7 +577,7 @@ double PlanarRobot::AngularMomentumAbout(const Eigen::VectorXd& q_e, const Eigen
   const Kinematics<double> k = Kinematic<double>(q);
   const PlanarRobotDescription& d = description_;
   const Eigen::Vector2d foot = Position<double>(k, d.stance_foot.link, d.stance_foot.position);
-  const Eigen::MatrixXd J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
+  const PlanarColumns<double> J_foot = PositionJacobian<double>(k, d.stance_foot.link, d.stance_foot.position);
   double momentum = 0.0;
   for (int j = 0; j < n_; ++j) {
     const PlanarLink& l = d.links[j];

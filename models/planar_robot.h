@@ -31,6 +31,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -125,6 +126,8 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   std::vector<std::string> StateNames() const override;
   std::vector<std::string> InputNames() const override;
   bool FlowAffineInInput() const override { return true; }  // M qddot + h = B u
+  // The simulator's flow: DoFlow's arithmetic in bounded storage (no allocation).
+  void FlowInto(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::VectorXd& xdot) const override;
   // The simulator's B: M^-1 B_ from one mass matrix (the probe flows' B to rounding).
   void InputMatrixInto(const Eigen::VectorXd& x, Eigen::MatrixXd& B) const override;
   int PhaseComponent() const override { return description_.phase_coordinate; }
@@ -168,26 +171,61 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   T DoGuardActivation(const VectorX<T>& x) const;
 
  private:
-  // Kinematics at q: each link's absolute angle, and each body's position relative to the tree's
-  // origin with its Jacobian and velocity-product acceleration.
+  // The dynamics' small matrices and vectors: bounded, on the stack, for plain values (so that the
+  // simulator's right-hand side allocates nothing); on the heap for jets (a 20 x 20 matrix of
+  // second-order jets takes megabytes).
+  template <typename T>
+  using SmallMatrix = std::conditional_t<std::is_same_v<T, double>,
+                                         Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
+                                                       kMaxCoordinatesAndInputs, kMaxCoordinatesAndInputs>,
+                                         MatrixX<T>>;
+  template <typename T>
+  using SmallVector = std::conditional_t<std::is_same_v<T, double>,
+                                         Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCoordinatesAndInputs, 1>,
+                                         VectorX<T>>;
+  // 2 x n: a point's position Jacobian, or the joints' positions side by side.
+  template <typename T>
+  using PlanarColumns = std::conditional_t<std::is_same_v<T, double>,
+                                           Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCoordinatesAndInputs>,
+                                           Eigen::Matrix<T, 2, Eigen::Dynamic>>;
+
+  // Kinematics at q (the first n entries of `q`, so a whole state passes): each link's absolute
+  // angle, and each body's position relative to the tree's origin with its Jacobian and
+  // velocity-product acceleration.
   template <typename T>
   struct Kinematics;
-  template <typename T>
-  Kinematics<T> Kinematic(const VectorX<T>& q) const;
+  template <typename T, typename Coordinates>
+  Kinematics<T> Kinematic(const Coordinates& q) const;
   template <typename T>
   Eigen::Matrix<T, 2, 1> Position(const Kinematics<T>& k, int link, const PlanarVector& local) const;
   template <typename T>
-  MatrixX<T> PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const;
-  template <typename T>
-  Eigen::Matrix<T, 2, 1> VelocityProductAcceleration(const Kinematics<T>& k, const VectorX<T>& qdot, int link,
+  PlanarColumns<T> PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const;
+  template <typename T, typename Rates>
+  Eigen::Matrix<T, 2, 1> VelocityProductAcceleration(const Kinematics<T>& k, const Rates& qdot, int link,
                                                      const PlanarVector& local) const;
+  // M(q) and, unless `h` is null, h(q, qdot) (the state x = [q, qdot] whole).
   template <typename T>
-  void MassMatrixAndBias(const VectorX<T>& q, const VectorX<T>& qdot, MatrixX<T>* M, VectorX<T>* h) const;
+  void MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, SmallVector<T>* h) const;
+  // f(x, u) into `xdot` (sized 2n): DoFlow's and FlowInto's one implementation.
+  template <typename T>
+  void FlowTo(const VectorX<T>& x, const VectorX<T>& u, VectorX<T>& xdot) const;
 
   PlanarRobotDescription description_;
   int n_;
   Eigen::MatrixXd theta_by_q_;  // d theta / d q (constant)
   Eigen::VectorXd theta_offset_;  // theta = theta_by_q_ q + theta_offset_
+  // The nonzero entries of theta_by_q_'s rows, and of each link's inertia I theta_by_q_' theta_by_q_
+  // in the mass matrix, in the order of the loops over all entries they replace (the same sums).
+  struct CoordinateWeight {
+    int coordinate;
+    double weight;
+  };
+  struct InertiaTerm {
+    int row, column;
+    double weight;
+  };
+  std::vector<std::vector<CoordinateWeight>> theta_terms_;
+  std::vector<std::vector<InertiaTerm>> inertia_terms_;
   bool slope_terrain_;
   Eigen::MatrixXd B_;           // n x inputs
   // Each link's path from the root: the links whose angles move it, and, per link on the path, the

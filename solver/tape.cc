@@ -109,10 +109,19 @@ void Tape::ComputePhases(const HybridModel& model) {
   phase_ = std::move(phase);
   phase_cubic_.clear();
   const int c = model.PhaseComponent();
-  if (c < 0) return;
+  phase_cubic_exact_ = c >= 0;
+  // The phase's rate at each knot: exact for one component; otherwise by a central difference along
+  // the state's rate (an estimate: TimeOfPhaseByNewton finishes on the phase itself).
+  std::vector<double> rate(t.size());
+  for (int i = 0; i < size(); ++i) {
+    const double epsilon = 1e-6;
+    rate[i] = c >= 0 ? xdot[i][c]
+                     : (model.Phase(x[i] + epsilon * xdot[i]) - model.Phase(x[i] - epsilon * xdot[i])) / (2 * epsilon);
+  }
   for (int i = 0; i + 1 < size(); ++i) {
     const double h = t[i + 1] - t[i];
-    const double p0 = x[i][c], m0 = h * xdot[i][c], p1 = x[i + 1][c], m1 = h * xdot[i + 1][c];
+    const double p0 = c >= 0 ? x[i][c] : phase_[i], p1 = c >= 0 ? x[i + 1][c] : phase_[i + 1];
+    const double m0 = h * rate[i], m1 = h * rate[i + 1];
     phase_cubic_.push_back({p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1});
   }
 }
@@ -161,7 +170,6 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
 
 double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const {
   if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhaseByNewton before ComputePhases");
-  if (phase_cubic_.empty()) return TimeOfPhase(model, phase, scratch);
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
@@ -177,6 +185,24 @@ double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::
     const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
     double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // a Newton step out of the bracket
+    const bool converged = std::fabs(next - s) <= 1e-16;
+    s = next;
+    if (converged) break;
+  }
+  if (phase_cubic_exact_) return t[i] + s * (t[i + 1] - t[i]);
+  // The cubic was an estimate: Newton steps on the interpolated state's own phase, with the
+  // estimate's slope (close to the true one, so each step gains several digits), in the bracket.
+  if (scratch->size() != model.num_states()) scratch->resize(model.num_states());
+  lo = 0.0;
+  hi = 1.0;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    StateInInterval(i, t[i] + s * (t[i + 1] - t[i]), scratch);
+    const double p = model.Phase(*scratch) - phase;
+    if (std::fabs(p) < 1e-14) break;
+    (p < 0 ? lo : hi) = s;
+    const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
+    double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     const bool converged = std::fabs(next - s) <= 1e-16;
     s = next;
     if (converged) break;

@@ -47,8 +47,10 @@ class Tape {
   double TimeOfPhase(const HybridModel& model, double phase) const;
   // The same time, to rounding, by safeguarded Newton steps on the interval's cubic: 3-4 evaluations
   // of it where regula falsi takes tens (the simulator's phase index, at every right-hand side). The
-  // solver's initial guess keeps TimeOfPhase, whose rounding its Ipopt path depends on. Models whose
-  // phase is not one state component get TimeOfPhase.
+  // solver's initial guess keeps TimeOfPhase, whose rounding its Ipopt path depends on. For a model
+  // whose phase reads several components (a point's position) the cubic is an estimate from the
+  // knots' phases and rates, and Newton steps on the model's phase of the interpolated state, with
+  // the estimate's slope, finish it: 1-2 evaluations of Phase where regula falsi takes about 10.
   double TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
   const std::vector<double>& phases() const { return phase_; }
 
@@ -59,9 +61,11 @@ class Tape {
   void StateInInterval(int i, double time, Eigen::VectorXd* out) const;
 
   std::vector<double> phase_;
-  // For a model whose phase is one state component: that component's cubic on each interval in
-  // powers of s = (time - t_i) / h_i, for TimeOfPhaseByNewton.
+  // The phase's cubic on each interval in powers of s = (time - t_i) / h_i, for TimeOfPhaseByNewton:
+  // exact for a model whose phase is one state component, else the Hermite cubic of the knots'
+  // phases and rates.
   std::vector<std::array<double, 4>> phase_cubic_;
+  bool phase_cubic_exact_ = false;
 };
 
 // Where the tape strikes the guard of terrain h after knot `from_knot`: the first zero the guard

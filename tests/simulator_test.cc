@@ -271,6 +271,47 @@ TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
   EXPECT_EQ(tape.TimeOfPhaseByNewton(model, last + 0.1, &scratch), tape.end());
 }
 
+// The same for a phase that reads several state components (the five-link biped's hip position):
+// there the interval's cubic is only an estimate, off by about 1e-7 s on knots 0.1 s apart, and
+// the search must finish on the model's phase itself.
+TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeForAPointsPhase) {
+  const Problem problem = ParseProblem(ParseJsonText(test_support::ReadSourceFile("examples/five_link_biped_stairs.json")));
+  const HybridModel& model = *problem.model;
+  ASSERT_LT(model.PhaseComponent(), 0);
+  // The robot turned rigidly about its hip at 1 rad/s: x linear in time, so the tape's cubics
+  // interpolate it exactly, and the phase (the hip's horizontal offset from the stance foot) is a
+  // sine of time.
+  const int n = model.num_states() / 2;
+  Eigen::VectorXd rate = Eigen::VectorXd::Zero(2 * n);
+  rate[0] = 1.0;
+  Tape tape;
+  for (int k = 0; k <= 10; ++k) {
+    const double time = 0.1 * k;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * n);
+    x[0] = time - 0.5;
+    x[n] = 1.0;
+    tape.t.push_back(time);
+    tape.x.push_back(x);
+    tape.xdot.push_back(rate);
+    tape.u.push_back(Eigen::VectorXd::Zero(model.num_inputs()));
+  }
+  if (model.Phase(tape.x.back()) < model.Phase(tape.x.front())) {
+    for (Eigen::VectorXd& x : tape.x) x[0] = -x[0];
+    for (Eigen::VectorXd& x : tape.x) x[n] = -1.0;
+    for (Eigen::VectorXd& r : tape.xdot) r[0] = -1.0;
+  }
+  tape.ComputePhases(model);
+  Eigen::VectorXd scratch;
+  const double first = tape.phases().front(), last = tape.phases().back();
+  double largest = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    const double phase = first + (last - first) * k / 1000.0;
+    largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
+                                          tape.TimeOfPhase(model, phase, &scratch)));
+  }
+  EXPECT_LT(largest, 1e-12);
+}
+
 // The tracker's input has a kink at every tape knot. Integration steps end there (a step across
 // one is rejected and its successors start small): with the time index exactly at the knots'
 // step times, with the phase index where the state's phase reaches a knot's (predicted from its
