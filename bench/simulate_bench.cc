@@ -122,6 +122,15 @@ BENCHMARK(BM_SimulateSurvivalCycle)->Unit(benchmark::kMillisecond);
 void BM_SimulatePaperCycle(benchmark::State& state) { RunWalkers(state, Paper(), 20, 100); }
 BENCHMARK(BM_SimulatePaperCycle)->Unit(benchmark::kMillisecond);
 
+// A robot described by the user: examples/five_link_biped_stairs.json as solved by 7f4df57 (the
+// file records af1dea3, the commit that build was configured at, without the local change that
+// became 7f4df57): 10 states, tracked by the hip's phase, on steps up or down of up to 2 cm.
+void BM_SimulateFiveLinkBiped(benchmark::State& state) {
+  static const Scenario s = SolvedScenario("five_link_biped_stairs.result.json");
+  RunWalkers(state, s, 1, 20);
+}
+BENCHMARK(BM_SimulateFiveLinkBiped)->Unit(benchmark::kMillisecond);
+
 // Newton on the return map, the tape with margins and the periodic LQR sweeps.
 void BM_MakePassiveReference(benchmark::State& state) {
   const Problem problem = ParseProblem(RoughJson());

@@ -22,6 +22,7 @@ cases=(
   "survival_phase|$data/compass_gait_survival.result.json|10|$((300 * scale))|"
   "paper_time|$data/compass_gait_robust.result.json|200|$((100 * scale))|--index time"
   "passive_time|examples/compass_gait_rough.json|200|$((100 * scale))|"
+  "five_link_phase|$data/five_link_biped_stairs.result.json|4|$((50 * scale))|"
 )
 printf '%-16s %-8s %8s %10s %14s\n' case build cpu_s steps steps_per_cpu_s
 for c in "${cases[@]}"; do

@@ -365,10 +365,12 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
 // number of steps and fall for the same reason, except a walker that trips inside one step, or
 // whose outcome the tolerance does not determine: one that changes when the integration is made
 // tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a trip is
-// decided by the last digits). Survivors end in the same state.
+// decided by the last digits). Survivors end in the same state. The five-link biped's outcomes are
+// of af1dea3 (its allocation-free path came later, with a phase search that ends on other
+// rounding), on a result that build solved.
 struct ReferenceCase {
   std::string input;    // a result or a problem, under tests/data/reference_outcomes or examples
-  std::string outcome;  // rlc simulate's output on it (8c83171)
+  std::string outcome;  // rlc simulate's output on it (8c83171; the five-link biped's af1dea3)
 };
 
 struct Reference {
@@ -398,6 +400,7 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
       {dir + "compass_gait_robust.result.json", dir + "robust.phase.w6.s30.seed2.json"},
       {"examples/compass_gait_rough.json", dir + "rough.time.w10.s30.seed3.json"},
       {"examples/slip_robust.json", dir + "slip.time.w4.s30.seed1.json"},
+      {dir + "five_link_biped_stairs.result.json", dir + "five_link.phase.w3.s10.seed1.json"},
   };
   int walkers = 0, same = 0, undetermined = 0, tripped_within_a_step = 0;
   for (const ReferenceCase& c : cases) {
@@ -426,7 +429,7 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
         ++same;
         EXPECT_EQ(g.at("last_terrain"), e.at("last_terrain"));
         if (e.at("survived")) {
-          for (std::size_t k = 0; k < 4; ++k) {
+          for (std::size_t k = 0; k < e.at("final_state").size(); ++k) {
             EXPECT_NEAR(g.at("final_state")[k].get<double>(), e.at("final_state")[k].get<double>(), 1e-6) << k;
           }
           EXPECT_NEAR(g.at("max_abs_input").get<double>(), e.at("max_abs_input").get<double>(), 1e-6);
@@ -471,7 +474,7 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
     }
   }
   // The exceptions stay exceptions.
-  EXPECT_EQ(walkers, 33);
+  EXPECT_EQ(walkers, 36);
   EXPECT_LE(undetermined + tripped_within_a_step, 2) << same << " of " << walkers << " walkers as the reference";
 }
 
