@@ -92,10 +92,12 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
   if (feedback_) {
     InputMatrixAt(w);
     w->error = x - w->x_ref;
-    w->s_error.noalias() = w->S * w->error;
-    w->bt_s_error.noalias() = w->B.transpose() * w->s_error;
+    // Coefficient-wise products: at these sizes a matrix-vector kernel's dispatch costs more than
+    // the arithmetic.
+    w->s_error.noalias() = w->S.lazyProduct(w->error);
+    w->bt_s_error.noalias() = w->B.transpose().lazyProduct(w->s_error);
     u = w->u_ref;
-    u.noalias() -= R_inverse_ * w->bt_s_error;
+    u.noalias() -= R_inverse_.lazyProduct(w->bt_s_error);
     if (!impact_gains_.empty()) {
       const double s = std::clamp((tau - tape_.t[i]) / (tape_.t[i + 1] - tape_.t[i]), 0.0, 1.0);
       w->K = (1 - s) * impact_gains_[i] + s * impact_gains_[i + 1];
