@@ -203,7 +203,7 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   template <typename T, typename Rates>
   Eigen::Matrix<T, 2, 1> VelocityProductAcceleration(const Kinematics<T>& k, const Rates& qdot, int link,
                                                      const PlanarVector& local) const;
-  // M(q) and, unless `h` is null, h(q, qdot) (the state x = [q, qdot] whole).
+  // M(q) and, unless `h` is null, h(q, qdot), from x = [q, qdot] (q alone will do without h).
   template <typename T>
   void MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, SmallVector<T>* h) const;
   // f(x, u) into `xdot` (sized 2n): DoFlow's and FlowInto's one implementation.
