@@ -113,9 +113,9 @@ PlanarRobot::PlanarRobot(PlanarRobotDescription description)
                     {}, LowerLimits(description), UpperLimits(description)),
       description_(std::move(description)),
       n_(description_.num_coordinates()) {
-  if (n_ > kMaxCoordinatesAndInputs) {
-    throw std::invalid_argument("a planar robot has at most " + std::to_string(kMaxCoordinatesAndInputs) +
-                                " coordinates");
+  if (2 * n_ + static_cast<int>(description_.actuators.size()) > kMaxStatesAndInputs) {
+    throw std::invalid_argument("a planar robot has at most " + std::to_string(kMaxStatesAndInputs) +
+                                " states and inputs");
   }
   const std::vector<PlanarLink>& links = description_.links;
   theta_by_q_ = Eigen::MatrixXd::Zero(n_, n_);

@@ -117,8 +117,11 @@ PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::
 class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
  public:
   static constexpr const char* kName = "planar_robot";
-  // Robots up to 20 coordinates and inputs together (the jets' capacity).
-  static constexpr int kMaxCoordinatesAndInputs = 20;
+  // Robots up to 24 states and inputs together, 2 n + m for n coordinates and m actuators: the
+  // jets' capacity, one partial derivative each.
+  static constexpr int kMaxStatesAndInputs = 24;
+  static_assert(kJetCapacity == kMaxStatesAndInputs);
+  static constexpr int kMaxCoordinates = kMaxStatesAndInputs / 2;
 
   explicit PlanarRobot(PlanarRobotDescription description);
 
@@ -172,21 +175,21 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
 
  private:
   // The dynamics' small matrices and vectors: bounded, on the stack, for plain values (so that the
-  // simulator's right-hand side allocates nothing); on the heap for jets (a 20 x 20 matrix of
-  // second-order jets takes megabytes).
+  // simulator's right-hand side allocates nothing); on the heap for jets (a 12 x 12 matrix of
+  // second-order jets takes 400 kB).
   template <typename T>
   using SmallMatrix = std::conditional_t<std::is_same_v<T, double>,
                                          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
-                                                       kMaxCoordinatesAndInputs, kMaxCoordinatesAndInputs>,
+                                                       kMaxCoordinates, kMaxCoordinates>,
                                          MatrixX<T>>;
   template <typename T>
   using SmallVector = std::conditional_t<std::is_same_v<T, double>,
-                                         Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCoordinatesAndInputs, 1>,
+                                         Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCoordinates, 1>,
                                          VectorX<T>>;
   // 2 x n: a point's position Jacobian, or the joints' positions side by side.
   template <typename T>
   using PlanarColumns = std::conditional_t<std::is_same_v<T, double>,
-                                           Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCoordinatesAndInputs>,
+                                           Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxCoordinates>,
                                            Eigen::Matrix<T, 2, Eigen::Dynamic>>;
 
   // Kinematics at q (the first n entries of `q`, so a whole state passes): each link's absolute

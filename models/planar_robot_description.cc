@@ -334,10 +334,13 @@ PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::
   RequireAbove(d.gravity, 0.0, root.PointerTo("gravity"));
   RequireAtMost(d.gravity, 100.0, root.PointerTo("gravity"));
   const int n = d.num_coordinates();
-  if (n + static_cast<int>(d.actuators.size()) > PlanarRobot::kMaxCoordinatesAndInputs) {
+  const int states_and_inputs = 2 * n + static_cast<int>(d.actuators.size());
+  if (states_and_inputs > PlanarRobot::kMaxStatesAndInputs) {
     throw InputError(pointer, "has " + std::to_string(n) + " coordinates and " + std::to_string(d.actuators.size()) +
-                                  " actuators; at most " + std::to_string(PlanarRobot::kMaxCoordinatesAndInputs) +
-                                  " together are supported");
+                                  " actuators: " + std::to_string(states_and_inputs) +
+                                  " states and inputs, where at most " +
+                                  std::to_string(PlanarRobot::kMaxStatesAndInputs) +
+                                  " are supported (2 per coordinate, 1 per actuator)");
   }
   d.stance_foot = PointNamed(d, root.String("stance_foot"), root.PointerTo("stance_foot"));
   d.swing_foot = PointNamed(d, root.String("swing_foot"), root.PointerTo("swing_foot"));

@@ -132,7 +132,7 @@ ModelEntry PlanarRobotFamily() {
             {"kind", "description"},
             {"description", e.description},
             {"schema", e.model_schema},
-            {"max_coordinates_and_inputs", PlanarRobot::kMaxCoordinatesAndInputs}};
+            {"max_states_and_inputs", PlanarRobot::kMaxStatesAndInputs}};
   return e;
 }
 

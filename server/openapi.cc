@@ -428,7 +428,7 @@ Schema ModelListSchema() {
                                           {"kind", Enum({"description"})},
                                           {"description", Type("string")},
                                           {"schema", {{"type", "object"}, {"description", "the JSON Schema of the family's model object"}}},
-                                          {"max_coordinates_and_inputs", Type("integer")}});
+                                          {"max_states_and_inputs", Type("integer")}});
   return Record({{"models", ArrayOf({{"oneOf", {parameter_family, described_family}}})}});
 }
 

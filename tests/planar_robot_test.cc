@@ -247,6 +247,47 @@ TEST(PlanarRobotTest, InconsistentDescriptionsAreRefusedNamingTheField) {
   }
 }
 
+// The derivatives run on jets of 24 partials, one per state and input: 2 n + m <= 24 for n
+// coordinates and m actuators. The five-link biped with a chain of `extra` one-kilogram arm links
+// on its torso (each its own coordinate, mapped to itself by the relabelling).
+nlohmann::json FiveLinkWithArm(int extra) {
+  nlohmann::json model = ExampleProblem("examples/five_link_biped_stairs.json").at("model");
+  std::string parent = "torso";
+  for (int k = 0; k < extra; ++k) {
+    const std::string name = "arm" + std::to_string(k);
+    model["links"].push_back({{"name", name}, {"parent", parent}, {"joint", {0.1, 0.0}}, {"coordinate", name},
+                              {"mass", 1.0}, {"center_of_mass", {0.05, 0.0}}, {"inertia", 0.01}});
+    model["relabel"][name] = {{name, 1.0}};
+    parent = name;
+  }
+  return model;
+}
+
+TEST(PlanarRobotTest, ARobotBeyondTheDerivativesCapacityIsRefused) {
+  // 10 coordinates and 4 actuators: 24 states and inputs, the capacity; its derivatives are exact.
+  const std::unique_ptr<HybridModel> at_capacity = MakeModel(FiveLinkWithArm(5), "/model");
+  ASSERT_EQ(at_capacity->num_states() + at_capacity->num_inputs(), 24);
+  const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(20, -0.3, 0.4);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.5);
+  const Derivatives d = at_capacity->FlowDerivatives(x, u, 1);
+  const double step = 1e-6;
+  Eigen::VectorXd x_plus = x, x_minus = x;
+  x_plus[19] += step;
+  x_minus[19] -= step;
+  const Eigen::VectorXd column = (at_capacity->Flow(x_plus, u) - at_capacity->Flow(x_minus, u)) / (2 * step);
+  EXPECT_LT((d.jacobian.col(19) - column).cwiseAbs().maxCoeff(), 1e-6);
+  // An actuator more (25): refused before anything writes past the jets' partials.
+  nlohmann::json beyond = FiveLinkWithArm(5);
+  beyond["actuators"].push_back({{"name", "shoulder"}, {"joint", "arm0"}, {"limits", {-10.0, 10.0}}});
+  try {
+    MakeModel(beyond, "/model");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.pointer(), "/model") << e.what();
+    EXPECT_NE(std::string(e.what()).find("25 states and inputs"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PlanarRobotTest, AUrdfOutsideThePlanarSubsetIsRefusedNamingTheJoint) {
   nlohmann::json model = ExampleProblem("examples/five_link_biped_urdf.json").at("model");
   std::string urdf = model["urdf"];
