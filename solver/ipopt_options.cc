@@ -19,6 +19,13 @@ IpoptOptionRule Positive(std::string name, double upper) { return Number(std::mo
 IpoptOptionRule Integer(std::string name, double lower, double upper) {
   return {std::move(name), Type::kInteger, lower, upper, false, false, {}};
 }
+IpoptOptionRule IntegerIn(std::string name, std::vector<int> values, std::string why) {
+  IpoptOptionRule rule = Integer(std::move(name), *std::min_element(values.begin(), values.end()),
+                                 *std::max_element(values.begin(), values.end()));
+  rule.integers = std::move(values);
+  rule.why = std::move(why);
+  return rule;
+}
 IpoptOptionRule Choice(std::string name, std::vector<std::string> values) {
   return {std::move(name), Type::kString, 0.0, 0.0, false, false, std::move(values)};
 }
@@ -36,6 +43,11 @@ std::string Describe(const IpoptOptionRule& rule) {
   if (rule.type == Type::kString) {
     std::string values;
     for (const std::string& v : rule.values) values += (values.empty() ? "\"" : ", \"") + v + "\"";
+    return "one of " + values;
+  }
+  if (!rule.integers.empty()) {
+    std::string values;
+    for (const int v : rule.integers) values += (values.empty() ? "" : ", ") + std::to_string(v);
     return "one of " + values;
   }
   return std::string(rule.type == Type::kInteger ? "an integer" : "a number") + " in " + (rule.lower_open ? "(" : "[") +
@@ -56,7 +68,11 @@ void CheckValue(const IpoptOptionRule& rule, const nlohmann::json& value, const 
   const double v = value.get<double>();
   const bool above = rule.lower_open ? v > rule.lower : v >= rule.lower;
   const bool below = rule.upper_open ? v < rule.upper : v <= rule.upper;
-  if (!std::isfinite(v) || !above || !below) throw InputError(pointer, expected + " (got " + FormatNumber(v) + ")");
+  const bool listed = rule.integers.empty() ||
+                      std::find(rule.integers.begin(), rule.integers.end(), value.get<double>()) != rule.integers.end();
+  if (!std::isfinite(v) || !above || !below || !listed) {
+    throw InputError(pointer, expected + " (got " + FormatNumber(v) + ")" + (rule.why.empty() ? "" : ": " + rule.why));
+  }
 }
 
 }  // namespace
@@ -158,7 +174,12 @@ const std::vector<IpoptOptionRule>& IpoptOptionRules() {
       Number("mumps_pivtol", 0.0, 1.0),
       Number("mumps_pivtolmax", 0.0, 1.0),
       Integer("mumps_permuting_scaling", 0, 7),
-      Integer("mumps_pivot_order", 0, 7),
+      // rlc sets AMF (2), what MUMPS's automatic choice took for every program measured with
+      // MUMPS's scaling; SolveNlp says why.
+      IntegerIn("mumps_pivot_order", {0, 2, 4, 6},
+                "SCOTCH (3) orders differently from run to run in Debian's build, so that a solve cannot be "
+                "reproduced, and the automatic choice (7) can pick it; METIS (5) is not in Debian's MUMPS; 1 "
+                "needs an ordering rlc does not give"),
       Integer("mumps_scaling", -2, 77),
   };
   return rules;
@@ -197,6 +218,7 @@ nlohmann::json IpoptOptionsSchema() {
       p = {{"type", rule.type == Type::kInteger ? "integer" : "number"}, {"minimum", rule.lower}, {"maximum", rule.upper}};
       if (rule.lower_open) p["exclusiveMinimum"] = true;
       if (rule.upper_open) p["exclusiveMaximum"] = true;
+      if (!rule.integers.empty()) p["enum"] = rule.integers;
     }
     properties[rule.name] = std::move(p);
   }

@@ -21,6 +21,9 @@ struct IpoptOptionRule {
   double lower = 0.0, upper = 0.0;
   bool lower_open = false, upper_open = false;
   std::vector<std::string> values;  // strings: the values accepted
+  // Integers: the values accepted when not every one in the range is, and why (in the error).
+  std::vector<int> integers;
+  std::string why;
 };
 
 // Every option a problem may set, by name.

@@ -242,6 +242,12 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   // violations differ from rlc's.
   app->Options()->SetStringValue("nlp_scaling_method", "none");
   app->Options()->SetStringValue("sb", "yes");  // no banner
+  // MUMPS's ordering: AMF, what its automatic choice takes for every program measured with
+  // MUMPS's own scaling (so their iterates are unchanged). Without that scaling the automatic
+  // choice takes SCOTCH for the five-link biped's KKT matrix, and Debian's SCOTCH orders it
+  // differently from run to run: the solve could not be reproduced (BENCHMARKS, "MUMPS without its
+  // own scaling").
+  app->Options()->SetIntegerValue("mumps_pivot_order", 2);
   if (options.start_near_solution && !use_warm) {
     app->Options()->SetStringValue("mu_strategy", "monotone");
     app->Options()->SetNumericValue("mu_init", 1e-6);

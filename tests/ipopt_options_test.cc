@@ -51,6 +51,7 @@ TEST(IpoptOptionsTest, EveryRuleAgreesWithIpoptsRegistry) {
           EXPECT_TRUE(option->IsValidIntegerSetting(static_cast<Ipopt::Index>(v))) << v;
           EXPECT_TRUE(app->Options()->SetIntegerValue(rule.name, static_cast<Ipopt::Index>(v))) << v;
         }
+        for (const int v : rule.integers) EXPECT_TRUE(option->IsValidIntegerSetting(v)) << v;
         break;
       case Type::kNumber: {
         ASSERT_EQ(option->Type(), Ipopt::OT_Number);
@@ -137,6 +138,11 @@ TEST(IpoptOptionsTest, AcceptsAllowedValuesAndRefusesEverythingElseNamingTheOpti
       {"integer below", {{"watchdog_trial_iter_max", 0}}, "/solver/ipopt/watchdog_trial_iter_max", "[1, 100]"},
       {"integer above", {{"limited_memory_max_history", 501}}, "/solver/ipopt/limited_memory_max_history", "(got 501)"},
       {"negative integer allowed", {{"mumps_scaling", -2}}, "", ""},
+      // Integers from a list: MUMPS's orderings that give the same iterates every run.
+      {"PORD", {{"mumps_pivot_order", 4}}, "", ""},
+      {"SCOTCH", {{"mumps_pivot_order", 3}}, "/solver/ipopt/mumps_pivot_order",
+       "one of 0, 2, 4, 6 (got 3): SCOTCH (3) orders differently from run to run"},
+      {"automatic", {{"mumps_pivot_order", 7}}, "/solver/ipopt/mumps_pivot_order", "(got 7)"},
       // Not an object.
       {"array of options", json::array({"mu_strategy"}), "/solver/ipopt", "must be an object"},
       {"string", "mu_strategy adaptive", "/solver/ipopt", "must be an object"},

@@ -310,6 +310,22 @@ TEST(RobustCycleTest, SmallestRelativeEigenvalueFindsTheIndefiniteKnot) {
   EXPECT_EQ(knot, 1);
 }
 
+// A solve is reproducible: without MUMPS's own scaling, MUMPS's automatic ordering took SCOTCH for
+// the five-link biped's KKT matrix, and Debian's SCOTCH orders it differently from run to run (the
+// third iteration's objective differed in the seventh digit, every run). rlc now sets AMF.
+TEST(MumpsOrderingSlowTest, TheFiveLinkBipedWithoutMumpsScalingSolvesTheSameTwice) {
+  nlohmann::json doc = ParseJsonText(test_support::ReadSourceFile("examples/five_link_biped_stairs.json"));
+  doc["solver"]["max_iterations"] = 3;
+  doc["solver"]["ipopt"] = {{"mumps_scaling", 0}, {"mumps_permuting_scaling", 0}};
+  const Problem problem = ParseProblem(doc);
+  const SolveReport first = SolveRobustCycle(problem, nullptr);
+  const SolveReport second = SolveRobustCycle(problem, nullptr);
+  ASSERT_EQ(first.ipopt.iterations, 3);
+  ASSERT_EQ(first.ipopt.x.size(), second.ipopt.x.size());
+  EXPECT_EQ((first.ipopt.x - second.ipopt.x).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(first.ipopt.objective, second.ipopt.objective);
+}
+
 // On this point of the 50-point sweep (BENCHMARKS.md) the solver of 8c83171 (unscaled,
 // limited-memory Hessian) converged to a periodic solution of the Riccati equation that is
 // indefinite, with a negative expected cost-to-go (-2.17). The scaled program (with either
