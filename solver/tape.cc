@@ -108,19 +108,23 @@ void Tape::ComputePhases(const HybridModel& model) {
   }
   phase_ = std::move(phase);
   phase_cubic_.clear();
+  // The interval's cubic is the phase's own where the phase is one state component as it stands
+  // (the compass gait's stance angle): the interpolated component. Otherwise (a point's position,
+  // the SLIP's -ydot / g) it is an estimate, the rates at the knots by a central difference along
+  // the state's rate, and TimeOfPhaseByNewton finishes on the phase itself.
   const int c = model.PhaseComponent();
   phase_cubic_exact_ = c >= 0;
-  // The phase's rate at each knot: exact for one component; otherwise by a central difference along
-  // the state's rate (an estimate: TimeOfPhaseByNewton finishes on the phase itself).
+  for (int i = 0; i < size() && phase_cubic_exact_; ++i) phase_cubic_exact_ = phase_[i] == x[i][c];
   std::vector<double> rate(t.size());
   for (int i = 0; i < size(); ++i) {
     const double epsilon = 1e-6;
-    rate[i] = c >= 0 ? xdot[i][c]
-                     : (model.Phase(x[i] + epsilon * xdot[i]) - model.Phase(x[i] - epsilon * xdot[i])) / (2 * epsilon);
+    rate[i] = phase_cubic_exact_
+                  ? xdot[i][c]
+                  : (model.Phase(x[i] + epsilon * xdot[i]) - model.Phase(x[i] - epsilon * xdot[i])) / (2 * epsilon);
   }
   for (int i = 0; i + 1 < size(); ++i) {
     const double h = t[i + 1] - t[i];
-    const double p0 = c >= 0 ? x[i][c] : phase_[i], p1 = c >= 0 ? x[i + 1][c] : phase_[i + 1];
+    const double p0 = phase_[i], p1 = phase_[i + 1];
     const double m0 = h * rate[i], m1 = h * rate[i + 1];
     phase_cubic_.push_back({p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1});
   }
@@ -192,22 +196,23 @@ double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::
   if (phase_cubic_exact_) return t[i] + s * (t[i + 1] - t[i]);
   // The cubic was an estimate: Newton steps on the interpolated state's own phase, with the
   // estimate's slope (close to the true one, so each step gains several digits), in the bracket.
+  // Should they not converge (a poor estimate), regula falsi finds the time.
   if (scratch->size() != model.num_states()) scratch->resize(model.num_states());
+  const double tolerance = 1e-14 * std::max(1.0, std::fabs(phase));
   lo = 0.0;
   hi = 1.0;
   for (int iteration = 0; iteration < 30; ++iteration) {
     StateInInterval(i, t[i] + s * (t[i + 1] - t[i]), scratch);
     const double p = model.Phase(*scratch) - phase;
-    if (std::fabs(p) < 1e-14) break;
+    if (std::fabs(p) < tolerance) return t[i] + s * (t[i + 1] - t[i]);
     (p < 0 ? lo : hi) = s;
     const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
     double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    const bool converged = std::fabs(next - s) <= 1e-16;
+    if (std::fabs(next - s) <= 1e-16) return t[i] + next * (t[i + 1] - t[i]);
     s = next;
-    if (converged) break;
   }
-  return t[i] + s * (t[i + 1] - t[i]);
+  return TimeOfPhase(model, phase, scratch);
 }
 
 GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h) {

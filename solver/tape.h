@@ -48,9 +48,10 @@ class Tape {
   // The same time, to rounding, by safeguarded Newton steps on the interval's cubic: 3-4 evaluations
   // of it where regula falsi takes tens (the simulator's phase index, at every right-hand side). The
   // solver's initial guess keeps TimeOfPhase, whose rounding its Ipopt path depends on. For a model
-  // whose phase reads several components (a point's position) the cubic is an estimate from the
-  // knots' phases and rates, and Newton steps on the model's phase of the interpolated state, with
-  // the estimate's slope, finish it: 1-2 evaluations of Phase where regula falsi takes about 10.
+  // whose phase is not one state component as it stands (a point's position, the SLIP's -ydot / g)
+  // the cubic is an estimate from the knots' phases and rates, and Newton steps on the model's phase
+  // of the interpolated state, with the estimate's slope, finish it: 1-2 evaluations of Phase where
+  // regula falsi takes about 10 (and regula falsi should they not converge).
   double TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
   const std::vector<double>& phases() const { return phase_; }
 
@@ -62,8 +63,8 @@ class Tape {
 
   std::vector<double> phase_;
   // The phase's cubic on each interval in powers of s = (time - t_i) / h_i, for TimeOfPhaseByNewton:
-  // exact for a model whose phase is one state component, else the Hermite cubic of the knots'
-  // phases and rates.
+  // exact where the phase is one state component as it stands, else the Hermite cubic of the
+  // knots' phases and estimated rates.
   std::vector<std::array<double, 4>> phase_cubic_;
   bool phase_cubic_exact_ = false;
 };

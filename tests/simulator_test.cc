@@ -278,27 +278,26 @@ TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeForAPointsPhase) {
   const Problem problem = ParseProblem(ParseJsonText(test_support::ReadSourceFile("examples/five_link_biped_stairs.json")));
   const HybridModel& model = *problem.model;
   ASSERT_LT(model.PhaseComponent(), 0);
-  // The robot turned rigidly about its hip at 1 rad/s: x linear in time, so the tape's cubics
-  // interpolate it exactly, and the phase (the hip's horizontal offset from the stance foot) is a
-  // sine of time.
+  // The robot turned about its hip (the torso's angle) with the stance knee bending: the phase
+  // (the hip's horizontal offset from the stance foot) reads both, and neither is cubic in time.
   const int n = model.num_states() / 2;
-  Eigen::VectorXd rate = Eigen::VectorXd::Zero(2 * n);
-  rate[0] = 1.0;
   Tape tape;
-  for (int k = 0; k <= 10; ++k) {
-    const double time = 0.1 * k;
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * n);
-    x[0] = time - 0.5;
-    x[n] = 1.0;
-    tape.t.push_back(time);
-    tape.x.push_back(x);
-    tape.xdot.push_back(rate);
-    tape.u.push_back(Eigen::VectorXd::Zero(model.num_inputs()));
-  }
-  if (model.Phase(tape.x.back()) < model.Phase(tape.x.front())) {
-    for (Eigen::VectorXd& x : tape.x) x[0] = -x[0];
-    for (Eigen::VectorXd& x : tape.x) x[n] = -1.0;
-    for (Eigen::VectorXd& r : tape.xdot) r[0] = -1.0;
+  for (const double sense : {1.0, -1.0}) {
+    tape = Tape();
+    for (int k = 0; k <= 10; ++k) {
+      const double time = 0.1 * k;
+      Eigen::VectorXd x = Eigen::VectorXd::Zero(2 * n), rate = Eigen::VectorXd::Zero(2 * n);
+      x[0] = sense * 0.6 * std::sin(time - 0.5);
+      rate[0] = sense * 0.6 * std::cos(time - 0.5);
+      x[2] = 0.2 * time * time;  // the stance knee
+      rate[2] = 0.4 * time;
+      x.tail(n) = rate.head(n);
+      tape.t.push_back(time);
+      tape.x.push_back(x);
+      tape.xdot.push_back(rate);
+      tape.u.push_back(Eigen::VectorXd::Zero(model.num_inputs()));
+    }
+    if (model.Phase(tape.x.back()) > model.Phase(tape.x.front())) break;
   }
   tape.ComputePhases(model);
   Eigen::VectorXd scratch;
@@ -476,6 +475,26 @@ TEST(SimulatorTest, OutcomesMatchThoseOfTheBuildBeforeTheFastPath) {
   // The exceptions stay exceptions.
   EXPECT_EQ(walkers, 36);
   EXPECT_LE(undetermined + tripped_within_a_step, 2) << same << " of " << walkers << " walkers as the reference";
+}
+
+// And for a phase that is a function of one component, not the component itself: the SLIP's
+// -ydot / g (its PhaseComponent is ydot's). The cubic of the component is not the phase's.
+TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeForTheSlipsPhase) {
+  const Reference ref = LoadReference("examples/slip_robust.json");
+  const HybridModel& model = *ref.problem.model;
+  Tape tape = ref.tape;
+  tape.ComputePhases(model);
+  ASSERT_GE(model.PhaseComponent(), 0);
+  ASSERT_NE(tape.phases()[1], tape.x[1][model.PhaseComponent()]);
+  Eigen::VectorXd scratch;
+  const double first = tape.phases().front(), last = tape.phases().back();
+  double largest = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    const double phase = first + (last - first) * k / 1000.0;
+    largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
+                                          tape.TimeOfPhase(model, phase, &scratch)));
+  }
+  EXPECT_LT(largest, 1e-12);
 }
 
 }  // namespace
