@@ -290,7 +290,7 @@ void PlanarRobot::MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, Smal
   const auto qdot = x.segment(h ? n_ : 0, h ? n_ : 0);  // read only with h
   const PlanarRobotDescription::PointRef& foot = description_.stance_foot;
   const PlanarColumns<T> J_foot = PositionJacobian<T>(k, foot.link, foot.position);
-  Eigen::Matrix<T, 2, 1> a_foot;
+  Eigen::Matrix<T, 2, 1> a_foot = Eigen::Matrix<T, 2, 1>::Zero();
   if (h) a_foot = VelocityProductAcceleration<T>(k, qdot, foot.link, foot.position);
   *M = SmallMatrix<T>::Zero(n_, n_);
   if (h) *h = SmallVector<T>::Zero(n_);

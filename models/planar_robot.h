@@ -176,7 +176,7 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
  private:
   // The dynamics' small matrices and vectors: bounded, on the stack, for plain values (so that the
   // simulator's right-hand side allocates nothing); on the heap for jets (a 12 x 12 matrix of
-  // second-order jets takes 400 kB).
+  // second-order jets takes about 750 kB).
   template <typename T>
   using SmallMatrix = std::conditional_t<std::is_same_v<T, double>,
                                          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,

@@ -336,8 +336,11 @@ PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::
   const int n = d.num_coordinates();
   const int states_and_inputs = 2 * n + static_cast<int>(d.actuators.size());
   if (states_and_inputs > PlanarRobot::kMaxStatesAndInputs) {
-    throw InputError(pointer, "has " + std::to_string(n) + " coordinates and " + std::to_string(d.actuators.size()) +
-                                  " actuators: " + std::to_string(states_and_inputs) +
+    // The field to shorten: the URDF document, else the links when they alone are too many.
+    const std::string field = root.Has("urdf") ? "urdf" : 2 * n > PlanarRobot::kMaxStatesAndInputs ? "links" : "actuators";
+    throw InputError(root.PointerTo(field), "give a robot of " + std::to_string(n) + " coordinates and " +
+                                                std::to_string(d.actuators.size()) + " actuators: " +
+                                                std::to_string(states_and_inputs) +
                                   " states and inputs, where at most " +
                                   std::to_string(PlanarRobot::kMaxStatesAndInputs) +
                                   " are supported (2 per coordinate, 1 per actuator)");

@@ -20,6 +20,7 @@ IpoptOptionRule Integer(std::string name, double lower, double upper) {
   return {std::move(name), Type::kInteger, lower, upper, false, false, {}};
 }
 IpoptOptionRule IntegerIn(std::string name, std::vector<int> values, std::string why) {
+  if (values.empty()) throw std::logic_error("IntegerIn needs values");
   IpoptOptionRule rule = Integer(std::move(name), *std::min_element(values.begin(), values.end()),
                                  *std::max_element(values.begin(), values.end()));
   rule.integers = std::move(values);
@@ -68,8 +69,7 @@ void CheckValue(const IpoptOptionRule& rule, const nlohmann::json& value, const 
   const double v = value.get<double>();
   const bool above = rule.lower_open ? v > rule.lower : v >= rule.lower;
   const bool below = rule.upper_open ? v < rule.upper : v <= rule.upper;
-  const bool listed = rule.integers.empty() ||
-                      std::find(rule.integers.begin(), rule.integers.end(), value.get<double>()) != rule.integers.end();
+  const bool listed = rule.integers.empty() || std::find(rule.integers.begin(), rule.integers.end(), v) != rule.integers.end();
   if (!std::isfinite(v) || !above || !below || !listed) {
     throw InputError(pointer, expected + " (got " + FormatNumber(v) + ")" + (rule.why.empty() ? "" : ": " + rule.why));
   }

@@ -247,7 +247,9 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   // choice takes SCOTCH for the five-link biped's KKT matrix, and Debian's SCOTCH orders it
   // differently from run to run: the solve could not be reproduced (BENCHMARKS, "MUMPS without its
   // own scaling").
-  app->Options()->SetIntegerValue("mumps_pivot_order", 2);
+  if (options.linear_solver == "mumps" && !app->Options()->SetIntegerValue("mumps_pivot_order", 2)) {
+    throw std::logic_error("Ipopt refused mumps_pivot_order 2");
+  }
   if (options.start_near_solution && !use_warm) {
     app->Options()->SetStringValue("mu_strategy", "monotone");
     app->Options()->SetNumericValue("mu_init", 1e-6);

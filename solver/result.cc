@@ -49,9 +49,17 @@ int Knot(const nlohmann::json& value, int lo, int hi, const std::string& pointer
   return static_cast<int>(k);
 }
 
-// The echoed problem, with its errors' pointers under /problem.
+// The echoed problem, with its errors' pointers under /problem. Its Ipopt options are left out:
+// reading a result does not solve it, and a list of allowed options that has narrowed since (the
+// orderings of mumps_pivot_order) must not make a stored result unreadable.
 Problem ParseEchoedProblem(const nlohmann::json& problem) {
   try {
+    if (problem.is_object() && problem.contains("solver") && problem.at("solver").is_object() &&
+        problem.at("solver").contains("ipopt")) {
+      nlohmann::json without = problem;
+      without["solver"].erase("ipopt");
+      return ParseProblem(without);
+    }
     return ParseProblem(problem);
   } catch (const InputError& e) {
     throw InputError("/problem" + e.pointer(), e.detail());

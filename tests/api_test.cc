@@ -1075,6 +1075,8 @@ TEST_F(ApiTest, ModelsSayHowTheViewerPresentsThem) {
   EXPECT_EQ(family("slip").at("drawing").at("type"), "spring_leg");
   // A family described per problem has no words of its own; each of its robots has.
   EXPECT_FALSE(family("planar_robot").contains("viewer"));
+  // Its size limit: 2 per coordinate and 1 per actuator, the derivatives' capacity.
+  EXPECT_EQ(family("planar_robot").at("max_states_and_inputs"), 24);
 
   // A model's description says the same as the registry, and a described robot's are a walker's
   // on its own terrain.

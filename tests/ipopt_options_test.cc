@@ -143,6 +143,8 @@ TEST(IpoptOptionsTest, AcceptsAllowedValuesAndRefusesEverythingElseNamingTheOpti
       {"SCOTCH", {{"mumps_pivot_order", 3}}, "/solver/ipopt/mumps_pivot_order",
        "one of 0, 2, 4, 6 (got 3): SCOTCH (3) orders differently from run to run"},
       {"automatic", {{"mumps_pivot_order", 7}}, "/solver/ipopt/mumps_pivot_order", "(got 7)"},
+      {"METIS", {{"mumps_pivot_order", 5}}, "/solver/ipopt/mumps_pivot_order", "(got 5)"},
+      {"a given ordering", {{"mumps_pivot_order", 1}}, "/solver/ipopt/mumps_pivot_order", "(got 1)"},
       // Not an object.
       {"array of options", json::array({"mu_strategy"}), "/solver/ipopt", "must be an object"},
       {"string", "mu_strategy adaptive", "/solver/ipopt", "must be an object"},
@@ -186,6 +188,8 @@ TEST(IpoptOptionsTest, TheSchemaListsEveryRuleAndNothingElse) {
   EXPECT_EQ(schema.at("properties").at("mu_init").at("maximum"), 1000.0);
   EXPECT_FALSE(schema.at("properties").at("mu_init").contains("exclusiveMaximum"));
   EXPECT_EQ(schema.at("properties").at("max_soc").at("type"), "integer");
+  EXPECT_FALSE(schema.at("properties").at("max_soc").contains("enum"));
+  EXPECT_EQ(schema.at("properties").at("mumps_pivot_order").at("enum"), json::array({0, 2, 4, 6}));
 }
 
 }  // namespace

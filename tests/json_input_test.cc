@@ -405,6 +405,16 @@ TEST(LoadResultTest, AcceptsARealResult) {
   EXPECT_EQ(loaded.layout.samples.size(), SmallResult().at("samples").size());
 }
 
+// A result stored when the allowed Ipopt options were wider (mumps_pivot_order 3, SCOTCH, before
+// it was refused) is still read: reading a result does not solve it.
+TEST(LoadResultTest, AResultsIpoptOptionsDoNotMatterToReadingIt) {
+  json result = SmallResult();
+  result["problem"]["solver"]["ipopt"] = {{"mumps_pivot_order", 3}};
+  EXPECT_THROW(ParseProblem(result.at("problem")), InputError);
+  const LoadedResult loaded = LoadResult(result);
+  EXPECT_EQ(loaded.tape.size(), 13);
+}
+
 // These were findings of the result fuzz target (tests/fuzz/regressions/result/): knot indices
 // that were used unchecked (out-of-bounds reads), floats converted to int (undefined beyond
 // INT_MAX), a non-monotone tape that escaped as a bare runtime_error. Each is now an InputError

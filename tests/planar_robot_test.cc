@@ -270,12 +270,18 @@ TEST(PlanarRobotTest, ARobotBeyondTheDerivativesCapacityIsRefused) {
   const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(20, -0.3, 0.4);
   const Eigen::VectorXd u = Eigen::VectorXd::Constant(4, 0.5);
   const Derivatives d = at_capacity->FlowDerivatives(x, u, 1);
+  ASSERT_EQ(d.jacobian.cols(), 24);
   const double step = 1e-6;
-  Eigen::VectorXd x_plus = x, x_minus = x;
-  x_plus[19] += step;
-  x_minus[19] -= step;
-  const Eigen::VectorXd column = (at_capacity->Flow(x_plus, u) - at_capacity->Flow(x_minus, u)) / (2 * step);
-  EXPECT_LT((d.jacobian.col(19) - column).cwiseAbs().maxCoeff(), 1e-6);
+  for (int c = 0; c < 24; ++c) {
+    Eigen::VectorXd z_plus(24), z_minus(24);
+    z_plus << x, u;
+    z_minus = z_plus;
+    z_plus[c] += step;
+    z_minus[c] -= step;
+    const Eigen::VectorXd column = (at_capacity->Flow(z_plus.head(20), z_plus.tail(4)) -
+                                    at_capacity->Flow(z_minus.head(20), z_minus.tail(4))) / (2 * step);
+    EXPECT_LT((d.jacobian.col(c) - column).cwiseAbs().maxCoeff(), 1e-6 * (1 + column.cwiseAbs().maxCoeff())) << c;
+  }
   // An actuator more (25): refused before anything writes past the jets' partials.
   nlohmann::json beyond = FiveLinkWithArm(5);
   beyond["actuators"].push_back({{"name", "shoulder"}, {"joint", "arm0"}, {"limits", {-10.0, 10.0}}});
@@ -283,8 +289,8 @@ TEST(PlanarRobotTest, ARobotBeyondTheDerivativesCapacityIsRefused) {
     MakeModel(beyond, "/model");
     ADD_FAILURE() << "accepted";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.pointer(), "/model") << e.what();
-    EXPECT_NE(std::string(e.what()).find("25 states and inputs"), std::string::npos) << e.what();
+    EXPECT_EQ(e.pointer(), "/model/actuators") << e.what();
+    EXPECT_NE(std::string(e.what()).find("5 actuators: 25 states and inputs"), std::string::npos) << e.what();
   }
 }
 

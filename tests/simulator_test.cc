@@ -366,7 +366,8 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
 // tighter (the paper's cycle skims the ground at the leg crossing on low slopes, where a trip is
 // decided by the last digits). Survivors end in the same state. The five-link biped's outcomes are
 // of af1dea3 (its allocation-free path came later, with a phase search that ends on other
-// rounding), on a result that build solved.
+// rounding); its result was solved by 7f4df57's source (the file records af1dea3, the commit that
+// build was configured at).
 struct ReferenceCase {
   std::string input;    // a result or a problem, under tests/data/reference_outcomes or examples
   std::string outcome;  // rlc simulate's output on it (8c83171; the five-link biped's af1dea3)
