@@ -338,12 +338,12 @@ PlanarRobotDescription ParsePlanarRobot(const nlohmann::json& model, const std::
   if (states_and_inputs > PlanarRobot::kMaxStatesAndInputs) {
     // The field to shorten: the URDF document, else the links when they alone are too many.
     const std::string field = root.Has("urdf") ? "urdf" : 2 * n > PlanarRobot::kMaxStatesAndInputs ? "links" : "actuators";
-    throw InputError(root.PointerTo(field), "give a robot of " + std::to_string(n) + " coordinates and " +
+    throw InputError(root.PointerTo(field), "must leave the robot at most " +
+                                                std::to_string(PlanarRobot::kMaxStatesAndInputs) +
+                                                " states and inputs, 2 per coordinate and 1 per actuator (it has " +
+                                                std::to_string(n) + " coordinates and " +
                                                 std::to_string(d.actuators.size()) + " actuators: " +
-                                                std::to_string(states_and_inputs) +
-                                  " states and inputs, where at most " +
-                                  std::to_string(PlanarRobot::kMaxStatesAndInputs) +
-                                  " are supported (2 per coordinate, 1 per actuator)");
+                                                std::to_string(states_and_inputs) + ")");
   }
   d.stance_foot = PointNamed(d, root.String("stance_foot"), root.PointerTo("stance_foot"));
   d.swing_foot = PointNamed(d, root.String("swing_foot"), root.PointerTo("swing_foot"));

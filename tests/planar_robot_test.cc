@@ -290,7 +290,8 @@ TEST(PlanarRobotTest, ARobotBeyondTheDerivativesCapacityIsRefused) {
     ADD_FAILURE() << "accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.pointer(), "/model/actuators") << e.what();
-    EXPECT_NE(std::string(e.what()).find("5 actuators: 25 states and inputs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at most 24 states and inputs"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("10 coordinates and 5 actuators: 25)"), std::string::npos) << e.what();
   }
 }
 
