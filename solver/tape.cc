@@ -1,6 +1,7 @@
 #include "solver/tape.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "common/json_reader.h"
@@ -24,6 +25,29 @@ HermiteWeights Weights(double s, double h) {
   w.d01 = -6 * s * (s - 1) / h;
   w.d11 = s * (3 * s - 2);
   return w;
+}
+
+// A root in [0, 1] of an increasing function f by Newton steps from s with the slope `rate(s)`,
+// kept inside the bracket of the signs seen (bisection where a step leaves it), for at most 30
+// steps: ends where |f| < tolerance or a step moves s by 1e-16 or less.
+struct NewtonRoot {
+  double s;
+  bool converged;
+};
+template <typename F, typename Rate>
+NewtonRoot SafeguardedNewton(double s, const F& f, const Rate& rate, double tolerance) {
+  double lo = 0.0, hi = 1.0;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    const double p = f(s);
+    if (std::fabs(p) < tolerance) return {s, true};
+    (p < 0 ? lo : hi) = s;
+    const double slope = rate(s);
+    double next = slope > 0.0 ? s - p / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // a Newton step out of the bracket
+    if (std::fabs(next - s) <= 1e-16) return {next, true};
+    s = next;
+  }
+  return {s, false};
 }
 
 }  // namespace
@@ -179,40 +203,23 @@ double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::
   const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
   const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
   const std::array<double, 4>& a = phase_cubic_[i];
-  // Newton on the cubic in s, from the chord's root, kept inside the bracket [lo, hi].
-  double lo = 0.0, hi = 1.0;
-  double s = (phase - phase_[i]) / (phase_[i + 1] - phase_[i]);
-  for (int iteration = 0; iteration < 30; ++iteration) {
-    const double p = a[0] + s * (a[1] + s * (a[2] + s * a[3])) - phase;
-    if (std::fabs(p) < 1e-14) break;
-    (p < 0 ? lo : hi) = s;
-    const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
-    double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);  // a Newton step out of the bracket
-    const bool converged = std::fabs(next - s) <= 1e-16;
-    s = next;
-    if (converged) break;
-  }
-  if (phase_cubic_exact_) return t[i] + s * (t[i + 1] - t[i]);
+  const auto cubic_rate = [&a](double s) { return a[1] + s * (2 * a[2] + s * 3 * a[3]); };
+  // Newton on the cubic in s, from the chord's root.
+  const double chord = (phase - phase_[i]) / (phase_[i + 1] - phase_[i]);
+  const NewtonRoot on_cubic = SafeguardedNewton(
+      chord, [&](double s) { return a[0] + s * (a[1] + s * (a[2] + s * a[3])) - phase; }, cubic_rate, 1e-14);
+  if (phase_cubic_exact_) return t[i] + on_cubic.s * (t[i + 1] - t[i]);
   // The cubic was an estimate: Newton steps on the interpolated state's own phase, with the
-  // estimate's slope (close to the true one, so each step gains several digits), in the bracket.
-  // Should they not converge (a poor estimate), regula falsi finds the time.
+  // estimate's slope (close to the true one, so each step gains several digits). Should they not
+  // converge (a poor estimate), regula falsi finds the time.
   if (scratch->size() != model.num_states()) scratch->resize(model.num_states());
-  const double tolerance = 1e-14 * std::max(1.0, std::fabs(phase));
-  lo = 0.0;
-  hi = 1.0;
-  for (int iteration = 0; iteration < 30; ++iteration) {
+  const auto own_phase = [&](double s) {
     StateInInterval(i, t[i] + s * (t[i + 1] - t[i]), scratch);
-    const double p = model.Phase(*scratch) - phase;
-    if (std::fabs(p) < tolerance) return t[i] + s * (t[i + 1] - t[i]);
-    (p < 0 ? lo : hi) = s;
-    const double rate = a[1] + s * (2 * a[2] + s * 3 * a[3]);
-    double next = rate > 0.0 ? s - p / rate : 0.5 * (lo + hi);
-    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    if (std::fabs(next - s) <= 1e-16) return t[i] + next * (t[i + 1] - t[i]);
-    s = next;
-  }
-  return TimeOfPhase(model, phase, scratch);
+    return model.Phase(*scratch) - phase;
+  };
+  const NewtonRoot on_phase =
+      SafeguardedNewton(on_cubic.s, own_phase, cubic_rate, 1e-14 * std::max(1.0, std::fabs(phase)));
+  return on_phase.converged ? t[i] + on_phase.s * (t[i + 1] - t[i]) : TimeOfPhase(model, phase, scratch);
 }
 
 GuardStrike FindGuardStrike(const HybridModel& model, const Tape& tape, int from_knot, double h) {

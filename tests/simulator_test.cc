@@ -250,14 +250,9 @@ TEST(SimulatorTest, ControllerIsTheReferenceInputOnTheTape) {
 }
 
 
-// The phase search of the simulator's hot path finds the same tape time as the solver's, to
-// rounding, over the whole tape, and clamps at its ends.
-TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
-  const LoadedResult loaded = LoadResult(
-      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_survival.result.json")));
-  const Tape& tape = loaded.tape;
-  const HybridModel& model = *loaded.problem.model;
-  ASSERT_GE(model.PhaseComponent(), 0);
+// The largest difference between the simulator's phase search and the solver's regula falsi over
+// 1,001 phases spanning the tape.
+double LargestPhaseSearchDifference(const Tape& tape, const HybridModel& model) {
   Eigen::VectorXd scratch;
   const double first = tape.phases().front(), last = tape.phases().back();
   double largest = 0.0;
@@ -266,7 +261,20 @@ TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
     largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
                                           tape.TimeOfPhase(model, phase, &scratch)));
   }
-  EXPECT_LT(largest, 1e-12);
+  return largest;
+}
+
+// The phase search of the simulator's hot path finds the same tape time as the solver's, to
+// rounding, over the whole tape, and clamps at its ends.
+TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_survival.result.json")));
+  const Tape& tape = loaded.tape;
+  const HybridModel& model = *loaded.problem.model;
+  ASSERT_GE(model.PhaseComponent(), 0);
+  EXPECT_LT(LargestPhaseSearchDifference(tape, model), 1e-12);
+  Eigen::VectorXd scratch;
+  const double first = tape.phases().front(), last = tape.phases().back();
   EXPECT_EQ(tape.TimeOfPhaseByNewton(model, first - 0.1, &scratch), tape.start());
   EXPECT_EQ(tape.TimeOfPhaseByNewton(model, last + 0.1, &scratch), tape.end());
 }
@@ -300,15 +308,7 @@ TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeForAPointsPhase) {
     if (model.Phase(tape.x.back()) > model.Phase(tape.x.front())) break;
   }
   tape.ComputePhases(model);
-  Eigen::VectorXd scratch;
-  const double first = tape.phases().front(), last = tape.phases().back();
-  double largest = 0.0;
-  for (int k = 0; k <= 1000; ++k) {
-    const double phase = first + (last - first) * k / 1000.0;
-    largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
-                                          tape.TimeOfPhase(model, phase, &scratch)));
-  }
-  EXPECT_LT(largest, 1e-12);
+  EXPECT_LT(LargestPhaseSearchDifference(tape, model), 1e-12);
 }
 
 // The tracker's input has a kink at every tape knot. Integration steps end there (a step across
@@ -487,15 +487,7 @@ TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeForTheSlipsPhase) {
   tape.ComputePhases(model);
   ASSERT_GE(model.PhaseComponent(), 0);
   ASSERT_NE(tape.phases()[1], tape.x[1][model.PhaseComponent()]);
-  Eigen::VectorXd scratch;
-  const double first = tape.phases().front(), last = tape.phases().back();
-  double largest = 0.0;
-  for (int k = 0; k <= 1000; ++k) {
-    const double phase = first + (last - first) * k / 1000.0;
-    largest = std::max(largest, std::fabs(tape.TimeOfPhaseByNewton(model, phase, &scratch) -
-                                          tape.TimeOfPhase(model, phase, &scratch)));
-  }
-  EXPECT_LT(largest, 1e-12);
+  EXPECT_LT(LargestPhaseSearchDifference(tape, model), 1e-12);
 }
 
 }  // namespace
