@@ -53,8 +53,11 @@ CompassGait::FlowTerms<T> CompassGait::TermsOfFlow(const T& st, const T& sw, con
   using std::cos;
   using std::sin;
   FlowTerms<T> terms;
-  terms.m12 = -m_ * l_ * b_ * cos(sw - st);
-  const T s = sin(st - sw);
+  // One angle for both (cos is even): a sine and a cosine of the same argument compile to one
+  // sincos for doubles.
+  const T d = st - sw;
+  terms.m12 = -m_ * l_ * b_ * cos(d);
+  const T s = sin(d);
   terms.bias1 = -m_ * l_ * b_ * swdot * swdot * s - (mh_ * l_ + m_ * (a_ + l_)) * g_ * sin(st);
   terms.bias2 = m_ * l_ * b_ * stdot * stdot * s + m_ * b_ * g_ * sin(sw);
   terms.det = m11_ * m22_ - terms.m12 * terms.m12;

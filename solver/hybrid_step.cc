@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/input_error.h"
 
@@ -127,15 +128,25 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks) {
+  // The input of the last right-hand side and where it was taken: an accepted step's last one is
+  // at its end, where the guard is looked at next, and the input law costs more than the flow.
   Eigen::VectorXd u_rhs(model.num_inputs());
+  double t_rhs = std::numeric_limits<double>::quiet_NaN();
+  Eigen::VectorXd x_rhs(model.num_states());
   const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
     input(t, x, u_rhs);
+    t_rhs = t;
+    x_rhs = x;
     model.FlowInto(x, u_rhs, xdot);
   };
   StepScratch scratch(model);
   Eigen::VectorXd& u = scratch.u;
   const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
-    input(t, x, u);
+    if (t == t_rhs && x == x_rhs) {
+      u = u_rhs;
+    } else {
+      input(t, x, u);
+    }
     return model.Guard(x, u, terrain);
   };
   Dopri5Integrator integrator(rhs, options.ode);

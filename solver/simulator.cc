@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <thread>
 
 #include "solver/periodic_lqr.h"
@@ -54,7 +55,9 @@ TrackingController::Workspace TrackingController::MakeWorkspace() const {
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
-  if (index_ == TrackingIndex::kPhase) return tape_.TimeOfPhaseByNewton(model_, model_.Phase(x), &work->phase_state);
+  if (index_ == TrackingIndex::kPhase) {
+    return tape_.TimeOfPhaseByNewton(model_, model_.Phase(x), &work->phase_state, &work->interval);
+  }
   return std::min(tau0 + t, tape_.end());
 }
 
@@ -88,16 +91,31 @@ void TrackingController::InputMatrixAt(Workspace* w) const {
 void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
                                    double* demand) const {
   // One interval search for the reference, its cost-to-go and the impact gains.
-  const int i = tape_.ReferenceInto(tau, &w->u_ref, feedback_ ? &w->x_ref : nullptr, feedback_ ? &w->S : nullptr);
+  const int i = tape_.ReferenceInto(tau, &w->u_ref, feedback_ ? &w->x_ref : nullptr, feedback_ ? &w->S : nullptr,
+                                    w->interval);
+  w->interval = i;
+  // Plain loops: at these sizes Eigen's product kernels and expression setup cost more than the
+  // arithmetic, and this runs at every right-hand side.
+  const Eigen::Index nx = x.size(), nu = w->u_ref.size();
+  u.resize(nu);
   if (feedback_) {
     InputMatrixAt(w);
-    w->error = x - w->x_ref;
-    // Coefficient-wise products: at these sizes a matrix-vector kernel's dispatch costs more than
-    // the arithmetic.
-    w->s_error.noalias() = w->S.lazyProduct(w->error);
-    w->bt_s_error.noalias() = w->B.transpose().lazyProduct(w->s_error);
-    u = w->u_ref;
-    u.noalias() -= R_inverse_.lazyProduct(w->bt_s_error);
+    for (Eigen::Index k = 0; k < nx; ++k) w->error[k] = x[k] - w->x_ref[k];
+    for (Eigen::Index r = 0; r < nx; ++r) {
+      double sum = 0.0;
+      for (Eigen::Index k = 0; k < nx; ++k) sum += w->S(r, k) * w->error[k];
+      w->s_error[r] = sum;
+    }
+    for (Eigen::Index c = 0; c < nu; ++c) {
+      double sum = 0.0;
+      for (Eigen::Index r = 0; r < nx; ++r) sum += w->B(r, c) * w->s_error[r];
+      w->bt_s_error[c] = sum;
+    }
+    for (Eigen::Index r = 0; r < nu; ++r) {
+      double sum = 0.0;
+      for (Eigen::Index c = 0; c < nu; ++c) sum += R_inverse_(r, c) * w->bt_s_error[c];
+      u[r] = w->u_ref[r] - sum;
+    }
     if (!impact_gains_.empty()) {
       const double s = std::clamp((tau - tape_.t[i]) / (tape_.t[i + 1] - tape_.t[i]), 0.0, 1.0);
       w->K = (1 - s) * impact_gains_[i] + s * impact_gains_[i + 1];
@@ -106,8 +124,11 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
   } else {
     u = w->u_ref;
   }
-  if (demand) *demand = std::max(*demand, u.cwiseAbs().maxCoeff());
-  u = u.cwiseMax(model_.input_lower()).cwiseMin(model_.input_upper());
+  const Eigen::VectorXd &lower = model_.input_lower(), &upper = model_.input_upper();
+  for (Eigen::Index r = 0; r < nu; ++r) {
+    if (demand) *demand = std::max(*demand, std::fabs(u[r]));
+    u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
+  }
 }
 
 Eigen::VectorXd TrackingController::Input(double tau, const Eigen::VectorXd& x) const {

@@ -87,6 +87,7 @@ class TrackingController {
   struct Workspace {
     Eigen::VectorXd x_ref, u_ref, error, s_error, bt_s_error, phase_state;
     Eigen::MatrixXd S, A, B, K;
+    int interval = -1;  // the tape interval of the last call, tried first by the next
   };
   Workspace MakeWorkspace() const;
 

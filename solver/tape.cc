@@ -50,14 +50,27 @@ NewtonRoot SafeguardedNewton(double s, const F& f, const Rate& rate, double tole
   return {s, false};
 }
 
+// Index i of [v_i, v_i+1) holding `value`, clamped to [0, size - 2]: `hint` when it holds it (the
+// caller's last answer: successive right-hand sides mostly fall in one interval), else by bisection.
+int IntervalOf(const std::vector<double>& v, double value, int hint) {
+  const int last = static_cast<int>(v.size()) - 2;
+  if (last < 0) return 0;
+  if (hint >= 0 && hint <= last && v[hint] <= value && value < v[hint + 1]) return hint;
+  const int i = static_cast<int>(std::upper_bound(v.begin(), v.end(), value) - v.begin()) - 1;
+  return std::clamp(i, 0, last);
+}
+
+// out = a h00 + b h10 + c h01 + d h11, coefficient by coefficient in the order Eigen's expression
+// evaluates it (so the same to the bit): at a state's or S's size Eigen's expression machinery
+// costs more than this arithmetic, and the simulator does it at every right-hand side.
+void HermiteInto(const HermiteWeights& w, const double* __restrict a, const double* __restrict b,
+                 const double* __restrict c, const double* __restrict d, Eigen::Index n, double* __restrict out) {
+  for (Eigen::Index k = 0; k < n; ++k) out[k] = w.h00 * a[k] + w.h10 * b[k] + w.h01 * c[k] + w.h11 * d[k];
+}
+
 }  // namespace
 
-int Tape::Interval(double time) const {
-  if (size() < 2) return 0;
-  const auto it = std::upper_bound(t.begin(), t.end(), time);
-  int i = static_cast<int>(it - t.begin()) - 1;
-  return std::clamp(i, 0, size() - 2);
-}
+int Tape::Interval(double time, int hint) const { return IntervalOf(t, time, hint); }
 
 Eigen::VectorXd Tape::State(double time) const {
   Eigen::VectorXd out;
@@ -68,8 +81,8 @@ Eigen::VectorXd Tape::State(double time) const {
 void Tape::StateInto(double time, Eigen::VectorXd* out) const { ReferenceInto(time, nullptr, out, nullptr); }
 
 int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state,
-                        Eigen::MatrixXd* cost_to_go) const {
-  const int i = Interval(time);
+                        Eigen::MatrixXd* cost_to_go, int hint) const {
+  const int i = Interval(time, hint);
   if (size() == 1 || time <= t.front() || time >= t.back()) {
     const bool front = size() == 1 || time <= t.front();
     if (input) *input = front ? u.front() : u.back();
@@ -79,13 +92,18 @@ int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* st
   }
   if (input) {
     const double s = (time - t[i]) / (t[i + 1] - t[i]);
-    *input = (1 - s) * u[i] + s * u[i + 1];
+    input->resize(u[i].size());
+    for (Eigen::Index k = 0; k < input->size(); ++k) (*input)[k] = (1 - s) * u[i][k] + s * u[i + 1][k];
   }
-  if (state) StateInInterval(i, time, state);
+  const double h = t[i + 1] - t[i];
+  const HermiteWeights w = Weights((time - t[i]) / h, h);
+  if (state) {
+    state->resize(x[i].size());
+    HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), state->data());
+  }
   if (cost_to_go) {
-    const double h = t[i + 1] - t[i];
-    const HermiteWeights w = Weights((time - t[i]) / h, h);
-    *cost_to_go = w.h00 * S[i] + w.h10 * Sdot[i] + w.h01 * S[i + 1] + w.h11 * Sdot[i + 1];
+    cost_to_go->resize(S[i].rows(), S[i].cols());
+    HermiteInto(w, S[i].data(), Sdot[i].data(), S[i + 1].data(), Sdot[i + 1].data(), S[i].size(), cost_to_go->data());
   }
   return i;
 }
@@ -93,7 +111,8 @@ int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* st
 void Tape::StateInInterval(int i, double time, Eigen::VectorXd* out) const {
   const double h = t[i + 1] - t[i];
   const HermiteWeights w = Weights((time - t[i]) / h, h);
-  *out = w.h00 * x[i] + w.h10 * xdot[i] + w.h01 * x[i + 1] + w.h11 * xdot[i + 1];
+  out->resize(x[i].size());
+  HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), out->data());
 }
 
 Eigen::VectorXd Tape::StateRate(double time) const {
@@ -196,12 +215,13 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   return 0.5 * (lo + hi);
 }
 
-double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const {
+double Tape::TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch,
+                                 int* interval) const {
   if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhaseByNewton before ComputePhases");
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
-  const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
-  const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
+  const int i = IntervalOf(phase_, phase, interval ? *interval : -1);
+  if (interval) *interval = i;
   const std::array<double, 4>& a = phase_cubic_[i];
   const auto cubic_rate = [&a](double s) { return a[1] + s * (2 * a[2] + s * 3 * a[3]); };
   // Newton on the cubic in s, from the chord's root.

@@ -36,8 +36,9 @@ class Tape {
   void InputInto(double time, Eigen::VectorXd* out) const;
   void CostToGoInto(double time, Eigen::MatrixXd* out) const;
   // Any of the three at once, the interval found once (the tracking controller needs all three at
-  // every right-hand side); null pointers are skipped. Returns Interval(time).
-  int ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state, Eigen::MatrixXd* cost_to_go) const;
+  // every right-hand side); null pointers are skipped. Returns Interval(time, hint).
+  int ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state, Eigen::MatrixXd* cost_to_go,
+                    int hint = -1) const;
 
   // Caches Phase(x) at every knot; throws std::runtime_error unless it strictly increases.
   void ComputePhases(const HybridModel& model);
@@ -51,12 +52,15 @@ class Tape {
   // whose phase is not one state component as it stands (a point's position, the SLIP's -ydot / g)
   // the cubic is an estimate from the knots' phases and rates, and Newton steps on the model's phase
   // of the interpolated state, with the estimate's slope, finish it: 1-2 evaluations of Phase where
-  // regula falsi takes about 10 (and regula falsi should they not converge).
-  double TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch) const;
+  // regula falsi takes about 10 (and regula falsi should they not converge). `interval`, when given,
+  // is tried first for the phase's interval and gets the one found (as Interval's hint).
+  double TimeOfPhaseByNewton(const HybridModel& model, double phase, Eigen::VectorXd* scratch,
+                             int* interval = nullptr) const;
   const std::vector<double>& phases() const { return phase_; }
 
-  // Index i of the interval [t_i, t_i+1] holding `time` (clamped).
-  int Interval(double time) const;
+  // Index i of the interval [t_i, t_i+1] holding `time` (clamped); `hint`, a caller's last answer, is
+  // tried first.
+  int Interval(double time, int hint = -1) const;
 
  private:
   void StateInInterval(int i, double time, Eigen::VectorXd* out) const;
