@@ -108,6 +108,33 @@ TEST(FallCriteriaTest, FootAboveTheGroundAtTheCrossingStrikesOnTheGuard) {
   }
 }
 
+TEST(FallCriteriaTest, TheImpactStateIsAnIntegratedOneNotTheInterpolants) {
+  // The impact is located on the step's interpolant first, but the state returned must be a DOPRI5
+  // sub-step from the last accepted step to the impact's time: replay the integrator's steps (a
+  // step without kinks takes the plain integrator's), and the sub-step reproduces x_end to the bit.
+  const CompassGait model = test_support::DefaultCompassGait();
+  StepOptions options;
+  options.ode = OdeOptions{1e-8, 1e-8, 1e-3, 0.02, 100000};
+  const Eigen::VectorXd x0 = State(-0.21877, 0.32377, 1.09287, 0.37613);
+  const StepOutcome step = IntegrateStep(model, kNoTorque, 0.0, x0, 0.0525, options);
+  ASSERT_EQ(step.kind, StepOutcome::Kind::kImpact) << step.fall_reason;
+  const OdeRhsInto rhs = [&](double, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
+    model.FlowInto(x, Eigen::VectorXd::Zero(1), xdot);
+  };
+  Dopri5Integrator integrator(rhs, options.ode);
+  integrator.Reset(0.0, x0);
+  OdeStep last = integrator.Advance(options.max_duration);
+  while (last.t1 < step.t_end) last = integrator.Advance(options.max_duration);
+  ASSERT_LT(last.t0, step.t_end);
+  Dopri5Workspace work;
+  Eigen::VectorXd integrated(4);
+  Dopri5Step(rhs, last.t0, last.x0, last.f0, step.t_end - last.t0, &work, &integrated);
+  EXPECT_EQ(step.x_end, integrated) << (step.x_end - integrated).transpose();
+  // ...and the interpolant is not the same state (the check can tell them apart).
+  EXPECT_GT((last.Interpolate(step.t_end) - integrated).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT(step.guard_residual, 1e-12);
+}
+
 TEST(FallCriteriaTest, StanceLegPastNinetyDegrees) {
   // Falling forward fast on level ground: the stance angle passes pi/2 before anything else.
   const CompassGait model = test_support::DefaultCompassGait();
