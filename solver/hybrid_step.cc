@@ -23,13 +23,9 @@ struct StepScratch {
 };
 
 // Refines the root of `event` (positive at lo, not at hi; times inside the accepted step that
-// starts at step.t0), each evaluation a fresh DOPRI5 sub-step from the step's start so that the
-// located state is an integrated one. Each trial after the first is a Newton step from the last
-// with the event's slope on the step's interpolant (a few digits right, and no sub-step), aimed
-// just past the root (-tolerance / 2) so that it lands on the side whose state is returned; where
-// it would leave the bracket, the Illinois variant of regula falsi. Two or three sub-steps, where
-// regula falsi alone took about ten. The root's time and state go to out->t_end and out->x_end,
-// the input there to out->u_end.
+// starts at step.t0) with the Illinois variant of regula falsi, each evaluation a fresh DOPRI5
+// sub-step from the step's start so that the located state is an integrated one. The root's time
+// and state go to out->t_end and out->x_end, the input there to out->u_end.
 template <typename Event>
 void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRhsInto& rhs,
                 const OdeStep& step, const Event& event, double lo, double hi, double tolerance,
@@ -37,37 +33,20 @@ void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRh
   const auto state_at = [&](double t, Eigen::VectorXd* x) {
     if (t == step.t0) {
       *x = step.x0;
-    } else if (t == step.t1) {
-      *x = step.x1;  // the accepted step's own end
     } else {
       Dopri5Step(rhs, step.t0, step.x0, step.f0, t - step.t0, &s->sub_step, x);
     }
   };
-  const auto slope_on_interpolant = [&](double t) {
-    const double dt = 1e-7 * (step.t1 - step.t0);
-    s->x = step.Interpolate(t + dt);
-    const double ahead = event(t + dt, s->x);
-    s->x = step.Interpolate(t - dt);
-    return (ahead - event(t - dt, s->x)) / (2 * dt);
-  };
   state_at(lo, &s->x_lo);
   state_at(hi, &s->x_hi);
   double g_lo = event(lo, s->x_lo), g_hi = event(hi, s->x_hi);
-  double last_t = 0.0, last_g = 0.0;
   int side = 0;
   for (int iteration = 0; iteration < 200; ++iteration) {
     if (std::fabs(g_hi) <= tolerance || hi - lo <= 1e-15 * std::max(1.0, std::fabs(hi))) break;
-    double t = std::numeric_limits<double>::quiet_NaN();
-    if (iteration > 0) {
-      const double slope = slope_on_interpolant(last_t);
-      if (slope < 0.0) t = last_t - (last_g + 0.5 * tolerance) / slope;
-    }
-    if (!(t > lo && t < hi)) t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
+    double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
     if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
     state_at(t, &s->x);
     const double g = event(t, s->x);
-    last_t = t;
-    last_g = g;
     if (g > 0.0) {
       lo = t;
       s->x_lo.swap(s->x);

@@ -350,7 +350,7 @@ TEST(IndefiniteCostToGoSlowTest, TheFormerIndefinitePointReachesTheStabilisingSo
 Verification ExpectSolved(const Problem& problem, const SolveReport& report) {
   const Tape tape = TapeOf(*problem.model, problem.lqr, report.layout, report.solution);
   const Verification v = VerifySolution(problem, report.layout, tape);
-  EXPECT_EQ(JudgeSolve(report, &v, "").status, "solved");
+  EXPECT_EQ(JudgeSolve(report, &v, "").status, "solved") << JudgeSolve(report, &v, "").Explanation();
   return v;
 }
 
