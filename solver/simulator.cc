@@ -51,7 +51,120 @@ TrackingController::Workspace TrackingController::MakeWorkspace() const {
   w.S.resize(nx, nx);
   w.A.resize(nx, nx);
   w.B.resize(nx, nu);
+  w.terms.resize(nu * nx);
   return w;
+}
+
+void TrackingController::ExactGainInto(double tau, Workspace* w, double* out) const {
+  w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, &w->S, w->interval);
+  InputMatrixAt(w);
+  Eigen::Map<Eigen::MatrixXd>(out, w->u_ref.size(), w->x_ref.size()) = R_inverse_ * (w->B.transpose() * w->S);
+}
+
+void TrackingController::FitLaw() {
+  fitted_.clear();
+  if (!feedback_ || !impact_gains_.empty() || tape_.size() < 2) return;
+  const std::vector<double>& knots = tape_.t;
+  const Eigen::Index size = model_.num_inputs() * model_.num_states();
+  Workspace w = MakeWorkspace();
+  std::vector<double> values, coefficients;
+  Eigen::VectorXd exact(size), scale(size);
+  for (std::size_t i = 0; i + 1 < knots.size(); ++i) {
+    FittedInterval interval;
+    interval.lo = knots[i];
+    interval.hi = knots[i + 1];
+    const double middle = 0.5 * (interval.lo + interval.hi), half = 0.5 * (interval.hi - interval.lo);
+    for (const int degree : {4, 6, 8, 10, 12, 16}) {
+      // The terms at the Chebyshev points of the first kind, and the series through them.
+      const int n = degree + 1;
+      values.assign(static_cast<std::size_t>(n * size), 0.0);
+      for (int j = 0; j < n; ++j) ExactGainInto(middle + half * std::cos(M_PI * (j + 0.5) / n), &w, &values[j * size]);
+      coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
+      for (int k = 0; k < n; ++k) {
+        for (int j = 0; j < n; ++j) {
+          const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(M_PI * k * (j + 0.5) / n);
+          for (Eigen::Index l = 0; l < size; ++l) coefficients[l * n + k] += weight * values[j * size + l];
+        }
+      }
+      scale.setZero();
+      for (int j = 0; j < n; ++j) {
+        for (Eigen::Index l = 0; l < size; ++l) scale[l] = std::max(scale[l], std::fabs(values[j * size + l]));
+      }
+      const double floor = 1e-13 * scale.maxCoeff();
+      // Checked at the points between the nodes, the interval's ends included.
+      interval.degree = degree;
+      interval.coefficients = coefficients;
+      bool fits = true;
+      for (int j = 0; j <= degree + 1 && fits; ++j) {
+        const double v = middle + half * std::cos(M_PI * j / (degree + 1));
+        ExactGainInto(v, &w, exact.data());
+        EvaluateFitted(interval, v, &w);
+        for (Eigen::Index l = 0; l < size && fits; ++l) {
+          fits = std::fabs(w.terms[l] - exact[l]) <= 1e-10 * scale[l] + floor;
+        }
+      }
+      if (fits) break;
+      interval.degree = -1;
+      interval.coefficients.clear();
+    }
+    fitted_.push_back(std::move(interval));
+  }
+}
+
+void TrackingController::EvaluateFitted(const FittedInterval& f, double v, Workspace* w) const {
+  // Clenshaw's recurrence, entry by entry in registers (the coefficients are stored entry-major).
+  const double s = (2 * v - f.lo - f.hi) / (f.hi - f.lo), two_s = 2 * s;
+  const int n = f.degree + 1;
+  const double* c = f.coefficients.data();
+  for (Eigen::Index l = 0; l < w->terms.size(); ++l, c += n) {
+    double b1 = 0.0, b2 = 0.0;
+    for (int k = n - 1; k >= 1; --k) {
+      const double b0 = two_s * b1 - b2 + c[k];
+      b2 = b1;
+      b1 = b0;
+    }
+    w->terms[l] = s * b1 - b2 + c[0];
+  }
+}
+
+int TrackingController::fitted_intervals() const {
+  return static_cast<int>(std::count_if(fitted_.begin(), fitted_.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
+}
+
+int TrackingController::largest_fitted_degree() const {
+  int degree = -1;
+  for (const FittedInterval& f : fitted_) degree = std::max(degree, f.degree);
+  return degree;
+}
+
+void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
+                                 double* demand) const {
+  const double tau = TapeTime(tau0, t, x, w);
+  const int i = fitted_.empty() ? -1 : tape_.Interval(tau, w->interval);
+  if (i < 0 || fitted_[i].degree < 0 || !(tau > tape_.start() && tau < tape_.end())) {
+    InputInto(tau, x, w, u, demand);
+    return;
+  }
+  w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
+  EvaluateFitted(fitted_[i], tau, w);
+  const Eigen::Index nx = x.size(), nu = w->u_ref.size();
+  const double* gain = w->terms.data();
+  u.resize(nu);
+  for (Eigen::Index r = 0; r < nu; ++r) u[r] = 0.0;
+  for (Eigen::Index c = 0; c < nx; ++c) {
+    const double error = x[c] - w->x_ref[c];
+    for (Eigen::Index r = 0; r < nu; ++r) u[r] += gain[c * nu + r] * error;
+  }
+  for (Eigen::Index r = 0; r < nu; ++r) u[r] = w->u_ref[r] - u[r];
+  Clip(u, demand);
+}
+
+void TrackingController::Clip(Eigen::VectorXd& u, double* demand) const {
+  const Eigen::VectorXd &lower = model_.input_lower(), &upper = model_.input_upper();
+  for (Eigen::Index r = 0; r < u.size(); ++r) {
+    if (demand) *demand = std::max(*demand, std::fabs(u[r]));
+    u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
+  }
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
@@ -124,11 +237,7 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
   } else {
     u = w->u_ref;
   }
-  const Eigen::VectorXd &lower = model_.input_lower(), &upper = model_.input_upper();
-  for (Eigen::Index r = 0; r < nu; ++r) {
-    if (demand) *demand = std::max(*demand, std::fabs(u[r]));
-    u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
-  }
+  Clip(u, demand);
 }
 
 Eigen::VectorXd TrackingController::Input(double tau, const Eigen::VectorXd& x) const {
@@ -147,7 +256,7 @@ TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& 
   // the nominal post-impact state).
   const double tau0 = tape.TimeOfPhase(model, model.Phase(x), &work.phase_state);
   const InputLawInto law = [&](double t, const Eigen::VectorXd& state, Eigen::VectorXd& u) {
-    controller.InputInto(controller.TapeTime(tau0, t, state, &work), state, &work, u, max_abs_demand);
+    controller.LawInto(tau0, t, state, &work, u, max_abs_demand);
     if (max_abs_input) *max_abs_input = std::max(*max_abs_input, u.cwiseAbs().maxCoeff());
   };
   const KinkSchedule kinks = controller.Kinks(tau0);
@@ -218,7 +327,8 @@ WalkerOutcome Walk(const HybridModel& model, const TrackingController& controlle
 SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                  const Eigen::MatrixXd& R, const TerrainDistribution& terrain,
                                  const SimulationOptions& options) {
-  const TrackingController controller(model, tape, R, options.index, true, options.impact_feedback);
+  TrackingController controller(model, tape, R, options.index, true, options.impact_feedback);
+  controller.FitLaw();
   const double nominal_period = tape.t[tape.pre_impact_knot] - tape.t[tape.post_impact_knot];
   const double max_duration =
       options.max_step_duration > 0 ? options.max_step_duration : 3.0 * nominal_period;

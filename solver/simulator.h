@@ -87,6 +87,7 @@ class TrackingController {
   struct Workspace {
     Eigen::VectorXd x_ref, u_ref, error, s_error, bt_s_error, phase_state;
     Eigen::MatrixXd S, A, B, K;
+    Eigen::VectorXd terms;  // the fitted gain, by columns
     int interval = -1;  // the tape interval of the last call, tried first by the next
   };
   Workspace MakeWorkspace() const;
@@ -96,6 +97,23 @@ class TrackingController {
   void InputInto(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
                  double* demand = nullptr) const;
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
+  // The input at step time t of a step that began at tape time tau0: InputInto at TapeTime, with
+  // the gain from FitLaw's series where it has run.
+  void LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
+               double* demand = nullptr) const;
+  // Fits the feedback gain R^-1 B' S, a function of the tape time alone (B is taken at the tape's
+  // point), by a Chebyshev series on each tape interval: the lowest degree of 4-16 whose series is
+  // within 1e-10 of each entry's size on the interval (plus 1e-13 of the largest entry's), checked
+  // against the exact gain between the series' nodes and at the interval's ends; an interval that
+  // no degree fits keeps the exact gain. That is a hundred times below the integrator's tolerance
+  // and near the exact gain's own rounding (about 1e-12 for the five-link biped's B = M^-1 S_u).
+  // A right-hand side then costs one series in place of S's interpolation and the model's B: the
+  // five-link biped's mass matrix at the reference. For the rough-terrain simulator's many steps;
+  // the solver's checks keep the exact law. Not with impact feedback (its gain is separate).
+  void FitLaw();
+  // Intervals of the tape whose gain is fitted, and the largest degree used (for tests).
+  int fitted_intervals() const;
+  int largest_fitted_degree() const;
   // Tape time to track at step time t, for a step that began at tape time tau0.
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const;
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
@@ -109,6 +127,19 @@ class TrackingController {
  private:
   void InputMatrixAt(Workspace* work) const;  // work->B at (work->x_ref, work->u_ref)
   void ComputeImpactGains(const Eigen::MatrixXd& R);
+  // The gain R^-1 B' S at tape time tau, exactly, into out (nu x nx, by columns).
+  void ExactGainInto(double tau, Workspace* work, double* out) const;
+  // u clipped to the model's limits; `demand` grows to the largest |u| before the clip.
+  void Clip(Eigen::VectorXd& u, double* demand) const;
+
+  // One tape interval's fitted gain: Chebyshev coefficients in s = (2 tau - lo - hi) / (hi - lo),
+  // entry by entry (degree + 1 each); none where no series fitted.
+  struct FittedInterval {
+    double lo = 0.0, hi = 0.0;
+    int degree = -1;
+    std::vector<double> coefficients;
+  };
+  void EvaluateFitted(const FittedInterval& f, double v, Workspace* work) const;  // into work->terms
 
   const HybridModel& model_;
   const Tape& tape_;
@@ -116,6 +147,7 @@ class TrackingController {
   TrackingIndex index_;
   bool feedback_;
   std::vector<Eigen::MatrixXd> impact_gains_;
+  std::vector<FittedInterval> fitted_;  // empty until FitLaw
 };
 
 // One tracked step from the post-impact state x on terrain h: the step's tape time starts at the

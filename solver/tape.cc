@@ -50,16 +50,6 @@ NewtonRoot SafeguardedNewton(double s, const F& f, const Rate& rate, double tole
   return {s, false};
 }
 
-// Index i of [v_i, v_i+1) holding `value`, clamped to [0, size - 2]: `hint` when it holds it (the
-// caller's last answer: successive right-hand sides mostly fall in one interval), else by bisection.
-int IntervalOf(const std::vector<double>& v, double value, int hint) {
-  const int last = static_cast<int>(v.size()) - 2;
-  if (last < 0) return 0;
-  if (hint >= 0 && hint <= last && v[hint] <= value && value < v[hint + 1]) return hint;
-  const int i = static_cast<int>(std::upper_bound(v.begin(), v.end(), value) - v.begin()) - 1;
-  return std::clamp(i, 0, last);
-}
-
 // out = a h00 + b h10 + c h01 + d h11, coefficient by coefficient in the order Eigen's expression
 // evaluates it (so the same to the bit): at a state's or S's size Eigen's expression machinery
 // costs more than this arithmetic, and the simulator does it at every right-hand side.
@@ -69,6 +59,14 @@ void HermiteInto(const HermiteWeights& w, const double* __restrict a, const doub
 }
 
 }  // namespace
+
+int IntervalOf(const std::vector<double>& v, double value, int hint) {
+  const int last = static_cast<int>(v.size()) - 2;
+  if (last < 0) return 0;
+  if (hint >= 0 && hint <= last && v[hint] <= value && value < v[hint + 1]) return hint;
+  const int i = static_cast<int>(std::upper_bound(v.begin(), v.end(), value) - v.begin()) - 1;
+  return std::clamp(i, 0, last);
+}
 
 int Tape::Interval(double time, int hint) const { return IntervalOf(t, time, hint); }
 

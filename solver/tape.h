@@ -73,6 +73,11 @@ class Tape {
   bool phase_cubic_exact_ = false;
 };
 
+// Index i of [knots_i, knots_i+1) holding `value`, clamped to [0, size - 2], for increasing knots:
+// `hint` when it holds it (a caller's last answer: successive right-hand sides mostly fall in one
+// interval), else by bisection.
+int IntervalOf(const std::vector<double>& knots, double value, int hint = -1);
+
 // Where the tape strikes the guard of terrain h after knot `from_knot`: the first zero the guard
 // reaches from its positive side while active (bisection on the interpolant).
 struct GuardStrike {

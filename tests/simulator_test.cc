@@ -355,6 +355,52 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
   }
 }
 
+// FitLaw's series against the exact gain: the fitted law and the exact one (an unfitted
+// controller) at states off the tape, at points between and on the knots, for both indices.
+TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
+  for (const char* file : {"tests/data/reference_outcomes/compass_gait_survival.result.json",
+                           "tests/data/reference_outcomes/five_link_biped_stairs.result.json"}) {
+    SCOPED_TRACE(file);
+    const LoadedResult loaded = LoadResult(ParseJsonText(test_support::ReadSourceFile(file)));
+    const Tape& tape = loaded.tape;
+    const HybridModel& model = *loaded.problem.model;
+    const Eigen::MatrixXd& R = loaded.problem.tracking.R;
+    for (const TrackingIndex index : {TrackingIndex::kTime, TrackingIndex::kPhase}) {
+      SCOPED_TRACE(Name(index));
+      const TrackingController exact(model, tape, R, index);
+      TrackingController fitted(model, tape, R, index);
+      fitted.FitLaw();
+      // Every interval of these tapes fits, within the degrees tried.
+      EXPECT_EQ(fitted.fitted_intervals(), tape.size() - 1);
+      EXPECT_LE(fitted.largest_fitted_degree(), 16);
+      EXPECT_GE(fitted.largest_fitted_degree(), 4);
+      TrackingController::Workspace w_exact = exact.MakeWorkspace(), w_fitted = fitted.MakeWorkspace();
+      Eigen::VectorXd u_exact(model.num_inputs()), u_fitted(model.num_inputs());
+      double largest = 0.0;
+      const double tau0 = tape.t[tape.post_impact_knot];
+      for (int k = 0; k + 1 < tape.size(); ++k) {
+        for (const double fraction : {0.0, 0.13, 0.5, 0.91}) {
+          const double tau = tape.t[k] + fraction * (tape.t[k + 1] - tape.t[k]);
+          // A state off the tape, so that the gain matters; the phase index reads the tape time
+          // from the state's phase, the time index from tau0 + t.
+          Eigen::VectorXd x = tape.State(tau);
+          for (int c = 0; c < x.size(); ++c) x[c] += 0.01 * std::cos(1.0 + 3.0 * c + k);
+          const double t = tau - tau0;
+          exact.LawInto(tau0, t, x, &w_exact, u_exact);
+          fitted.LawInto(tau0, t, x, &w_fitted, u_fitted);
+          // The feedback's size: |u* - u| before any clip, from the exact gain.
+          const double tau_x = exact.TapeTime(tau0, t, x, &w_exact);
+          const Eigen::VectorXd feedback = exact.Input(tau_x, x) - tape.Input(tau_x);
+          const double bound = 1e-10 * (1.0 + feedback.cwiseAbs().maxCoeff()) * x.size();
+          EXPECT_LE((u_fitted - u_exact).cwiseAbs().maxCoeff(), bound) << "knot " << k << " fraction " << fraction;
+          largest = std::max(largest, (u_fitted - u_exact).cwiseAbs().maxCoeff());
+        }
+      }
+      EXPECT_GT(largest, 0.0);  // the series is in use (it is not the exact gain to the bit)
+    }
+  }
+}
+
 // The simulator against the build of 8c83171 (before its allocation-free path): the files in
 // tests/data/reference_outcomes are `rlc simulate` outputs of that build (on results it solved,
 // and on two problems' own passive references). The controller's B now comes in closed form
