@@ -133,6 +133,15 @@ PlanarRobot::PlanarRobot(PlanarRobotDescription description)
     theta_by_q_(k, k) += links[k].coordinate_sign;
     theta_offset_[k] += links[k].angle_offset;
   }
+  if (description_.phase_point) {
+    std::vector<bool> read(n_, false);
+    for (const int link : {description_.phase_point->link, description_.stance_foot.link}) {
+      for (const int j : path_[link]) read[j] = true;
+    }
+    for (int j = 0; j < n_; ++j) {
+      if (read[j]) phase_links_.push_back(j);
+    }
+  }
   theta_terms_.resize(n_);
   inertia_terms_.resize(n_);
   for (int j = 0; j < n_; ++j) {
@@ -221,14 +230,16 @@ TerrainSpec PlanarRobot::Terrain() const {
 }
 
 template <typename T, typename Coordinates>
-PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const Coordinates& q) const {
+PlanarRobot::Kinematics<T> PlanarRobot::Kinematic(const Coordinates& q, const std::vector<int>* links) const {
   using std::cos;
   using std::sin;
   Kinematics<T> k;
   k.s.resize(n_);
   k.c.resize(n_);
   k.joint.resize(2, n_);
-  for (int j = 0; j < n_; ++j) {
+  const int count = links ? static_cast<int>(links->size()) : n_;
+  for (int index = 0; index < count; ++index) {
+    const int j = links ? (*links)[index] : index;
     T theta(theta_offset_[j]);
     for (const CoordinateWeight& term : theta_terms_[j]) theta += q[term.coordinate] * term.weight;
     k.s[j] = sin(theta);
@@ -390,7 +401,7 @@ template <typename T>
 T PlanarRobot::DoPhase(const VectorX<T>& x) const {
   const PlanarRobotDescription& d = description_;
   if (d.phase_coordinate >= 0) return x[d.phase_coordinate];
-  const Kinematics<T> k = Kinematic<T>(x);
+  const Kinematics<T> k = Kinematic<T>(x, &phase_links_);
   return Position<T>(k, d.phase_point->link, d.phase_point->position)[0] -
          Position<T>(k, d.stance_foot.link, d.stance_foot.position)[0];
 }

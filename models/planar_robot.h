@@ -197,8 +197,9 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   // velocity-product acceleration.
   template <typename T>
   struct Kinematics;
+  // Every link's sines, cosines and joint, or those of `links` alone (increasing: parents first).
   template <typename T, typename Coordinates>
-  Kinematics<T> Kinematic(const Coordinates& q) const;
+  Kinematics<T> Kinematic(const Coordinates& q, const std::vector<int>* links = nullptr) const;
   template <typename T>
   Eigen::Matrix<T, 2, 1> Position(const Kinematics<T>& k, int link, const PlanarVector& local) const;
   template <typename T>
@@ -234,6 +235,10 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   // Each link's path from the root: the links whose angles move it, and, per link on the path, the
   // local vector (in that link's frame) to the next joint along it.
   std::vector<std::vector<int>> path_;
+  // The links a point phase reads (the paths to the phase point and to the stance foot): the
+  // phase is looked up at every right-hand side of the simulator, and the other links' sines
+  // and cosines are most of its cost.
+  std::vector<int> phase_links_;
 };
 
 }  // namespace rlc
