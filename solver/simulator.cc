@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <thread>
+#include <type_traits>
 
 #include "solver/periodic_lqr.h"
 
@@ -83,7 +84,7 @@ void TrackingController::FitLaw() {
       for (int k = 0; k < n; ++k) {
         for (int j = 0; j < n; ++j) {
           const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(M_PI * k * (j + 0.5) / n);
-          for (Eigen::Index l = 0; l < size; ++l) coefficients[l * n + k] += weight * values[j * size + l];
+          for (Eigen::Index l = 0; l < size; ++l) coefficients[k * size + l] += weight * values[j * size + l];
         }
       }
       scale.setZero();
@@ -112,19 +113,27 @@ void TrackingController::FitLaw() {
 }
 
 void TrackingController::EvaluateFitted(const FittedInterval& f, double v, Workspace* w) const {
-  // Clenshaw's recurrence, entry by entry in registers (the coefficients are stored entry-major).
+  // Clenshaw's recurrence, four entries at a time in registers (the coefficients are stored degree
+  // by degree, so that a block's four are adjacent: two vector operations each).
   const double s = (2 * v - f.lo - f.hi) / (f.hi - f.lo), two_s = 2 * s;
-  const int n = f.degree + 1;
+  const int size = static_cast<int>(w->terms.size()), n = f.degree + 1;
   const double* c = f.coefficients.data();
-  for (Eigen::Index l = 0; l < w->terms.size(); ++l, c += n) {
-    double b1 = 0.0, b2 = 0.0;
+  constexpr int kBlock = 4;
+  const auto block = [&](int l0, auto width) {
+    double b1[width] = {}, b2[width] = {};
     for (int k = n - 1; k >= 1; --k) {
-      const double b0 = two_s * b1 - b2 + c[k];
-      b2 = b1;
-      b1 = b0;
+      const double* ck = c + k * size + l0;
+      for (int r = 0; r < width; ++r) {
+        const double b0 = two_s * b1[r] - b2[r] + ck[r];
+        b2[r] = b1[r];
+        b1[r] = b0;
+      }
     }
-    w->terms[l] = s * b1 - b2 + c[0];
-  }
+    for (int r = 0; r < width; ++r) w->terms[l0 + r] = s * b1[r] - b2[r] + c[l0 + r];
+  };
+  int l0 = 0;
+  for (; l0 + kBlock <= size; l0 += kBlock) block(l0, std::integral_constant<int, kBlock>());
+  for (; l0 < size; ++l0) block(l0, std::integral_constant<int, 1>());
 }
 
 int TrackingController::fitted_intervals() const {

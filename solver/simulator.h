@@ -133,7 +133,7 @@ class TrackingController {
   void Clip(Eigen::VectorXd& u, double* demand) const;
 
   // One tape interval's fitted gain: Chebyshev coefficients in s = (2 tau - lo - hi) / (hi - lo),
-  // entry by entry (degree + 1 each); none where no series fitted.
+  // degree by degree (nu nx each); none where no series fitted.
   struct FittedInterval {
     double lo = 0.0, hi = 0.0;
     int degree = -1;
