@@ -106,7 +106,7 @@ class TrackingController {
   // within 1e-10 of each entry's size on the interval (plus 1e-13 of the largest entry's), checked
   // against the exact gain between the series' nodes and at the interval's ends; an interval that
   // no degree fits keeps the exact gain. That is a hundred times below the integrator's tolerance
-  // and near the exact gain's own rounding (about 1e-12 for the five-link biped's B = M^-1 S_u).
+  // (a 1e-12 fit stopped short on some of the five-link biped's intervals, BENCHMARKS.md).
   // A right-hand side then costs one series in place of S's interpolation and the model's B: the
   // five-link biped's mass matrix at the reference. For the rough-terrain simulator's many steps;
   // the solver's checks keep the exact law. Not with impact feedback (its gain is separate).
