@@ -197,7 +197,8 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   // velocity-product acceleration.
   template <typename T>
   struct Kinematics;
-  // Every link's sines, cosines and joint, or those of `links` alone (increasing: parents first).
+  // Every link's sines, cosines and joint, or those of `links` alone: each listed link's parent
+  // must be listed before it (a union of paths from the root, in increasing order).
   template <typename T, typename Coordinates>
   Kinematics<T> Kinematic(const Coordinates& q, const std::vector<int>* links = nullptr) const;
   template <typename T>

@@ -134,6 +134,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   double t_rhs = std::numeric_limits<double>::quiet_NaN();
   Eigen::VectorXd x_rhs(model.num_states());
   const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
+    t_rhs = std::numeric_limits<double>::quiet_NaN();  // not valid should the law throw
     input(t, x, u_rhs);
     t_rhs = t;
     x_rhs = x;

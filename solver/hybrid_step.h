@@ -16,6 +16,7 @@ namespace rlc {
 // The input applied at time t in state x (open loop, or a tracking controller).
 using InputLaw = std::function<Eigen::VectorXd(double t, const Eigen::VectorXd& x)>;
 // The same written into `u` (already sized num_inputs), for the simulator's allocation-free path.
+// An input law must be a function of (t, x): IntegrateStep reuses its value at a repeated (t, x).
 using InputLawInto = std::function<void(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u)>;
 
 // What a swing foot below the ground at the instant the guard becomes active (the compass gait's

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <numbers>
 #include <thread>
 #include <type_traits>
 
@@ -62,9 +63,9 @@ void TrackingController::ExactGainInto(double tau, Workspace* w, double* out) co
   Eigen::Map<Eigen::MatrixXd>(out, w->u_ref.size(), w->x_ref.size()) = R_inverse_ * (w->B.transpose() * w->S);
 }
 
-void TrackingController::FitLaw() {
+void TrackingController::FitLaw(double tolerance) {
   fitted_.clear();
-  if (!feedback_ || !impact_gains_.empty() || tape_.size() < 2) return;
+  if (!feedback_ || !impact_gains_.empty() || tape_.size() < 2 || !tape_.has_cost_to_go()) return;
   const std::vector<double>& knots = tape_.t;
   const Eigen::Index size = model_.num_inputs() * model_.num_states();
   Workspace w = MakeWorkspace();
@@ -79,11 +80,11 @@ void TrackingController::FitLaw() {
       // The terms at the Chebyshev points of the first kind, and the series through them.
       const int n = degree + 1;
       values.assign(static_cast<std::size_t>(n * size), 0.0);
-      for (int j = 0; j < n; ++j) ExactGainInto(middle + half * std::cos(M_PI * (j + 0.5) / n), &w, &values[j * size]);
+      for (int j = 0; j < n; ++j) ExactGainInto(middle + half * std::cos(std::numbers::pi * (j + 0.5) / n), &w, &values[j * size]);
       coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
       for (int k = 0; k < n; ++k) {
         for (int j = 0; j < n; ++j) {
-          const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(M_PI * k * (j + 0.5) / n);
+          const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(std::numbers::pi * k * (j + 0.5) / n);
           for (Eigen::Index l = 0; l < size; ++l) coefficients[k * size + l] += weight * values[j * size + l];
         }
       }
@@ -91,17 +92,17 @@ void TrackingController::FitLaw() {
       for (int j = 0; j < n; ++j) {
         for (Eigen::Index l = 0; l < size; ++l) scale[l] = std::max(scale[l], std::fabs(values[j * size + l]));
       }
-      const double floor = 1e-13 * scale.maxCoeff();
+      const double absolute = 1e-3 * tolerance * scale.maxCoeff();
       // Checked at the points between the nodes, the interval's ends included.
       interval.degree = degree;
       interval.coefficients = coefficients;
       bool fits = true;
       for (int j = 0; j <= degree + 1 && fits; ++j) {
-        const double v = middle + half * std::cos(M_PI * j / (degree + 1));
+        const double v = middle + half * std::cos(std::numbers::pi * j / (degree + 1));
         ExactGainInto(v, &w, exact.data());
         EvaluateFitted(interval, v, &w);
         for (Eigen::Index l = 0; l < size && fits; ++l) {
-          fits = std::fabs(w.terms[l] - exact[l]) <= 1e-10 * scale[l] + floor;
+          fits = std::fabs(w.terms[l] - exact[l]) <= tolerance * scale[l] + absolute;
         }
       }
       if (fits) break;
@@ -116,7 +117,7 @@ void TrackingController::EvaluateFitted(const FittedInterval& f, double v, Works
   // Clenshaw's recurrence, four entries at a time in registers (the coefficients are stored degree
   // by degree, so that a block's four are adjacent: two vector operations each).
   const double s = (2 * v - f.lo - f.hi) / (f.hi - f.lo), two_s = 2 * s;
-  const int size = static_cast<int>(w->terms.size()), n = f.degree + 1;
+  const int n = f.degree + 1, size = static_cast<int>(f.coefficients.size()) / n;
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
   const auto block = [&](int l0, auto width) {
@@ -337,7 +338,7 @@ SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                  const Eigen::MatrixXd& R, const TerrainDistribution& terrain,
                                  const SimulationOptions& options) {
   TrackingController controller(model, tape, R, options.index, true, options.impact_feedback);
-  controller.FitLaw();
+  controller.FitLaw(1e-2 * std::min(options.ode.relative_tolerance, options.ode.absolute_tolerance));
   const double nominal_period = tape.t[tape.pre_impact_knot] - tape.t[tape.post_impact_knot];
   const double max_duration =
       options.max_step_duration > 0 ? options.max_step_duration : 3.0 * nominal_period;

@@ -83,12 +83,15 @@ class TrackingController {
   TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
                      TrackingIndex index, bool feedback = true, bool impact_feedback = false);
 
-  // One caller's scratch (the controller is shared between the walkers' threads).
+  // One caller's scratch (the controller is shared between the walkers' threads), from this
+  // controller's MakeWorkspace: the hot paths take its sizes as given.
   struct Workspace {
     Eigen::VectorXd x_ref, u_ref, error, s_error, bt_s_error, phase_state;
     Eigen::MatrixXd S, A, B, K;
     Eigen::VectorXd terms;  // the fitted gain, by columns
-    int interval = -1;  // the tape interval of the last call, tried first by the next
+    // The tape interval of the last search, tried first by the next: of the tape time, or of the
+    // phase (the tape's knots both, so the same interval).
+    int interval = -1;
   };
   Workspace MakeWorkspace() const;
 
@@ -102,15 +105,18 @@ class TrackingController {
   void LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
                double* demand = nullptr) const;
   // Fits the feedback gain R^-1 B' S, a function of the tape time alone (B is taken at the tape's
-  // point), by a Chebyshev series on each tape interval: the lowest degree of 4-16 whose series is
-  // within 1e-10 of each entry's size on the interval (plus 1e-13 of the largest entry's), checked
-  // against the exact gain between the series' nodes and at the interval's ends; an interval that
-  // no degree fits keeps the exact gain. That is a hundred times below the integrator's tolerance
-  // (a 1e-12 fit stopped short on some of the five-link biped's intervals, BENCHMARKS.md).
-  // A right-hand side then costs one series in place of S's interpolation and the model's B: the
-  // five-link biped's mass matrix at the reference. For the rough-terrain simulator's many steps;
-  // the solver's checks keep the exact law. Not with impact feedback (its gain is separate).
-  void FitLaw();
+  // point), by a Chebyshev series on each tape interval: the lowest degree of 4, 6, 8, 10, 12 and
+  // 16 whose series is within `tolerance` of each entry's size (its largest at the nodes; plus 1e-3
+  // of that of the largest entry), checked against the exact gain between the series' nodes and at
+  // the interval's ends; an interval that no degree fits keeps the exact gain. SimulateWalkers
+  // asks for a hundredth of the integrator's tolerance (1e-10 by default; a 1e-12 fit stopped
+  // short on some of the five-link biped's intervals, BENCHMARKS.md), so a tighter integration
+  // gets a tighter gain, or the exact one. A right-hand side then costs one series in place of S's
+  // interpolation and the model's B: the five-link biped's mass matrix at the reference. For
+  // SimulateWalkers (the simulator, the sweeps and Monte Carlo of analysis.cc); the verdict's
+  // re-integration and the return map keep the exact law. Not with impact feedback (its gain is
+  // separate), nor without feedback or a cost-to-go.
+  void FitLaw(double tolerance);
   // Intervals of the tape whose gain is fitted, and the largest degree used (for tests).
   int fitted_intervals() const;
   int largest_fitted_degree() const;

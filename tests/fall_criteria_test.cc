@@ -109,9 +109,9 @@ TEST(FallCriteriaTest, FootAboveTheGroundAtTheCrossingStrikesOnTheGuard) {
 }
 
 TEST(FallCriteriaTest, TheImpactStateIsAnIntegratedOneNotTheInterpolants) {
-  // The impact is located on the step's interpolant first, but the state returned must be a DOPRI5
-  // sub-step from the last accepted step to the impact's time: replay the integrator's steps (a
-  // step without kinks takes the plain integrator's), and the sub-step reproduces x_end to the bit.
+  // The impact's state must be a DOPRI5 sub-step from the last accepted step to the impact's time,
+  // not the step's interpolant there: replay the integrator's steps (a step without kinks takes the
+  // plain integrator's), and the sub-step reproduces x_end to the bit.
   const CompassGait model = test_support::DefaultCompassGait();
   StepOptions options;
   options.ode = OdeOptions{1e-8, 1e-8, 1e-3, 0.02, 100000};

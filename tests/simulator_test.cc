@@ -369,7 +369,7 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
       SCOPED_TRACE(Name(index));
       const TrackingController exact(model, tape, R, index);
       TrackingController fitted(model, tape, R, index);
-      fitted.FitLaw();
+      fitted.FitLaw(1e-10);  // SimulateWalkers' at the default integration tolerance
       // Every interval of these tapes fits, within the degrees tried.
       EXPECT_EQ(fitted.fitted_intervals(), tape.size() - 1);
       EXPECT_LE(fitted.largest_fitted_degree(), 16);
@@ -388,7 +388,8 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
           const double t = tau - tau0;
           exact.LawInto(tau0, t, x, &w_exact, u_exact);
           fitted.LawInto(tau0, t, x, &w_fitted, u_fitted);
-          // The feedback's size: |u* - u| before any clip, from the exact gain.
+          // The feedback's size, |u - u*| from the exact law (after its clip: a clipped entry only
+          // loosens the bound).
           const double tau_x = exact.TapeTime(tau0, t, x, &w_exact);
           const Eigen::VectorXd feedback = exact.Input(tau_x, x) - tape.Input(tau_x);
           const double bound = 1e-10 * (1.0 + feedback.cwiseAbs().maxCoeff()) * x.size();
@@ -397,6 +398,14 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
         }
       }
       EXPECT_GT(largest, 0.0);  // the series is in use (it is not the exact gain to the bit)
+      // The tolerance is the one asked for: near rounding, some intervals keep the exact gain.
+      TrackingController tight(model, tape, R, index);
+      tight.FitLaw(1e-15);
+      EXPECT_LT(tight.fitted_intervals(), fitted.fitted_intervals());
+      // Nothing to fit without feedback.
+      TrackingController open_loop(model, tape, R, index, false);
+      open_loop.FitLaw(1e-10);
+      EXPECT_EQ(open_loop.fitted_intervals(), 0);
     }
   }
 }
