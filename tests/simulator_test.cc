@@ -266,6 +266,24 @@ double LargestPhaseSearchDifference(const Tape& tape, const HybridModel& model) 
 
 // The phase search of the simulator's hot path finds the same tape time as the solver's, to
 // rounding, over the whole tape, and clamps at its ends.
+// The interval search's hint only saves the bisection: any hint, right, wrong or out of range,
+// gives the interval that bisection gives, at the ends' clamps and on the knots too.
+TEST(SimulatorTest, AnIntervalHintNeverChangesTheInterval) {
+  const std::vector<double> knots{0.0, 0.1, 0.25, 0.3, 0.7};
+  const int last = static_cast<int>(knots.size()) - 2;
+  for (const double value : {-1.0, 0.0, 0.05, 0.1, 0.2, 0.25, 0.299, 0.3, 0.5, 0.7, 0.8}) {
+    // Bisection's answer written out: the last knot at or below the value, clamped to [0, last].
+    int expected = 0;
+    for (int i = 0; i <= last; ++i) {
+      if (knots[i] <= value) expected = i;
+    }
+    for (const int hint : {-7, -1, 0, 1, 2, 3, 4, 5, 100}) {
+      EXPECT_EQ(IntervalOf(knots, value, hint), expected) << "value " << value << " hint " << hint;
+    }
+  }
+  EXPECT_EQ(IntervalOf({0.0}, 0.5, 0), 0);  // a single knot: interval 0, as Tape::Interval says
+}
+
 TEST(SimulatorTest, NewtonPhaseSearchFindsTheSameTimeAsRegulaFalsi) {
   const LoadedResult loaded = LoadResult(
       ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_survival.result.json")));
