@@ -69,23 +69,22 @@ void TrackingController::FitLaw(double tolerance) {
   const std::vector<double>& knots = tape_.t;
   const Eigen::Index size = model_.num_inputs() * model_.num_states();
   Workspace w = MakeWorkspace();
-  std::vector<double> values, coefficients;
+  std::vector<double> values;
   Eigen::VectorXd exact(size), scale(size);
-  for (std::size_t i = 0; i + 1 < knots.size(); ++i) {
+  for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
     FittedInterval interval;
-    interval.lo = knots[i];
-    interval.hi = knots[i + 1];
-    const double middle = 0.5 * (interval.lo + interval.hi), half = 0.5 * (interval.hi - interval.lo);
+    const double middle = 0.5 * (knots[i] + knots[i + 1]), half = 0.5 * (knots[i + 1] - knots[i]);
     for (const int degree : {4, 6, 8, 10, 12, 16}) {
       // The terms at the Chebyshev points of the first kind, and the series through them.
       const int n = degree + 1;
       values.assign(static_cast<std::size_t>(n * size), 0.0);
       for (int j = 0; j < n; ++j) ExactGainInto(middle + half * std::cos(std::numbers::pi * (j + 0.5) / n), &w, &values[j * size]);
-      coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
+      interval.degree = degree;
+      interval.coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
       for (int k = 0; k < n; ++k) {
         for (int j = 0; j < n; ++j) {
           const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(std::numbers::pi * k * (j + 0.5) / n);
-          for (Eigen::Index l = 0; l < size; ++l) coefficients[k * size + l] += weight * values[j * size + l];
+          for (Eigen::Index l = 0; l < size; ++l) interval.coefficients[k * size + l] += weight * values[j * size + l];
         }
       }
       scale.setZero();
@@ -94,13 +93,11 @@ void TrackingController::FitLaw(double tolerance) {
       }
       const double absolute = 1e-3 * tolerance * scale.maxCoeff();
       // Checked at the points between the nodes, the interval's ends included.
-      interval.degree = degree;
-      interval.coefficients = coefficients;
       bool fits = true;
       for (int j = 0; j <= degree + 1 && fits; ++j) {
         const double v = middle + half * std::cos(std::numbers::pi * j / (degree + 1));
         ExactGainInto(v, &w, exact.data());
-        EvaluateFitted(interval, v, &w);
+        EvaluateFitted(interval, i, v, &w);
         for (Eigen::Index l = 0; l < size && fits; ++l) {
           fits = std::fabs(w.terms[l] - exact[l]) <= tolerance * scale[l] + absolute;
         }
@@ -113,10 +110,11 @@ void TrackingController::FitLaw(double tolerance) {
   }
 }
 
-void TrackingController::EvaluateFitted(const FittedInterval& f, double v, Workspace* w) const {
+void TrackingController::EvaluateFitted(const FittedInterval& f, int i, double v, Workspace* w) const {
   // Clenshaw's recurrence, four entries at a time in registers (the coefficients are stored degree
   // by degree, so that a block's four are adjacent: two vector operations each).
-  const double s = (2 * v - f.lo - f.hi) / (f.hi - f.lo), two_s = 2 * s;
+  const double lo = tape_.t[i], hi = tape_.t[i + 1];
+  const double s = (2 * v - lo - hi) / (hi - lo), two_s = 2 * s;
   const int n = f.degree + 1, size = static_cast<int>(f.coefficients.size()) / n;
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
@@ -156,7 +154,7 @@ void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x
     return;
   }
   w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
-  EvaluateFitted(fitted_[i], tau, w);
+  EvaluateFitted(fitted_[i], i, tau, w);
   const Eigen::Index nx = x.size(), nu = w->u_ref.size();
   const double* gain = w->terms.data();
   u.resize(nu);

@@ -138,14 +138,14 @@ class TrackingController {
   // u clipped to the model's limits; `demand` grows to the largest |u| before the clip.
   void Clip(Eigen::VectorXd& u, double* demand) const;
 
-  // One tape interval's fitted gain: Chebyshev coefficients in s = (2 tau - lo - hi) / (hi - lo),
-  // degree by degree (nu nx each); none where no series fitted.
+  // One tape interval's fitted gain: Chebyshev coefficients in s = (2 tau - t_i - t_i+1) /
+  // (t_i+1 - t_i), degree by degree (nu nx each); none where no series fitted.
   struct FittedInterval {
-    double lo = 0.0, hi = 0.0;
     int degree = -1;
     std::vector<double> coefficients;
   };
-  void EvaluateFitted(const FittedInterval& f, double v, Workspace* work) const;  // into work->terms
+  // The series of tape interval i at tape time tau, into work->terms.
+  void EvaluateFitted(const FittedInterval& f, int i, double tau, Workspace* work) const;
 
   const HybridModel& model_;
   const Tape& tape_;
