@@ -4,6 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
 
@@ -184,6 +188,28 @@ class NlpAdapter : public Ipopt::TNLP {
   int iterations_ = 0;
 };
 
+// MUMPS allocates its workspace afresh for each factorisation. The five-link biped's is larger
+// than glibc's largest adaptive mmap threshold (32 MiB), so each factorisation mapped new pages
+// that the kernel zeroed and faulted in: 30 % of that solve (BENCHMARKS, "MUMPS's workspace in the
+// heap"). Blocks up to 1 GiB now come from the heap and stay there during a solve; the solve hands
+// them back at its end (malloc_trim). Process-wide and set once; iterates are unchanged.
+void KeepLargeBlocksInTheHeap() {
+#ifdef __GLIBC__
+  static const bool done = [] {
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    return true;
+  }();
+  (void)done;
+#endif
+}
+
+void ReturnFreeHeapToTheSystem() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
 }  // namespace
 
 std::string IpoptStatusName(int status) {
@@ -216,8 +242,10 @@ std::string IterationLine(const IterationProgress& p) {
   return text;
 }
 
-IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
-                      const ProgressCallback& progress, const Multipliers& warm) {
+namespace {
+
+IpoptOutcome SolveOnce(NlpProblem& problem, const IpoptOptions& options, const ProgressCallback& progress,
+                       const Multipliers& warm) {
   const bool use_warm = warm.constraints.size() == problem.num_constraints() &&
                         warm.lower_bounds.size() == problem.num_variables() &&
                         warm.upper_bounds.size() == problem.num_variables();
@@ -291,6 +319,16 @@ IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
   outcome.x = adapter->solution().size() ? adapter->solution() : problem.initial();
   outcome.objective = adapter->objective();
   outcome.multipliers = adapter->multipliers();
+  return outcome;
+}
+
+}  // namespace
+
+IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
+                      const ProgressCallback& progress, const Multipliers& warm) {
+  KeepLargeBlocksInTheHeap();
+  IpoptOutcome outcome = SolveOnce(problem, options, progress, warm);  // Ipopt and MUMPS freed here
+  ReturnFreeHeapToTheSystem();
   return outcome;
 }
 
