@@ -5,8 +5,8 @@
 # re-checks each (a solve that is not `solved` makes no row and fails the script), and walks each
 # with LQR tracking and torque limits on random stairs; then refines the robust cycle to N = 60
 # and N = 80 (warm starts from the coarser result, max_duration_ratio 2) and re-checks those.
-# Prints markdown tables. The N = 40 solves take minutes each on 2 cores (864 s for the robust one
-# under heavy load); the refinements about a minute each.
+# Prints markdown tables. The N = 40 solves take one to two minutes each (103 s wall for the robust one,
+# BENCHMARKS.md "MUMPS's workspace in the heap"); the refinements 15-20 s each.
 #   scripts/reproduce-five-link.sh [STEPS] [WALKERS]    (defaults 1000 and 20)
 set -euo pipefail
 cd "$(dirname "$0")/.."
