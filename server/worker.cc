@@ -16,24 +16,13 @@
 
 #include "common/input_error.h"
 #include "common/json_reader.h"
+#include "common/sanitizers.h"
 #include "common/version.h"
 #include "server/store/open_job_store.h"
 #include "server/store_health.h"
 #include "server/sweep.h"
 #include "solver/problem.h"
 #include "solver/run.h"
-
-// gcc says __SANITIZE_ADDRESS__; clang 14 only answers __has_feature.
-#if defined(__SANITIZE_ADDRESS__)
-#define RLC_UNDER_ADDRESS_SANITIZER 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define RLC_UNDER_ADDRESS_SANITIZER 1
-#endif
-#endif
-#ifndef RLC_UNDER_ADDRESS_SANITIZER
-#define RLC_UNDER_ADDRESS_SANITIZER 0
-#endif
 
 namespace rlc {
 namespace {

@@ -190,9 +190,10 @@ class NlpAdapter : public Ipopt::TNLP {
 
 // MUMPS allocates its workspace afresh for each factorisation. The five-link biped's is larger
 // than glibc's largest adaptive mmap threshold (32 MiB), so each factorisation mapped new pages
-// that the kernel zeroed and faulted in: 30 % of that solve (BENCHMARKS, "MUMPS's workspace in the
-// heap"). Blocks up to 1 GiB now come from the heap and stay there during a solve; the solve hands
-// them back at its end (malloc_trim). Process-wide and set once; iterates are unchanged.
+// that the kernel zeroed and faulted in: a third of that solve's time (BENCHMARKS, "MUMPS's
+// workspace in the heap"). Blocks up to 1 GiB now come from the heap and stay there during a
+// solve; the solve hands them back at its end (malloc_trim). Process-wide and set once; the
+// iterates are unchanged.
 void KeepLargeBlocksInTheHeap() {
 #ifdef __GLIBC__
   static const bool done = [] {

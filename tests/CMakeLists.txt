@@ -74,6 +74,7 @@ if(RLC_WITH_POSTGRESQL)
     PostgreSQL::PostgreSQL Threads::Threads)
   add_dependencies(service_test rlc)
   target_compile_definitions(service_test PRIVATE RLC_BINARY="$<TARGET_FILE:rlc>")
+  target_include_directories(service_test PRIVATE ${PROJECT_SOURCE_DIR})  # common/sanitizers.h
 endif()
 rlc_add_test(slip_test LIBS rlc_solver)
 

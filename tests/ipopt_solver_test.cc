@@ -12,6 +12,7 @@
 #include <malloc.h>
 #endif
 
+#include "common/sanitizers.h"
 #include "solver/ipopt_solver.h"
 #include "solver/nlp.h"
 
@@ -36,14 +37,15 @@ class Paraboloid final : public NlpBlock {
 
 IpoptOutcome SolveParaboloid() {
   NlpProblem nlp;
-  const VariableSet x = nlp.AddVariables("x", 2, Eigen::Vector2d::Constant(-10.0), Eigen::Vector2d::Constant(10.0), 1.0);
+  const VariableSet x =
+      nlp.AddVariables("x", 2, Eigen::Vector2d::Constant(-10.0), Eigen::Vector2d::Constant(10.0), 1.0);
   nlp.AddCost(std::make_unique<Paraboloid>(std::vector<int>{x.offset, x.offset + 1}), 1.0);
   nlp.Finalize();
   return SolveNlp(nlp, IpoptOptions{}, [](const IterationProgress&) { return true; }, Multipliers{});
 }
 
 TEST(IpoptSolverTest, LargeBlocksStayInTheHeapDuringASolveAndGoBackToTheSystemAfterIt) {
-#if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__)
+#if !defined(__GLIBC__) || RLC_UNDER_ADDRESS_SANITIZER
   GTEST_SKIP() << "glibc's allocator only (AddressSanitizer replaces it)";
 #else
   const IpoptOutcome first = SolveParaboloid();

@@ -43,6 +43,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "common/sanitizers.h"
 #include "postgres_support.h"
 #include "service_support.h"
 
@@ -1774,7 +1775,7 @@ std::string LimitLine(pid_t pid, const std::string& name) {
 // The supervisor's per-solve limits are set on the process that runs the job: CPU seconds and
 // address space (the latter not under AddressSanitizer, whose shadow memory needs more).
 TEST(ServiceSlowTest, TheJobProcessRunsUnderTheCpuAndMemoryLimits) {
-#if defined(__SANITIZE_ADDRESS__)
+#if RLC_UNDER_ADDRESS_SANITIZER
   GTEST_SKIP() << "RLIMIT_AS is not set under AddressSanitizer";
 #endif
   TempDir dir;
