@@ -63,58 +63,67 @@ void TrackingController::ExactGainInto(double tau, Workspace* w, double* out) co
   Eigen::Map<Eigen::MatrixXd>(out, w->u_ref.size(), w->x_ref.size()) = R_inverse_ * (w->B.transpose() * w->S);
 }
 
+TrackingController::FittedInterval TrackingController::FitSeries(double lo, double hi, int size, double tolerance,
+                                                                const std::function<void(double, double*)>& exact) {
+  const double middle = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+  std::vector<double> values, at(size), fitted(size), scale(size);
+  FittedInterval f;
+  for (const int degree : {4, 6, 8, 10, 12, 16}) {
+    // The function at the Chebyshev points of the first kind, and the series through them.
+    const int n = degree + 1;
+    values.assign(static_cast<std::size_t>(n * size), 0.0);
+    for (int j = 0; j < n; ++j) exact(middle + half * std::cos(std::numbers::pi * (j + 0.5) / n), &values[j * size]);
+    f.degree = degree;
+    f.coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
+    for (int k = 0; k < n; ++k) {
+      for (int j = 0; j < n; ++j) {
+        const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(std::numbers::pi * k * (j + 0.5) / n);
+        for (int l = 0; l < size; ++l) f.coefficients[k * size + l] += weight * values[j * size + l];
+      }
+    }
+    std::fill(scale.begin(), scale.end(), 0.0);
+    for (int j = 0; j < n; ++j) {
+      for (int l = 0; l < size; ++l) scale[l] = std::max(scale[l], std::fabs(values[j * size + l]));
+    }
+    const double absolute = 1e-3 * tolerance * *std::max_element(scale.begin(), scale.end());
+    // Checked at the points between the nodes, the interval's ends included.
+    bool fits = true;
+    for (int j = 0; j <= degree + 1 && fits; ++j) {
+      const double y = middle + half * std::cos(std::numbers::pi * j / (degree + 1));
+      exact(y, at.data());
+      SeriesInto(f, (2 * y - lo - hi) / (hi - lo), fitted.data());
+      for (int l = 0; l < size && fits; ++l) fits = std::fabs(fitted[l] - at[l]) <= tolerance * scale[l] + absolute;
+    }
+    if (fits) return f;
+  }
+  return {};
+}
+
 void TrackingController::FitLaw(double tolerance) {
   fitted_.clear();
+  phase_fitted_.clear();
   if (!feedback_ || !impact_gains_.empty() || tape_.size() < 2 || !tape_.has_cost_to_go()) return;
   const std::vector<double>& knots = tape_.t;
-  const Eigen::Index size = model_.num_inputs() * model_.num_states();
+  const int size = model_.num_inputs() * model_.num_states();
   Workspace w = MakeWorkspace();
-  std::vector<double> values;
-  Eigen::VectorXd exact(size), scale(size);
   for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
-    FittedInterval interval;
-    const double middle = 0.5 * (knots[i] + knots[i + 1]), half = 0.5 * (knots[i + 1] - knots[i]);
-    for (const int degree : {4, 6, 8, 10, 12, 16}) {
-      // The terms at the Chebyshev points of the first kind, and the series through them.
-      const int n = degree + 1;
-      values.assign(static_cast<std::size_t>(n * size), 0.0);
-      for (int j = 0; j < n; ++j) ExactGainInto(middle + half * std::cos(std::numbers::pi * (j + 0.5) / n), &w, &values[j * size]);
-      interval.degree = degree;
-      interval.coefficients.assign(static_cast<std::size_t>(n * size), 0.0);
-      for (int k = 0; k < n; ++k) {
-        for (int j = 0; j < n; ++j) {
-          const double weight = (k == 0 ? 1.0 : 2.0) / n * std::cos(std::numbers::pi * k * (j + 0.5) / n);
-          for (Eigen::Index l = 0; l < size; ++l) interval.coefficients[k * size + l] += weight * values[j * size + l];
-        }
-      }
-      scale.setZero();
-      for (int j = 0; j < n; ++j) {
-        for (Eigen::Index l = 0; l < size; ++l) scale[l] = std::max(scale[l], std::fabs(values[j * size + l]));
-      }
-      const double absolute = 1e-3 * tolerance * scale.maxCoeff();
-      // Checked at the points between the nodes, the interval's ends included.
-      bool fits = true;
-      for (int j = 0; j <= degree + 1 && fits; ++j) {
-        const double v = middle + half * std::cos(std::numbers::pi * j / (degree + 1));
-        ExactGainInto(v, &w, exact.data());
-        EvaluateFitted(interval, i, v, &w);
-        for (Eigen::Index l = 0; l < size && fits; ++l) {
-          fits = std::fabs(w.terms[l] - exact[l]) <= tolerance * scale[l] + absolute;
-        }
-      }
-      if (fits) break;
-      interval.degree = -1;
-      interval.coefficients.clear();
-    }
-    fitted_.push_back(std::move(interval));
+    fitted_.push_back(FitSeries(knots[i], knots[i + 1], size, tolerance,
+                                [&](double tau, double* out) { ExactGainInto(tau, &w, out); }));
+  }
+  const std::vector<double>& phases = tape_.phases();
+  if (index_ != TrackingIndex::kPhase || phases.size() != knots.size()) return;
+  for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
+    const double h = knots[i + 1] - knots[i];
+    phase_fitted_.push_back(FitSeries(phases[i], phases[i + 1], 1, 1e-2 * tolerance, [&](double phase, double* s) {
+      *s = (tape_.TimeOfPhaseByNewton(model_, phase, &w.phase_state) - knots[i]) / h;
+    }));
   }
 }
 
-void TrackingController::EvaluateFitted(const FittedInterval& f, int i, double v, Workspace* w) const {
+void TrackingController::SeriesInto(const FittedInterval& f, double v, double* out) {
   // Clenshaw's recurrence, four entries at a time in registers (the coefficients are stored degree
   // by degree, so that a block's four are adjacent: two vector operations each).
-  const double lo = tape_.t[i], hi = tape_.t[i + 1];
-  const double s = (2 * v - lo - hi) / (hi - lo), two_s = 2 * s;
+  const double two_v = 2 * v;
   const int n = f.degree + 1, size = static_cast<int>(f.coefficients.size()) / n;
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
@@ -123,20 +132,36 @@ void TrackingController::EvaluateFitted(const FittedInterval& f, int i, double v
     for (int k = n - 1; k >= 1; --k) {
       const double* ck = c + k * size + l0;
       for (int r = 0; r < width; ++r) {
-        const double b0 = two_s * b1[r] - b2[r] + ck[r];
+        const double b0 = two_v * b1[r] - b2[r] + ck[r];
         b2[r] = b1[r];
         b1[r] = b0;
       }
     }
-    for (int r = 0; r < width; ++r) w->terms[l0 + r] = s * b1[r] - b2[r] + c[l0 + r];
+    for (int r = 0; r < width; ++r) out[l0 + r] = v * b1[r] - b2[r] + c[l0 + r];
   };
   int l0 = 0;
   for (; l0 + kBlock <= size; l0 += kBlock) block(l0, std::integral_constant<int, kBlock>());
   for (; l0 < size; ++l0) block(l0, std::integral_constant<int, 1>());
 }
 
+bool TrackingController::FittedPhasePoint(double phase, Workspace* w, int* i, double* s) const {
+  const std::vector<double>& phases = tape_.phases();
+  if (phase_fitted_.empty() || !(phase > phases.front() && phase < phases.back())) return false;
+  *i = IntervalOf(phases, phase, w->interval);
+  const FittedInterval& f = phase_fitted_[*i];
+  if (f.degree < 0) return false;
+  SeriesInto(f, (2 * phase - phases[*i] - phases[*i + 1]) / (phases[*i + 1] - phases[*i]), s);
+  *s = std::clamp(*s, 0.0, 1.0);
+  return true;
+}
+
 int TrackingController::fitted_intervals() const {
   return static_cast<int>(std::count_if(fitted_.begin(), fitted_.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
+}
+
+int TrackingController::phase_fitted_intervals() const {
+  return static_cast<int>(
+      std::count_if(phase_fitted_.begin(), phase_fitted_.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
 }
 
 int TrackingController::largest_fitted_degree() const {
@@ -147,14 +172,24 @@ int TrackingController::largest_fitted_degree() const {
 
 void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
                                  double* demand) const {
-  const double tau = TapeTime(tau0, t, x, w);
-  const int i = fitted_.empty() ? -1 : tape_.Interval(tau, w->interval);
-  if (i < 0 || fitted_[i].degree < 0 || !(tau > tape_.start() && tau < tape_.end())) {
-    InputInto(tau, x, w, u, demand);
-    return;
+  int i = -1;
+  double s = 0.0;
+  if (index_ == TrackingIndex::kPhase && FittedPhasePoint(model_.Phase(x), w, &i, &s) && fitted_[i].degree >= 0) {
+    // The tape point from the phase's fitted inverse: no search, and no tape time.
+    w->interval = i;
+    tape_.ReferenceInInterval(i, s, &w->u_ref, &w->x_ref);
+    SeriesInto(fitted_[i], 2 * s - 1, w->terms.data());
+  } else {
+    const double tau = TapeTime(tau0, t, x, w);
+    i = fitted_.empty() ? -1 : tape_.Interval(tau, w->interval);
+    if (i < 0 || fitted_[i].degree < 0 || !(tau > tape_.start() && tau < tape_.end())) {
+      InputInto(tau, x, w, u, demand);
+      return;
+    }
+    w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
+    const double lo = tape_.t[i], hi = tape_.t[i + 1];
+    SeriesInto(fitted_[i], (2 * tau - lo - hi) / (hi - lo), w->terms.data());
   }
-  w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
-  EvaluateFitted(fitted_[i], i, tau, w);
   const Eigen::Index nx = x.size(), nu = w->u_ref.size();
   const double* gain = w->terms.data();
   u.resize(nu);

@@ -10,6 +10,7 @@
 // the thread count.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -116,10 +117,18 @@ class TrackingController {
   // SimulateWalkers (the simulator, the sweeps and Monte Carlo of analysis.cc); the verdict's
   // re-integration and the return map keep the exact law. Not with impact feedback (its gain is
   // separate), nor without feedback or a cost-to-go.
+  //
+  // With the phase index it also fits, on each interval, the inverse of the tape's phase: the
+  // interval's coordinate s = (tau - t_i) / h_i as a series in the phase, to a hundredth of the
+  // gain's tolerance (an error in the tape time moves u* and x* at their rates: the survival
+  // cycle's bang-bang u* by up to 3,000 N m/s). Where it and the gain fit, a right-hand side then
+  // needs no phase search, and takes the reference at s.
   void FitLaw(double tolerance);
-  // Intervals of the tape whose gain is fitted, and the largest degree used (for tests).
+  // Intervals of the tape whose gain is fitted, and the largest degree used; intervals whose phase
+  // inverse is fitted (for tests).
   int fitted_intervals() const;
   int largest_fitted_degree() const;
+  int phase_fitted_intervals() const;
   // Tape time to track at step time t, for a step that began at tape time tau0.
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const;
   double TapeTime(double tau0, double t, const Eigen::VectorXd& x) const;
@@ -138,14 +147,23 @@ class TrackingController {
   // u clipped to the model's limits; `demand` grows to the largest |u| before the clip.
   void Clip(Eigen::VectorXd& u, double* demand) const;
 
-  // One tape interval's fitted gain: Chebyshev coefficients in s = (2 tau - t_i - t_i+1) /
-  // (t_i+1 - t_i), degree by degree (nu nx each); none where no series fitted.
+  // A function fitted on one tape interval: Chebyshev coefficients in v = (2 y - lo - hi) /
+  // (hi - lo) of its argument y in [lo, hi], degree by degree (all of its entries each); degree -1
+  // where no series fitted.
   struct FittedInterval {
     int degree = -1;
     std::vector<double> coefficients;
   };
-  // The series of tape interval i at tape time tau, into work->terms.
-  void EvaluateFitted(const FittedInterval& f, int i, double tau, Workspace* work) const;
+  // The series of `exact` (`size` entries) on [lo, hi] of the lowest degree of 4, 6, 8, 10, 12 and
+  // 16 within `tolerance` of each entry's size (plus 1e-3 of that of the largest), checked between
+  // the nodes and at both ends; none if no degree fits.
+  static FittedInterval FitSeries(double lo, double hi, int size, double tolerance,
+                                  const std::function<void(double, double*)>& exact);
+  // The series at v in [-1, 1] into out (its entries).
+  static void SeriesInto(const FittedInterval& f, double v, double* out);
+  // The interval i and its coordinate s of the tape point whose phase is `phase`, from the fitted
+  // inverse; false where none is fitted (or the phase is outside the tape).
+  bool FittedPhasePoint(double phase, Workspace* work, int* i, double* s) const;
 
   const HybridModel& model_;
   const Tape& tape_;
@@ -153,7 +171,8 @@ class TrackingController {
   TrackingIndex index_;
   bool feedback_;
   std::vector<Eigen::MatrixXd> impact_gains_;
-  std::vector<FittedInterval> fitted_;  // empty until FitLaw
+  std::vector<FittedInterval> fitted_;        // the gain, by tape time; empty until FitLaw
+  std::vector<FittedInterval> phase_fitted_;  // s by phase (the phase index); empty until FitLaw
 };
 
 // One tracked step from the post-impact state x on terrain h: the step's tape time starts at the

@@ -88,22 +88,27 @@ int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* st
     if (cost_to_go) *cost_to_go = front ? S.front() : S.back();
     return i;
   }
-  if (input) {
-    const double s = (time - t[i]) / (t[i + 1] - t[i]);
-    input->resize(u[i].size());
-    for (Eigen::Index k = 0; k < input->size(); ++k) (*input)[k] = (1 - s) * u[i][k] + s * u[i + 1][k];
-  }
   const double h = t[i + 1] - t[i];
-  const HermiteWeights w = Weights((time - t[i]) / h, h);
-  if (state) {
-    state->resize(x[i].size());
-    HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), state->data());
-  }
+  const double s = (time - t[i]) / h;
+  ReferenceInInterval(i, s, input, state);
   if (cost_to_go) {
+    const HermiteWeights w = Weights(s, h);
     cost_to_go->resize(S[i].rows(), S[i].cols());
     HermiteInto(w, S[i].data(), Sdot[i].data(), S[i + 1].data(), Sdot[i + 1].data(), S[i].size(), cost_to_go->data());
   }
   return i;
+}
+
+void Tape::ReferenceInInterval(int i, double s, Eigen::VectorXd* input, Eigen::VectorXd* state) const {
+  if (input) {
+    input->resize(u[i].size());
+    for (Eigen::Index k = 0; k < input->size(); ++k) (*input)[k] = (1 - s) * u[i][k] + s * u[i + 1][k];
+  }
+  if (state) {
+    const HermiteWeights w = Weights(s, t[i + 1] - t[i]);
+    state->resize(x[i].size());
+    HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), state->data());
+  }
 }
 
 void Tape::StateInInterval(int i, double time, Eigen::VectorXd* out) const {

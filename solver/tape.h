@@ -39,6 +39,9 @@ class Tape {
   // every right-hand side); null pointers are skipped. Returns Interval(time, hint).
   int ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state, Eigen::MatrixXd* cost_to_go,
                     int hint = -1) const;
+  // The input and state at s = (time - t_i) / (t_i+1 - t_i) of interval i (0 <= i < size() - 1): what
+  // ReferenceInto computes inside the tape, for a caller that has s already (the phase index).
+  void ReferenceInInterval(int i, double s, Eigen::VectorXd* input, Eigen::VectorXd* state) const;
 
   // Caches Phase(x) at every knot; throws std::runtime_error unless it strictly increases.
   void ComputePhases(const HybridModel& model);

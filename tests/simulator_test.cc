@@ -369,12 +369,15 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
     }
     EXPECT_EQ(inside, 0);
     // The step crosses most of the tape's knots, each at a step's end (the time index exactly).
-    if (index == TrackingIndex::kTime) EXPECT_GT(ends, 20);
+    if (index == TrackingIndex::kTime) {
+      EXPECT_GT(ends, 20);
+    }
   }
 }
 
-// FitLaw's series against the exact gain: the fitted law and the exact one (an unfitted
-// controller) at states off the tape, at points between and on the knots, for both indices.
+// FitLaw's series against the exact gain (and, for the phase index, against the phase search):
+// the fitted law and the exact one (an unfitted controller) at states off the tape, at points
+// between and on the knots, for both indices.
 TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
   for (const char* file : {"tests/data/reference_outcomes/compass_gait_survival.result.json",
                            "tests/data/reference_outcomes/five_link_biped_stairs.result.json"}) {
@@ -392,6 +395,14 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
       EXPECT_EQ(fitted.fitted_intervals(), tape.size() - 1);
       EXPECT_LE(fitted.largest_fitted_degree(), 16);
       EXPECT_GE(fitted.largest_fitted_degree(), 4);
+      // The phase index also has the phase's inverse fitted, on nearly every interval (the
+      // survival cycle's 34 of 34, the five-link biped's 39 of 40), so that its law below mostly
+      // runs without a phase search.
+      if (index == TrackingIndex::kPhase) {
+        EXPECT_GE(10 * fitted.phase_fitted_intervals(), 9 * (tape.size() - 1));
+      } else {
+        EXPECT_EQ(fitted.phase_fitted_intervals(), 0);
+      }
       TrackingController::Workspace w_exact = exact.MakeWorkspace(), w_fitted = fitted.MakeWorkspace();
       Eigen::VectorXd u_exact(model.num_inputs()), u_fitted(model.num_inputs());
       double largest = 0.0;
@@ -420,6 +431,9 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
       TrackingController tight(model, tape, R, index);
       tight.FitLaw(1e-15);
       EXPECT_LT(tight.fitted_intervals(), fitted.fitted_intervals());
+      if (index == TrackingIndex::kPhase) {
+        EXPECT_LT(tight.phase_fitted_intervals(), fitted.phase_fitted_intervals());
+      }
       // Nothing to fit without feedback.
       TrackingController open_loop(model, tape, R, index, false);
       open_loop.FitLaw(1e-10);
