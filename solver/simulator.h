@@ -102,7 +102,8 @@ class TrackingController {
                  double* demand = nullptr) const;
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
   // The input at step time t of a step that began at tape time tau0: InputInto at TapeTime, with
-  // the gain from FitLaw's series where it has run.
+  // the gain from FitLaw's series where it has run (and, for the phase index, the tape point of the
+  // state's phase from the fitted inverse, without a search).
   void LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
                double* demand = nullptr) const;
   // Fits the feedback gain R^-1 B' S, a function of the tape time alone (B is taken at the tape's
