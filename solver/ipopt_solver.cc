@@ -196,11 +196,10 @@ class NlpAdapter : public Ipopt::TNLP {
 // iterates are unchanged.
 void KeepLargeBlocksInTheHeap() {
 #ifdef __GLIBC__
-  static const bool done = [] {
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    return true;
-  }();
+  // The mallopt(3) manual gives 32 MiB as the threshold's limit on 64-bit systems (Debian 12's
+  // glibc 2.36 takes 1 GiB); a glibc that refuses it keeps its trim threshold too, since setting
+  // that alone would turn the adaptive mmap threshold off.
+  static const bool done = mallopt(M_MMAP_THRESHOLD, 1 << 30) == 1 && mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
   (void)done;
 #endif
 }
@@ -328,9 +327,10 @@ IpoptOutcome SolveOnce(NlpProblem& problem, const IpoptOptions& options, const P
 IpoptOutcome SolveNlp(NlpProblem& problem, const IpoptOptions& options,
                       const ProgressCallback& progress, const Multipliers& warm) {
   KeepLargeBlocksInTheHeap();
-  IpoptOutcome outcome = SolveOnce(problem, options, progress, warm);  // Ipopt and MUMPS freed here
-  ReturnFreeHeapToTheSystem();
-  return outcome;
+  struct TrimOnExit {
+    ~TrimOnExit() { ReturnFreeHeapToTheSystem(); }
+  } trim;  // also when the solve throws
+  return SolveOnce(problem, options, progress, warm);  // Ipopt and MUMPS are freed inside
 }
 
 }  // namespace rlc

@@ -174,7 +174,7 @@ void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x
                                  double* demand) const {
   int i = -1;
   double s = 0.0;
-  if (index_ == TrackingIndex::kPhase && FittedPhasePoint(model_.Phase(x), w, &i, &s) && fitted_[i].degree >= 0) {
+  if (!phase_fitted_.empty() && FittedPhasePoint(model_.Phase(x), w, &i, &s) && fitted_[i].degree >= 0) {
     // The tape point from the phase's fitted inverse: no search, and no tape time.
     w->interval = i;
     tape_.ReferenceInInterval(i, s, &w->u_ref, &w->x_ref);

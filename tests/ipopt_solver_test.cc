@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -15,6 +16,15 @@
 #include "common/sanitizers.h"
 #include "solver/ipopt_solver.h"
 #include "solver/nlp.h"
+
+// glibc 2.36 (Debian 12's) or later, where a 1 GiB threshold is taken: the mallopt(3) manual gives
+// 32 MiB as the limit on 64-bit systems, which an older glibc may keep (SolveNlp then changes
+// nothing). Not under AddressSanitizer, which replaces the allocator.
+#if defined(__GLIBC__)
+#define RLC_HEAP_TEST (__GLIBC_PREREQ(2, 36) && !RLC_UNDER_ADDRESS_SANITIZER)
+#else
+#define RLC_HEAP_TEST 0
+#endif
 
 namespace rlc {
 namespace {
@@ -35,18 +45,18 @@ class Paraboloid final : public NlpBlock {
   }
 };
 
-IpoptOutcome SolveParaboloid() {
+IpoptOutcome SolveParaboloid(const IpoptOptions& options = {}) {
   NlpProblem nlp;
   const VariableSet x =
       nlp.AddVariables("x", 2, Eigen::Vector2d::Constant(-10.0), Eigen::Vector2d::Constant(10.0), 1.0);
   nlp.AddCost(std::make_unique<Paraboloid>(std::vector<int>{x.offset, x.offset + 1}), 1.0);
   nlp.Finalize();
-  return SolveNlp(nlp, IpoptOptions{}, [](const IterationProgress&) { return true; }, Multipliers{});
+  return SolveNlp(nlp, options, [](const IterationProgress&) { return true; }, Multipliers{});
 }
 
 TEST(IpoptSolverTest, LargeBlocksStayInTheHeapDuringASolveAndGoBackToTheSystemAfterIt) {
-#if !defined(__GLIBC__) || RLC_UNDER_ADDRESS_SANITIZER
-  GTEST_SKIP() << "glibc's allocator only (AddressSanitizer replaces it)";
+#if !RLC_HEAP_TEST
+  GTEST_SKIP() << "glibc 2.36 or later, without AddressSanitizer";
 #else
   const IpoptOutcome first = SolveParaboloid();
   ASSERT_TRUE(first.converged);
@@ -69,6 +79,17 @@ TEST(IpoptSolverTest, LargeBlocksStayInTheHeapDuringASolveAndGoBackToTheSystemAf
   ASSERT_TRUE(SolveParaboloid().converged);
   const struct mallinfo2 after = mallinfo2();
   EXPECT_LT(after.arena + kBlock / 2, freed.arena) << "the heap was not trimmed after the solve";
+
+  // The same when the solve throws (an option Ipopt does not know).
+  block = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(block, nullptr);
+  std::memset(block, 1, kBlock);
+  std::free(block);
+  const struct mallinfo2 freed_again = mallinfo2();
+  IpoptOptions refused;
+  refused.extra = {{"no_such_option", 1.0}};
+  EXPECT_THROW(SolveParaboloid(refused), std::invalid_argument);
+  EXPECT_LT(mallinfo2().arena + kBlock / 2, freed_again.arena) << "the heap was not trimmed after a throw";
 #endif
 }
 
