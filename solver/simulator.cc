@@ -91,7 +91,7 @@ TrackingController::FittedInterval TrackingController::FitSeries(double lo, doub
     for (int j = 0; j <= degree + 1 && fits; ++j) {
       const double y = middle + half * std::cos(std::numbers::pi * j / (degree + 1));
       exact(y, at.data());
-      SeriesInto(f, (2 * y - lo - hi) / (hi - lo), fitted.data());
+      SeriesInto(f, SeriesArgument(y, lo, hi), fitted.data());
       for (int l = 0; l < size && fits; ++l) fits = std::fabs(fitted[l] - at[l]) <= tolerance * scale[l] + absolute;
     }
     if (fits) return f;
@@ -150,19 +150,18 @@ bool TrackingController::FittedPhasePoint(double phase, Workspace* w, int* i, do
   *i = IntervalOf(phases, phase, w->interval);
   const FittedInterval& f = phase_fitted_[*i];
   if (f.degree < 0) return false;
-  SeriesInto(f, (2 * phase - phases[*i] - phases[*i + 1]) / (phases[*i + 1] - phases[*i]), s);
+  SeriesInto(f, SeriesArgument(phase, phases[*i], phases[*i + 1]), s);
   *s = std::clamp(*s, 0.0, 1.0);
   return true;
 }
 
-int TrackingController::fitted_intervals() const {
-  return static_cast<int>(std::count_if(fitted_.begin(), fitted_.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
+int TrackingController::CountFitted(const std::vector<FittedInterval>& fits) {
+  return static_cast<int>(std::count_if(fits.begin(), fits.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
 }
 
-int TrackingController::phase_fitted_intervals() const {
-  return static_cast<int>(
-      std::count_if(phase_fitted_.begin(), phase_fitted_.end(), [](const FittedInterval& f) { return f.degree >= 0; }));
-}
+int TrackingController::fitted_intervals() const { return CountFitted(fitted_); }
+
+int TrackingController::phase_fitted_intervals() const { return CountFitted(phase_fitted_); }
 
 int TrackingController::largest_fitted_degree() const {
   int degree = -1;
@@ -187,8 +186,7 @@ void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x
       return;
     }
     w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
-    const double lo = tape_.t[i], hi = tape_.t[i + 1];
-    SeriesInto(fitted_[i], (2 * tau - lo - hi) / (hi - lo), w->terms.data());
+    SeriesInto(fitted_[i], SeriesArgument(tau, tape_.t[i], tape_.t[i + 1]), w->terms.data());
   }
   const Eigen::Index nx = x.size(), nu = w->u_ref.size();
   const double* gain = w->terms.data();

@@ -160,8 +160,11 @@ class TrackingController {
   // the nodes and at both ends; none if no degree fits.
   static FittedInterval FitSeries(double lo, double hi, int size, double tolerance,
                                   const std::function<void(double, double*)>& exact);
-  // The series at v in [-1, 1] into out (its entries).
+  // The series at v in [-1, 1] into out (its entries); v of y in [lo, hi].
   static void SeriesInto(const FittedInterval& f, double v, double* out);
+  static double SeriesArgument(double y, double lo, double hi) { return (2 * y - lo - hi) / (hi - lo); }
+  // How many of `fits` have a series.
+  static int CountFitted(const std::vector<FittedInterval>& fits);
   // The interval i and its coordinate s of the tape point whose phase is `phase`, from the fitted
   // inverse; false where none is fitted (or the phase is outside the tape).
   bool FittedPhasePoint(double phase, Workspace* work, int* i, double* s) const;
