@@ -143,16 +143,44 @@ PlanarRobot::PlanarRobot(PlanarRobotDescription description)
     }
   }
   theta_terms_.resize(n_);
-  inertia_terms_.resize(n_);
   for (int j = 0; j < n_; ++j) {
     for (int c = 0; c < n_; ++c) {
       if (theta_by_q_(j, c) != 0.0) theta_terms_[j].push_back({c, theta_by_q_(j, c)});
     }
-    for (int a = 0; a < n_; ++a) {
-      for (int b = 0; b < n_; ++b) {
-        const double w = links[j].inertia * theta_by_q_(j, a) * theta_by_q_(j, b);
-        if (w != 0.0) inertia_terms_[j].push_back({a, b, w});
-      }
+  }
+  // Each body's vectors w_bj (rows j, columns along and across): its path from the root, less the
+  // stance foot's, so that what the two paths share cancels.
+  const auto path_vectors = [&](int link, const PlanarVector& at, double sign, Eigen::MatrixX2d* w) {
+    const std::vector<int>& path = path_[link];
+    for (std::size_t i = 0; i < path.size(); ++i) {
+      const PlanarVector& v = i + 1 < path.size() ? links[path[i + 1]].joint : at;
+      (*w)(path[i], 0) += sign * v.along;
+      (*w)(path[i], 1) += sign * v.across;
+    }
+  };
+  Eigen::MatrixXd alpha = Eigen::MatrixXd::Zero(n_, n_), beta = Eigen::MatrixXd::Zero(n_, n_);
+  mass_moments_.assign(n_, PlanarVector{});
+  const auto add_body = [&](int link, const PlanarVector& at, double mass) {
+    if (mass == 0.0) return;
+    Eigen::MatrixX2d w = Eigen::MatrixX2d::Zero(n_, 2);
+    path_vectors(link, at, 1.0, &w);
+    path_vectors(description_.stance_foot.link, description_.stance_foot.position, -1.0, &w);
+    alpha += mass * w * w.transpose();
+    beta += mass * (w.col(1) * w.col(0).transpose() - w.col(0) * w.col(1).transpose());
+    for (int j = 0; j < n_; ++j) {
+      mass_moments_[j].along += mass * w(j, 0);
+      mass_moments_[j].across += mass * w(j, 1);
+    }
+  };
+  for (int j = 0; j < n_; ++j) {
+    add_body(j, links[j].center_of_mass, links[j].mass);
+    for (const PlanarLink::PointMass& p : links[j].point_masses) add_body(j, p.position, p.mass);
+  }
+  theta_diagonal_.resize(n_);
+  for (int j = 0; j < n_; ++j) {
+    theta_diagonal_[j] = alpha(j, j) + links[j].inertia;
+    for (int k = j + 1; k < n_; ++k) {
+      if (alpha(j, k) != 0.0 || beta(j, k) != 0.0) link_pairs_.push_back({j, k, alpha(j, k), beta(j, k)});
     }
   }
   B_ = Eigen::MatrixXd::Zero(n_, num_inputs());
@@ -278,54 +306,58 @@ PlanarRobot::PlanarColumns<T> PlanarRobot::PositionJacobian(const Kinematics<T>&
   return J;
 }
 
-template <typename T, typename Rates>
-Eigen::Matrix<T, 2, 1> PlanarRobot::VelocityProductAcceleration(const Kinematics<T>& k, const Rates& qdot,
-                                                                int link, const PlanarVector& local) const {
-  // d^2/dt^2 of R(theta_j) v at fixed thetaddot: -thetadot_j^2 R(theta_j) v.
-  Eigen::Matrix<T, 2, 1> a;
-  a << T(0.0), T(0.0);
-  const std::vector<int>& path = path_[link];
-  for (std::size_t i = 0; i < path.size(); ++i) {
-    const int j = path[i];
-    T rate(0.0);
-    for (const CoordinateWeight& term : theta_terms_[j]) rate += qdot[term.coordinate] * term.weight;
-    const PlanarVector& v = i + 1 < path.size() ? description_.links[path[i + 1]].joint : local;
-    a -= Rotate<T>(k.s[j], k.c[j], v) * (rate * rate);
-  }
-  return a;
-}
-
 template <typename T>
 void PlanarRobot::MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, SmallVector<T>* h) const {
-  const Kinematics<T> k = Kinematic<T>(x);
-  const auto qdot = x.segment(h ? n_ : 0, h ? n_ : 0);  // read only with h
-  const PlanarRobotDescription::PointRef& foot = description_.stance_foot;
-  const PlanarColumns<T> J_foot = PositionJacobian<T>(k, foot.link, foot.position);
-  Eigen::Matrix<T, 2, 1> a_foot = Eigen::Matrix<T, 2, 1>::Zero();
-  if (h) a_foot = VelocityProductAcceleration<T>(k, qdot, foot.link, foot.position);
+  using std::cos;
+  using std::sin;
+  // The absolute angles' sines and cosines, and their rates (read only with h).
+  SmallVector<T> s(n_), c(n_), rate(h ? n_ : 0);
+  for (int j = 0; j < n_; ++j) {
+    T theta(theta_offset_[j]);
+    for (const CoordinateWeight& term : theta_terms_[j]) theta += x[term.coordinate] * term.weight;
+    s[j] = sin(theta);
+    c[j] = cos(theta);
+    if (h) {
+      rate[j] = T(0.0);
+      for (const CoordinateWeight& term : theta_terms_[j]) rate[j] += x[n_ + term.coordinate] * term.weight;
+    }
+  }
+  // M_theta and h_theta (the header's pair form).
+  SmallMatrix<T> M_theta = SmallMatrix<T>::Zero(n_, n_);
+  SmallVector<T> h_theta(h ? n_ : 0);
+  for (int j = 0; j < n_; ++j) {
+    M_theta(j, j) = T(theta_diagonal_[j]);
+    if (h) h_theta[j] = RotateDerivative<T>(s[j], c[j], mass_moments_[j])[1] * description_.gravity;
+  }
+  for (const LinkPair& pair : link_pairs_) {
+    const int j = pair.j, k = pair.k;
+    const T cos_jk = c[k] * c[j] + s[k] * s[j], sin_jk = s[k] * c[j] - c[k] * s[j];  // of theta_k - theta_j
+    const T m = cos_jk * pair.alpha + sin_jk * pair.beta;
+    M_theta(j, k) = m;
+    M_theta(k, j) = m;
+    if (h) {
+      const T t = sin_jk * pair.alpha - cos_jk * pair.beta;
+      h_theta[j] -= rate[k] * rate[k] * t;
+      h_theta[k] += rate[j] * rate[j] * t;
+    }
+  }
+  // M = W' M_theta W and h = W' h_theta, over W's nonzero entries.
+  SmallMatrix<T> M_theta_W = SmallMatrix<T>::Zero(n_, n_);
+  for (int k = 0; k < n_; ++k) {
+    for (const CoordinateWeight& term : theta_terms_[k]) {
+      for (int j = 0; j < n_; ++j) M_theta_W(j, term.coordinate) += M_theta(j, k) * term.weight;
+    }
+  }
   *M = SmallMatrix<T>::Zero(n_, n_);
   if (h) *h = SmallVector<T>::Zero(n_);
-  const auto add_body = [&](int link, const PlanarVector& at, double mass) {
-    if (mass == 0.0) return;
-    const PlanarColumns<T> J = PositionJacobian<T>(k, link, at) - J_foot;
-    // M += mass J'J, the lower triangle mirrored (J'J is symmetric to the last bit).
-    for (int j = 0; j < n_; ++j) {
-      for (int i = j; i < n_; ++i) {
-        const T w = (J(0, i) * J(0, j) + J(1, i) * J(1, j)) * T(mass);
-        (*M)(i, j) += w;
-        if (i != j) (*M)(j, i) += w;
-      }
-    }
-    if (!h) return;
-    Eigen::Matrix<T, 2, 1> a = VelocityProductAcceleration<T>(k, qdot, link, at) - a_foot;
-    a[1] += description_.gravity;
-    for (int i = 0; i < n_; ++i) (*h)[i] += (J(0, i) * a[0] + J(1, i) * a[1]) * T(mass);
-  };
   for (int j = 0; j < n_; ++j) {
-    const PlanarLink& l = description_.links[j];
-    add_body(j, l.center_of_mass, l.mass);
-    for (const PlanarLink::PointMass& p : l.point_masses) add_body(j, p.position, p.mass);
-    for (const InertiaTerm& term : inertia_terms_[j]) (*M)(term.row, term.column) += T(term.weight);
+    for (const CoordinateWeight& term : theta_terms_[j]) {
+      for (int b = 0; b <= term.coordinate; ++b) (*M)(term.coordinate, b) += M_theta_W(j, b) * term.weight;
+      if (h) (*h)[term.coordinate] += h_theta[j] * term.weight;
+    }
+  }
+  for (int a = 0; a < n_; ++a) {
+    for (int b = 0; b < a; ++b) (*M)(b, a) = (*M)(a, b);  // symmetric to the last bit
   }
 }
 

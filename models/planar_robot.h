@@ -11,9 +11,10 @@
 // relative to its parent's (`relative`, the root's absolute); the state is x = [q, qdot].
 //
 // Dynamics. During a step the stance foot is pinned: positions are taken relative to it, and the
-// mass matrix M(q), the velocity-product and gravity terms h(q, qdot) follow from each body's
-// position Jacobian (Lagrange's equations written by virtual work): M qddot + h = B u, with B from
-// the actuated joints (a joint torque acts on its link and, reversed, on the parent).
+// mass matrix M(q), the velocity-product and gravity terms h(q, qdot) follow from the bodies'
+// positions (Lagrange's equations written by virtual work, summed per pair of links: see
+// link_pairs_): M qddot + h = B u, with B from the actuated joints (a joint torque acts on its
+// link and, reversed, on the parent).
 //
 // Impact. With the stance foot's position p as extra coordinates (planar floating base,
 // q_e = [p, q]), the swing foot's velocity J_e qdot_e must vanish after a rigid, plastic impact:
@@ -193,8 +194,7 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
                                            Eigen::Matrix<T, 2, Eigen::Dynamic>>;
 
   // Kinematics at q (the first n entries of `q`, so a whole state passes): each link's absolute
-  // angle, and each body's position relative to the tree's origin with its Jacobian and
-  // velocity-product acceleration.
+  // angle's sine and cosine, and each joint's position relative to the tree's origin.
   template <typename T>
   struct Kinematics;
   // Every link's sines, cosines and joint, or those of `links` alone: each listed link's parent
@@ -205,9 +205,6 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   Eigen::Matrix<T, 2, 1> Position(const Kinematics<T>& k, int link, const PlanarVector& local) const;
   template <typename T>
   PlanarColumns<T> PositionJacobian(const Kinematics<T>& k, int link, const PlanarVector& local) const;
-  template <typename T, typename Rates>
-  Eigen::Matrix<T, 2, 1> VelocityProductAcceleration(const Kinematics<T>& k, const Rates& qdot, int link,
-                                                     const PlanarVector& local) const;
   // M(q) and, unless `h` is null, h(q, qdot), from x = [q, qdot] (q alone will do without h).
   template <typename T>
   void MassMatrixAndBias(const VectorX<T>& x, SmallMatrix<T>* M, SmallVector<T>* h) const;
@@ -219,18 +216,28 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   int n_;
   Eigen::MatrixXd theta_by_q_;  // d theta / d q (constant)
   Eigen::VectorXd theta_offset_;  // theta = theta_by_q_ q + theta_offset_
-  // The nonzero entries of theta_by_q_'s rows, and of each link's inertia I theta_by_q_' theta_by_q_
-  // in the mass matrix, in the order of the loops over all entries they replace (the same sums).
+  // The nonzero entries of theta_by_q_'s rows.
   struct CoordinateWeight {
     int coordinate;
     double weight;
   };
-  struct InertiaTerm {
-    int row, column;
-    double weight;
-  };
   std::vector<std::vector<CoordinateWeight>> theta_terms_;
-  std::vector<std::vector<InertiaTerm>> inertia_terms_;
+  // The dynamics in the links' absolute angles theta, with M = W' M_theta W and h = W' h_theta for
+  // W = theta_by_q_. Relative to the stance foot, body b (mass m_b) sits at sum_j P(theta_j) w_bj,
+  // each w_bj a constant local vector (the next joint or the body's point along b's path from the
+  // root, less the same along the foot's path). Since P(theta_j)' P(theta_k) turns by
+  // theta_k - theta_j, every entry is a constant pair of sums over the bodies:
+  //   M_theta(j, k) = alpha_jk cos(theta_k - theta_j) + beta_jk sin(theta_k - theta_j),
+  //   alpha_jk = sum_b m_b w_bj . w_bk,  beta_jk = sum_b m_b (w_bj x w_bk, across x along),
+  // and h_theta's velocity products take the same pairs; gravity takes sum_b m_b w_bj. So a
+  // right-hand side costs one term per pair of links, not a Jacobian per body.
+  struct LinkPair {
+    int j, k;  // j < k
+    double alpha, beta;
+  };
+  std::vector<LinkPair> link_pairs_;         // the pairs with a nonzero term
+  Eigen::VectorXd theta_diagonal_;           // M_theta(j, j): alpha_jj and the link's own inertia
+  std::vector<PlanarVector> mass_moments_;   // sum_b m_b w_bj, per link j
   bool slope_terrain_;
   Eigen::MatrixXd B_;           // n x inputs
   // Each link's path from the root: the links whose angles move it, and, per link on the path, the

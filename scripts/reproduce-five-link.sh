@@ -5,8 +5,9 @@
 # re-checks each (a solve that is not `solved` makes no row and fails the script), and walks each
 # with LQR tracking and torque limits on random stairs; then refines the robust cycle to N = 60
 # and N = 80 (warm starts from the coarser result, max_duration_ratio 2) and re-checks those.
-# Prints markdown tables. The N = 40 solves take one to two minutes each (103 s wall for the robust one,
-# BENCHMARKS.md "MUMPS's workspace in the heap"); the refinements 15-20 s each.
+# Prints markdown tables. The robust N = 40 solve takes one to four minutes (71 s wall for the
+# example, BENCHMARKS.md "The planar robot's dynamics per pair of links"), the nominal one a few
+# seconds, the refinements 20-30 s each; 2 min 32 s in all on the 2-core machine.
 #   scripts/reproduce-five-link.sh [STEPS] [WALKERS]    (defaults 1000 and 20)
 set -euo pipefail
 cd "$(dirname "$0")/.."

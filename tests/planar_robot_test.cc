@@ -115,6 +115,101 @@ TEST(PlanarRobotTest, TheMassMatrixIsSymmetricPositiveDefinite) {
   }
 }
 
+// Every body's position relative to the stance foot, from the description alone (the header's
+// geometry, written out again): the reference that M and h are checked against.
+struct BodyPoints {
+  std::vector<double> masses;
+  std::vector<Eigen::Vector2d> positions;
+  std::vector<double> angles;  // each link's absolute angle
+};
+BodyPoints BodiesFromTheDescription(const PlanarRobotDescription& d, const Eigen::VectorXd& q) {
+  const auto at = [](double theta, const PlanarVector& v) {
+    return Eigen::Vector2d(v.along * std::sin(theta) + v.across * std::cos(theta),
+                           v.along * std::cos(theta) - v.across * std::sin(theta));
+  };
+  const int n = d.num_coordinates();
+  std::vector<double> theta(n);
+  std::vector<Eigen::Vector2d> joint(n);
+  for (int j = 0; j < n; ++j) {
+    const PlanarLink& l = d.links[j];
+    theta[j] = l.coordinate_sign * q[j] + l.angle_offset + (d.relative_angles && l.parent >= 0 ? theta[l.parent] : 0.0);
+    joint[j] = l.parent < 0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(joint[l.parent] + at(theta[l.parent], l.joint));
+  }
+  const Eigen::Vector2d foot = joint[d.stance_foot.link] + at(theta[d.stance_foot.link], d.stance_foot.position);
+  BodyPoints out;
+  out.angles = theta;
+  for (int j = 0; j < n; ++j) {
+    const PlanarLink& l = d.links[j];
+    out.masses.push_back(l.mass);
+    out.positions.push_back(joint[j] + at(theta[j], l.center_of_mass) - foot);
+    for (const PlanarLink::PointMass& p : l.point_masses) {
+      out.masses.push_back(p.mass);
+      out.positions.push_back(joint[j] + at(theta[j], p.position) - foot);
+    }
+  }
+  return out;
+}
+
+// M and h against Lagrange's equations of the bodies' positions: M = sum m J'J + sum I w'w and
+// h = sum m J' (Jdot qdot + g y), with J and Jdot qdot by central differences of positions computed
+// from the description alone (and the swing foot's checked against the robot's own).
+TEST(PlanarRobotTest, TheMassMatrixAndBiasAreLagrangesEquationsOfTheBodiesPositions) {
+  for (const std::string& path : ExampleRobots()) {
+    SCOPED_TRACE(path);
+    const std::unique_ptr<HybridModel> model = ExampleModel(path);
+    const PlanarRobot& robot = AsPlanar(*model);
+    const PlanarRobotDescription& d = robot.description();
+    const int n = d.num_coordinates();
+    Rng rng(17);
+    for (int sample = 0; sample < 10; ++sample) {
+      const Eigen::VectorXd x = ExampleState(*model, rng);
+      const Eigen::VectorXd q = x.head(n), qdot = x.tail(n);
+      const BodyPoints bodies = BodiesFromTheDescription(d, q);
+      const Eigen::Vector2d swing = robot.PointPosition(q, d.swing_foot.name);
+      PlanarRobotDescription swing_only = d;  // the swing foot as the only body: its position
+      for (PlanarLink& l : swing_only.links) {
+        l.mass = 1.0;
+        l.center_of_mass = PlanarVector{};
+        l.point_masses.clear();
+      }
+      swing_only.links[d.swing_foot.link].center_of_mass = d.swing_foot.position;
+      EXPECT_LE((BodiesFromTheDescription(swing_only, q).positions[d.swing_foot.link] - swing).norm(), 1e-12);
+
+      const double step = 1e-6, curve_step = 1e-3;
+      Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+      Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
+      std::vector<Eigen::MatrixXd> jacobians(bodies.masses.size(), Eigen::MatrixXd(2, n));
+      Eigen::MatrixXd angle_jacobian(n, n);
+      for (int c = 0; c < n; ++c) {  // central differences
+        Eigen::VectorXd plus = q, minus = q;
+        plus[c] += step;
+        minus[c] -= step;
+        const BodyPoints a = BodiesFromTheDescription(d, plus), b = BodiesFromTheDescription(d, minus);
+        for (std::size_t i = 0; i < bodies.masses.size(); ++i) {
+          jacobians[i].col(c) = (a.positions[i] - b.positions[i]) / (2 * step);
+        }
+        for (int j = 0; j < n; ++j) angle_jacobian(j, c) = (a.angles[j] - b.angles[j]) / (2 * step);
+      }
+      // Jdot qdot = d^2/de^2 p(q + e qdot) at e = 0: second differences at e and 2e, extrapolated.
+      const auto second_difference = [&](double e, std::size_t i) -> Eigen::Vector2d {
+        return (BodiesFromTheDescription(d, q + e * qdot).positions[i] - 2 * bodies.positions[i] +
+                BodiesFromTheDescription(d, q - e * qdot).positions[i]) /
+               (e * e);
+      };
+      for (std::size_t i = 0; i < bodies.masses.size(); ++i) {
+        const Eigen::Vector2d jdot_qdot =
+            (4 * second_difference(curve_step, i) - second_difference(2 * curve_step, i)) / 3;
+        M += bodies.masses[i] * jacobians[i].transpose() * jacobians[i];
+        h += bodies.masses[i] * jacobians[i].transpose() * (jdot_qdot + Eigen::Vector2d(0.0, d.gravity));
+      }
+      for (int j = 0; j < n; ++j) M += d.links[j].inertia * angle_jacobian.row(j).transpose() * angle_jacobian.row(j);
+
+      EXPECT_LE(MaxAbs(robot.MassMatrix(q) - M), 1e-9 * MaxAbs(M)) << "q = " << q.transpose();
+      EXPECT_LE((robot.Bias(x) - h).cwiseAbs().maxCoeff(), 5e-8 * h.cwiseAbs().maxCoeff()) << "x = " << x.transpose();
+    }
+  }
+}
+
 // Without inputs the swing conserves energy: fixed-step RK4 over 0.3 s.
 TEST(PlanarRobotTest, UnforcedSwingConservesEnergy) {
   for (const std::string& path : ExampleRobots()) {
