@@ -228,7 +228,8 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   // root, less the same along the foot's path). Since P(theta_j)' P(theta_k) turns by
   // theta_k - theta_j, every entry is a constant pair of sums over the bodies:
   //   M_theta(j, k) = alpha_jk cos(theta_k - theta_j) + beta_jk sin(theta_k - theta_j),
-  //   alpha_jk = sum_b m_b w_bj . w_bk,  beta_jk = sum_b m_b (w_bj x w_bk, across x along),
+  //   alpha_jk = sum_b m_b w_bj . w_bk,
+  //   beta_jk = sum_b m_b (across(w_bj) along(w_bk) - along(w_bj) across(w_bk)),
   // and h_theta's velocity products take the same pairs; gravity takes sum_b m_b w_bj. So a
   // right-hand side costs one term per pair of links, not a Jacobian per body.
   struct LinkPair {
@@ -240,8 +241,8 @@ class PlanarRobot final : public AutoDiffModel<PlanarRobot, 24> {
   std::vector<PlanarVector> mass_moments_;   // sum_b m_b w_bj, per link j
   bool slope_terrain_;
   Eigen::MatrixXd B_;           // n x inputs
-  // Each link's path from the root: the links whose angles move it, and, per link on the path, the
-  // local vector (in that link's frame) to the next joint along it.
+  // Each link's path from the root: the links whose angles move it, root first (the local vector
+  // to the next joint along it is that next link's `joint`).
   std::vector<std::vector<int>> path_;
   // The links a point phase reads (the paths to the phase point and to the stance foot): the
   // phase is looked up at every right-hand side of the simulator, and the other links' sines

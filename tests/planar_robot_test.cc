@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -153,10 +154,30 @@ BodyPoints BodiesFromTheDescription(const PlanarRobotDescription& d, const Eigen
 // M and h against Lagrange's equations of the bodies' positions: M = sum m J'J + sum I w'w and
 // h = sum m J' (Jdot qdot + g y), with J and Jdot qdot by central differences of positions computed
 // from the description alone (and the swing foot's checked against the robot's own).
+// The five-link biped with its bodies, a joint and the stance foot moved off the links' axes (the
+// examples have none there, so the terms across the axes would go unchecked), a point mass, a
+// reversed coordinate and an angle offset; with relative or absolute angles.
+std::unique_ptr<HybridModel> OffAxisFiveLinkBiped(bool relative_angles) {
+  const std::unique_ptr<HybridModel> model = ExampleModel("examples/five_link_biped_stairs.json");
+  PlanarRobotDescription d = AsPlanar(*model).description();
+  d.relative_angles = relative_angles;
+  d.links[0].center_of_mass.across = 0.03;
+  d.links[1].joint.across = 0.02;
+  d.links[1].center_of_mass.across = -0.015;
+  d.links[2].angle_offset = 0.1;
+  d.links[3].coordinate_sign = -1.0;
+  d.links[4].point_masses.push_back({0.5, {0.3, 0.04}});
+  d.stance_foot.position.across = 0.01;
+  return std::make_unique<PlanarRobot>(d);
+}
+
 TEST(PlanarRobotTest, TheMassMatrixAndBiasAreLagrangesEquationsOfTheBodiesPositions) {
-  for (const std::string& path : ExampleRobots()) {
-    SCOPED_TRACE(path);
-    const std::unique_ptr<HybridModel> model = ExampleModel(path);
+  std::vector<std::pair<std::string, std::unique_ptr<HybridModel>>> robots;
+  for (const std::string& path : ExampleRobots()) robots.emplace_back(path, ExampleModel(path));
+  robots.emplace_back("off-axis, relative angles", OffAxisFiveLinkBiped(true));
+  robots.emplace_back("off-axis, absolute angles", OffAxisFiveLinkBiped(false));
+  for (const auto& [name, model] : robots) {
+    SCOPED_TRACE(name);
     const PlanarRobot& robot = AsPlanar(*model);
     const PlanarRobotDescription& d = robot.description();
     const int n = d.num_coordinates();
@@ -175,20 +196,25 @@ TEST(PlanarRobotTest, TheMassMatrixAndBiasAreLagrangesEquationsOfTheBodiesPositi
       swing_only.links[d.swing_foot.link].center_of_mass = d.swing_foot.position;
       EXPECT_LE((BodiesFromTheDescription(swing_only, q).positions[d.swing_foot.link] - swing).norm(), 1e-12);
 
-      const double step = 1e-6, curve_step = 1e-3;
+      const double step = 1e-4, curve_step = 1e-3;
       Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
       Eigen::VectorXd h = Eigen::VectorXd::Zero(n);
       std::vector<Eigen::MatrixXd> jacobians(bodies.masses.size(), Eigen::MatrixXd(2, n));
       Eigen::MatrixXd angle_jacobian(n, n);
-      for (int c = 0; c < n; ++c) {  // central differences
-        Eigen::VectorXd plus = q, minus = q;
-        plus[c] += step;
-        minus[c] -= step;
-        const BodyPoints a = BodiesFromTheDescription(d, plus), b = BodiesFromTheDescription(d, minus);
+      for (int c = 0; c < n; ++c) {  // fourth-order central differences
+        const auto at = [&](double e) {
+          Eigen::VectorXd moved = q;
+          moved[c] += e;
+          return BodiesFromTheDescription(d, moved);
+        };
+        const BodyPoints p1 = at(step), m1 = at(-step), p2 = at(2 * step), m2 = at(-2 * step);
         for (std::size_t i = 0; i < bodies.masses.size(); ++i) {
-          jacobians[i].col(c) = (a.positions[i] - b.positions[i]) / (2 * step);
+          jacobians[i].col(c) =
+              (8 * (p1.positions[i] - m1.positions[i]) - (p2.positions[i] - m2.positions[i])) / (12 * step);
         }
-        for (int j = 0; j < n; ++j) angle_jacobian(j, c) = (a.angles[j] - b.angles[j]) / (2 * step);
+        for (int j = 0; j < n; ++j) {
+          angle_jacobian(j, c) = (8 * (p1.angles[j] - m1.angles[j]) - (p2.angles[j] - m2.angles[j])) / (12 * step);
+        }
       }
       // Jdot qdot = d^2/de^2 p(q + e qdot) at e = 0: second differences at e and 2e, extrapolated.
       const auto second_difference = [&](double e, std::size_t i) -> Eigen::Vector2d {
@@ -204,8 +230,8 @@ TEST(PlanarRobotTest, TheMassMatrixAndBiasAreLagrangesEquationsOfTheBodiesPositi
       }
       for (int j = 0; j < n; ++j) M += d.links[j].inertia * angle_jacobian.row(j).transpose() * angle_jacobian.row(j);
 
-      EXPECT_LE(MaxAbs(robot.MassMatrix(q) - M), 1e-9 * MaxAbs(M)) << "q = " << q.transpose();
-      EXPECT_LE((robot.Bias(x) - h).cwiseAbs().maxCoeff(), 5e-8 * h.cwiseAbs().maxCoeff()) << "x = " << x.transpose();
+      EXPECT_LE(MaxAbs(robot.MassMatrix(q) - M), 1e-10 * MaxAbs(M)) << "q = " << q.transpose();
+      EXPECT_LE((robot.Bias(x) - h).cwiseAbs().maxCoeff(), 3e-8 * h.cwiseAbs().maxCoeff()) << "x = " << x.transpose();
     }
   }
 }
