@@ -1,6 +1,7 @@
 #include "solver/simulator.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <numbers>
@@ -68,7 +69,7 @@ TrackingController::FittedInterval TrackingController::FitSeries(double lo, doub
   const double middle = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
   std::vector<double> values, at(size), fitted(size), scale(size);
   FittedInterval f;
-  for (const int degree : {4, 6, 8, 10, 12, 16}) {
+  for (const int degree : {4, 6, 8, 10, 12, kMaxSeriesDegree}) {
     // The function at the Chebyshev points of the first kind, and the series through them.
     const int n = degree + 1;
     values.assign(static_cast<std::size_t>(n * size), 0.0);
@@ -121,23 +122,25 @@ void TrackingController::FitLaw(double tolerance) {
 }
 
 void TrackingController::SeriesInto(const FittedInterval& f, double v, double* out) {
-  // Clenshaw's recurrence, four entries at a time in registers (the coefficients are stored degree
-  // by degree, so that a block's four are adjacent: two vector operations each).
-  const double two_v = 2 * v;
+  // sum_k c_k T_k(v), the T_k by their recurrence once for all entries. Each entry's sum is then
+  // a chain of additions alone (Clenshaw's recurrence chains a multiplication and two additions
+  // per degree), four entries at a time in registers: the coefficients are stored degree by
+  // degree, so that a block's four are adjacent.
   const int n = f.degree + 1, size = static_cast<int>(f.coefficients.size()) / n;
+  std::array<double, kMaxSeriesDegree + 1> t;
+  t[0] = 1.0;
+  if (n > 1) t[1] = v;
+  for (int k = 2; k < n; ++k) t[k] = 2 * v * t[k - 1] - t[k - 2];
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
   const auto block = [&](int l0, auto width) {
-    double b1[width] = {}, b2[width] = {};
-    for (int k = n - 1; k >= 1; --k) {
+    double sum[width];
+    for (int r = 0; r < width; ++r) sum[r] = c[l0 + r];
+    for (int k = 1; k < n; ++k) {
       const double* ck = c + k * size + l0;
-      for (int r = 0; r < width; ++r) {
-        const double b0 = two_v * b1[r] - b2[r] + ck[r];
-        b2[r] = b1[r];
-        b1[r] = b0;
-      }
+      for (int r = 0; r < width; ++r) sum[r] += t[k] * ck[r];
     }
-    for (int r = 0; r < width; ++r) out[l0 + r] = v * b1[r] - b2[r] + c[l0 + r];
+    for (int r = 0; r < width; ++r) out[l0 + r] = sum[r];
   };
   int l0 = 0;
   for (; l0 + kBlock <= size; l0 += kBlock) block(l0, std::integral_constant<int, kBlock>());

@@ -151,6 +151,7 @@ class TrackingController {
   // A function fitted on one tape interval: Chebyshev coefficients in v = (2 y - lo - hi) /
   // (hi - lo) of its argument y in [lo, hi], degree by degree (all of its entries each); degree -1
   // where no series fitted.
+  static constexpr int kMaxSeriesDegree = 16;
   struct FittedInterval {
     int degree = -1;
     std::vector<double> coefficients;
