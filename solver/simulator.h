@@ -151,13 +151,13 @@ class TrackingController {
   // A function fitted on one tape interval: Chebyshev coefficients in v = (2 y - lo - hi) /
   // (hi - lo) of its argument y in [lo, hi], degree by degree (all of its entries each); degree -1
   // where no series fitted.
-  static constexpr int kMaxSeriesDegree = 16;
+  static constexpr int kMaxSeriesDegree = 16;  // SeriesInto's polynomials sit on its stack
   struct FittedInterval {
     int degree = -1;
     std::vector<double> coefficients;
   };
   // The series of `exact` (`size` entries) on [lo, hi] of the lowest degree of 4, 6, 8, 10, 12 and
-  // 16 within `tolerance` of each entry's size (plus 1e-3 of that of the largest), checked between
+  // kMaxSeriesDegree within `tolerance` of each entry's size (plus 1e-3 of that of the largest), checked between
   // the nodes and at both ends; none if no degree fits.
   static FittedInterval FitSeries(double lo, double hi, int size, double tolerance,
                                   const std::function<void(double, double*)>& exact);
