@@ -134,13 +134,10 @@ void TrackingController::SeriesInto(const FittedInterval& f, double v, double* o
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
   const auto block = [&](int l0, auto width) {
-    double sum[width];
-    for (int r = 0; r < width; ++r) sum[r] = c[l0 + r];
-    for (int k = 1; k < n; ++k) {
-      const double* ck = c + k * size + l0;
-      for (int r = 0; r < width; ++r) sum[r] += t[k] * ck[r];
-    }
-    for (int r = 0; r < width; ++r) out[l0 + r] = sum[r];
+    using Block = Eigen::Array<double, decltype(width)::value, 1>;  // Eigen's vector registers
+    Block sum = Eigen::Map<const Block>(c + l0);
+    for (int k = 1; k < n; ++k) sum += t[k] * Eigen::Map<const Block>(c + k * size + l0);
+    Eigen::Map<Block>(out + l0) = sum;
   };
   int l0 = 0;
   for (; l0 + kBlock <= size; l0 += kBlock) block(l0, std::integral_constant<int, kBlock>());
