@@ -112,10 +112,7 @@ void Tape::ReferenceInInterval(int i, double s, Eigen::VectorXd* input, Eigen::V
 }
 
 void Tape::StateInInterval(int i, double time, Eigen::VectorXd* out) const {
-  const double h = t[i + 1] - t[i];
-  const HermiteWeights w = Weights((time - t[i]) / h, h);
-  out->resize(x[i].size());
-  HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), out->data());
+  ReferenceInInterval(i, (time - t[i]) / (t[i + 1] - t[i]), nullptr, out);
 }
 
 Eigen::VectorXd Tape::StateRate(double time) const {
