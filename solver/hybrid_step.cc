@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <vector>
 
 #include "common/input_error.h"
 
@@ -17,17 +19,136 @@ namespace {
 // Buffers of one step's integration, sized once.
 struct StepScratch {
   explicit StepScratch(const HybridModel& model)
-      : u(model.num_inputs()), x(model.num_states()), x_lo(model.num_states()), x_hi(model.num_states()) {}
-  Eigen::VectorXd u, x, x_lo, x_hi;
+      : u(model.num_inputs()), v(model.num_inputs()), x(model.num_states()), x_lo(model.num_states()),
+        x_hi(model.num_states()) {}
+  Eigen::VectorXd u, v, x, x_lo, x_hi;
   Dopri5Workspace sub_step;
 };
+
+// The branch of its clip each input is held on through a step: its lower limit, its upper, or the
+// demand. Within a band of the held value the input is the clipped demand itself, so that an input
+// is continuous and a demand that hovers at a limit (a bang-bang reference tracked closely) is no
+// crossing: its slight kinks are the error test's. Beyond the band the input stays at the band's
+// edge, and the step ends where the demand left the band (the next step holds the new branch).
+class HeldBranches {
+ public:
+  explicit HeldBranches(const ClippedInputLaw& law) : law_(law), branch_(law.lower.size()), band_(law.lower.size()) {
+    for (Eigen::Index r = 0; r < band_.size(); ++r) {
+      band_[r] = kBandOfRange * (law.upper[r] - law.lower[r]);
+      margin_tolerance_ = std::min(margin_tolerance_, 1e-12 * (law.upper[r] - law.lower[r]));
+    }
+  }
+  // How close to a band's edge a step ends: the input jumps by up to this where the next step
+  // takes the new branch (1e-12 of the narrowest input's range).
+  double margin_tolerance() const { return margin_tolerance_; }
+  // The branch each input's demand v lies on (strictly outside a limit: that limit's).
+  void Hold(const Eigen::VectorXd& v) {
+    for (Eigen::Index r = 0; r < v.size(); ++r) {
+      branch_[r] = v[r] > law_.upper[r] ? Branch::kUpper : v[r] < law_.lower[r] ? Branch::kLower : Branch::kDemand;
+    }
+  }
+  // The input from the demand v into *u, and the clipped demand into *clipped; false where some
+  // input's demand has left its band.
+  bool Apply(const Eigen::VectorXd& v, Eigen::VectorXd* u, Eigen::VectorXd* clipped) const {
+    bool within = true;
+    for (Eigen::Index r = 0; r < v.size(); ++r) {
+      const double c = std::min(std::max(v[r], law_.lower[r]), law_.upper[r]);
+      const double held = Held(r, v[r]);
+      (*clipped)[r] = c;
+      (*u)[r] = held + std::clamp(c - held, -band_[r], band_[r]);
+      within = within && std::fabs(c - held) <= band_[r];
+    }
+    return within;
+  }
+  // How far the demand v is inside the bands (the least over the inputs), linear in v so that a
+  // root search along a step converges fast: negative where some input's demand has left its band.
+  double Margin(const Eigen::VectorXd& v) const {
+    double margin = std::numeric_limits<double>::infinity();
+    for (Eigen::Index r = 0; r < v.size(); ++r) {
+      const double lower = law_.lower[r], upper = law_.upper[r], band = band_[r];
+      switch (branch_[r]) {
+        case Branch::kLower: margin = std::min(margin, lower + band - v[r]); break;
+        case Branch::kUpper: margin = std::min(margin, v[r] - (upper - band)); break;
+        case Branch::kDemand: margin = std::min({margin, v[r] - (lower - band), upper + band - v[r]}); break;
+      }
+    }
+    return margin;
+  }
+
+ private:
+  enum class Branch { kDemand, kLower, kUpper };
+  // The band as a fraction of the input's range (infinite for an unclipped input: its input is
+  // always the demand). Of 0, 1e-7, 1e-5 and 1e-4, 1e-7 simulates the paper's cycle fastest
+  // (BENCHMARKS.md, "The clip's kinks as step ends").
+  static constexpr double kBandOfRange = 1e-7;
+  double Held(Eigen::Index r, double v) const {
+    switch (branch_[r]) {
+      case Branch::kLower: return law_.lower[r];
+      case Branch::kUpper: return law_.upper[r];
+      case Branch::kDemand: break;
+    }
+    return v;
+  }
+
+  const ClippedInputLaw& law_;
+  std::vector<Branch> branch_;
+  Eigen::VectorXd band_;
+  double margin_tolerance_ = std::numeric_limits<double>::infinity();
+};
+
+// Where inside the accepted step a demand first leaves its band: on the step's interpolant, at the
+// earliest time a right-hand side found one out (`first_off`) or at the step's end, then the
+// crossing by the Illinois variant of regula falsi, until the margin is within `tolerance` of zero
+// (the input jumps by that much where the next step takes the new branch). `g_start` and `g_end`
+// are the margins at the step's ends. The first time past the crossing, or none when the
+// interpolant stays within the bands.
+std::optional<double> BranchExit(const ClippedInputLaw& law, const HeldBranches& held, const OdeStep& step,
+                                 double first_off, double g_start, double g_end, StepScratch* s) {
+  const double tolerance = held.margin_tolerance();
+  const auto margin_at = [&](double t) {
+    step.InterpolateInto(t, &s->x);
+    law.demand(t, s->x, s->v);
+    return held.Margin(s->v);
+  };
+  double lo = step.t0, hi = step.t1;
+  double g_hi = g_end;
+  if (first_off > step.t0 && first_off < step.t1) {
+    const double g = margin_at(first_off);
+    if (g < 0.0) {
+      hi = first_off;
+      g_hi = g;
+    }
+  }
+  if (g_hi >= 0.0) return std::nullopt;
+  double g_lo = std::max(g_start, 0.0);
+  int side = 0;
+  double margin_hi = g_hi;  // g_hi without the Illinois halvings
+  for (int iteration = 0; iteration < 100 && -margin_hi > tolerance && hi - lo > 1e-15 * std::max(1.0, hi);
+       ++iteration) {
+    double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
+    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+    const double g = margin_at(t);
+    if (g >= 0.0) {
+      lo = t;
+      g_lo = g;
+      if (side == -1) g_hi *= 0.5;
+      side = -1;
+    } else {
+      hi = t;
+      g_hi = margin_hi = g;
+      if (side == 1) g_lo *= 0.5;
+      side = 1;
+    }
+  }
+  return hi;
+}
 
 // Refines the root of `event` (positive at lo, not at hi; times inside the accepted step that
 // starts at step.t0) with the Illinois variant of regula falsi, each evaluation a fresh DOPRI5
 // sub-step from the step's start so that the located state is an integrated one. The root's time
 // and state go to out->t_end and out->x_end, the input there to out->u_end.
-template <typename Event>
-void LocateRoot(const HybridModel& model, const InputLawInto& input, const OdeRhsInto& rhs,
+template <typename Event, typename Input>
+void LocateRoot(const HybridModel& model, const Input& input, const OdeRhsInto& rhs,
                 const OdeStep& step, const Event& event, double lo, double hi, double tolerance,
                 StepScratch* s, StepOutcome* out) {
   const auto state_at = [&](double t, Eigen::VectorXd* x) {
@@ -128,30 +249,57 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks) {
-  // The input of the last right-hand side and where it was taken: an accepted step's last one is
-  // at its end, where the guard is looked at next, and the input law costs more than the flow.
-  Eigen::VectorXd u_rhs(model.num_inputs());
+  const double infinity = std::numeric_limits<double>::infinity();
+  const ClippedInputLaw unclipped{input, Eigen::VectorXd::Constant(model.num_inputs(), -infinity),
+                                  Eigen::VectorXd::Constant(model.num_inputs(), infinity)};
+  return IntegrateStep(model, unclipped, t0, x0, terrain, options, kinks);
+}
+
+StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, double t0,
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
+                          const KinkSchedule* kinks) {
+  const Eigen::Index nu = model.num_inputs();
+  HeldBranches held(law);
+  // The earliest time a right-hand side of the current step found a demand off its branch.
+  double first_off = std::numeric_limits<double>::infinity();
+  // The clipped input of the last right-hand side and where it was taken: an accepted step's last
+  // one is at its end, where the guard is looked at next, and the input law costs more than the flow.
+  Eigen::VectorXd v_rhs(nu), u_rhs(nu), u_held(nu);
   double t_rhs = std::numeric_limits<double>::quiet_NaN();
   Eigen::VectorXd x_rhs(model.num_states());
   const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
     t_rhs = std::numeric_limits<double>::quiet_NaN();  // not valid should the law throw
-    input(t, x, u_rhs);
+    law.demand(t, x, v_rhs);
+    if (!held.Apply(v_rhs, &u_held, &u_rhs)) first_off = std::min(first_off, t);
     t_rhs = t;
     x_rhs = x;
-    model.FlowInto(x, u_rhs, xdot);
+    model.FlowInto(x, u_held, xdot);
   };
   StepScratch scratch(model);
   Eigen::VectorXd& u = scratch.u;
+  const auto clipped_at = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+    law.demand(t, x, out);
+    for (Eigen::Index r = 0; r < nu; ++r) out[r] = std::min(std::max(out[r], law.lower[r]), law.upper[r]);
+  };
   const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
     if (t == t_rhs && x == x_rhs) {
       u = u_rhs;
     } else {
-      input(t, x, u);
+      clipped_at(t, x, u);
     }
     return model.Guard(x, u, terrain);
   };
+  law.demand(t0, x0, scratch.v);
+  held.Hold(scratch.v);
+  double start_margin = held.Margin(scratch.v);
   Dopri5Integrator integrator(rhs, options.ode);
   integrator.Reset(t0, x0);
+  // The demand at the end of the step just taken: its last right-hand side's (FSAL).
+  const auto end_demand = [&](const OdeStep& step) -> const Eigen::VectorXd& {
+    if (step.t1 == t_rhs && step.x1 == x_rhs) return v_rhs;
+    law.demand(step.t1, step.x1, scratch.v);
+    return scratch.v;
+  };
   StepOutcome out;
   const double t_limit = t0 + options.max_duration;
   // Whether a guard that is active strikes when it reaches zero; off while a scuffing foot is below
@@ -159,8 +307,20 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
   bool armed = true;
   KinkRate kink_rate;
   while (true) {
-    const OdeStep& step =
-        integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, t_limit, &scratch.x, &kink_rate) : t_limit);
+    first_off = std::numeric_limits<double>::infinity();
+    const OdeStep* taken =
+        &integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, t_limit, &scratch.x, &kink_rate) : t_limit);
+    if (first_off <= taken->t1) {
+      // A demand left its branch inside the step: the step ends where it did, and the input
+      // changes branch there.
+      const double end_margin = held.Margin(end_demand(*taken));
+      if (const std::optional<double> exit = BranchExit(law, held, *taken, first_off, start_margin, end_margin, &scratch)) {
+        taken = &integrator.Retake(*exit);
+        held.Hold(end_demand(*taken));
+      }
+    }
+    start_margin = held.Margin(end_demand(*taken));
+    const OdeStep& step = *taken;
     if (options.record) out.trajectory.push_back(step);
     const Eigen::VectorXd& x1 = step.x1;
     if (auto fall = model.FallReason(x1, terrain)) {
@@ -196,7 +356,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, d
       const bool above = guard_at(step.t1, x1) > 0.0;
       if (armed && !above) {
         out.kind = StepOutcome::Kind::kImpact;
-        LocateRoot(model, input, rhs, step, guard_at, lo, step.t1, options.guard_tolerance, &scratch, &out);
+        LocateRoot(model, clipped_at, rhs, step, guard_at, lo, step.t1, options.guard_tolerance, &scratch, &out);
         out.guard_residual = std::fabs(model.Guard(out.x_end, out.u_end, terrain));
         TrimRecording(options, rhs, &out);
         return out;

@@ -63,8 +63,23 @@ struct StepOptions {
   Scuffing scuffing = Scuffing::kFall;
 };
 
+// An input law clip(demand(t, x)), each input clipped to [lower, upper]. Its input has a kink
+// wherever a demand crosses a limit. IntegrateStep holds each input on one branch of its clip (the
+// lower limit, the upper, or the demand) through a step, so that the right-hand side is smooth
+// inside the step, and ends the step where a demand crosses to another branch (located on the
+// step's interpolant), rather than letting the error test reject steps across the kink. Within
+// 1e-7 of the input's range of a limit the input is the clipped demand itself: a demand that
+// hovers there (a bang-bang reference tracked closely) kinks it too slightly to cost a step.
+struct ClippedInputLaw {
+  InputLawInto demand;
+  Eigen::VectorXd lower, upper;
+};
+
 // With `kinks` (where the input law has kinks), integration steps end at them rather than straddle
 // them (a step across a kink is rejected, and the step size collapses).
+StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& input, double t0,
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
+                          const KinkSchedule* kinks = nullptr);
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks = nullptr);

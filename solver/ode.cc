@@ -50,14 +50,23 @@ void Dopri5Step(const OdeRhsInto& rhs, double t, const Eigen::VectorXd& x, const
 }
 
 Eigen::VectorXd OdeStep::Interpolate(double t) const {
+  Eigen::VectorXd x(x0.size());
+  InterpolateInto(t, &x);
+  return x;
+}
+
+void OdeStep::InterpolateInto(double t, Eigen::VectorXd* x) const {
   const double h = t1 - t0;
-  if (h == 0.0) return x0;
+  if (h == 0.0) {
+    *x = x0;
+    return;
+  }
   const double s = (t - t0) / h;
   const double h00 = (1 + 2 * s) * (1 - s) * (1 - s);
   const double h10 = s * (1 - s) * (1 - s);
   const double h01 = s * s * (3 - 2 * s);
   const double h11 = s * s * (s - 1);
-  return h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1;
+  x->noalias() = h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1;
 }
 
 Dopri5Integrator::Dopri5Integrator(const OdeRhs& rhs, OdeOptions options)
@@ -130,6 +139,17 @@ const OdeStep& Dopri5Integrator::Advance(double t_end) {
     }
     h_ = h * factor;
   }
+}
+
+const OdeStep& Dopri5Integrator::Retake(double t_end) {
+  Dopri5Step(rhs_, last_.t0, last_.x0, last_.f0, t_end - last_.t0, &work_, &x1_, nullptr, &f1_);
+  last_.t1 = t_end;
+  last_.x1 = x1_;
+  last_.f1 = f1_;
+  t_ = t_end;
+  x_ = x1_;
+  f_ = f1_;
+  return last_;
 }
 
 Eigen::VectorXd Dopri5Integrator::IntegrateTo(double t_end) {

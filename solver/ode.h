@@ -42,6 +42,7 @@ struct OdeStep {
   double t0, t1;
   Eigen::VectorXd x0, x1, f0, f1;
   Eigen::VectorXd Interpolate(double t) const;
+  void InterpolateInto(double t, Eigen::VectorXd* x) const;  // into storage of the state's size
 };
 
 // Adaptive integration that the caller drives one accepted step at a time (so that it can look for
@@ -62,6 +63,12 @@ class Dopri5Integrator {
   double proposed_step() const { return std::min(std::fabs(h_), options_.max_step); }
   const OdeRhsInto& rhs() const { return rhs_; }
   long steps_taken() const { return steps_; }
+
+  // Takes the last accepted step again from its start, ending at t_end inside it (where the caller
+  // found the right-hand side to change its form), as one step without the error test: a part of
+  // an accepted step of a smooth right-hand side errs less than the whole. It replaces the last
+  // step; the next step's proposed size stays the whole step's.
+  const OdeStep& Retake(double t_end);
 
   // Integrates to t_end and returns the state there.
   Eigen::VectorXd IntegrateTo(double t_end);

@@ -169,8 +169,8 @@ int TrackingController::largest_fitted_degree() const {
   return degree;
 }
 
-void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
-                                 double* demand) const {
+void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* w,
+                                    Eigen::VectorXd& u) const {
   int i = -1;
   double s = 0.0;
   if (!phase_fitted_.empty() && FittedPhasePoint(model_.Phase(x), w, &i, &s) && fitted_[i].degree >= 0) {
@@ -182,7 +182,7 @@ void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x
     const double tau = TapeTime(tau0, t, x, w);
     i = fitted_.empty() ? -1 : tape_.Interval(tau, w->interval);
     if (i < 0 || fitted_[i].degree < 0 || !(tau > tape_.start() && tau < tape_.end())) {
-      InputInto(tau, x, w, u, demand);
+      DemandAt(tau, x, w, u);
       return;
     }
     w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
@@ -197,7 +197,6 @@ void TrackingController::LawInto(double tau0, double t, const Eigen::VectorXd& x
     for (Eigen::Index r = 0; r < nu; ++r) u[r] += gain[c * nu + r] * error;
   }
   for (Eigen::Index r = 0; r < nu; ++r) u[r] = w->u_ref[r] - u[r];
-  Clip(u, demand);
 }
 
 void TrackingController::Clip(Eigen::VectorXd& u, double* demand) const {
@@ -244,6 +243,11 @@ void TrackingController::InputMatrixAt(Workspace* w) const {
 
 void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
                                    double* demand) const {
+  DemandAt(tau, x, w, u);
+  Clip(u, demand);
+}
+
+void TrackingController::DemandAt(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u) const {
   // One interval search for the reference, its cost-to-go and the impact gains.
   const int i = tape_.ReferenceInto(tau, &w->u_ref, feedback_ ? &w->x_ref : nullptr, feedback_ ? &w->S : nullptr,
                                     w->interval);
@@ -278,7 +282,6 @@ void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspa
   } else {
     u = w->u_ref;
   }
-  Clip(u, demand);
 }
 
 Eigen::VectorXd TrackingController::Input(double tau, const Eigen::VectorXd& x) const {
@@ -296,10 +299,17 @@ TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& 
   // The step's tape time starts at the tape point of equal phase (the nominal's own p0 time for
   // the nominal post-impact state).
   const double tau0 = tape.TimeOfPhase(model, model.Phase(x), &work.phase_state);
-  const InputLawInto law = [&](double t, const Eigen::VectorXd& state, Eigen::VectorXd& u) {
-    controller.LawInto(tau0, t, state, &work, u, max_abs_demand);
-    if (max_abs_input) *max_abs_input = std::max(*max_abs_input, u.cwiseAbs().maxCoeff());
-  };
+  const Eigen::VectorXd &lower = model.input_lower(), &upper = model.input_upper();
+  const ClippedInputLaw law{[&](double t, const Eigen::VectorXd& state, Eigen::VectorXd& v) {
+                              controller.DemandInto(tau0, t, state, &work, v);
+                              for (Eigen::Index r = 0; r < v.size(); ++r) {
+                                if (max_abs_demand) *max_abs_demand = std::max(*max_abs_demand, std::fabs(v[r]));
+                                if (max_abs_input) {
+                                  *max_abs_input = std::max(*max_abs_input, std::fabs(std::clamp(v[r], lower[r], upper[r])));
+                                }
+                              }
+                            },
+                            lower, upper};
   const KinkSchedule kinks = controller.Kinks(tau0);
   TrackedStep out;
   try {

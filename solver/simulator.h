@@ -5,7 +5,8 @@
 // with tau reset at every impact to the tape time of equal phase and then advancing with time
 // (TrackingIndex::kTime), or tau chosen by phase at every instant (kPhase). The input has a kink at
 // every tape knot (u* is linear between knots, x* and S cubic), so integration steps end at the
-// knots (TrackingController::Kinks) rather than being rejected across them. Walkers run in
+// knots (TrackingController::Kinks) rather than being rejected across them, and where the demand
+// crosses a limit of the clip (ClippedInputLaw). Walkers run in
 // parallel threads, each with its own generator stream, so a seed gives the same answer whatever
 // the thread count.
 
@@ -101,11 +102,11 @@ class TrackingController {
   void InputInto(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
                  double* demand = nullptr) const;
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
-  // The input at step time t of a step that began at tape time tau0: InputInto at TapeTime, with
-  // the gain from FitLaw's series where it has run (and, for the phase index, the tape point of the
-  // state's phase from the fitted inverse, without a search).
-  void LawInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
-               double* demand = nullptr) const;
+  // The demand (the input before the model's clip) at step time t of a step that began at tape
+  // time tau0: InputInto's at TapeTime, with the gain from FitLaw's series where it has run (and,
+  // for the phase index, the tape point of the state's phase from the fitted inverse, without a
+  // search). TakeTrackedStep leaves the clip to IntegrateStep (ClippedInputLaw).
+  void DemandInto(double tau0, double t, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u) const;
   // Fits the feedback gain R^-1 B' S, a function of the tape time alone (B is taken at the tape's
   // point), by a Chebyshev series on each tape interval: the lowest degree of 4, 6, 8, 10, 12 and
   // 16 whose series is within `tolerance` of each entry's size (its largest at the nodes; plus 1e-3
@@ -142,6 +143,8 @@ class TrackingController {
 
  private:
   void InputMatrixAt(Workspace* work) const;  // work->B at (work->x_ref, work->u_ref)
+  // InputInto's u before the clip.
+  void DemandAt(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u) const;
   void ComputeImpactGains(const Eigen::MatrixXd& R);
   // The gain R^-1 B' S at tape time tau, exactly, into out (nu x nx, by columns).
   void ExactGainInto(double tau, Workspace* work, double* out) const;

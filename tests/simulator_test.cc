@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -375,6 +376,63 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
   }
 }
 
+// The paper's cycle is bang-bang: its tracked input crosses the 30 N m limits several times a
+// step. Each crossing is a step's end (IntegrateStep holds the clip's branch through a step and
+// ends it where the demand leaves it), and the step agrees with an integration of the plain
+// clipped law at a tolerance ten thousand times tighter.
+TEST(SimulatorTest, IntegrationStepsEndWhereTheClippedInputChangesBranch) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
+  const Tape& tape = loaded.tape;
+  const HybridModel& model = *loaded.problem.model;
+  const TrackingController controller(model, tape, loaded.problem.tracking.R, TrackingIndex::kTime);
+  const Eigen::VectorXd& x0 = tape.x[tape.post_impact_knot];
+  const double tau0 = tape.t[tape.post_impact_knot];
+  StepOptions options{SimulationOptions().ode, 2.0, true};
+  const TrackedStep step = TakeTrackedStep(model, controller, x0, loaded.problem.terrain_nominal, options);
+  ASSERT_TRUE(step.x_post.has_value()) << step.fall_reason;
+  TrackingController::Workspace work = controller.MakeWorkspace();
+  Eigen::VectorXd v(1);
+  const double lower = model.input_lower()[0], upper = model.input_upper()[0];
+  // Which side of the limits the demand is on: -1 below the lower, 1 above the upper, 0 between;
+  // 2 within 1e-5 N m of a limit, where a demand that hovers at it (u* on its bound, closely
+  // tracked) is left to the error test.
+  const auto side = [&](double t, const Eigen::VectorXd& x) {
+    controller.DemandInto(tau0, t, x, &work, v);
+    const double near = 1e-5;
+    if (std::fabs(v[0] - lower) < near || std::fabs(v[0] - upper) < near) return 2;
+    return v[0] < lower ? -1 : v[0] > upper ? 1 : 0;
+  };
+  int crossings_inside = 0, crossings_at_ends = 0;
+  int last = 2;  // the side at the end of the last step (its last point not within 1e-5 N m)
+  for (const OdeStep& s : step.outcome.trajectory) {
+    // The demand's side at nine points inside the step.
+    const double width = s.t1 - s.t0;
+    std::vector<int> sides;
+    for (int k = 1; k <= 9; ++k) sides.push_back(side(s.t0 + k * width / 10, s.Interpolate(s.t0 + k * width / 10)));
+    std::erase(sides, 2);
+    if (sides.empty()) continue;
+    if (std::adjacent_find(sides.begin(), sides.end(), std::not_equal_to<>()) != sides.end()) ++crossings_inside;
+    if (last != 2 && sides.front() != last) ++crossings_at_ends;
+    last = sides.back();
+  }
+  EXPECT_EQ(crossings_inside, 0);
+  EXPECT_GE(crossings_at_ends, 2);
+  // The plain clipped law (no branch held), integrated at 1e-12.
+  const InputLawInto clipped = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& u) {
+    controller.DemandInto(tau0, t, x, &work, u);
+    u[0] = std::clamp(u[0], lower, upper);
+  };
+  StepOptions tight = options;
+  tight.ode.relative_tolerance = tight.ode.absolute_tolerance = 1e-12;
+  tight.record = false;
+  const StepOutcome reference = IntegrateStep(model, clipped, 0.0, x0, loaded.problem.terrain_nominal, tight);
+  ASSERT_EQ(reference.kind, StepOutcome::Kind::kImpact);
+  // Measured: 7.8e-9 s and 3.5e-7 (the plain law at 1e-8: 3.7e-8 s and 3.2e-6).
+  EXPECT_NEAR(step.outcome.t_end, reference.t_end, 2e-8);
+  EXPECT_LT((step.outcome.x_end - reference.x_end).cwiseAbs().maxCoeff(), 1e-6);
+}
+
 // FitLaw's series against the exact gain (and, for the phase index, against the phase search):
 // the fitted law and the exact one (an unfitted controller) at states off the tape, at points
 // between and on the knots, for both indices.
@@ -415,8 +473,8 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
           Eigen::VectorXd x = tape.State(tau);
           for (int c = 0; c < x.size(); ++c) x[c] += 0.01 * std::cos(1.0 + 3.0 * c + k);
           const double t = tau - tau0;
-          exact.LawInto(tau0, t, x, &w_exact, u_exact);
-          fitted.LawInto(tau0, t, x, &w_fitted, u_fitted);
+          exact.DemandInto(tau0, t, x, &w_exact, u_exact);
+          fitted.DemandInto(tau0, t, x, &w_fitted, u_fitted);
           // The feedback's size, |u - u*| from the exact law (after its clip: a clipped entry only
           // loosens the bound).
           const double tau_x = exact.TapeTime(tau0, t, x, &w_exact);
