@@ -26,10 +26,13 @@ struct StepScratch {
 };
 
 // The branch of its clip each input is held on through a step: its lower limit, its upper, or the
-// demand. Within a band of the held value the input is the clipped demand itself, so that an input
+// demand. Within a band of the held value the input is the clipped demand itself, so that the input
 // is continuous and a demand that hovers at a limit (a bang-bang reference tracked closely) is no
-// crossing: its slight kinks are the error test's. Beyond the band the input stays at the band's
-// edge, and the step ends where the demand left the band (the next step holds the new branch).
+// crossing: its slight kinks are the error test's. Beyond the band the input is the held value
+// moved by the band towards the clipped demand, and the step ends where the demand left the band
+// (the next step holds the new branch). An input with an infinite limit has an infinite band: it is
+// clipped plainly, its kinks left to the error test. A demand that leaves the band and comes back
+// between the times a step looks at (its stages and ends) is not seen.
 class HeldBranches {
  public:
   explicit HeldBranches(const ClippedInputLaw& law) : law_(law), branch_(law.lower.size()), band_(law.lower.size()) {
@@ -54,9 +57,14 @@ class HeldBranches {
     for (Eigen::Index r = 0; r < v.size(); ++r) {
       const double c = std::min(std::max(v[r], law_.lower[r]), law_.upper[r]);
       const double held = Held(r, v[r]);
+      const double off = c - held;
       (*clipped)[r] = c;
-      (*u)[r] = held + std::clamp(c - held, -band_[r], band_[r]);
-      within = within && std::fabs(c - held) <= band_[r];
+      if (std::fabs(off) <= band_[r]) {
+        (*u)[r] = c;  // exactly the clipped demand (an unclipped law's demand, bit for bit)
+      } else {
+        (*u)[r] = held + (off > 0 ? band_[r] : -band_[r]);
+        within = false;
+      }
     }
     return within;
   }
@@ -96,12 +104,12 @@ class HeldBranches {
   double margin_tolerance_ = std::numeric_limits<double>::infinity();
 };
 
-// Where inside the accepted step a demand first leaves its band: on the step's interpolant, at the
-// earliest time a right-hand side found one out (`first_off`) or at the step's end, then the
-// crossing by the Illinois variant of regula falsi, until the margin is within `tolerance` of zero
-// (the input jumps by that much where the next step takes the new branch). `g_start` and `g_end`
-// are the margins at the step's ends. The first time past the crossing, or none when the
-// interpolant stays within the bands.
+// Where inside the accepted step a demand leaves its band: on the step's interpolant, at the
+// earliest time a right-hand side found one out (`first_off`, perhaps of a rejected trial) or at
+// the step's end, then the crossing by the Illinois variant of regula falsi, until the margin is
+// within `tolerance` of zero (the input jumps by about that much where the next step takes the new
+// branch). `g_start` and `g_end` are the margins at the step's ends. A time just past the crossing,
+// or none when the interpolant is within the bands at those times.
 std::optional<double> BranchExit(const ClippedInputLaw& law, const HeldBranches& held, const OdeStep& step,
                                  double first_off, double g_start, double g_end, StepScratch* s) {
   const double tolerance = held.margin_tolerance();
@@ -111,18 +119,20 @@ std::optional<double> BranchExit(const ClippedInputLaw& law, const HeldBranches&
     return held.Margin(s->v);
   };
   double lo = step.t0, hi = step.t1;
-  double g_hi = g_end;
+  double g_lo = std::max(g_start, 0.0), g_hi = g_end;
   if (first_off > step.t0 && first_off < step.t1) {
     const double g = margin_at(first_off);
     if (g < 0.0) {
       hi = first_off;
       g_hi = g;
+    } else {
+      lo = first_off;
+      g_lo = g;
     }
   }
   if (g_hi >= 0.0) return std::nullopt;
-  double g_lo = std::max(g_start, 0.0);
   int side = 0;
-  double margin_hi = g_hi;  // g_hi without the Illinois halvings
+  double margin_hi = g_hi;  // the margin at hi (g_hi is halved by the Illinois rule)
   for (int iteration = 0; iteration < 100 && -margin_hi > tolerance && hi - lo > 1e-15 * std::max(1.0, hi);
        ++iteration) {
     double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
@@ -262,15 +272,16 @@ StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, 
   HeldBranches held(law);
   // The earliest time a right-hand side of the current step found a demand off its branch.
   double first_off = std::numeric_limits<double>::infinity();
-  // The clipped input of the last right-hand side and where it was taken: an accepted step's last
-  // one is at its end, where the guard is looked at next, and the input law costs more than the flow.
-  Eigen::VectorXd v_rhs(nu), u_rhs(nu), u_held(nu);
+  // The demand and the clipped demand of the last right-hand side and where it was taken: an
+  // accepted step's last one is at its end, where the guard is looked at next, and the input law
+  // costs more than the flow. u_held is the input the flow got.
+  Eigen::VectorXd v_rhs(nu), clipped_rhs(nu), u_held(nu);
   double t_rhs = std::numeric_limits<double>::quiet_NaN();
   Eigen::VectorXd x_rhs(model.num_states());
   const OdeRhsInto rhs = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& xdot) {
     t_rhs = std::numeric_limits<double>::quiet_NaN();  // not valid should the law throw
     law.demand(t, x, v_rhs);
-    if (!held.Apply(v_rhs, &u_held, &u_rhs)) first_off = std::min(first_off, t);
+    if (!held.Apply(v_rhs, &u_held, &clipped_rhs)) first_off = std::min(first_off, t);
     t_rhs = t;
     x_rhs = x;
     model.FlowInto(x, u_held, xdot);
@@ -283,7 +294,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, 
   };
   const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
     if (t == t_rhs && x == x_rhs) {
-      u = u_rhs;
+      u = clipped_rhs;
     } else {
       clipped_at(t, x, u);
     }
@@ -306,20 +317,31 @@ StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, 
   // the ground (Scuffing::kIgnored).
   bool armed = true;
   KinkRate kink_rate;
+  // The demand where the last step ended at a branch change: the next step holds its branches.
+  // (Not before: an impact inside that step is located on the branch it was integrated with.)
+  Eigen::VectorXd next_branches(nu);
+  bool switched = false;
   while (true) {
+    if (switched) {
+      held.Hold(next_branches);
+      start_margin = held.Margin(next_branches);
+      integrator.Refresh();  // the step's first stage on the new branch
+      switched = false;
+    }
     first_off = std::numeric_limits<double>::infinity();
     const OdeStep* taken =
         &integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, t_limit, &scratch.x, &kink_rate) : t_limit);
-    if (first_off <= taken->t1) {
-      // A demand left its branch inside the step: the step ends where it did, and the input
-      // changes branch there.
-      const double end_margin = held.Margin(end_demand(*taken));
+    const double end_margin = held.Margin(end_demand(*taken));
+    if (first_off <= taken->t1 || end_margin < 0.0) {
+      // A demand left its band inside the step: the step ends where it did, and the input changes
+      // branch there.
       if (const std::optional<double> exit = BranchExit(law, held, *taken, first_off, start_margin, end_margin, &scratch)) {
-        taken = &integrator.Retake(*exit);
-        held.Hold(end_demand(*taken));
+        if (*exit < taken->t1) taken = &integrator.Retake(*exit);
+        next_branches = end_demand(*taken);
+        switched = true;
       }
     }
-    start_margin = held.Margin(end_demand(*taken));
+    if (!switched) start_margin = end_margin;
     const OdeStep& step = *taken;
     if (options.record) out.trajectory.push_back(step);
     const Eigen::VectorXd& x1 = step.x1;

@@ -52,7 +52,7 @@ struct StepOutcome {
   Eigen::VectorXd u_end;      // input at the impact
   double guard_residual = 0;  // |guard| at the located impact
   bool scuffed = false;       // the foot passed below the ground (Scuffing::kIgnored)
-  std::vector<OdeStep> trajectory;  // accepted steps, when recorded
+  std::vector<OdeStep> trajectory;  // accepted (or retaken) steps, when recorded
 };
 
 struct StepOptions {
@@ -80,6 +80,8 @@ struct ClippedInputLaw {
 StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks = nullptr);
+// An input law without a clip of IntegrateStep's (one that clips inside leaves its kinks to the
+// error test).
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks = nullptr);

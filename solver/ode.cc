@@ -142,6 +142,7 @@ const OdeStep& Dopri5Integrator::Advance(double t_end) {
 }
 
 const OdeStep& Dopri5Integrator::Retake(double t_end) {
+  if (!(t_end > last_.t0 && t_end <= last_.t1)) throw std::logic_error("Retake outside the last step");
   Dopri5Step(rhs_, last_.t0, last_.x0, last_.f0, t_end - last_.t0, &work_, &x1_, nullptr, &f1_);
   last_.t1 = t_end;
   last_.x1 = x1_;
@@ -151,6 +152,8 @@ const OdeStep& Dopri5Integrator::Retake(double t_end) {
   f_ = f1_;
   return last_;
 }
+
+void Dopri5Integrator::Refresh() { rhs_(t_, x_, f_); }
 
 Eigen::VectorXd Dopri5Integrator::IntegrateTo(double t_end) {
   while (t_ != t_end) Advance(t_end);

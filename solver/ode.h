@@ -69,6 +69,9 @@ class Dopri5Integrator {
   // an accepted step of a smooth right-hand side errs less than the whole. It replaces the last
   // step; the next step's proposed size stays the whole step's.
   const OdeStep& Retake(double t_end);
+  // The right-hand side at the current point again, after the caller changed its form there: the
+  // next step's first stage (the last step keeps the derivative it was taken with).
+  void Refresh();
 
   // Integrates to t_end and returns the state there.
   Eigen::VectorXd IntegrateTo(double t_end);

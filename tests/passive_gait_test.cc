@@ -266,5 +266,42 @@ TEST(PassiveGaitTest, GuardStrikeOfAFootThatGrazesWhereTheLegsCross) {
   EXPECT_NEAR(FirstGuardCrossing(model, tape, from, kFiveDegrees), tape.t[tape.pre_impact_knot], 1e-9);
 }
 
+// A clipped demand that crosses its limit just after the heel strike, inside the integration step
+// that reaches the guard: the step is retaken to the crossing, and the impact inside it is located
+// on the branch the step was integrated with (the limit), as the plain clipped law integrated at
+// 1e-12 has it. Several crossing times, so that some fall inside that step.
+TEST(PassiveGaitTest, AnImpactBeforeABranchChangeInTheSameStepIsLocatedOnTheStepsBranch) {
+  const CompassGait model = DefaultCompassGait();
+  const PassiveGait gait = FindPassiveGait(model, kClassicSlope, PassiveGaitGuess(model, kClassicSlope));
+  const Eigen::VectorXd lower = Eigen::VectorXd::Constant(1, -0.05), upper = Eigen::VectorXd::Constant(1, 0.05);
+  StepOptions options;
+  options.ode = OdeOptions{1e-8, 1e-8, 1e-3, 0.02, 200000};  // the rough-terrain simulator's
+  // The impact time with the input at its upper limit throughout.
+  const ClippedInputLaw saturated{[](double, const Eigen::VectorXd&, Eigen::VectorXd& v) { v[0] = 1.0; }, lower, upper};
+  const StepOutcome at_limit = IntegrateStep(model, saturated, 0.0, gait.post_impact_state, kClassicSlope, options);
+  ASSERT_EQ(at_limit.kind, StepOutcome::Kind::kImpact) << at_limit.fall_reason;
+  for (const double after : {1e-4, 3e-4, 1e-3, 2e-3, 4e-3}) {
+    SCOPED_TRACE(after);
+    const double t_cross = at_limit.t_end + after;
+    const auto demand = [t_cross](double t, const Eigen::VectorXd&, Eigen::VectorXd& v) {
+      v[0] = 0.05 + 100.0 * (t_cross - t);
+    };
+    const StepOutcome step =
+        IntegrateStep(model, ClippedInputLaw{demand, lower, upper}, 0.0, gait.post_impact_state, kClassicSlope, options);
+    const InputLawInto plain = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& u) {
+      demand(t, x, u);
+      u[0] = std::clamp(u[0], lower[0], upper[0]);
+    };
+    StepOptions tight = options;
+    tight.ode.relative_tolerance = tight.ode.absolute_tolerance = 1e-12;
+    const StepOutcome reference = IntegrateStep(model, plain, 0.0, gait.post_impact_state, kClassicSlope, tight);
+    ASSERT_EQ(step.kind, StepOutcome::Kind::kImpact) << step.fall_reason;
+    ASSERT_EQ(reference.kind, StepOutcome::Kind::kImpact) << reference.fall_reason;
+    EXPECT_NEAR(step.t_end, reference.t_end, 5e-9);
+    EXPECT_LT((step.x_end - reference.x_end).cwiseAbs().maxCoeff(), 1e-7);
+    EXPECT_EQ(step.u_end[0], upper[0]);
+  }
+}
+
 }  // namespace
 }  // namespace rlc

@@ -387,7 +387,7 @@ TEST(SimulatorTest, IntegrationStepsEndWhereTheClippedInputChangesBranch) {
   const HybridModel& model = *loaded.problem.model;
   const TrackingController controller(model, tape, loaded.problem.tracking.R, TrackingIndex::kTime);
   const Eigen::VectorXd& x0 = tape.x[tape.post_impact_knot];
-  const double tau0 = tape.t[tape.post_impact_knot];
+  const double tau0 = tape.TimeOfPhase(model, model.Phase(x0));  // as TakeTrackedStep takes it
   StepOptions options{SimulationOptions().ode, 2.0, true};
   const TrackedStep step = TakeTrackedStep(model, controller, x0, loaded.problem.terrain_nominal, options);
   ASSERT_TRUE(step.x_post.has_value()) << step.fall_reason;
@@ -396,7 +396,7 @@ TEST(SimulatorTest, IntegrationStepsEndWhereTheClippedInputChangesBranch) {
   const double lower = model.input_lower()[0], upper = model.input_upper()[0];
   // Which side of the limits the demand is on: -1 below the lower, 1 above the upper, 0 between;
   // 2 within 1e-5 N m of a limit, where a demand that hovers at it (u* on its bound, closely
-  // tracked) is left to the error test.
+  // tracked) is left to the error test (IntegrateStep's band there: 1e-7 of the 60 N m range).
   const auto side = [&](double t, const Eigen::VectorXd& x) {
     controller.DemandInto(tau0, t, x, &work, v);
     const double near = 1e-5;
@@ -475,10 +475,9 @@ TEST(SimulatorTest, TheFittedGainIsTheExactOneWithinItsTolerance) {
           const double t = tau - tau0;
           exact.DemandInto(tau0, t, x, &w_exact, u_exact);
           fitted.DemandInto(tau0, t, x, &w_fitted, u_fitted);
-          // The feedback's size, |u - u*| from the exact law (after its clip: a clipped entry only
-          // loosens the bound).
+          // The feedback's size, |u - u*| of the exact demand (both demands are before the clip).
           const double tau_x = exact.TapeTime(tau0, t, x, &w_exact);
-          const Eigen::VectorXd feedback = exact.Input(tau_x, x) - tape.Input(tau_x);
+          const Eigen::VectorXd feedback = u_exact - tape.Input(tau_x);
           const double bound = 1e-10 * (1.0 + feedback.cwiseAbs().maxCoeff()) * x.size();
           EXPECT_LE((u_fitted - u_exact).cwiseAbs().maxCoeff(), bound) << "knot " << k << " fraction " << fraction;
           largest = std::max(largest, (u_fitted - u_exact).cwiseAbs().maxCoeff());
