@@ -104,6 +104,32 @@ class HeldBranches {
   double margin_tolerance_ = std::numeric_limits<double>::infinity();
 };
 
+// A bracket [lo, hi] of a sign change (g_lo on the positive side), narrowed by the Illinois
+// variant of regula falsi: an end kept twice in a row has its value halved.
+struct IllinoisBracket {
+  double lo, hi, g_lo, g_hi;
+  int side = 0;
+  // The secant's root, or the midpoint where that is not strictly inside.
+  double Next() const {
+    const double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
+    return (t > lo && t < hi) ? t : 0.5 * (lo + hi);
+  }
+  // t, where the function is g, replaces lo (`positive`) or hi.
+  void Narrow(double t, double g, bool positive) {
+    if (positive) {
+      lo = t;
+      g_lo = g;
+      if (side == -1) g_hi *= 0.5;
+      side = -1;
+    } else {
+      hi = t;
+      g_hi = g;
+      if (side == 1) g_lo *= 0.5;
+      side = 1;
+    }
+  }
+};
+
 // Where inside the accepted step a demand leaves its band: on the step's interpolant, at the
 // earliest time a right-hand side found one out (`first_off`, perhaps of a rejected trial) or at
 // the step's end, then the crossing by the Illinois variant of regula falsi, until the margin is
@@ -131,26 +157,17 @@ std::optional<double> BranchExit(const ClippedInputLaw& law, const HeldBranches&
     }
   }
   if (g_hi >= 0.0) return std::nullopt;
-  int side = 0;
-  double margin_hi = g_hi;  // the margin at hi (g_hi is halved by the Illinois rule)
-  for (int iteration = 0; iteration < 100 && -margin_hi > tolerance && hi - lo > 1e-15 * std::max(1.0, hi);
+  IllinoisBracket bracket{lo, hi, g_lo, g_hi};
+  double margin_hi = g_hi;  // the margin at hi (bracket.g_hi is halved by the Illinois rule)
+  for (int iteration = 0;
+       iteration < 100 && -margin_hi > tolerance && bracket.hi - bracket.lo > 1e-15 * std::max(1.0, bracket.hi);
        ++iteration) {
-    double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
-    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+    const double t = bracket.Next();
     const double g = margin_at(t);
-    if (g >= 0.0) {
-      lo = t;
-      g_lo = g;
-      if (side == -1) g_hi *= 0.5;
-      side = -1;
-    } else {
-      hi = t;
-      g_hi = margin_hi = g;
-      if (side == 1) g_lo *= 0.5;
-      side = 1;
-    }
+    if (g < 0.0) margin_hi = g;
+    bracket.Narrow(t, g, g >= 0.0);
   }
-  return hi;
+  return bracket.hi;
 }
 
 // Refines the root of `event` (positive at lo, not at hi; times inside the accepted step that
@@ -170,32 +187,21 @@ void LocateRoot(const HybridModel& model, const Input& input, const OdeRhsInto& 
   };
   state_at(lo, &s->x_lo);
   state_at(hi, &s->x_hi);
-  double g_lo = event(lo, s->x_lo), g_hi = event(hi, s->x_hi);
-  int side = 0;
+  IllinoisBracket bracket{lo, hi, event(lo, s->x_lo), event(hi, s->x_hi)};
   for (int iteration = 0; iteration < 200; ++iteration) {
-    if (std::fabs(g_hi) <= tolerance || hi - lo <= 1e-15 * std::max(1.0, std::fabs(hi))) break;
-    double t = (g_lo == g_hi) ? 0.5 * (lo + hi) : hi - g_hi * (hi - lo) / (g_hi - g_lo);
-    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+    if (std::fabs(bracket.g_hi) <= tolerance || bracket.hi - bracket.lo <= 1e-15 * std::max(1.0, std::fabs(bracket.hi))) {
+      break;
+    }
+    const double t = bracket.Next();
     state_at(t, &s->x);
     const double g = event(t, s->x);
-    if (g > 0.0) {
-      lo = t;
-      s->x_lo.swap(s->x);
-      g_lo = g;
-      if (side == -1) g_hi *= 0.5;
-      side = -1;
-    } else {
-      hi = t;
-      s->x_hi.swap(s->x);
-      g_hi = g;
-      if (side == 1) g_lo *= 0.5;
-      side = 1;
-    }
+    (g > 0.0 ? s->x_lo : s->x_hi).swap(s->x);
+    bracket.Narrow(t, g, g > 0.0);
   }
-  out->t_end = hi;
+  out->t_end = bracket.hi;
   out->x_end = s->x_hi;
   out->u_end.resize(model.num_inputs());
-  input(hi, s->x_hi, out->u_end);
+  input(bracket.hi, s->x_hi, out->u_end);
 }
 
 // Trims the last recorded step at the impact so that the trajectory ends on the guard.
