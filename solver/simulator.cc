@@ -190,13 +190,14 @@ void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd
   }
   const Eigen::Index nx = x.size(), nu = w->u_ref.size();
   const double* gain = w->terms.data();
+  for (Eigen::Index c = 0; c < nx; ++c) w->error[c] = x[c] - w->x_ref[c];
+  // Each sum in a local: summed in u itself, every addition waited on a store (u may alias).
   u.resize(nu);
-  for (Eigen::Index r = 0; r < nu; ++r) u[r] = 0.0;
-  for (Eigen::Index c = 0; c < nx; ++c) {
-    const double error = x[c] - w->x_ref[c];
-    for (Eigen::Index r = 0; r < nu; ++r) u[r] += gain[c * nu + r] * error;
+  for (Eigen::Index r = 0; r < nu; ++r) {
+    double sum = 0.0;
+    for (Eigen::Index c = 0; c < nx; ++c) sum += gain[c * nu + r] * w->error[c];
+    u[r] = w->u_ref[r] - sum;
   }
-  for (Eigen::Index r = 0; r < nu; ++r) u[r] = w->u_ref[r] - u[r];
 }
 
 void TrackingController::Clip(Eigen::VectorXd& u, double* demand) const {
