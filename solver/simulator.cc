@@ -130,7 +130,14 @@ void TrackingController::SeriesInto(const FittedInterval& f, double v, double* o
   std::array<double, kMaxSeriesDegree + 1> t;
   t[0] = 1.0;
   if (n > 1) t[1] = v;
-  for (int k = 2; k < n; ++k) t[k] = 2 * v * t[k - 1] - t[k - 2];
+  // The last two in registers: read back from t, each step of the chain waited on a store.
+  double before = 1.0, last = v;
+  for (int k = 2; k < n; ++k) {
+    const double next = 2 * v * last - before;
+    t[k] = next;
+    before = last;
+    last = next;
+  }
   const double* c = f.coefficients.data();
   constexpr int kBlock = 4;
   const auto block = [&](int l0, auto width) {
