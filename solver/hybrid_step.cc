@@ -248,7 +248,8 @@ double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator
     if (dt >= h) break;  // the step ends before this kink
     // Kinks closer together than a step (a tape of many short intervals, as an integrated
     // reference's) are too slight to cost a rejection: stopping at each would only shorten steps.
-    const bool isolated = next == kinks.at.begin() || (*next - *(next - 1)) / rate > h;
+    const bool isolated = next == kinks.at.begin() || (*next - *(next - 1)) / rate > h ||
+                          (!kinks.strong.empty() && kinks.strong[next - kinks.at.begin()]);
     if (isolated && dt > 1e-3 * h) return std::min(t + dt, t_limit);
   }
   return t_limit;
@@ -337,6 +338,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, 
     first_off = std::numeric_limits<double>::infinity();
     const OdeStep* taken =
         &integrator.Advance(kinks ? NextStepEnd(*kinks, integrator, t_limit, &scratch.x, &kink_rate) : t_limit);
+    out.rejected_trials = integrator.trials_rejected();
     const double end_margin = held.Margin(end_demand(*taken));
     if (first_off <= taken->t1 || end_margin < 0.0) {
       // A demand left its band inside the step: the step ends where it did, and the input changes

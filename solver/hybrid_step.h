@@ -41,6 +41,9 @@ Scuffing ParseScuffing(const std::string& name, const std::string& pointer);
 struct KinkSchedule {
   std::function<double(double t, const Eigen::VectorXd& x)> coordinate;
   std::vector<double> at;
+  // Per kink (or empty): whether it is strong, a step across it sure to fail, so that steps end
+  // there even where kinks lie closer together than a step.
+  std::vector<bool> strong;
 };
 
 struct StepOutcome {
@@ -52,6 +55,7 @@ struct StepOutcome {
   Eigen::VectorXd u_end;      // input at the impact
   double guard_residual = 0;  // |guard| at the located impact
   bool scuffed = false;       // the foot passed below the ground (Scuffing::kIgnored)
+  long rejected_trials = 0;   // integration trials that failed the error test
   std::vector<OdeStep> trajectory;  // accepted (or retaken) steps, when recorded
 };
 

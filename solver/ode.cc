@@ -83,6 +83,7 @@ void Dopri5Integrator::Reset(double t, const Eigen::VectorXd& x) {
   rhs_(t, x_, f_);
   h_ = options_.initial_step;
   steps_ = 0;
+  rejected_ = 0;
 }
 
 const OdeStep& Dopri5Integrator::Advance(double t_end) {
@@ -138,6 +139,7 @@ const OdeStep& Dopri5Integrator::Advance(double t_end) {
       return last_;
     }
     h_ = h * factor;
+    ++rejected_;
   }
 }
 

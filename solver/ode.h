@@ -63,6 +63,8 @@ class Dopri5Integrator {
   double proposed_step() const { return std::min(std::fabs(h_), options_.max_step); }
   const OdeRhsInto& rhs() const { return rhs_; }
   long steps_taken() const { return steps_; }
+  // Trials that failed the error test since Reset.
+  long trials_rejected() const { return rejected_; }
 
   // Takes the last accepted step again from its start, ending at t_end inside it (where the caller
   // found the right-hand side to change its form), as one step without the error test: a part of
@@ -86,6 +88,7 @@ class Dopri5Integrator {
   Dopri5Workspace work_;
   Eigen::VectorXd x1_, f1_, error_;  // a trial step
   long steps_ = 0;
+  long rejected_ = 0;
 };
 
 }  // namespace rlc

@@ -4,6 +4,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <thread>
 #include <type_traits>
@@ -15,7 +16,8 @@ namespace rlc {
 TrackingController::TrackingController(const HybridModel& model, const Tape& tape,
                                        const Eigen::MatrixXd& R, TrackingIndex index, bool feedback,
                                        bool impact_feedback)
-    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback) {
+    : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback),
+      strong_knots_(StrongKnots(tape, model)) {
   if (feedback && impact_feedback) ComputeImpactGains(R);
 }
 
@@ -232,13 +234,40 @@ KinkSchedule TrackingController::Kinks(double tau0) const {
   if (index_ == TrackingIndex::kPhase) {
     kinks.coordinate = [this](double, const Eigen::VectorXd& x) { return model_.Phase(x); };
     kinks.at = tape_.phases();
+    kinks.strong = strong_knots_;
     return kinks;
   }
   kinks.coordinate = [](double t, const Eigen::VectorXd&) { return t; };
-  for (double knot : tape_.t) {
-    if (knot > tau0) kinks.at.push_back(knot - tau0);
+  for (int k = 0; k < tape_.size(); ++k) {
+    if (tape_.t[k] > tau0) {
+      kinks.at.push_back(tape_.t[k] - tau0);
+      kinks.strong.push_back(strong_knots_[k]);
+    }
   }
   return kinks;
+}
+
+std::vector<bool> TrackingController::StrongKnots(const Tape& tape, const HybridModel& model) {
+  // u* is linear between knots: its slope's jump at a knot, over the shorter neighbouring
+  // interval, is the kink's size in u. Strong: above 1e-3 of the input's range (its limits', or
+  // the tape's own where unlimited).
+  std::vector<bool> strong(tape.size(), false);
+  for (int r = 0; r < model.num_inputs(); ++r) {
+    double range = model.input_upper()[r] - model.input_lower()[r];
+    if (!std::isfinite(range)) {
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const Eigen::VectorXd& u : tape.u) lo = std::min(lo, u[r]), hi = std::max(hi, u[r]);
+      range = hi - lo;
+    }
+    if (!(range > 0.0)) continue;
+    for (int k = 1; k + 1 < tape.size(); ++k) {
+      const double h0 = tape.t[k] - tape.t[k - 1], h1 = tape.t[k + 1] - tape.t[k];
+      if (!(h0 > 0.0 && h1 > 0.0)) continue;
+      const double jump = (tape.u[k + 1][r] - tape.u[k][r]) / h1 - (tape.u[k][r] - tape.u[k - 1][r]) / h0;
+      if (std::fabs(jump) * std::min(h0, h1) > kStrongKink * range) strong[k] = true;
+    }
+  }
+  return strong;
 }
 
 void TrackingController::InputMatrixAt(Workspace* w) const {

@@ -137,6 +137,8 @@ class TrackingController {
   // The kinks of the input (the tape's knots) for a step that began at tape time tau0: in step time
   // for the time index, in phase for the phase index.
   KinkSchedule Kinks(double tau0) const;
+  // Knots where u*'s slope jumps by more than kStrongKink of the input's range over an interval.
+  static std::vector<bool> StrongKnots(const Tape& tape, const HybridModel& model);
   const Tape& tape() const { return tape_; }
   // K at the tape's knots (empty without impact feedback).
   const std::vector<Eigen::MatrixXd>& impact_gains() const { return impact_gains_; }
@@ -179,6 +181,10 @@ class TrackingController {
   TrackingIndex index_;
   bool feedback_;
   std::vector<Eigen::MatrixXd> impact_gains_;
+  std::vector<bool> strong_knots_;  // StrongKnots of the tape
+  // Of 1e-2, 1e-3 and 1e-4, each simulates the paper's cycle at the same speed (BENCHMARKS.md,
+  // "Steps end at the strong knots"): its ramps' bends are far above, its other knots' far below.
+  static constexpr double kStrongKink = 1e-3;
   std::vector<FittedInterval> fitted_;        // the gain, by tape time; empty until FitLaw
   std::vector<FittedInterval> phase_fitted_;  // s by phase (the phase index); empty until FitLaw
 };

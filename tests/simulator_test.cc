@@ -376,6 +376,82 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheTapeKnots) {
   }
 }
 
+// A knot is strong where u*'s slope jumps by more than 1e-3 of the input's range over an
+// interval: on a tape whose input is linear but for one bend, that knot alone.
+TEST(SimulatorTest, StrongKnotsAreWhereTheReferenceInputBends) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
+  const HybridModel& model = *loaded.problem.model;
+  Tape tape = loaded.tape;
+  const double range = model.input_upper()[0] - model.input_lower()[0];
+  for (int k = 0; k < tape.size(); ++k) tape.u[k][0] = 0.5 * range * (tape.t[k] - tape.t[0]);
+  const std::vector<bool> straight = TrackingController::StrongKnots(tape, model);
+  EXPECT_EQ(std::count(straight.begin(), straight.end(), true), 0);
+  const int bend = tape.size() / 2;
+  const double h = std::min(tape.t[bend] - tape.t[bend - 1], tape.t[bend + 1] - tape.t[bend]);
+  for (const double size : {2e-3, 0.5e-3}) {  // the bend's size in u over the shorter interval, in ranges
+    Tape bent = tape;
+    for (int k = bend + 1; k < bent.size(); ++k) bent.u[k][0] += size * range / h * (bent.t[k] - bent.t[bend]);
+    const std::vector<bool> strong = TrackingController::StrongKnots(bent, model);
+    for (int k = 0; k < bent.size(); ++k) EXPECT_EQ(strong[k], k == bend && size > 1e-3) << "knot " << k << ", bend " << size;
+  }
+}
+
+// The paper's cycle is bang-bang: its knots are 4.5-6.5 ms apart where a step would be 20 ms, and
+// on the ramps between the limits u*'s slope jumps at each. Steps end at such strong knots even
+// where knots lie closer together than a step: a trial across one fails the error test (by 1e3 to
+// 1e4 tolerances), which without the strong flags cost rejected trials (an accepted step straddles
+// no strong knot either way: the rejections shrink it until the knot is a step end).
+TEST(SimulatorTest, IntegrationStepsEndAtTheStrongKnotsOfABangBangTape) {
+  const LoadedResult loaded = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
+  const Tape& tape = loaded.tape;
+  const HybridModel& model = *loaded.problem.model;
+  const std::vector<bool> strong = TrackingController::StrongKnots(tape, model);
+  const int count = static_cast<int>(std::count(strong.begin(), strong.end(), true));
+  EXPECT_GE(count, 4);
+  EXPECT_LT(count, tape.size() / 2);  // the saturated stretches' knots are weak
+  const TrackingController controller(model, tape, loaded.problem.tracking.R, TrackingIndex::kTime);
+  TrackingController::Workspace work = controller.MakeWorkspace();
+  // Walkers a little off the cycle, as on rough terrain.
+  for (const double offset : {0.0, 0.01, -0.01}) {
+    SCOPED_TRACE(offset);
+    Eigen::VectorXd x0 = tape.x[tape.post_impact_knot];
+    x0[2] += offset;
+    const double tau0 = tape.TimeOfPhase(model, model.Phase(x0));  // as TakeTrackedStep takes it
+    const ClippedInputLaw law{[&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& v) {
+                                controller.DemandInto(tau0, t, x, &work, v);
+                              },
+                              model.input_lower(), model.input_upper()};
+    const KinkSchedule kinks = controller.Kinks(tau0);
+    KinkSchedule weak = kinks;
+    weak.strong.clear();
+    StepOptions options{SimulationOptions().ode, 2.0, true};
+    const StepOutcome with = IntegrateStep(model, law, 0.0, x0, loaded.problem.terrain_nominal, options, &kinks);
+    const StepOutcome without = IntegrateStep(model, law, 0.0, x0, loaded.problem.terrain_nominal, options, &weak);
+    ASSERT_EQ(with.kind, StepOutcome::Kind::kImpact);
+    ASSERT_EQ(without.kind, StepOutcome::Kind::kImpact);
+    int crossed = 0;
+    for (int k = 0; k < tape.size(); ++k) {
+      if (!strong[k]) continue;
+      const double knot = tape.t[k] - tau0;
+      for (const OdeStep& s : with.trajectory) {
+        if (knot <= s.t0 || knot > s.t1) continue;
+        ++crossed;
+        // Within a sliver of a step's end a knot is passed over: NextStepEnd's 1e-3 of the step,
+        // or of the step proposed where a branch change cut the step short (a microsecond).
+        EXPECT_LE(std::min(knot - s.t0, s.t1 - knot), std::max(1e-3 * (s.t1 - s.t0), 1e-6)) << "knot " << k;
+      }
+    }
+    EXPECT_GE(crossed, 4);
+    // Measured: 3-4 rejected trials with the strong flags against 8-12 without (and 45-47
+    // accepted steps against 48-53); the impact times 1.4e-10 to 1.2e-8 s apart.
+    EXPECT_LE(2 * with.rejected_trials, without.rejected_trials);
+    EXPECT_LT(with.trajectory.size(), without.trajectory.size());
+    EXPECT_NEAR(with.t_end, without.t_end, 5e-8);
+  }
+}
+
 // The paper's cycle is bang-bang: its tracked input crosses the 30 N m limits several times a
 // step. Each crossing is a step's end (IntegrateStep holds the clip's branch through a step and
 // ends it where the demand leaves it), and the step agrees with an integration of the plain
