@@ -225,7 +225,7 @@ struct KinkRate {
 // step would otherwise pass it, else at t_limit. The prediction is quadratic in time, from the
 // coordinate's rate along the flow now and at the last step's start (`previous`, or linear without
 // it). A kink predicted within a sliver of the step (a landing just short of it) is passed over:
-// straddling it by a sliver costs nothing; so are kinks closer together than a step.
+// straddling it by a sliver costs nothing; so are kinks closer together than a step, unless strong.
 double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator, double t_limit,
                    Eigen::VectorXd* probe, KinkRate* previous) {
   if (kinks.at.empty()) return t_limit;
@@ -247,9 +247,10 @@ double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator
     const double dt = discriminant > 0.0 ? 2.0 * distance / (rate + std::sqrt(discriminant)) : distance / rate;
     if (dt >= h) break;  // the step ends before this kink
     // Kinks closer together than a step (a tape of many short intervals, as an integrated
-    // reference's) are too slight to cost a rejection: stopping at each would only shorten steps.
-    const bool isolated = next == kinks.at.begin() || (*next - *(next - 1)) / rate > h ||
-                          (!kinks.strong.empty() && kinks.strong[next - kinks.at.begin()]);
+    // reference's) are too slight to cost a rejection, unless strong (a bang-bang reference's
+    // ramps): stopping at each weak one would only shorten steps.
+    const std::size_t i = static_cast<std::size_t>(next - kinks.at.begin());
+    const bool isolated = i == 0 || (*next - *(next - 1)) / rate > h || (i < kinks.strong.size() && kinks.strong[i]);
     if (isolated && dt > 1e-3 * h) return std::min(t + dt, t_limit);
   }
   return t_limit;

@@ -41,8 +41,8 @@ Scuffing ParseScuffing(const std::string& name, const std::string& pointer);
 struct KinkSchedule {
   std::function<double(double t, const Eigen::VectorXd& x)> coordinate;
   std::vector<double> at;
-  // Per kink (or empty): whether it is strong, a step across it sure to fail, so that steps end
-  // there even where kinks lie closer together than a step.
+  // Per kink, the size of `at` (or empty: none): whether it is strong, a step across it likely to
+  // fail the error test, so that steps end there even where kinks lie closer together than a step.
   std::vector<bool> strong;
 };
 
@@ -55,7 +55,7 @@ struct StepOutcome {
   Eigen::VectorXd u_end;      // input at the impact
   double guard_residual = 0;  // |guard| at the located impact
   bool scuffed = false;       // the foot passed below the ground (Scuffing::kIgnored)
-  long rejected_trials = 0;   // integration trials that failed the error test
+  long rejected_trials = 0;   // integration trials that failed the error test (or were not finite)
   std::vector<OdeStep> trajectory;  // accepted (or retaken) steps, when recorded
 };
 

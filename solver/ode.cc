@@ -122,6 +122,7 @@ const OdeStep& Dopri5Integrator::Advance(double t_end) {
     if (!std::isfinite(norm)) {
       if (attempt > 60) throw std::runtime_error("ODE state is not finite at t = " + std::to_string(t_));
       h_ = h * 0.2;
+      ++rejected_;
       continue;
     }
     const double factor = norm == 0.0 ? 5.0 : std::clamp(0.9 * std::pow(norm, -0.2), 0.2, 5.0);

@@ -63,7 +63,7 @@ class Dopri5Integrator {
   double proposed_step() const { return std::min(std::fabs(h_), options_.max_step); }
   const OdeRhsInto& rhs() const { return rhs_; }
   long steps_taken() const { return steps_; }
-  // Trials that failed the error test since Reset.
+  // Trials that failed the error test (or were not finite) since Reset.
   long trials_rejected() const { return rejected_; }
 
   // Takes the last accepted step again from its start, ending at t_end inside it (where the caller

@@ -137,7 +137,9 @@ class TrackingController {
   // The kinks of the input (the tape's knots) for a step that began at tape time tau0: in step time
   // for the time index, in phase for the phase index.
   KinkSchedule Kinks(double tau0) const;
-  // Knots where u*'s slope jumps by more than kStrongKink of the input's range over an interval.
+  // Knots where u*'s slope jumps by more than kStrongKink of the input's range over the shorter
+  // neighbouring interval (|jump| min(h0, h1) > kStrongKink range; the last knot is not looked at).
+  // Computed once: the tape must not change under the controller.
   static std::vector<bool> StrongKnots(const Tape& tape, const HybridModel& model);
   const Tape& tape() const { return tape_; }
   // K at the tape's knots (empty without impact feedback).

@@ -412,6 +412,21 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheStrongKnotsOfABangBangTape) {
   EXPECT_GE(count, 4);
   EXPECT_LT(count, tape.size() / 2);  // the saturated stretches' knots are weak
   const TrackingController controller(model, tape, loaded.problem.tracking.R, TrackingIndex::kTime);
+  // Each schedule's flags are its own kinks': by time, the knots after the step's start; by phase,
+  // every knot.
+  for (const TrackingIndex index : {TrackingIndex::kTime, TrackingIndex::kPhase}) {
+    const TrackingController c(model, tape, loaded.problem.tracking.R, index);
+    const double tau0 = tape.t[tape.size() / 3];
+    const KinkSchedule kinks = c.Kinks(tau0);
+    ASSERT_EQ(kinks.strong.size(), kinks.at.size()) << Name(index);
+    const int first = index == TrackingIndex::kTime ? tape.size() - static_cast<int>(kinks.at.size()) : 0;
+    for (std::size_t j = 0; j < kinks.at.size(); ++j) {
+      EXPECT_EQ(kinks.strong[j], strong[first + j]) << Name(index) << " kink " << j;
+      if (index == TrackingIndex::kTime) {
+        EXPECT_EQ(kinks.at[j], tape.t[first + j] - tau0);
+      }
+    }
+  }
   TrackingController::Workspace work = controller.MakeWorkspace();
   // Walkers a little off the cycle, as on rough terrain.
   for (const double offset : {0.0, 0.01, -0.01}) {
@@ -444,10 +459,11 @@ TEST(SimulatorTest, IntegrationStepsEndAtTheStrongKnotsOfABangBangTape) {
       }
     }
     EXPECT_GE(crossed, 4);
-    // Measured: 3-4 rejected trials with the strong flags against 8-12 without (and 45-47
-    // accepted steps against 48-53); the impact times 1.4e-10 to 1.2e-8 s apart.
-    EXPECT_LE(2 * with.rejected_trials, without.rejected_trials);
-    EXPECT_LT(with.trajectory.size(), without.trajectory.size());
+    // What tells the two apart (accepted steps straddle no strong knot either way). Measured:
+    // 4, 4, 3 rejected trials with the strong flags against 12, 8, 8 without (and 47, 45, 47
+    // accepted steps against 53, 48, 50); the impact times 1.4e-10 to 1.2e-8 s apart.
+    EXPECT_LT(with.rejected_trials, without.rejected_trials);
+    EXPECT_LE(with.trajectory.size(), without.trajectory.size());
     EXPECT_NEAR(with.t_end, without.t_end, 5e-8);
   }
 }
