@@ -7,6 +7,8 @@
 #   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   sets every case's solver.ipopt (replacing the problem's)
 #   RLC_PROBLEM=FILE bench/sample_scan.sh   starts from FILE (a path from the repository root, a problem with a
 #                                           uniform terrain distribution) instead of the paper's example
+#   RLC_STAGES="ratio=1.1" bench/sample_scan.sh   solves each case through bench/solve_chain.py with those
+#                                           stages first (the iterations are the chain's total)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 binaries=("$@")
@@ -40,7 +42,13 @@ for b in "${!binaries[@]}"; do
   mkdir -p "$dir/$b"
   rlc="${binaries[$b]}"
   while IFS= read -r name; do printf '%s\0' "$name"; done < "$dir/cases" |
-    xargs -0 -P2 -I{} sh -c '"$1" solve "$2/{}.json" -o "$3/{}.out.json" >/dev/null 2>&1 || true' _ "$rlc" "$dir" "$dir/$b"
+    if [ -n "${RLC_STAGES:-}" ]; then
+      # shellcheck disable=SC2086  # the stages are separate words
+      xargs -0 -P2 -I{} sh -c 'bench/solve_chain.py "$1" "$2/{}.json" -o "$3/{}.out.json" $4 >/dev/null 2>&1 || true' \
+        _ "$rlc" "$dir" "$dir/$b" "$RLC_STAGES"
+    else
+      xargs -0 -P2 -I{} sh -c '"$1" solve "$2/{}.json" -o "$3/{}.out.json" >/dev/null 2>&1 || true' _ "$rlc" "$dir" "$dir/$b"
+    fi
 done
 python3 - "$dir" "${binaries[@]}" <<'PY'
 import json, os, sys
