@@ -250,8 +250,8 @@ double NextStepEnd(const KinkSchedule& kinks, const Dopri5Integrator& integrator
     // reference's) are too slight to cost a rejection, unless strong (a bang-bang reference's
     // ramps): stopping at each weak one would only shorten steps.
     const std::size_t i = static_cast<std::size_t>(next - kinks.at.begin());
-    const bool isolated = i == 0 || (*next - *(next - 1)) / rate > h || (i < kinks.strong.size() && kinks.strong[i]);
-    if (isolated && dt > 1e-3 * h) return std::min(t + dt, t_limit);
+    const bool ends_step = i == 0 || (*next - *(next - 1)) / rate > h || (i < kinks.strong.size() && kinks.strong[i]);
+    if (ends_step && dt > 1e-3 * h) return std::min(t + dt, t_limit);
   }
   return t_limit;
 }
@@ -265,12 +265,11 @@ StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, doubl
 }
 
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
-                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
-                          const KinkSchedule* kinks) {
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options) {
   const double infinity = std::numeric_limits<double>::infinity();
   const ClippedInputLaw unclipped{input, Eigen::VectorXd::Constant(model.num_inputs(), -infinity),
                                   Eigen::VectorXd::Constant(model.num_inputs(), infinity)};
-  return IntegrateStep(model, unclipped, t0, x0, terrain, options, kinks);
+  return IntegrateStep(model, unclipped, t0, x0, terrain, options);
 }
 
 StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, double t0,

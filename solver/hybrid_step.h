@@ -80,15 +80,15 @@ struct ClippedInputLaw {
 };
 
 // With `kinks` (where the input law has kinks), integration steps end at them rather than straddle
-// them (a step across a kink is rejected, and the step size collapses).
+// them (a step across a kink is rejected, and the step size collapses); kinks closer together than
+// a step are passed over unless strong, and so is one a sliver ahead (NextStepEnd).
 StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
                           const KinkSchedule* kinks = nullptr);
 // An input law without a clip of IntegrateStep's (one that clips inside leaves its kinks to the
 // error test).
 StepOutcome IntegrateStep(const HybridModel& model, const InputLawInto& input, double t0,
-                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options,
-                          const KinkSchedule* kinks = nullptr);
+                          const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
 StepOutcome IntegrateStep(const HybridModel& model, const InputLaw& input, double t0,
                           const Eigen::VectorXd& x0, double terrain, const StepOptions& options);
 

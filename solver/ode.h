@@ -61,8 +61,6 @@ class Dopri5Integrator {
   const Eigen::VectorXd& f() const { return f_; }  // the right-hand side at (t(), x())
   // The size the next step will try (before it is cut short at the end bound).
   double proposed_step() const { return std::min(std::fabs(h_), options_.max_step); }
-  const OdeRhsInto& rhs() const { return rhs_; }
-  long steps_taken() const { return steps_; }
   // Trials that failed the error test (or were not finite) since Reset.
   long trials_rejected() const { return rejected_; }
 

@@ -4,8 +4,12 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <numbers>
+#include <stdexcept>
+#include <system_error>
 #include <thread>
 #include <type_traits>
 
@@ -18,6 +22,10 @@ TrackingController::TrackingController(const HybridModel& model, const Tape& tap
                                        bool impact_feedback)
     : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback),
       strong_knots_(StrongKnots(tape, model)) {
+  if (tape.size() < 2) throw std::invalid_argument("a tracking controller needs a tape of two knots or more");
+  if (feedback && !tape.has_cost_to_go()) {
+    throw std::invalid_argument("a tracking controller with feedback needs the tape's cost-to-go");
+  }
   if (feedback && impact_feedback) ComputeImpactGains(R);
 }
 
@@ -56,7 +64,7 @@ TrackingController::Workspace TrackingController::MakeWorkspace() const {
   w.S.resize(nx, nx);
   w.A.resize(nx, nx);
   w.B.resize(nx, nu);
-  w.terms.resize(nu * nx);
+  w.gain.resize(nu * nx);
   return w;
 }
 
@@ -105,22 +113,28 @@ TrackingController::FittedInterval TrackingController::FitSeries(double lo, doub
 void TrackingController::FitLaw(double tolerance) {
   fitted_.clear();
   phase_fitted_.clear();
-  if (!feedback_ || !impact_gains_.empty() || tape_.size() < 2 || !tape_.has_cost_to_go()) return;
+  if (!feedback_ || !impact_gains_.empty()) return;
   const std::vector<double>& knots = tape_.t;
   const int size = model_.num_inputs() * model_.num_states();
   Workspace w = MakeWorkspace();
+  // Into locals, kept only once complete: should the exact gain throw (a planar robot's mass
+  // matrix that is not positive definite), no partial fit is left for DemandInto to index past.
+  std::vector<FittedInterval> gain, phase;
   for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
-    fitted_.push_back(FitSeries(knots[i], knots[i + 1], size, tolerance,
-                                [&](double tau, double* out) { ExactGainInto(tau, &w, out); }));
+    gain.push_back(FitSeries(knots[i], knots[i + 1], size, tolerance,
+                             [&](double tau, double* out) { ExactGainInto(tau, &w, out); }));
   }
   const std::vector<double>& phases = tape_.phases();
-  if (index_ != TrackingIndex::kPhase || phases.size() != knots.size()) return;
-  for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
-    const double h = knots[i + 1] - knots[i];
-    phase_fitted_.push_back(FitSeries(phases[i], phases[i + 1], 1, 1e-2 * tolerance, [&](double phase, double* s) {
-      *s = (tape_.TimeOfPhaseByNewton(model_, phase, &w.phase_state) - knots[i]) / h;
-    }));
+  if (index_ == TrackingIndex::kPhase && phases.size() == knots.size()) {
+    for (int i = 0; i + 1 < static_cast<int>(knots.size()); ++i) {
+      const double h = knots[i + 1] - knots[i];
+      phase.push_back(FitSeries(phases[i], phases[i + 1], 1, 1e-2 * tolerance, [&](double p, double* s) {
+        *s = (tape_.TimeOfPhaseByNewton(model_, p, &w.phase_state) - knots[i]) / h;
+      }));
+    }
   }
+  fitted_ = std::move(gain);
+  phase_fitted_ = std::move(phase);
 }
 
 void TrackingController::SeriesInto(const FittedInterval& f, double v, double* out) {
@@ -182,11 +196,12 @@ void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd
                                     Eigen::VectorXd& u) const {
   int i = -1;
   double s = 0.0;
+  // (Not the phase at all without a fitted inverse: a planar robot's costs its links' sines.)
   if (!phase_fitted_.empty() && FittedPhasePoint(model_.Phase(x), w, &i, &s) && fitted_[i].degree >= 0) {
     // The tape point from the phase's fitted inverse: no search, and no tape time.
     w->interval = i;
     tape_.ReferenceInInterval(i, s, &w->u_ref, &w->x_ref);
-    SeriesInto(fitted_[i], 2 * s - 1, w->terms.data());
+    SeriesInto(fitted_[i], 2 * s - 1, w->gain.data());
   } else {
     const double tau = TapeTime(tau0, t, x, w);
     i = fitted_.empty() ? -1 : tape_.Interval(tau, w->interval);
@@ -194,11 +209,13 @@ void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd
       DemandAt(tau, x, w, u);
       return;
     }
-    w->interval = tape_.ReferenceInto(tau, &w->u_ref, &w->x_ref, nullptr, i);
-    SeriesInto(fitted_[i], SeriesArgument(tau, tape_.t[i], tape_.t[i + 1]), w->terms.data());
+    // i holds tau, strictly inside the tape: ReferenceInto's search and end cases are done.
+    w->interval = i;
+    tape_.ReferenceInInterval(i, (tau - tape_.t[i]) / (tape_.t[i + 1] - tape_.t[i]), &w->u_ref, &w->x_ref);
+    SeriesInto(fitted_[i], SeriesArgument(tau, tape_.t[i], tape_.t[i + 1]), w->gain.data());
   }
   const Eigen::Index nx = x.size(), nu = w->u_ref.size();
-  const double* gain = w->terms.data();
+  const double* gain = w->gain.data();
   for (Eigen::Index c = 0; c < nx; ++c) w->error[c] = x[c] - w->x_ref[c];
   // Each sum in a local: summed in u itself, every addition waited on a store (u may alias).
   u.resize(nu);
@@ -209,12 +226,9 @@ void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd
   }
 }
 
-void TrackingController::Clip(Eigen::VectorXd& u, double* demand) const {
+void TrackingController::Clip(Eigen::VectorXd& u) const {
   const Eigen::VectorXd &lower = model_.input_lower(), &upper = model_.input_upper();
-  for (Eigen::Index r = 0; r < u.size(); ++r) {
-    if (demand) *demand = std::max(*demand, std::fabs(u[r]));
-    u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
-  }
+  for (Eigen::Index r = 0; r < u.size(); ++r) u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
@@ -278,10 +292,9 @@ void TrackingController::InputMatrixAt(Workspace* w) const {
   model_.InputMatrixInto(w->x_ref, w->B);
 }
 
-void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u,
-                                   double* demand) const {
+void TrackingController::InputInto(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u) const {
   DemandAt(tau, x, w, u);
-  Clip(u, demand);
+  Clip(u);
 }
 
 void TrackingController::DemandAt(double tau, const Eigen::VectorXd& x, Workspace* w, Eigen::VectorXd& u) const {
@@ -427,17 +440,33 @@ SimulationReport SimulateWalkers(const HybridModel& model, const Tape& tape,
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::max(1, std::min(threads, options.walkers));
   std::atomic<int> next{0};
+  // A walker's exception (anything but a fall, which Walk reports) ends the walk: it is kept, the
+  // other threads stop at their next walker, and it is thrown here once all have joined (escaping a
+  // thread, it would end the process).
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
   const auto worker = [&] {
-    for (int i = next++; i < options.walkers; i = next++) {
-      report.walkers[i] = Walk(model, controller, terrain, options, max_duration,
-                               Rng::ForStream(options.seed, static_cast<std::uint64_t>(i)),
-                               i < options.record_walkers);
+    try {
+      for (int i = next++; i < options.walkers; i = next++) {
+        report.walkers[i] = Walk(model, controller, terrain, options, max_duration,
+                                 Rng::ForStream(options.seed, static_cast<std::uint64_t>(i)),
+                                 i < options.record_walkers);
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = options.walkers;
     }
   };
   std::vector<std::thread> pool;
-  for (int k = 1; k < threads; ++k) pool.emplace_back(worker);
+  try {
+    for (int k = 1; k < threads; ++k) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // No more threads to be had: the ones started and this one walk the rest.
+  }
   worker();
   for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
 
   std::vector<int> counts;
   for (const WalkerOutcome& w : report.walkers) {

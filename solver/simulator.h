@@ -5,8 +5,9 @@
 // with tau reset at every impact to the tape time of equal phase and then advancing with time
 // (TrackingIndex::kTime), or tau chosen by phase at every instant (kPhase). The input has a kink at
 // every tape knot (u* is linear between knots, x* and S cubic), so integration steps end at the
-// knots (TrackingController::Kinks) rather than being rejected across them, and where the demand
-// crosses a limit of the clip (ClippedInputLaw). Walkers run in
+// knots (TrackingController::Kinks; of knots closer together than a step, only where u*'s slope
+// jumps: StrongKnots) rather than being rejected across them, and where the demand crosses a limit
+// of the clip (ClippedInputLaw). Walkers run in
 // parallel threads, each with its own generator stream, so a seed gives the same answer whatever
 // the thread count.
 
@@ -81,7 +82,9 @@ struct SimulationReport {
 // (zero elsewhere) and interpolated linearly.
 class TrackingController {
  public:
-  // Without `feedback` the input is the tape's u*(tau) alone (the open-loop cycle).
+  // Without `feedback` the input is the tape's u*(tau) alone (the open-loop cycle). Throws
+  // std::invalid_argument for a tape of fewer than two knots, or one without a cost-to-go where
+  // there is feedback.
   TrackingController(const HybridModel& model, const Tape& tape, const Eigen::MatrixXd& R,
                      TrackingIndex index, bool feedback = true, bool impact_feedback = false);
 
@@ -90,17 +93,15 @@ class TrackingController {
   struct Workspace {
     Eigen::VectorXd x_ref, u_ref, error, s_error, bt_s_error, phase_state;
     Eigen::MatrixXd S, A, B, K;
-    Eigen::VectorXd terms;  // the fitted gain, by columns
+    Eigen::VectorXd gain;  // the fitted gain R^-1 B' S, by columns
     // The tape interval of the last search, tried first by the next: of the tape time, or of the
     // phase (the tape's knots both, so the same interval).
     int interval = -1;
   };
   Workspace MakeWorkspace() const;
 
-  // u, clipped to the model's limits, into `u` (sized num_inputs); `demand`, when given, gets the
-  // largest |u| before clipping.
-  void InputInto(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u,
-                 double* demand = nullptr) const;
+  // u, clipped to the model's limits, into `u` (sized num_inputs).
+  void InputInto(double tau, const Eigen::VectorXd& x, Workspace* work, Eigen::VectorXd& u) const;
   Eigen::VectorXd Input(double tau, const Eigen::VectorXd& x) const;
   // The demand (the input before the model's clip) at step time t of a step that began at tape
   // time tau0: InputInto's at TapeTime, with the gain from FitLaw's series where it has run (and,
@@ -138,12 +139,11 @@ class TrackingController {
   // for the time index, in phase for the phase index.
   KinkSchedule Kinks(double tau0) const;
   // Knots where u*'s slope jumps by more than kStrongKink of the input's range over the shorter
-  // neighbouring interval (|jump| min(h0, h1) > kStrongKink range; the last knot is not looked at).
+  // neighbouring interval (|jump| min(h0, h1) > kStrongKink range; the first and last knots are not
+  // looked at).
   // Computed once: the tape must not change under the controller.
   static std::vector<bool> StrongKnots(const Tape& tape, const HybridModel& model);
   const Tape& tape() const { return tape_; }
-  // K at the tape's knots (empty without impact feedback).
-  const std::vector<Eigen::MatrixXd>& impact_gains() const { return impact_gains_; }
 
  private:
   void InputMatrixAt(Workspace* work) const;  // work->B at (work->x_ref, work->u_ref)
@@ -152,8 +152,8 @@ class TrackingController {
   void ComputeImpactGains(const Eigen::MatrixXd& R);
   // The gain R^-1 B' S at tape time tau, exactly, into out (nu x nx, by columns).
   void ExactGainInto(double tau, Workspace* work, double* out) const;
-  // u clipped to the model's limits; `demand` grows to the largest |u| before the clip.
-  void Clip(Eigen::VectorXd& u, double* demand) const;
+  // u clipped to the model's limits.
+  void Clip(Eigen::VectorXd& u) const;
 
   // A function fitted on one tape interval: Chebyshev coefficients in v = (2 y - lo - hi) /
   // (hi - lo) of its argument y in [lo, hi], degree by degree (all of its entries each); degree -1

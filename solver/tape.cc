@@ -72,11 +72,9 @@ int Tape::Interval(double time, int hint) const { return IntervalOf(t, time, hin
 
 Eigen::VectorXd Tape::State(double time) const {
   Eigen::VectorXd out;
-  StateInto(time, &out);
+  ReferenceInto(time, nullptr, &out, nullptr);
   return out;
 }
-
-void Tape::StateInto(double time, Eigen::VectorXd* out) const { ReferenceInto(time, nullptr, out, nullptr); }
 
 int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state,
                         Eigen::MatrixXd* cost_to_go, int hint) const {
@@ -126,19 +124,15 @@ Eigen::VectorXd Tape::StateRate(double time) const {
 
 Eigen::VectorXd Tape::Input(double time) const {
   Eigen::VectorXd out;
-  InputInto(time, &out);
+  ReferenceInto(time, &out, nullptr, nullptr);
   return out;
 }
-
-void Tape::InputInto(double time, Eigen::VectorXd* out) const { ReferenceInto(time, out, nullptr, nullptr); }
 
 Eigen::MatrixXd Tape::CostToGo(double time) const {
   Eigen::MatrixXd out;
-  CostToGoInto(time, &out);
+  ReferenceInto(time, nullptr, nullptr, &out);
   return out;
 }
-
-void Tape::CostToGoInto(double time, Eigen::MatrixXd* out) const { ReferenceInto(time, nullptr, nullptr, out); }
 
 void Tape::ComputePhases(const HybridModel& model) {
   std::vector<double> phase(t.size());
@@ -182,8 +176,7 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
   if (phase_.size() != t.size()) throw std::logic_error("Tape::TimeOfPhase before ComputePhases");
   if (phase <= phase_.front()) return t.front();
   if (phase >= phase_.back()) return t.back();
-  const auto it = std::upper_bound(phase_.begin(), phase_.end(), phase);
-  const int i = std::clamp(static_cast<int>(it - phase_.begin()) - 1, 0, size() - 2);
+  const int i = IntervalOf(phase_, phase);
   // Regula falsi inside the interval on the interpolated state's phase (monotone in practice).
   // (Not Illinois: the solver's initial guess projects through this search, and Ipopt's path from
   // a guess changed by rounding ended on another optimum of the paper's program.)

@@ -31,12 +31,9 @@ class Tape {
   Eigen::VectorXd StateRate(double time) const;
   Eigen::VectorXd Input(double time) const;
   Eigen::MatrixXd CostToGo(double time) const;
-  // The same into the caller's storage (sized on first use, then reused: the simulator's path).
-  void StateInto(double time, Eigen::VectorXd* out) const;
-  void InputInto(double time, Eigen::VectorXd* out) const;
-  void CostToGoInto(double time, Eigen::MatrixXd* out) const;
-  // Any of the three at once, the interval found once (the tracking controller needs all three at
-  // every right-hand side); null pointers are skipped. Returns Interval(time, hint).
+  // Any of the three into the caller's storage (sized on first use, then reused), the interval
+  // found once (the exact tracking law takes all three); null pointers are skipped. Returns
+  // Interval(time, hint).
   int ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* state, Eigen::MatrixXd* cost_to_go,
                     int hint = -1) const;
   // The input and state at s = (time - t_i) / (t_i+1 - t_i) of interval i (0 <= i < size() - 1): what

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -250,6 +251,55 @@ TEST(SimulatorTest, ControllerIsTheReferenceInputOnTheTape) {
   EXPECT_EQ(controller.TapeTime(tape.end(), 1.0, off), tape.end());
 }
 
+// The same tape's data without its phases (Tape::ComputePhases not run) or without its cost-to-go.
+Tape CopyOfTheKnots(const Tape& tape, bool with_cost_to_go) {
+  Tape bare;
+  bare.t = tape.t;
+  bare.x = tape.x;
+  bare.xdot = tape.xdot;
+  bare.u = tape.u;
+  if (with_cost_to_go) {
+    bare.S = tape.S;
+    bare.Sdot = tape.Sdot;
+  }
+  bare.post_impact_knot = tape.post_impact_knot;
+  bare.pre_impact_knot = tape.pre_impact_knot;
+  return bare;
+}
+
+TEST(SimulatorTest, ControllerRefusesATapeItCannotTrack) {
+  const Scenario& s = Rough();
+  const HybridModel& model = *s.problem.model;
+  const Eigen::MatrixXd& R = s.problem.tracking.R;
+  const Tape without_cost_to_go = CopyOfTheKnots(s.reference.tape, false);
+  EXPECT_THROW(TrackingController(model, without_cost_to_go, R, TrackingIndex::kTime), std::invalid_argument);
+  // The open-loop cycle needs no cost-to-go.
+  EXPECT_NO_THROW(TrackingController(model, without_cost_to_go, R, TrackingIndex::kTime, false));
+  Tape one_knot = CopyOfTheKnots(s.reference.tape, true);
+  for (auto* v : {&one_knot.x, &one_knot.xdot, &one_knot.u}) v->resize(1);
+  one_knot.t.resize(1);
+  one_knot.S.resize(1);
+  one_knot.Sdot.resize(1);
+  one_knot.post_impact_knot = one_knot.pre_impact_knot = 0;
+  EXPECT_THROW(TrackingController(model, one_knot, R, TrackingIndex::kTime, false), std::invalid_argument);
+}
+
+TEST(SimulatorTest, AWalkersErrorReachesTheCallerOnceItsThreadsHaveJoined) {
+  // A tape whose phases were never computed: every walker's first step throws std::logic_error
+  // (Tape::TimeOfPhase), in the pool's threads as in the caller's. Escaping a thread, it would end
+  // the process; it is rethrown from SimulateWalkers instead.
+  const Scenario& s = Rough();
+  const Tape bare = CopyOfTheKnots(s.reference.tape, true);
+  SimulationOptions options;
+  options.walkers = 6;
+  options.steps = 2;
+  options.threads = 3;
+  EXPECT_THROW(SimulateWalkers(*s.problem.model, bare, s.problem.tracking.R, s.problem.terrain, options),
+               std::logic_error);
+  options.threads = 1;
+  EXPECT_THROW(SimulateWalkers(*s.problem.model, bare, s.problem.tracking.R, s.problem.terrain, options),
+               std::logic_error);
+}
 
 // The largest difference between the simulator's phase search and the solver's regula falsi over
 // 1,001 phases spanning the tape.
