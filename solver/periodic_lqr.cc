@@ -111,7 +111,10 @@ PeriodicLqrReport SolvePeriodicLqr(const HybridModel& model, double nominal_terr
   Dopri5Integrator integrator(rhs, options.ode);
 
   // Sweep backward over the cycle from S(c0) = discount T' S(p0) T until S(p0) converges.
-  Eigen::MatrixXd S_p0 = Q;
+  if (options.start.size() && (options.start.rows() != nx || options.start.cols() != nx)) {
+    throw std::invalid_argument("PeriodicLqrOptions::start must be " + std::to_string(nx) + " x " + std::to_string(nx));
+  }
+  Eigen::MatrixXd S_p0 = options.start.size() ? options.start : Q;
   PeriodicLqrReport report;
   for (report.sweeps = 1; report.sweeps <= options.max_sweeps; ++report.sweeps) {
     integrator.Reset(tape->t[c0], Flatten(weights.discount * T.transpose() * S_p0 * T));

@@ -55,6 +55,10 @@ struct PeriodicLqrOptions {
   int max_sweeps = 400;
   double tolerance = 1e-7;  // relative change of S(p0) between sweeps (integration noise is ~1e-8)
   OdeOptions ode{1e-10, 1e-10, 1e-3, 0.02, 200000};
+  // S(p0) the first sweep starts from (empty: Q). The sweeps converge to the same periodic
+  // solution from any positive semidefinite start, in fewer sweeps from one near it (a solved
+  // tape's own S, which the verification checks).
+  Eigen::MatrixXd start;
 };
 
 struct PeriodicLqrReport {

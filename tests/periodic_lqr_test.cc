@@ -299,5 +299,31 @@ TEST_F(PeriodicLqrTest, NotConvergingInOneSweepThrows) {
   }
 }
 
+TEST_F(PeriodicLqrTest, SweepsFromAnotherStartReachTheSamePeriodicSolution) {
+  // The suite's tape was swept from Q. From its own S(p0) one sweep confirms it; from three times
+  // that (positive definite, but not the solution) the sweeps move to the same S.
+  const LqrWeights weights{*Q_, *R_};
+  const auto largest_difference = [&](const Tape& other) {
+    double largest = 0.0;
+    for (int k = 0; k <= c0(); ++k) largest = std::max(largest, RelativeError(other.S[k], tape().S[k]));
+    return largest;
+  };
+  PeriodicLqrOptions options;
+  options.start = tape().S[p0()];
+  Tape from_solution = tape();
+  const PeriodicLqrReport confirmed = SolvePeriodicLqr(model(), kSlope, weights, &from_solution, options);
+  EXPECT_LE(confirmed.sweeps, 2);
+  EXPECT_LT(confirmed.sweeps, report_->sweeps);
+  EXPECT_LT(largest_difference(from_solution), 1e-6);
+  options.start = 3.0 * tape().S[p0()];
+  Tape from_elsewhere = tape();
+  const PeriodicLqrReport moved = SolvePeriodicLqr(model(), kSlope, weights, &from_elsewhere, options);
+  EXPECT_GT(moved.sweeps, confirmed.sweeps);
+  EXPECT_LT(largest_difference(from_elsewhere), 1e-6);
+  options.start = Eigen::MatrixXd::Identity(3, 3);
+  Tape wrong_size = tape();
+  EXPECT_THROW(SolvePeriodicLqr(model(), kSlope, weights, &wrong_size, options), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace rlc

@@ -8,7 +8,10 @@
 
 #include <gtest/gtest.h>
 
+#include "common/json_reader.h"
+#include "solver/result.h"
 #include "solver/verification.h"
+#include "test_support.h"
 
 namespace rlc {
 namespace {
@@ -153,6 +156,22 @@ TEST(VerdictTest, FailedWhenIpoptDidNotConverge) {
   const Verdict verdict = JudgeSolve(r, &v, "");
   EXPECT_EQ(verdict.status, "failed");
   EXPECT_EQ(verdict.Explanation(), "the solve failed: Ipopt status maximum_iterations_exceeded");
+}
+
+TEST(VerificationTest, TheRiccatiSweepsStartFromTheSolvedCostToGoWhereItIsSemidefinite) {
+  // The paper's cycle as solved: its S(p0) is the periodic solution, so the verification's sweeps
+  // confirm it in a few where from Q they take 13. With S(p0) made indefinite they start from Q
+  // instead; the re-integrated tape's cost-to-go, and so its expected cost, is the same either way.
+  const LoadedResult r = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
+  const Verification solved = VerifySolution(r.problem, r.layout, r.tape);
+  Tape indefinite = r.tape;
+  indefinite.S[indefinite.post_impact_knot] *= -1.0;
+  const Verification from_q = VerifySolution(r.problem, r.layout, indefinite);
+  EXPECT_LE(solved.riccati_sweeps, 8);
+  EXPECT_GE(from_q.riccati_sweeps, 12);
+  EXPECT_NEAR(solved.integrated_objective, from_q.integrated_objective, 1e-8 * from_q.integrated_objective);
+  EXPECT_LT(solved.riccati_sweep_difference, 1e-4);
 }
 
 }  // namespace
