@@ -20,13 +20,17 @@ const OdeOptions kAccurate{1e-11, 1e-11, 1e-4, 0.005, 400000};
 const PeriodicLqrOptions kSweeps{400, 1e-7, OdeOptions{1e-10, 1e-10, 1e-3, 0.02, 200000}, {}};
 
 // The sweeps started from the solved tape's own S(p0) where it is positive semidefinite (to
-// rounding: eigenvalues down to -1e-10 of the largest): a tape whose S is the periodic solution is
-// confirmed in a few sweeps, where from Q it takes 13 (the paper's example). One that is not moves
-// off it to the same fixed point that Q reaches; an indefinite one could lead the backward Riccati
-// elsewhere, so it starts from Q.
-PeriodicLqrOptions SweepsFrom(const Tape& tape) {
+// rounding: eigenvalues down to -1e-10 of the largest) and Q positive definite: a tape whose S is
+// the periodic solution is confirmed in a few sweeps, where from Q it takes 13 (the paper's
+// example). One that is not moves off it to the fixed point that Q reaches, the only semidefinite
+// one when Q is definite. With a state Q does not weigh (the SLIP's) there can be several, and the
+// check is against the one Q reaches; an indefinite S could lead the backward Riccati elsewhere.
+// Both start from Q.
+PeriodicLqrOptions SweepsFrom(const Tape& tape, const Eigen::MatrixXd& Q) {
   PeriodicLqrOptions options = kSweeps;
   if (!tape.has_cost_to_go()) return options;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> weights(0.5 * (Q + Q.transpose()), Eigen::EigenvaluesOnly);
+  if (weights.info() != Eigen::Success || !(weights.eigenvalues().minCoeff() > 0.0)) return options;
   const Eigen::MatrixXd S = 0.5 * (tape.S[tape.post_impact_knot] + tape.S[tape.post_impact_knot].transpose());
   if (!S.allFinite()) return options;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(S, Eigen::EigenvaluesOnly);
@@ -42,7 +46,7 @@ InputLaw OpenLoop(const Tape& tape) {
 
 }  // namespace
 
-Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction) {
+Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction, int* riccati_sweeps) {
   const HybridModel& model = *problem.model;
   // Forward along the tape, the tape's own LQR feedback holds the integration to it: an open-loop
   // unstable robot (a five-link biped's torso) would otherwise amplify the collocation's small
@@ -128,7 +132,8 @@ Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback
   }
   out.ComputePhases(model);
   if (feedback_correction) *feedback_correction = largest_correction;
-  SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &out, SweepsFrom(tape));
+  const PeriodicLqrReport lqr = SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &out, SweepsFrom(tape, problem.lqr.Q));
+  if (riccati_sweeps) *riccati_sweeps = lqr.sweeps;
   return out;
 }
 
@@ -137,7 +142,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   Verification v;
 
   // Closure across the nominal impact.
-  const Tape integrated = ReintegratedTape(problem, tape, &v.feedback_correction);
+  const Tape integrated = ReintegratedTape(problem, tape, &v.feedback_correction, &v.reintegrated_riccati_sweeps);
   const int c0 = integrated.pre_impact_knot;
   const Eigen::VectorXd x_post = model.Reset(integrated.x[c0], integrated.u[c0]);
   v.closure_error = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().maxCoeff();
@@ -149,7 +154,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   // S against an independent sweep along the same Hermite tape.
   Tape swept = tape;
   v.riccati_sweeps =
-      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, SweepsFrom(tape)).sweeps;
+      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, SweepsFrom(tape, problem.lqr.Q)).sweeps;
   for (int k = 0; k <= tape.pre_impact_knot; ++k) {
     const double d = (tape.S[k] - swept.S[k]).norm() / std::max(1e-12, swept.S[k].norm());
     v.riccati_sweep_difference = std::max(v.riccati_sweep_difference, d);

@@ -24,6 +24,7 @@ struct Verification {
   double closure_scaled = 0.0;
   double riccati_sweep_difference = 0.0; // max over knots <= c0 of |S - S_sweep| / |S_sweep|
   int riccati_sweeps = 0;
+  int reintegrated_riccati_sweeps = 0;  // the re-integrated tape's periodic LQR (not in the result JSON)
   std::vector<double> integrated_costs;  // per sample, on the re-integrated tape
   double integrated_expected_cost = 0.0;
   double integrated_worst_cost = 0.0;
@@ -89,7 +90,9 @@ nlohmann::json VerdictJson(const Verdict& verdict);
 
 // The accurately re-integrated nominal tape (from x(p0), backward to the tape's start and forward
 // through the nominal impact to its end, tracked by the tape's own LQR feedback) with its periodic
-// LQR. `feedback_correction`, when given, gets the feedback's largest |u - u*| over the input range.
-Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction = nullptr);
+// LQR. `feedback_correction`, when given, gets the feedback's largest |u - u*| over the input range;
+// `riccati_sweeps` the periodic LQR's sweeps.
+Tape ReintegratedTape(const Problem& problem, const Tape& tape, double* feedback_correction = nullptr,
+                      int* riccati_sweeps = nullptr);
 
 }  // namespace rlc

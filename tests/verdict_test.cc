@@ -3,12 +3,14 @@
 // `failed` when Ipopt did not converge. Each check is failed on its own here.
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/json_reader.h"
+#include "solver/periodic_lqr.h"
 #include "solver/result.h"
 #include "solver/verification.h"
 #include "test_support.h"
@@ -159,19 +161,41 @@ TEST(VerdictTest, FailedWhenIpoptDidNotConverge) {
 }
 
 TEST(VerificationTest, TheRiccatiSweepsStartFromTheSolvedCostToGoWhereItIsSemidefinite) {
-  // The paper's cycle as solved: its S(p0) is the periodic solution, so the verification's sweeps
-  // confirm it in a few where from Q they take 13. With S(p0) made indefinite they start from Q
-  // instead; the re-integrated tape's cost-to-go, and so its expected cost, is the same either way.
+  // The paper's cycle as solved: its S(p0) is the periodic solution and its Q definite, so both of
+  // the verification's periodic LQRs (along the re-integrated tape and along the collocated one)
+  // confirm it in a few sweeps. From Q, with the verification's own settings, the collocated one
+  // takes 12 or more, to the same difference from the tape's S.
   const LoadedResult r = LoadResult(
       ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
-  const Verification solved = VerifySolution(r.problem, r.layout, r.tape);
+  const HybridModel& model = *r.problem.model;
+  const PeriodicLqrOptions from_q{400, 1e-7, OdeOptions{1e-10, 1e-10, 1e-3, 0.02, 200000}, {}};
+  const auto swept_from_q = [&](const Problem& problem, const Tape& tape, double* difference) {
+    Tape swept = tape;
+    const int sweeps = SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, from_q).sweeps;
+    if (difference) {
+      *difference = 0.0;
+      for (int k = 0; k <= tape.pre_impact_knot; ++k) {
+        *difference = std::max(*difference, (tape.S[k] - swept.S[k]).norm() / swept.S[k].norm());
+      }
+    }
+    return sweeps;
+  };
+  const Verification v = VerifySolution(r.problem, r.layout, r.tape);
+  double difference_from_q = 0.0;
+  const int sweeps_from_q = swept_from_q(r.problem, r.tape, &difference_from_q);
+  EXPECT_LE(v.riccati_sweeps, 8);
+  EXPECT_LE(v.reintegrated_riccati_sweeps, 8);
+  EXPECT_GE(sweeps_from_q, 12);
+  EXPECT_NEAR(v.riccati_sweep_difference, difference_from_q, 1e-6);
+  // An indefinite S(p0), or a Q that leaves a state unweighted: from Q, as before.
   Tape indefinite = r.tape;
   indefinite.S[indefinite.post_impact_knot] *= -1.0;
-  const Verification from_q = VerifySolution(r.problem, r.layout, indefinite);
-  EXPECT_LE(solved.riccati_sweeps, 8);
-  EXPECT_GE(from_q.riccati_sweeps, 12);
-  EXPECT_NEAR(solved.integrated_objective, from_q.integrated_objective, 1e-8 * from_q.integrated_objective);
-  EXPECT_LT(solved.riccati_sweep_difference, 1e-4);
+  EXPECT_EQ(VerifySolution(r.problem, r.layout, indefinite).riccati_sweeps, swept_from_q(r.problem, indefinite, nullptr));
+  Problem unweighted = r.problem;
+  unweighted.lqr.Q(0, 0) = 0.0;
+  const Verification u = VerifySolution(unweighted, r.layout, r.tape);
+  EXPECT_EQ(u.riccati_sweeps, swept_from_q(unweighted, r.tape, nullptr));
+  EXPECT_GT(u.riccati_sweeps, v.riccati_sweeps);
 }
 
 }  // namespace
