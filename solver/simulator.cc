@@ -23,8 +23,7 @@ TrackingController::TrackingController(const HybridModel& model, const Tape& tap
     : model_(model), tape_(tape), R_inverse_(R.inverse()), index_(index), feedback_(feedback),
       strong_knots_(StrongKnots(tape, model)) {
   if (tape.size() < 2) throw std::invalid_argument("a tracking controller needs a tape of two knots or more");
-  if (feedback && !(tape.S.size() == static_cast<std::size_t>(tape.size()) &&
-                    tape.Sdot.size() == static_cast<std::size_t>(tape.size()))) {
+  if (feedback && !tape.has_cost_to_go()) {
     throw std::invalid_argument("a tracking controller with feedback needs the tape's cost-to-go and its rate at every knot");
   }
   if (feedback && impact_feedback) ComputeImpactGains(R);

@@ -23,7 +23,8 @@ class Tape {
   int pre_impact_knot = 0;   // c0
 
   int size() const { return static_cast<int>(t.size()); }
-  bool has_cost_to_go() const { return !S.empty(); }
+  // S and its rate at every knot (what CostToGo and ReferenceInto read).
+  bool has_cost_to_go() const { return !S.empty() && S.size() == t.size() && Sdot.size() == t.size(); }
   double start() const { return t.front(); }
   double end() const { return t.back(); }
 
