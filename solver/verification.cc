@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <iterator>
 #include <stdexcept>
 
@@ -141,6 +142,15 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   const HybridModel& model = *problem.model;
   Verification v;
 
+  // S against an independent sweep along the same Hermite tape. It needs nothing of the
+  // re-integration, so it runs beside it: the two periodic LQRs are most of the check's time (a
+  // warm start's wall time is a fifth verification). async | deferred: where no thread can be
+  // started it runs at get(), in this one.
+  Tape swept = tape;
+  std::future<int> sweeps = std::async(std::launch::async | std::launch::deferred, [&] {
+    return SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, SweepsFrom(tape, problem.lqr.Q)).sweeps;
+  });
+
   // Closure across the nominal impact.
   const Tape integrated = ReintegratedTape(problem, tape, &v.feedback_correction, &v.reintegrated_riccati_sweeps);
   const int c0 = integrated.pre_impact_knot;
@@ -151,10 +161,7 @@ Verification VerifySolution(const Problem& problem, const CycleLayout& layout, c
   v.closure_scaled = (x_post - tape.x[tape.post_impact_knot]).cwiseAbs().cwiseQuotient(scale).maxCoeff();
   v.integrated_period = integrated.t[c0] - integrated.t[integrated.post_impact_knot];
 
-  // S against an independent sweep along the same Hermite tape.
-  Tape swept = tape;
-  v.riccati_sweeps =
-      SolvePeriodicLqr(model, problem.terrain_nominal, problem.lqr, &swept, SweepsFrom(tape, problem.lqr.Q)).sweeps;
+  v.riccati_sweeps = sweeps.get();
   for (int k = 0; k <= tape.pre_impact_knot; ++k) {
     const double d = (tape.S[k] - swept.S[k]).norm() / std::max(1e-12, swept.S[k].norm());
     v.riccati_sweep_difference = std::max(v.riccati_sweep_difference, d);

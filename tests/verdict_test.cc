@@ -198,5 +198,41 @@ TEST(VerificationTest, TheRiccatiSweepsStartFromTheSolvedCostToGoWhereItIsSemide
   EXPECT_GT(u.riccati_sweeps, v.riccati_sweeps);
 }
 
+TEST(VerificationTest, TheCollocatedSweepBesideTheReintegrationGivesTheSerialFigures) {
+  // The sweep along the collocated tape runs in a thread of its own while the tape is
+  // re-integrated. Its figures are those of the two checks run one after the other, to the bit;
+  // an error of the re-integration reaches the caller once the sweep has joined.
+  const LoadedResult r = LoadResult(
+      ParseJsonText(test_support::ReadSourceFile("tests/data/reference_outcomes/compass_gait_robust.result.json")));
+  const Verification v = VerifySolution(r.problem, r.layout, r.tape);
+  Tape swept = r.tape;
+  const PeriodicLqrOptions from_s{400, 1e-7, OdeOptions{1e-10, 1e-10, 1e-3, 0.02, 200000},
+                                  r.tape.S[r.tape.post_impact_knot]};
+  EXPECT_EQ(v.riccati_sweeps, SolvePeriodicLqr(*r.problem.model, r.problem.terrain_nominal, r.problem.lqr, &swept, from_s).sweeps);
+  double difference = 0.0;
+  for (int k = 0; k <= r.tape.pre_impact_knot; ++k) {
+    difference = std::max(difference, (r.tape.S[k] - swept.S[k]).norm() / swept.S[k].norm());
+  }
+  EXPECT_EQ(v.riccati_sweep_difference, difference);
+  double correction = 0.0;
+  int sweeps = 0;
+  const Tape integrated = ReintegratedTape(r.problem, r.tape, &correction, &sweeps);
+  EXPECT_EQ(v.feedback_correction, correction);
+  EXPECT_EQ(v.reintegrated_riccati_sweeps, sweeps);
+  EXPECT_EQ(v.integrated_period, integrated.t[integrated.pre_impact_knot] - integrated.t[integrated.post_impact_knot]);
+  const Verification again = VerifySolution(r.problem, r.layout, r.tape);
+  EXPECT_EQ(again.riccati_sweep_difference, v.riccati_sweep_difference);
+  EXPECT_EQ(again.integrated_expected_cost, v.integrated_expected_cost);
+  // A post-impact state that cannot walk (the legs at rest): the nominal step never strikes.
+  Tape stopped = r.tape;
+  stopped.x[stopped.post_impact_knot].tail(2).setZero();
+  try {
+    VerifySolution(r.problem, r.layout, stopped);
+    ADD_FAILURE() << "a tape that never strikes was verified";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("did not reach its impact"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rlc
