@@ -66,7 +66,9 @@ HybridModel::HybridModel(std::string name, int num_states, int num_inputs,
 }
 
 Eigen::VectorXd HybridModel::ClipInput(const Eigen::VectorXd& u) const {
-  return u.cwiseMax(input_lower_).cwiseMin(input_upper_);
+  Eigen::VectorXd clipped(u.size());
+  for (Eigen::Index r = 0; r < u.size(); ++r) clipped[r] = ClipToLimits(u[r], input_lower_[r], input_upper_[r]);
+  return clipped;
 }
 
 void HybridModel::Linearize(const Eigen::VectorXd& x, const Eigen::VectorXd& u, Eigen::MatrixXd* A,

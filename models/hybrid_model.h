@@ -10,6 +10,7 @@
 // stance, as a templated integration) derive from AutoDiffModel (below) and get all of them from
 // automatic differentiation with Jets (models/autodiff.h).
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <optional>
@@ -90,6 +91,10 @@ constexpr auto JsonNames(ViewerSpec::PhaseView) {
   using enum ViewerSpec::PhaseView;
   return std::to_array<std::pair<ViewerSpec::PhaseView, const char*>>({{kCoordinates, "coordinates"}, {kFlight, "flight"}});
 }
+
+// An input clipped to its limits [lower, upper]: the one definition of the clip, for the solver's
+// start, the tracking controller and the integration's held branches (a NaN demand stays NaN).
+inline double ClipToLimits(double v, double lower, double upper) { return std::min(std::max(v, lower), upper); }
 
 class HybridModel {
  public:

@@ -55,7 +55,7 @@ class HeldBranches {
   bool Apply(const Eigen::VectorXd& v, Eigen::VectorXd* u, Eigen::VectorXd* clipped) const {
     bool within = true;
     for (Eigen::Index r = 0; r < v.size(); ++r) {
-      const double c = std::min(std::max(v[r], law_.lower[r]), law_.upper[r]);
+      const double c = ClipToLimits(v[r], law_.lower[r], law_.upper[r]);
       const double held = Held(r, v[r]);
       const double off = c - held;
       (*clipped)[r] = c;
@@ -297,7 +297,7 @@ StepOutcome IntegrateStep(const HybridModel& model, const ClippedInputLaw& law, 
   Eigen::VectorXd& u = scratch.u;
   const auto clipped_at = [&](double t, const Eigen::VectorXd& x, Eigen::VectorXd& out) {
     law.demand(t, x, out);
-    for (Eigen::Index r = 0; r < nu; ++r) out[r] = std::min(std::max(out[r], law.lower[r]), law.upper[r]);
+    for (Eigen::Index r = 0; r < nu; ++r) out[r] = ClipToLimits(out[r], law.lower[r], law.upper[r]);
   };
   const auto guard_at = [&](double t, const Eigen::VectorXd& x) {
     if (t == t_rhs && x == x_rhs) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "solver/hermite.h"
+
 namespace rlc {
 namespace {
 // Dormand & Prince (1980) coefficients; the 5th-order solution is propagated (FSAL).
@@ -61,12 +63,8 @@ void OdeStep::InterpolateInto(double t, Eigen::VectorXd* x) const {
     *x = x0;
     return;
   }
-  const double s = (t - t0) / h;
-  const double h00 = (1 + 2 * s) * (1 - s) * (1 - s);
-  const double h10 = s * (1 - s) * (1 - s);
-  const double h01 = s * s * (3 - 2 * s);
-  const double h11 = s * s * (s - 1);
-  x->noalias() = h00 * x0 + h10 * h * f0 + h01 * x1 + h11 * h * f1;
+  x->resize(x0.size());
+  HermiteInto(HermiteWeightsAt((t - t0) / h, h), x0.data(), f0.data(), x1.data(), f1.data(), x0.size(), x->data());
 }
 
 Dopri5Integrator::Dopri5Integrator(const OdeRhs& rhs, OdeOptions options)

@@ -228,7 +228,7 @@ void TrackingController::DemandInto(double tau0, double t, const Eigen::VectorXd
 
 void TrackingController::Clip(Eigen::VectorXd& u) const {
   const Eigen::VectorXd &lower = model_.input_lower(), &upper = model_.input_upper();
-  for (Eigen::Index r = 0; r < u.size(); ++r) u[r] = std::min(std::max(u[r], lower[r]), upper[r]);
+  for (Eigen::Index r = 0; r < u.size(); ++r) u[r] = ClipToLimits(u[r], lower[r], upper[r]);
 }
 
 double TrackingController::TapeTime(double tau0, double t, const Eigen::VectorXd& x, Workspace* work) const {
@@ -355,7 +355,7 @@ TrackedStep TakeTrackedStep(const HybridModel& model, const TrackingController& 
                               for (Eigen::Index r = 0; r < v.size(); ++r) {
                                 if (max_abs_demand) *max_abs_demand = std::max(*max_abs_demand, std::fabs(v[r]));
                                 if (max_abs_input) {
-                                  *max_abs_input = std::max(*max_abs_input, std::fabs(std::clamp(v[r], lower[r], upper[r])));
+                                  *max_abs_input = std::max(*max_abs_input, std::fabs(ClipToLimits(v[r], lower[r], upper[r])));
                                 }
                               }
                             },

@@ -5,27 +5,10 @@
 #include <stdexcept>
 
 #include "common/json_reader.h"
+#include "solver/hermite.h"
 
 namespace rlc {
 namespace {
-
-struct HermiteWeights {
-  double h00, h10, h01, h11;        // value weights (h10, h11 multiply h * derivative)
-  double d00, d10, d01, d11;        // d/dt weights
-};
-
-HermiteWeights Weights(double s, double h) {
-  HermiteWeights w;
-  w.h00 = (1 + 2 * s) * (1 - s) * (1 - s);
-  w.h10 = s * (1 - s) * (1 - s) * h;
-  w.h01 = s * s * (3 - 2 * s);
-  w.h11 = s * s * (s - 1) * h;
-  w.d00 = 6 * s * (s - 1) / h;
-  w.d10 = (1 - s) * (1 - 3 * s);
-  w.d01 = -6 * s * (s - 1) / h;
-  w.d11 = s * (3 * s - 2);
-  return w;
-}
 
 // A root in [0, 1] of an increasing function f by Newton steps from s with the slope `rate(s)`,
 // kept inside the bracket of the signs seen (bisection where a step leaves it), for at most 30
@@ -48,14 +31,6 @@ NewtonRoot SafeguardedNewton(double s, const F& f, const Rate& rate, double tole
     s = next;
   }
   return {s, false};
-}
-
-// out = a h00 + b h10 + c h01 + d h11, coefficient by coefficient in the order Eigen's expression
-// evaluates it (so the same to the bit): at a state's or S's size Eigen's expression machinery
-// costs more than this arithmetic, and the simulator does it at every right-hand side.
-void HermiteInto(const HermiteWeights& w, const double* __restrict a, const double* __restrict b,
-                 const double* __restrict c, const double* __restrict d, Eigen::Index n, double* __restrict out) {
-  for (Eigen::Index k = 0; k < n; ++k) out[k] = w.h00 * a[k] + w.h10 * b[k] + w.h01 * c[k] + w.h11 * d[k];
 }
 
 }  // namespace
@@ -90,7 +65,7 @@ int Tape::ReferenceInto(double time, Eigen::VectorXd* input, Eigen::VectorXd* st
   const double s = (time - t[i]) / h;
   ReferenceInInterval(i, s, input, state);
   if (cost_to_go) {
-    const HermiteWeights w = Weights(s, h);
+    const HermiteWeights w = HermiteWeightsAt(s, h);
     cost_to_go->resize(S[i].rows(), S[i].cols());
     HermiteInto(w, S[i].data(), Sdot[i].data(), S[i + 1].data(), Sdot[i + 1].data(), S[i].size(), cost_to_go->data());
   }
@@ -103,7 +78,7 @@ void Tape::ReferenceInInterval(int i, double s, Eigen::VectorXd* input, Eigen::V
     for (Eigen::Index k = 0; k < input->size(); ++k) (*input)[k] = (1 - s) * u[i][k] + s * u[i + 1][k];
   }
   if (state) {
-    const HermiteWeights w = Weights(s, t[i + 1] - t[i]);
+    const HermiteWeights w = HermiteWeightsAt(s, t[i + 1] - t[i]);
     state->resize(x[i].size());
     HermiteInto(w, x[i].data(), xdot[i].data(), x[i + 1].data(), xdot[i + 1].data(), x[i].size(), state->data());
   }
@@ -118,7 +93,7 @@ Eigen::VectorXd Tape::StateRate(double time) const {
   if (time >= t.back()) return xdot.back();
   const int i = Interval(time);
   const double h = t[i + 1] - t[i];
-  const HermiteWeights w = Weights((time - t[i]) / h, h);
+  const HermiteWeights w = HermiteWeightsAt((time - t[i]) / h, h);
   return w.d00 * x[i] + w.d10 * xdot[i] + w.d01 * x[i + 1] + w.d11 * xdot[i + 1];
 }
 
@@ -190,7 +165,7 @@ double Tape::TimeOfPhase(const HybridModel& model, double phase, Eigen::VectorXd
     double mid = lo - p_lo * (hi - lo) / (p_hi - p_lo);
     if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
     if (c >= 0) {
-      const HermiteWeights w = Weights((mid - t[i]) / (t[i + 1] - t[i]), t[i + 1] - t[i]);
+      const HermiteWeights w = HermiteWeightsAt((mid - t[i]) / (t[i + 1] - t[i]), t[i + 1] - t[i]);
       (*scratch)[c] = w.h00 * x[i][c] + w.h10 * xdot[i][c] + w.h01 * x[i + 1][c] + w.h11 * xdot[i + 1][c];
     } else {
       StateInInterval(i, mid, scratch);  // mid is inside interval i
