@@ -85,12 +85,18 @@ class Flags {
     const char* value = std::getenv(env);
     return value && *value ? std::string(value) : fallback;
   }
-  long long IntegerOrEnv(const std::string& name, const char* env, long long fallback, long long lo, long long hi) {
-    if (!values_.count(name)) {
-      const char* value = std::getenv(env);
-      if (value && *value) values_[name] = value;
+  // A bad value from the environment names its variable: the flag was never typed.
+  long long IntegerOrEnv(const std::string& name, const char* env, long long fallback, long long lo, long long hi) const {
+    if (values_.count(name)) return Integer(name, fallback, lo, hi);
+    const char* value = std::getenv(env);
+    if (!value || !*value) return fallback;
+    const std::optional<long long> v = ParseIntegerText(value, lo, hi);
+    if (!v) {
+      throw UsageError(std::string(env) + " (for --" + name + ") must be an integer in [" + std::to_string(lo) + ", " +
+                           std::to_string(hi) + "] (got " + value + ")",
+                       command_);
     }
-    return Integer(name, fallback, lo, hi);
+    return *v;
   }
   std::string String(const std::string& name, const std::string& fallback) const {
     const auto it = values_.find(name);
@@ -209,7 +215,7 @@ int Worker(const CommandLine& line, std::ostream&, std::ostream&) {
   options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
-  options.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.lease_seconds = static_cast<double>(flags.IntegerOrEnv("lease-seconds", "RLC_LEASE_SECONDS", 10, 1, 3600));
   options.grace_seconds = static_cast<double>(flags.IntegerOrEnv("grace-seconds", "RLC_GRACE_SECONDS", 20, 0, 3600));
   options.exit_when_idle = flags.Switch("exit-when-idle");
   options.max_db_bytes = flags.IntegerOrEnv("max-db-mb", "RLC_MAX_DB_MB", 0, 0, 1 << 30) << 20;
@@ -231,7 +237,7 @@ int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
   options.token = flags.StringOrEnv("token", "RLC_TOKEN", "");
   options.worker.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
   options.worker.memory_bytes_per_job = 1e6 * static_cast<double>(flags.IntegerOrEnv("memory-mb", "RLC_MEMORY_MB", 4000, 64, 1000000));
-  options.worker.lease_seconds = static_cast<double>(flags.Integer("lease-seconds", 10, 1, 3600));
+  options.worker.lease_seconds = static_cast<double>(flags.IntegerOrEnv("lease-seconds", "RLC_LEASE_SECONDS", 10, 1, 3600));
   options.worker.grace_seconds = static_cast<double>(flags.IntegerOrEnv("grace-seconds", "RLC_GRACE_SECONDS", 20, 0, 3600));
   options.limits.max_queued = static_cast<int>(flags.IntegerOrEnv("max-queued", "RLC_MAX_QUEUED", 200, 1, 1000000));
   options.limits.max_queued_per_client =
@@ -357,14 +363,14 @@ int Cancel(const CommandLine& line, std::ostream& out, std::ostream&) {
   const std::string& id = line.argument;
   if (const std::optional<SweepRecord> sweep = store->GetSweep(id)) {
     const std::string state = SweepStatusJson(*store, *sweep)["state"];
-    if (state != "running") throw InputError("", "sweep " + id + " has ended (" + state + "): nothing to cancel");
+    if (state != "running") throw UsageError("sweep " + id + " has ended (" + state + "): nothing to cancel", "cancel");
     out << SweepStatusJson(*store, CancelSweep(*store, *sweep)).dump(2) << "\n";
     return 0;
   }
   const std::optional<JobRecord> job = store->Get(id);
-  if (!job) throw InputError("", "no sweep or job with id " + id + " in " + DescribeLocation(location));
+  if (!job) throw UsageError("no sweep or job with id " + id + " in " + DescribeLocation(location), "cancel");
   if (!store->RequestCancel(id)) {
-    throw InputError("", ToString(job->kind) + " " + id + " has ended (" + ToString(job->state) + "): nothing to cancel");
+    throw UsageError(ToString(job->kind) + " " + id + " has ended (" + ToString(job->state) + "): nothing to cancel", "cancel");
   }
   out << JobJson(*store->Get(id)).dump(2) << "\n";
   return 0;

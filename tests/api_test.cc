@@ -1474,6 +1474,12 @@ TEST_F(ApiTest, EveryBadSweepIsRefusedNamingTheFieldAndChangesNothing) {
        422, "/warm_start/from", ""},
       {"warm start along no axis", with([](json& s) { s["warm_start"] = {{"along", "/lqr/R/0"}}; }), 422,
        "/warm_start/along", "one of /grid's axes"},
+      // The compass gait and the same robot described as two links: equal sizes, other models.
+      {"warm start across models", with([](json& s) {
+         s["grid"][0] = {{"pointer", "/model"}, {"values", {s["base"]["model"], ExampleModel("compass_gait_links.json")}}};
+         s["warm_start"] = {{"along", "/model"}};
+       }),
+       422, "/warm_start/along", "a warm start needs the same model"},
       {"warm start of a list", with([](json& s) {
          s.erase("grid");
          s["points"] = {{{"/terrain/distribution/high", 8}}};

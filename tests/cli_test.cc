@@ -338,6 +338,29 @@ TEST(CliTest, FlagsTakeEqualsSignsAndSwitchesTakeNoValue) {
   for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
 }
 
+// A flag not given is read from its environment variable (README, "The service"); a bad value
+// there names the variable, and a flag given overrides it.
+TEST(CliTest, FlagsFallBackToTheirEnvironmentVariables) {
+  const std::string store = TempPath("env.db");
+  struct Unset {
+    ~Unset() {
+      unsetenv("RLC_LEASE_SECONDS");
+      unsetenv("RLC_CPU_SECONDS");
+    }
+  } unset;
+  setenv("RLC_LEASE_SECONDS", "0", 1);
+  ExpectBadInput(RunInProcess({"worker", "--store", store, "--exit-when-idle"}),
+                 "RLC_LEASE_SECONDS (for --lease-seconds) must be an integer in [1, 3600] (got 0)");
+  EXPECT_EQ(RunInProcess({"worker", "--store", store, "--exit-when-idle", "--lease-seconds", "5"}).code, 0);
+  setenv("RLC_LEASE_SECONDS", "5", 1);
+  EXPECT_EQ(RunInProcess({"worker", "--store", store, "--exit-when-idle"}).code, 0);
+  setenv("RLC_CPU_SECONDS", "abc", 1);
+  ExpectBadInput(RunInProcess({"worker", "--store", store, "--exit-when-idle"}), "RLC_CPU_SECONDS (for --cpu-seconds)");
+  ExpectBadInput(RunInProcess({"worker", "--store", store, "--exit-when-idle", "--cpu-seconds", "0"}),
+                 "--cpu-seconds must be an integer");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
+}
+
 // `rlc cancel ID`: a queued sweep's every point ends cancelled; a second cancel, an unknown id and
 // a missing store are bad input.
 TEST(CliTest, CancelEndsASweepAndRefusesWhatHasEnded) {
@@ -351,8 +374,8 @@ TEST(CliTest, CancelEndsASweepAndRefusesWhatHasEnded) {
   const json status = json::parse(r.out);
   EXPECT_EQ(status.at("state"), "cancelled");
   EXPECT_EQ(status.at("counts").at("cancelled"), 6);
-  ExpectBadInput(RunInProcess({"cancel", id, "--store", store}), "has ended (cancelled)");
-  ExpectBadInput(RunInProcess({"cancel", "ffffffffffffffff", "--store", store}), "no sweep or job");
+  ExpectBadInput(RunInProcess({"cancel", id, "--store", store}), "rlc: sweep " + id + " has ended (cancelled)");
+  ExpectBadInput(RunInProcess({"cancel", "ffffffffffffffff", "--store", store}), "rlc: no sweep or job");
   ExpectBadInput(RunInProcess({"cancel", id, "--store", TempPath("none.db")}), "no store at");
   ExpectBadInput(RunInProcess({"cancel", "--store", store}), "ID");
   for (const char* suffix : {"", "-wal", "-shm"}) std::remove((store + suffix).c_str());
