@@ -196,6 +196,7 @@ Schema ResultSchema() {
                           {"jacobian_nonzeros", Type("integer")},
                           {"largest_violation", Record({{"constraint", Type("string")}, {"amount", Type("number")}, {"relative", Type("number")}})},
                           {"multipliers", Record({{"constraints", Numbers()}, {"lower_bounds", Numbers()}, {"upper_bounds", Numbers()}})},
+                          {"final_hessian_perturbation", Type("number")},
                           {"mesh_refinement", ArrayOf(Record({{"knots", Type("integer")}, {"iterations", Type("integer")},
                                                               {"seconds", Type("number")}, {"status", Type("string")},
                                                               {"objective", Type("number")}, {"succeeded", Type("boolean")}},

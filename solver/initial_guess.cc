@@ -290,7 +290,12 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     if (k < N) guess.dt.push_back(loaded.tape.t[k + 1] - loaded.tape.t[k]);
   }
   SetMidpoints(model, problem.lqr, *layout, &guess);
-  *multipliers = loaded.multipliers;
+  // The multipliers only from a solve whose last step needed no Hessian perturbation (a strict
+  // local minimum, as the compass gait's and the SLIP's are). From one that did (the five-link
+  // biped's), a neighbour's Newton steps with them follow the negative curvature towards an
+  // indefinite S: Q x 1.1 wandered past 680 iterations, where the start without them (Ipopt's
+  // near-solution settings) takes 23 (BENCHMARKS.md, "Warm starts from a saddle").
+  *multipliers = loaded.final_hessian_perturbation > 0.0 ? Multipliers{} : loaded.multipliers;
   return guess;
 }
 

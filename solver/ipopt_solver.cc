@@ -138,6 +138,7 @@ class NlpAdapter : public Ipopt::TNLP {
     // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
     // regular mode): it is streamed once.
     iterations_ = iter;
+    last_regularization_ = regularization_size;
     if (!progress_ || iter <= last_streamed_) return true;
     last_streamed_ = iter;
     IterationProgress p;
@@ -160,6 +161,7 @@ class NlpAdapter : public Ipopt::TNLP {
   const Multipliers& multipliers() const { return multipliers_; }
   double objective() const { return objective_; }
   int iterations() const { return iterations_; }
+  double last_regularization() const { return last_regularization_; }
 
  private:
   static double ScaledBound(double bound, double scale) {
@@ -186,6 +188,7 @@ class NlpAdapter : public Ipopt::TNLP {
   Eigen::VectorXd solution_;
   double objective_ = 0.0;
   int iterations_ = 0;
+  double last_regularization_ = 0.0;
 };
 
 // MUMPS allocates its workspace afresh for each factorisation. The five-link biped's is larger
@@ -319,6 +322,7 @@ IpoptOutcome SolveOnce(NlpProblem& problem, const IpoptOptions& options, const P
   outcome.x = adapter->solution().size() ? adapter->solution() : problem.initial();
   outcome.objective = adapter->objective();
   outcome.multipliers = adapter->multipliers();
+  outcome.final_hessian_perturbation = adapter->last_regularization();
   return outcome;
 }
 

@@ -75,6 +75,12 @@ struct IpoptOutcome {
   double objective = 0.0;
   Eigen::VectorXd x;
   Multipliers multipliers;
+  // The Hessian perturbation (Ipopt's delta_w) in the step to the last iterate: 0 where the KKT
+  // matrix it solved had the inertia of a minimum, so that the reduced Hessian next to the
+  // solution is positive definite. Above 0 the point is not known to be a strict local minimum,
+  // and a neighbour's Newton steps from its multipliers can follow the negative curvature
+  // (ResultInitialGuess).
+  double final_hessian_perturbation = 0.0;
 };
 
 std::string IpoptStatusName(int status);

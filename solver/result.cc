@@ -136,7 +136,9 @@ nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
            {{"constraint", report.largest_violation.description},
             {"amount", report.largest_violation.amount},
             {"relative", report.largest_violation.relative}}},
-          // For warm starts of a program of the same size.
+          // For warm starts of a program of the same size; the perturbation says whether they are
+          // used (IpoptOutcome::final_hessian_perturbation).
+          {"final_hessian_perturbation", report.ipopt.final_hessian_perturbation},
           {"multipliers",
            {{"constraints", Vec(report.ipopt.multipliers.constraints)},
             {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
@@ -299,6 +301,11 @@ LoadedResult LoadResult(const nlohmann::json& result) {
     out.multipliers.constraints = read("constraints");
     out.multipliers.lower_bounds = read("lower_bounds");
     out.multipliers.upper_bounds = read("upper_bounds");
+  }
+  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("final_hessian_perturbation")) {
+    const std::string at = "/solver/final_hessian_perturbation";
+    out.final_hessian_perturbation = RequireFiniteNumber(result["solver"]["final_hessian_perturbation"], at);
+    if (out.final_hessian_perturbation < 0.0) throw InputError(at, "must be 0 or more (Ipopt's delta_w)");
   }
 
   for (int k = 0; k < out.tape.size(); ++k) {

@@ -441,6 +441,10 @@ TEST(LoadResultTest, BrokenResultsAreRejectedNamingTheField) {
       {"nominal missing", [](json& r) { r.erase("nominal"); }, "/nominal"},
       {"the echoed problem's field", [](json& r) { r["problem"]["terrain"]["nominal"] = "five"; }, "/problem/terrain/nominal"},
       {"a state that is no gait", [](json& r) { r["tape"]["x"][3][0] = -1.0; }, "/tape/x"},
+      {"a negative final perturbation", [](json& r) { r["solver"]["final_hessian_perturbation"] = -1e-3; },
+       "/solver/final_hessian_perturbation"},
+      {"a final perturbation as text", [](json& r) { r["solver"]["final_hessian_perturbation"] = "none"; },
+       "/solver/final_hessian_perturbation"},
   };
   for (const Rejection& c : cases) {
     json result = SmallResult();
@@ -448,6 +452,30 @@ TEST(LoadResultTest, BrokenResultsAreRejectedNamingTheField) {
     SCOPED_TRACE(c.what);
     EXPECT_EQ(RejectedAt([&] { LoadResult(result); }), c.pointer);
   }
+}
+
+// A warm start of the same program size takes the result's multipliers only when its solve's last
+// step needed no Hessian perturbation (a strict local minimum); a result that does not say (one
+// written before the field) is taken as one.
+TEST(LoadResultTest, AWarmStartTakesTheMultipliersOnlyOfAStrictMinimum) {
+  const auto multipliers_of = [](const json& result) {
+    CycleLayout layout;
+    Multipliers multipliers;
+    ResultInitialGuess(ParseProblem(result.at("problem")), result, &layout, &multipliers);
+    return multipliers;
+  };
+  json result = SmallResult();
+  ASSERT_FALSE(result["solver"].contains("final_hessian_perturbation"));
+  EXPECT_EQ(multipliers_of(result).constraints.size(), 270);
+  result["solver"]["final_hessian_perturbation"] = 0.0;
+  const Multipliers strict = multipliers_of(result);
+  EXPECT_EQ(strict.constraints.size(), 270);
+  EXPECT_EQ(strict.lower_bounds.size(), 219);
+  result["solver"]["final_hessian_perturbation"] = 6.9e-4;
+  const Multipliers saddle = multipliers_of(result);
+  EXPECT_EQ(saddle.constraints.size(), 0);
+  EXPECT_EQ(saddle.lower_bounds.size(), 0);
+  EXPECT_EQ(saddle.upper_bounds.size(), 0);
 }
 
 TEST(LoadResultTest, AWarmStartWithHugeKnotIndicesIsRejected) {

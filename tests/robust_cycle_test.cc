@@ -473,6 +473,10 @@ TEST_F(RobustCycleSlowTest, ConvergesFromThePassiveGuess) {
   EXPECT_LT(report_->largest_violation.amount, 1e-5);
   EXPECT_TRUE(report_->cost_to_go_definite);
   EXPECT_GT(report_->smallest_cost_to_go_eigenvalue, -1e-8);
+  // A strict local minimum: the step to it needed no Hessian perturbation, so its multipliers
+  // start a neighbour's solve (WarmStartFromTheResultConvergesAtOnce; ResultInitialGuess).
+  EXPECT_EQ(report_->ipopt.final_hessian_perturbation, 0.0);
+  EXPECT_EQ(ResultJson(*problem_, *report_, *tape_, *verification_)["solver"]["final_hessian_perturbation"], 0.0);
 }
 
 TEST_F(RobustCycleSlowTest, CostToGoTapeAgreesWithAnIndependentSweep) {
