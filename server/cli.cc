@@ -45,6 +45,12 @@ namespace {
 
 // A command-line usage error (exit 2), like InputError but for flags; `command` names the command
 // whose --help to point to ("" for the top level).
+// Bad input that is neither a document's field nor a misused command line (a job that has ended):
+// exit 2, the message alone.
+struct Refusal : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 struct UsageError : std::runtime_error {
   explicit UsageError(const std::string& message, std::string command_name = "")
       : std::runtime_error(message), command(std::move(command_name)) {}
@@ -210,7 +216,7 @@ std::string StoreLocation(const Flags& flags) {
 }
 
 int Worker(const CommandLine& line, std::ostream&, std::ostream&) {
-  Flags flags = line.flags;
+  const Flags& flags = line.flags;
   WorkerOptions options;
   options.store = StoreLocation(flags);
   options.cpu_seconds_per_job = static_cast<double>(flags.IntegerOrEnv("cpu-seconds", "RLC_CPU_SECONDS", 900, 1, 86400));
@@ -227,7 +233,7 @@ int Worker(const CommandLine& line, std::ostream&, std::ostream&) {
 }
 
 int Serve(const CommandLine& line, std::ostream&, std::ostream&) {
-  Flags flags = line.flags;
+  const Flags& flags = line.flags;
   ServeOptions options;
   options.bind = flags.StringOrEnv("bind", "RLC_BIND", "127.0.0.1");
   options.port = static_cast<int>(flags.IntegerOrEnv("port", "RLC_PORT", 8080, 1, 65535));
@@ -363,14 +369,14 @@ int Cancel(const CommandLine& line, std::ostream& out, std::ostream&) {
   const std::string& id = line.argument;
   if (const std::optional<SweepRecord> sweep = store->GetSweep(id)) {
     const std::string state = SweepStatusJson(*store, *sweep)["state"];
-    if (state != "running") throw UsageError("sweep " + id + " has ended (" + state + "): nothing to cancel", "cancel");
+    if (state != "running") throw Refusal("sweep " + id + " has ended (" + state + "): nothing to cancel");
     out << SweepStatusJson(*store, CancelSweep(*store, *sweep)).dump(2) << "\n";
     return 0;
   }
   const std::optional<JobRecord> job = store->Get(id);
-  if (!job) throw UsageError("no sweep or job with id " + id + " in " + DescribeLocation(location), "cancel");
+  if (!job) throw Refusal("no sweep or job with id " + id + " in " + DescribeLocation(location));
   if (!store->RequestCancel(id)) {
-    throw UsageError(ToString(job->kind) + " " + id + " has ended (" + ToString(job->state) + "): nothing to cancel", "cancel");
+    throw Refusal(ToString(job->kind) + " " + id + " has ended (" + ToString(job->state) + "): nothing to cancel");
   }
   out << JobJson(*store->Get(id)).dump(2) << "\n";
   return 0;
@@ -411,7 +417,7 @@ const std::vector<CommandSpec>& Commands() {
   static const std::vector<FlagSpec> job_limits = {
       {"cpu-seconds", "S", "CPU seconds per job (default 900; RLC_CPU_SECONDS)"},
       {"memory-mb", "M", "memory per job in MB (default 4000; RLC_MEMORY_MB)"},
-      {"lease-seconds", "L", "a job's lease, extended while it runs (default 10)"},
+      {"lease-seconds", "L", "a job's lease, extended while it runs (default 10; RLC_LEASE_SECONDS)"},
       {"grace-seconds", "G", "on shutdown, how long a running job may take to finish before it is put back in the queue (default 20; RLC_GRACE_SECONDS)"},
       {"max-db-mb", "MB", "an SQLite database's size limit; 0: none (RLC_MAX_DB_MB)"}};
   const auto join = [](std::vector<FlagSpec> a, const std::vector<FlagSpec>& b) {
@@ -572,6 +578,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     return 2;
   } catch (const UsageError& e) {
     err << "rlc: " << e.what() << " (see rlc " << (e.command.empty() ? "" : e.command + " ") << "--help)\n";
+    return 2;
+  } catch (const Refusal& e) {
+    err << "rlc: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     err << "rlc: " << e.what() << "\n";

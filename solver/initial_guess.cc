@@ -290,12 +290,15 @@ CycleIterate ResultInitialGuess(const Problem& problem, const nlohmann::json& re
     if (k < N) guess.dt.push_back(loaded.tape.t[k + 1] - loaded.tape.t[k]);
   }
   SetMidpoints(model, problem.lqr, *layout, &guess);
-  // The multipliers only from a solve whose last step needed no Hessian perturbation (a strict
-  // local minimum, as the compass gait's and the SLIP's are). From one that did (the five-link
-  // biped's), a neighbour's Newton steps with them follow the negative curvature towards an
-  // indefinite S: Q x 1.1 wandered past 680 iterations, where the start without them (Ipopt's
-  // near-solution settings) takes 23 (BENCHMARKS.md, "Warm starts from a saddle").
-  *multipliers = loaded.final_hessian_perturbation > 0.0 ? Multipliers{} : loaded.multipliers;
+  // The multipliers only from a solve whose last step is known to have needed no Hessian
+  // perturbation (as the compass gait's and the SLIP's examples' do). From one that did (the
+  // five-link biped's), a neighbour's Newton steps with them followed the negative curvature
+  // towards an indefinite S: Q x 1.1 drifted past 680 iterations, where the start without them
+  // (Ipopt's near-solution settings) takes 23 (BENCHMARKS.md, "Warm starts from a solve whose
+  // last step was perturbed"). Unknown (a result from before the field, a solve that took no
+  // step) counts as perturbed.
+  const bool unperturbed = loaded.final_hessian_perturbation && *loaded.final_hessian_perturbation == 0.0;
+  *multipliers = unperturbed ? loaded.multipliers : Multipliers{};
   return guess;
 }
 

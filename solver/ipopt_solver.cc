@@ -131,14 +131,18 @@ class NlpAdapter : public Ipopt::TNLP {
     objective_ = obj_value;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value, Number inf_pr,
                              Number inf_du, Number mu, Number, Number regularization_size, Number alpha_du,
                              Number alpha_pr, Index ls_trials, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
     // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
     // regular mode): it is streamed once.
+    // The last regular step's perturbation: not at iteration 0 (no step), in the restoration
+    // phase (another problem's), nor at the regular report that repeats the restoration's last
+    // iteration (its value is the step that failed before it).
+    const bool regular_step = mode == Ipopt::RegularMode && iter > iterations_ && exact_hessian_;
+    final_hessian_perturbation_ = regular_step ? std::optional<double>(regularization_size) : std::nullopt;
     iterations_ = iter;
-    last_regularization_ = regularization_size;
     if (!progress_ || iter <= last_streamed_) return true;
     last_streamed_ = iter;
     IterationProgress p;
@@ -161,7 +165,7 @@ class NlpAdapter : public Ipopt::TNLP {
   const Multipliers& multipliers() const { return multipliers_; }
   double objective() const { return objective_; }
   int iterations() const { return iterations_; }
-  double last_regularization() const { return last_regularization_; }
+  std::optional<double> final_hessian_perturbation() const { return final_hessian_perturbation_; }
 
  private:
   static double ScaledBound(double bound, double scale) {
@@ -188,7 +192,7 @@ class NlpAdapter : public Ipopt::TNLP {
   Eigen::VectorXd solution_;
   double objective_ = 0.0;
   int iterations_ = 0;
-  double last_regularization_ = 0.0;
+  std::optional<double> final_hessian_perturbation_;
 };
 
 // MUMPS allocates its workspace afresh for each factorisation. The five-link biped's is larger
@@ -322,7 +326,7 @@ IpoptOutcome SolveOnce(NlpProblem& problem, const IpoptOptions& options, const P
   outcome.x = adapter->solution().size() ? adapter->solution() : problem.initial();
   outcome.objective = adapter->objective();
   outcome.multipliers = adapter->multipliers();
-  outcome.final_hessian_perturbation = adapter->last_regularization();
+  outcome.final_hessian_perturbation = adapter->final_hessian_perturbation();
   return outcome;
 }
 

@@ -4,6 +4,7 @@
 // solve (cancellation).
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -75,12 +76,14 @@ struct IpoptOutcome {
   double objective = 0.0;
   Eigen::VectorXd x;
   Multipliers multipliers;
-  // The Hessian perturbation (Ipopt's delta_w) in the step to the last iterate: 0 where the KKT
-  // matrix it solved had the inertia of a minimum, so that the reduced Hessian next to the
-  // solution is positive definite. Above 0 the point is not known to be a strict local minimum,
-  // and a neighbour's Newton steps from its multipliers can follow the negative curvature
-  // (ResultInitialGuess).
-  double final_hessian_perturbation = 0.0;
+  // The Hessian perturbation (Ipopt's delta_w) of the regular step that reached the last iterate,
+  // with the exact Hessian: 0 where that step's KKT matrix (at the iterate before, barrier terms
+  // included) had the inertia of a minimum, a sign (not a proof) of a strict local minimum.
+  // Above 0 the Hessian there was indefinite or singular, and a neighbour's Newton steps from the
+  // multipliers can follow the negative curvature (ResultInitialGuess). Unknown (empty) without
+  // such a step: no step taken, a last step in the restoration phase, or a limited-memory
+  // Hessian, which is positive definite by construction.
+  std::optional<double> final_hessian_perturbation;
 };
 
 std::string IpoptStatusName(int status);

@@ -137,8 +137,10 @@ nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
             {"amount", report.largest_violation.amount},
             {"relative", report.largest_violation.relative}}},
           // For warm starts of a program of the same size; the perturbation says whether they are
-          // used (IpoptOutcome::final_hessian_perturbation).
-          {"final_hessian_perturbation", report.ipopt.final_hessian_perturbation},
+          // used (IpoptOutcome::final_hessian_perturbation; null where unknown).
+          {"final_hessian_perturbation", report.ipopt.final_hessian_perturbation
+                                             ? nlohmann::json(*report.ipopt.final_hessian_perturbation)
+                                             : nlohmann::json(nullptr)},
           {"multipliers",
            {{"constraints", Vec(report.ipopt.multipliers.constraints)},
             {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},
@@ -302,10 +304,12 @@ LoadedResult LoadResult(const nlohmann::json& result) {
     out.multipliers.lower_bounds = read("lower_bounds");
     out.multipliers.upper_bounds = read("upper_bounds");
   }
-  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("final_hessian_perturbation")) {
+  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("final_hessian_perturbation") &&
+      !result["solver"]["final_hessian_perturbation"].is_null()) {
     const std::string at = "/solver/final_hessian_perturbation";
-    out.final_hessian_perturbation = RequireFiniteNumber(result["solver"]["final_hessian_perturbation"], at);
-    if (out.final_hessian_perturbation < 0.0) throw InputError(at, "must be 0 or more (Ipopt's delta_w)");
+    const double delta = RequireFiniteNumber(result["solver"]["final_hessian_perturbation"], at);
+    if (delta < 0.0) throw InputError(at, "must be 0 or more (Ipopt's delta_w), or null");
+    out.final_hessian_perturbation = delta;
   }
 
   for (int k = 0; k < out.tape.size(); ++k) {

@@ -24,7 +24,7 @@ struct LoadedResult {
   Tape tape;
   std::vector<Eigen::VectorXd> post_impact;
   Multipliers multipliers;
-  double final_hessian_perturbation = 0.0;  // the solve's last (0 where the result does not say)
+  std::optional<double> final_hessian_perturbation;  // the solve's (empty where the result does not say)
 };
 // Throws InputError naming the field when the document is not a result.
 LoadedResult LoadResult(const nlohmann::json& result);

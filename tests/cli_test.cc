@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -342,12 +343,20 @@ TEST(CliTest, FlagsTakeEqualsSignsAndSwitchesTakeNoValue) {
 // there names the variable, and a flag given overrides it.
 TEST(CliTest, FlagsFallBackToTheirEnvironmentVariables) {
   const std::string store = TempPath("env.db");
-  struct Unset {
-    ~Unset() {
-      unsetenv("RLC_LEASE_SECONDS");
-      unsetenv("RLC_CPU_SECONDS");
+  // The runner's own values, put back whatever happens.
+  struct Restore {
+    std::vector<std::pair<std::string, std::optional<std::string>>> saved;
+    explicit Restore(std::initializer_list<const char*> names) {
+      for (const char* name : names) {
+        const char* value = std::getenv(name);
+        saved.emplace_back(name, value ? std::optional<std::string>(value) : std::nullopt);
+      }
     }
-  } unset;
+    ~Restore() {
+      for (const auto& [name, value] : saved) value ? setenv(name.c_str(), value->c_str(), 1) : unsetenv(name.c_str());
+    }
+  } restore{"RLC_LEASE_SECONDS", "RLC_CPU_SECONDS"};
+  unsetenv("RLC_CPU_SECONDS");
   setenv("RLC_LEASE_SECONDS", "0", 1);
   ExpectBadInput(RunInProcess({"worker", "--store", store, "--exit-when-idle"}),
                  "RLC_LEASE_SECONDS (for --lease-seconds) must be an integer in [1, 3600] (got 0)");
@@ -374,7 +383,10 @@ TEST(CliTest, CancelEndsASweepAndRefusesWhatHasEnded) {
   const json status = json::parse(r.out);
   EXPECT_EQ(status.at("state"), "cancelled");
   EXPECT_EQ(status.at("counts").at("cancelled"), 6);
-  ExpectBadInput(RunInProcess({"cancel", id, "--store", store}), "rlc: sweep " + id + " has ended (cancelled)");
+  // Refusals of what is there, not of the command line: no pointer to --help.
+  const CliResult ended = RunInProcess({"cancel", id, "--store", store});
+  ExpectBadInput(ended, "rlc: sweep " + id + " has ended (cancelled): nothing to cancel");
+  EXPECT_EQ(ended.err.find("--help"), std::string::npos) << ended.err;
   ExpectBadInput(RunInProcess({"cancel", "ffffffffffffffff", "--store", store}), "rlc: no sweep or job");
   ExpectBadInput(RunInProcess({"cancel", id, "--store", TempPath("none.db")}), "no store at");
   ExpectBadInput(RunInProcess({"cancel", "--store", store}), "ID");

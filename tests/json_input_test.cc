@@ -455,8 +455,8 @@ TEST(LoadResultTest, BrokenResultsAreRejectedNamingTheField) {
 }
 
 // A warm start of the same program size takes the result's multipliers only when its solve's last
-// step needed no Hessian perturbation (a strict local minimum); a result that does not say (one
-// written before the field) is taken as one.
+// step is known to have needed no Hessian perturbation; a result that does not say (null, or one
+// written before the field) is taken as perturbed.
 TEST(LoadResultTest, AWarmStartTakesTheMultipliersOnlyOfAStrictMinimum) {
   const auto multipliers_of = [](const json& result) {
     CycleLayout layout;
@@ -466,7 +466,9 @@ TEST(LoadResultTest, AWarmStartTakesTheMultipliersOnlyOfAStrictMinimum) {
   };
   json result = SmallResult();
   ASSERT_FALSE(result["solver"].contains("final_hessian_perturbation"));
-  EXPECT_EQ(multipliers_of(result).constraints.size(), 270);
+  EXPECT_EQ(multipliers_of(result).constraints.size(), 0);
+  result["solver"]["final_hessian_perturbation"] = nullptr;
+  EXPECT_EQ(multipliers_of(result).constraints.size(), 0);
   result["solver"]["final_hessian_perturbation"] = 0.0;
   const Multipliers strict = multipliers_of(result);
   EXPECT_EQ(strict.constraints.size(), 270);

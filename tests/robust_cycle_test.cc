@@ -265,6 +265,47 @@ TEST(RobustCycleTest, ProgressCountsEachIterationOnceAcrossARestorationPhase) {
   EXPECT_EQ(streamed.back(), report.ipopt.iterations);
 }
 
+// The Hessian perturbation a result records is that of the regular step to its last iterate
+// (what the progress streamed last), and unknown where no such step was taken: a limited-memory
+// Hessian, or a warm start that starts at its solution.
+TEST(RobustCycleTest, TheFinalHessianPerturbationIsTheLastRegularSteps) {
+  for (const int stop : {3, 5, 8}) {
+    nlohmann::json doc = SmallProblem();
+    doc["solver"]["max_iterations"] = stop;
+    std::vector<double> streamed;
+    const Problem problem = ParseProblem(doc);
+    const SolveReport report = SolveRobustCycle(problem, [&](const IterationProgress& p) {
+      streamed.push_back(p.regularization);
+      return true;
+    });
+    SCOPED_TRACE(stop);
+    ASSERT_EQ(report.ipopt.iterations, stop);
+    ASSERT_TRUE(report.ipopt.final_hessian_perturbation.has_value());
+    EXPECT_EQ(*report.ipopt.final_hessian_perturbation, streamed.back());
+  }
+  nlohmann::json lbfgs = SmallProblem();
+  lbfgs["solver"]["hessian"] = "limited_memory";
+  lbfgs["solver"]["max_iterations"] = 3;
+  EXPECT_FALSE(SolveRobustCycle(ParseProblem(lbfgs), nullptr).ipopt.final_hessian_perturbation.has_value());
+
+  // The survival example: solved in about 45 iterations.
+  const nlohmann::json survival = ParseJsonText(test_support::ReadSourceFile("examples/compass_gait_survival.json"));
+  const Problem problem = ParseProblem(survival);
+  const SolveReport solved = SolveRobustCycle(problem, nullptr);
+  ASSERT_TRUE(solved.success);
+  ASSERT_TRUE(solved.ipopt.final_hessian_perturbation.has_value());
+  const Tape tape = TapeOf(*problem.model, problem.lqr, solved.layout, solved.solution);
+  nlohmann::json doc = survival;
+  doc["initial_guess"] = {{"type", "result"}, {"result", ResultJson(problem, solved, tape, VerifySolution(problem, solved.layout, tape))}};
+  const Problem warm = ParseProblem(doc);
+  const SolveReport again = SolveRobustCycle(warm, nullptr);
+  ASSERT_EQ(again.ipopt.iterations, 0);
+  EXPECT_FALSE(again.ipopt.final_hessian_perturbation.has_value());
+  const Tape again_tape = TapeOf(*warm.model, warm.lqr, again.layout, again.solution);
+  EXPECT_TRUE(ResultJson(warm, again, again_tape, VerifySolution(warm, again.layout, again_tape))["solver"]
+                  ["final_hessian_perturbation"].is_null());
+}
+
 TEST(RobustCycleTest, AFailedSolveNamesItsLargestViolation) {
   nlohmann::json doc = SmallProblem();
   doc["solver"]["max_iterations"] = 2;
@@ -473,9 +514,10 @@ TEST_F(RobustCycleSlowTest, ConvergesFromThePassiveGuess) {
   EXPECT_LT(report_->largest_violation.amount, 1e-5);
   EXPECT_TRUE(report_->cost_to_go_definite);
   EXPECT_GT(report_->smallest_cost_to_go_eigenvalue, -1e-8);
-  // A strict local minimum: the step to it needed no Hessian perturbation, so its multipliers
-  // start a neighbour's solve (WarmStartFromTheResultConvergesAtOnce; ResultInitialGuess).
-  EXPECT_EQ(report_->ipopt.final_hessian_perturbation, 0.0);
+  // The step to it needed no Hessian perturbation, so its multipliers start a neighbour's solve
+  // (WarmStartFromTheResultConvergesAtOnce; ResultInitialGuess).
+  ASSERT_TRUE(report_->ipopt.final_hessian_perturbation.has_value());
+  EXPECT_EQ(*report_->ipopt.final_hessian_perturbation, 0.0);
   EXPECT_EQ(ResultJson(*problem_, *report_, *tape_, *verification_)["solver"]["final_hessian_perturbation"], 0.0);
 }
 
