@@ -1880,6 +1880,20 @@ TEST_F(ApiTest, ExamplesListTheCatalogueWithEachProblem) {
   }
 }
 
+// Every problem in examples/, in the catalogue or not (the five-link biped's), is one a server
+// with the default limits accepts as it stands.
+TEST(ApiExamplesTest, EveryExampleProblemIsAcceptedByADefaultServer) {
+  int problems = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(RLC_SOURCE_DIR) + "/examples")) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() != ".json" || name == "catalog.json" || name.rfind("sweep_", 0) == 0) continue;
+    SCOPED_TRACE(name);
+    EXPECT_NO_THROW(ValidateSolveRequest(json::parse(ReadText(entry.path().string())), ApiLimits{}));
+    ++problems;
+  }
+  EXPECT_GE(problems, 12);
+}
+
 // The list tells solves apart: the label given at submission, Q, R, K and the terrain range.
 TEST_F(ApiTest, SolvesCarryTheirLabelWeightsSamplesAndTerrainRange) {
   json problem = SmallProblem();
