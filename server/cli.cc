@@ -45,16 +45,16 @@ namespace {
 
 // A command-line usage error (exit 2), like InputError but for flags; `command` names the command
 // whose --help to point to ("" for the top level).
-// Bad input that is neither a document's field nor a misused command line (a job that has ended):
-// exit 2, the message alone.
-struct Refusal : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 struct UsageError : std::runtime_error {
   explicit UsageError(const std::string& message, std::string command_name = "")
       : std::runtime_error(message), command(std::move(command_name)) {}
   std::string command;
+};
+
+// Bad input that is neither a document's field nor a misused command line (a job that has ended):
+// exit 2, the message alone.
+struct Refusal : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 nlohmann::json ReadJsonFile(const std::string& path) {
@@ -74,13 +74,7 @@ class Flags {
   long long Integer(const std::string& name, long long fallback, long long lo, long long hi) const {
     const auto it = values_.find(name);
     if (it == values_.end()) return fallback;
-    const std::optional<long long> v = ParseIntegerText(it->second, lo, hi);
-    if (!v) {
-      throw UsageError("--" + name + " must be an integer in [" + std::to_string(lo) + ", " +
-                           std::to_string(hi) + "] (got " + it->second + ")",
-                       command_);
-    }
-    return *v;
+    return IntegerIn(it->second, lo, hi, "--" + name);
   }
   // A switch: absent (false), given alone (true), or given 1/0 (true/false).
   bool Switch(const std::string& name) const { return Integer(name, 0, 0, 1) == 1; }
@@ -96,13 +90,7 @@ class Flags {
     if (values_.count(name)) return Integer(name, fallback, lo, hi);
     const char* value = std::getenv(env);
     if (!value || !*value) return fallback;
-    const std::optional<long long> v = ParseIntegerText(value, lo, hi);
-    if (!v) {
-      throw UsageError(std::string(env) + " (for --" + name + ") must be an integer in [" + std::to_string(lo) + ", " +
-                           std::to_string(hi) + "] (got " + value + ")",
-                       command_);
-    }
-    return *v;
+    return IntegerIn(value, lo, hi, std::string(env) + " (for --" + name + ")");
   }
   std::string String(const std::string& name, const std::string& fallback) const {
     const auto it = values_.find(name);
@@ -122,6 +110,16 @@ class Flags {
   const std::string& command() const { return command_; }
 
  private:
+  // `text` as an integer in [lo, hi], else a usage error naming `what` (a flag or a variable).
+  long long IntegerIn(const std::string& text, long long lo, long long hi, const std::string& what) const {
+    const std::optional<long long> v = ParseIntegerText(text, lo, hi);
+    if (!v) {
+      throw UsageError(what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " +
+                           text + ")",
+                       command_);
+    }
+    return *v;
+  }
   std::string command_;
   std::map<std::string, std::string> values_;
 };

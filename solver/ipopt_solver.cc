@@ -135,14 +135,14 @@ class NlpAdapter : public Ipopt::TNLP {
                              Number inf_du, Number mu, Number, Number regularization_size, Number alpha_du,
                              Number alpha_pr, Index ls_trials, const Ipopt::IpoptData*,
                              Ipopt::IpoptCalculatedQuantities*) override {
-    // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
-    // regular mode): it is streamed once.
     // The last regular step's perturbation: not at iteration 0 (no step), in the restoration
     // phase (another problem's), nor at the regular report that repeats the restoration's last
     // iteration (its value is the step that failed before it).
     const bool regular_step = mode == Ipopt::RegularMode && iter > iterations_ && exact_hessian_;
     final_hessian_perturbation_ = regular_step ? std::optional<double>(regularization_size) : std::nullopt;
     iterations_ = iter;
+    // Leaving its restoration phase, Ipopt reports the last restoration iteration once more (in
+    // regular mode): it is streamed once.
     if (!progress_ || iter <= last_streamed_) return true;
     last_streamed_ = iter;
     IterationProgress p;

@@ -231,7 +231,7 @@ LoadedResult LoadResult(const nlohmann::json& result) {
   if (!LooksLikeResult(result)) throw InputError("", "is not a solve result (no \"tape\" and \"problem\")");
   // A result is read back from files and requests, so every field is checked like a problem's:
   // its type, its size and every knot index against the tape, before anything indexes with it.
-  LoadedResult out{ParseEchoedProblem(result.at("problem")), {}, {}, {}, {}};
+  LoadedResult out{ParseEchoedProblem(result.at("problem")), {}, {}, {}, {}, {}};
   const HybridModel& model = *out.problem.model;
   const int nx = model.num_states(), nu = model.num_inputs();
 
@@ -292,10 +292,13 @@ LoadedResult LoadResult(const nlohmann::json& result) {
   }
   if (nominals != 1) throw InputError("/samples", "must hold exactly one nominal sample (got " + std::to_string(nominals) + ")");
 
-  // The multipliers of the solve, for a warm start of a program of the same size (optional).
-  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("multipliers")) {
+  // The multipliers of the solve and its last step's perturbation, for a warm start of a program
+  // of the same size (both optional).
+  static const nlohmann::json kNoSolver = nlohmann::json::object();
+  const nlohmann::json& solver = result.contains("solver") && result.at("solver").is_object() ? result.at("solver") : kNoSolver;
+  if (solver.contains("multipliers")) {
     const std::string at = "/solver/multipliers";
-    const nlohmann::json& m = result["solver"]["multipliers"];
+    const nlohmann::json& m = solver.at("multipliers");
     const auto read = [&](const char* key) {
       const std::vector<double> v = RequireNumberArray(Field(m, key, at), at + "/" + key);
       return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
@@ -304,10 +307,9 @@ LoadedResult LoadResult(const nlohmann::json& result) {
     out.multipliers.lower_bounds = read("lower_bounds");
     out.multipliers.upper_bounds = read("upper_bounds");
   }
-  if (result.contains("solver") && result["solver"].is_object() && result["solver"].contains("final_hessian_perturbation") &&
-      !result["solver"]["final_hessian_perturbation"].is_null()) {
+  if (solver.contains("final_hessian_perturbation") && !solver.at("final_hessian_perturbation").is_null()) {
     const std::string at = "/solver/final_hessian_perturbation";
-    const double delta = RequireFiniteNumber(result["solver"]["final_hessian_perturbation"], at);
+    const double delta = RequireFiniteNumber(solver.at("final_hessian_perturbation"), at);
     if (delta < 0.0) throw InputError(at, "must be 0 or more (Ipopt's delta_w), or null");
     out.final_hessian_perturbation = delta;
   }
