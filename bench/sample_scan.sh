@@ -2,7 +2,9 @@
 # Which terrain-sample sets the paper's program can solve: examples/compass_gait_robust.json with
 # the uniform range, the sample count and the rule changed (and three uneven discrete sets),
 # each solved cold from the passive guess by every binary given, two solves at a time. Prints a
-# markdown table: the case, then per binary the verdict, the iterations and the objective.
+# markdown table: the case, then per binary the verdict (with its failed checks), the iterations, the
+# objective, and where the solution has directions of negative curvature their count and the most
+# negative (solver.second_order).
 #   bench/sample_scan.sh [RLC_BINARY ...]   (default build/release/server/rlc; about 3 min each)
 #   RLC_IPOPT='{"alpha_for_y": "min"}' bench/sample_scan.sh   sets every case's solver.ipopt (replacing the problem's)
 #   RLC_PROBLEM=FILE bench/sample_scan.sh   starts from FILE (a path from the repository root, a problem with a
@@ -66,7 +68,10 @@ for name in open(f"{dir}/cases").read().split("\n")[:-1]:
             continue
         r = json.load(open(path))
         counts[b][r["status"]] = counts[b].get(r["status"], 0) + 1
-        cells.append(f"{r['status']}, {r['solver']['iterations']}, {r['objective_value']:.5g}")
+        failed = r.get("verdict", {}).get("failed_checks", [])
+        second = r["solver"].get("second_order") or {}
+        curvature = f", curvature {second['most_negative_curvature']:.1e} ({second['negative_curvature_directions']})" if second.get("negative_curvature_directions") else ""
+        cells.append(f"{r['status']}{' (' + ', '.join(failed) + ')' if failed else ''}, {r['solver']['iterations']}, {r['objective_value']:.5g}{curvature}")
     print(f"| {name} | " + " | ".join(cells) + " |")
 print("| **verdicts** | " + " | ".join(", ".join(f"{k} {v}" for k, v in sorted(c.items())) for c in counts) + " |")
 PY

@@ -199,11 +199,22 @@ Schema ResultSchema() {
                           {"final_hessian_perturbation",
                            {{"type", "number"}, {"nullable", true}, {"minimum", 0},
                             {"description", "Ipopt's delta_w in the regular step to the solution (exact Hessian); null where unknown. A warm start takes the multipliers only where it is 0."}}},
+                          {"second_order", [] {
+                             Schema check = Record({{"negative_curvature_directions", Type("integer")},
+                                                    {"most_negative_curvature", Type("number")},
+                                                    {"null_pivots", Type("integer")},
+                                                    {"negative_eigenvalues", Type("integer")},
+                                                    {"constraint_rows", Type("integer")},
+                                                    {"variables", Type("integer")}},
+                                                   {}, "The KKT matrix's inertia at the solution, factorised on its own: 0 directions of negative curvature (or a most negative curvature above -1e-6, flat directions) at a local minimum, more at a saddle. Null where the solve did not converge or the factorisation failed.");
+                             check["nullable"] = true;
+                             return check;
+                           }()},
                           {"mesh_refinement", ArrayOf(Record({{"knots", Type("integer")}, {"iterations", Type("integer")},
                                                               {"seconds", Type("number")}, {"status", Type("string")},
                                                               {"objective", Type("number")}, {"succeeded", Type("boolean")}},
                                                              {}, "a mesh solved (coarsest first, the problem's own last)"))}},
-                         {"mesh_refinement", "final_hessian_perturbation"})},
+                         {"mesh_refinement", "final_hessian_perturbation", "second_order"})},
        {"verification", Record({{"closure_error", Type("number")},
                                 {"closure_scaled", Type("number")},
                                 {"riccati_sweep_difference", Type("number")},

@@ -1,6 +1,6 @@
 add_library(rlc_solver STATIC
   ode.cc hybrid_step.cc tape.cc passive_gait.cc periodic_lqr.cc terrain.cc problem.cc simulator.cc gait_reference.cc
-  nlp.cc ipopt_solver.cc ipopt_options.cc collocation_point.cc collocation.cc step_blocks.cc cost_blocks.cc
+  nlp.cc ipopt_solver.cc second_order.cc ipopt_options.cc collocation_point.cc collocation.cc step_blocks.cc cost_blocks.cc
   cycle_layout.cc transcription.cc nominal_gait.cc initial_guess.cc robust_cycle.cc verification.cc
   result.cc deadbeat.cc reference_law.cc analysis.cc run.cc export.cc)
 target_link_libraries(rlc_solver PUBLIC rlc_models rlc_common Threads::Threads PkgConfig::IPOPT

@@ -115,6 +115,18 @@ nlohmann::json MeshRefinementJson(const SolveReport& report) {
   return meshes;
 }
 
+// The KKT matrix's inertia at the solution (SolveReport::second_order); null where not computed.
+nlohmann::json SecondOrderJson(const SolveReport& report) {
+  if (!report.second_order) return nullptr;
+  const SecondOrderCheck& c = *report.second_order;
+  return {{"negative_curvature_directions", c.NegativeCurvature()},
+          {"most_negative_curvature", c.most_negative_curvature},
+          {"null_pivots", c.null_pivots},
+          {"negative_eigenvalues", c.negative_eigenvalues},
+          {"constraint_rows", c.constraint_rows},
+          {"variables", c.variables}};
+}
+
 // What Ipopt did: status, counts (iterations and seconds over every mesh), times, the largest
 // violation and the multipliers (of the last mesh).
 nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
@@ -141,6 +153,7 @@ nlohmann::json SolverJson(const Problem& problem, const SolveReport& report) {
           {"final_hessian_perturbation", report.ipopt.final_hessian_perturbation
                                              ? nlohmann::json(*report.ipopt.final_hessian_perturbation)
                                              : nlohmann::json(nullptr)},
+          {"second_order", SecondOrderJson(report)},
           {"multipliers",
            {{"constraints", Vec(report.ipopt.multipliers.constraints)},
             {"lower_bounds", Vec(report.ipopt.multipliers.lower_bounds)},

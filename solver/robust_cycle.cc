@@ -353,6 +353,13 @@ SolveReport SolveOnMesh(const Problem& problem, CycleLayout layout, CycleIterate
   report.smallest_cost_to_go_eigenvalue =
       SmallestRelativeEigenvalue(report.solution.S, &report.smallest_cost_to_go_eigenvalue_knot);
   report.cost_to_go_definite = report.smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo;
+  if (report.ipopt.converged) {
+    try {
+      report.second_order = CheckSecondOrder(nlp, report.ipopt.x, report.ipopt.multipliers);
+    } catch (const std::runtime_error& e) {
+      report.second_order_error = e.what();
+    }
+  }
   report.success = report.ipopt.converged && report.largest_violation.relative <= NlpProblem::kFeasibleViolation && report.cost_to_go_definite;
   return report;
 }

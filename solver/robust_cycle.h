@@ -8,6 +8,7 @@
 // and solver/cost_blocks.h (objectives).
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "solver/ipopt_solver.h"
 #include "solver/nlp.h"
 #include "solver/problem.h"
+#include "solver/second_order.h"
 #include "solver/tape.h"
 #include "solver/transcription.h"
 
@@ -87,6 +89,11 @@ struct SolveReport {
   double smallest_cost_to_go_eigenvalue = 0.0;
   int smallest_cost_to_go_eigenvalue_knot = 0;
   bool cost_to_go_definite = false;  // smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo
+  // The KKT matrix's inertia at the solution: a local minimum or a saddle (CheckSecondOrder).
+  // Empty where it was not computed (a solve that did not converge) or its factorisation failed
+  // (second_order_error says why).
+  std::optional<SecondOrderCheck> second_order;
+  std::string second_order_error;
   bool success = false;  // Ipopt converged, constraints hold (NlpProblem::kFeasibleViolation), S definite
   double evaluation_seconds = 0.0;  // inside the program's own evaluations (rows, Jacobian)
   int evaluations = 0;

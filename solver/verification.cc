@@ -244,6 +244,21 @@ Verdict JudgeSolve(const SolveReport& report, const Verification* verification,
         report.smallest_cost_to_go_eigenvalue >= -tolerances.cost_to_go_eigenvalue,
         "S is indefinite (a periodic Riccati solution that is not the LQR cost-to-go; knot " +
             std::to_string(report.smallest_cost_to_go_eigenvalue_knot) + "): its smallest eigenvalue over its largest is");
+  if (report.ipopt.converged) {
+    const double allowed_curvature =
+        2.0 * (tolerances.negative_curvature * std::fabs(report.objective) + 1e-9 * std::fabs(report.initial_objective));
+    if (report.second_order) {
+      const SecondOrderCheck& c = *report.second_order;
+      check("second_order", c.most_negative_curvature, -allowed_curvature, c.most_negative_curvature >= -allowed_curvature,
+            "the solution is a saddle of the program, not a minimum: the Lagrangian's Hessian curves down in " +
+                std::to_string(c.NegativeCurvature()) +
+                " directions along the active constraints, its most negative curvature (scaled program) is");
+    } else {
+      v.checks.push_back({"second_order", 0.0, -allowed_curvature, false,
+                          "the KKT matrix at the solution could not be factorised: " +
+                              (report.second_order_error.empty() ? std::string("not computed") : report.second_order_error)});
+    }
+  }
   if (!verification) {
     v.checks.push_back({"reintegration", 0.0, 0.0, false, "re-integrating the solution failed: " + verification_error});
   } else {

@@ -63,10 +63,18 @@ struct VerdictTolerances {
   // activation knot; where that constraint is active (the paper's example: the shallowest slope),
   // the re-integration lands a little either side of zero.
   double clearance_at_activation = 1e-4;
+  // The solution's most negative curvature c on the active constraints' tangent space (the scaled
+  // program's, SecondOrderCheck) >= -2 x (this x |objective| + 1e-9 x |initial|): a saddle counts
+  // where following its descent one unit of the scaled variables (their typical size) would lower
+  // the objective by more than this fraction of it (|c| / 2), as objective_gap judges the
+  // objective. Below that the directions are flat: the five-link biped's 17-57 at -3e-8 to -1.2e-7
+  // (its largest curvature 0.06, objective 1.4e-4), a scanned compass gait's 8 at -4.8e-7, near the
+  // rounding of KKT entries of 3e9 (BENCHMARKS, "Minimum or saddle").
+  double negative_curvature = 1e-2;
 };
 
 struct VerdictCheck {
-  std::string name;  // constraint_violation, cost_to_go_definite, reintegration, closure,
+  std::string name;  // constraint_violation, cost_to_go_definite, second_order, reintegration, closure,
                      // objective_gap, clearance_at_activation, feedback_correction, riccati_sweep
   double value = 0.0;
   double tolerance = 0.0;

@@ -282,6 +282,7 @@ TEST(RobustCycleTest, TheFinalHessianPerturbationIsTheLastRegularSteps) {
     ASSERT_EQ(report.ipopt.iterations, stop);
     ASSERT_TRUE(report.ipopt.final_hessian_perturbation.has_value());
     EXPECT_EQ(*report.ipopt.final_hessian_perturbation, streamed.back());
+    EXPECT_FALSE(report.second_order.has_value()) << "checked although Ipopt did not converge";
   }
   nlohmann::json lbfgs = SmallProblem();
   lbfgs["solver"]["hessian"] = "limited_memory";
@@ -294,6 +295,13 @@ TEST(RobustCycleTest, TheFinalHessianPerturbationIsTheLastRegularSteps) {
   const SolveReport solved = SolveRobustCycle(problem, nullptr);
   ASSERT_TRUE(solved.success);
   ASSERT_TRUE(solved.ipopt.final_hessian_perturbation.has_value());
+  // Its last step needed no perturbation, and the KKT matrix at the solution itself, factorised
+  // apart from Ipopt, has the inertia of a minimum: one negative eigenvalue per constraint row.
+  EXPECT_EQ(*solved.ipopt.final_hessian_perturbation, 0.0);
+  ASSERT_TRUE(solved.second_order.has_value()) << solved.second_order_error;
+  EXPECT_EQ(solved.second_order->constraint_rows, solved.num_constraints);
+  EXPECT_EQ(solved.second_order->NegativeCurvature(), 0);
+  EXPECT_EQ(solved.second_order->null_pivots, 0);
   const Tape tape = TapeOf(*problem.model, problem.lqr, solved.layout, solved.solution);
   nlohmann::json doc = survival;
   doc["initial_guess"] = {{"type", "result"}, {"result", ResultJson(problem, solved, tape, VerifySolution(problem, solved.layout, tape))}};
@@ -519,6 +527,11 @@ TEST_F(RobustCycleSlowTest, ConvergesFromThePassiveGuess) {
   ASSERT_TRUE(report_->ipopt.final_hessian_perturbation.has_value());
   EXPECT_EQ(*report_->ipopt.final_hessian_perturbation, 0.0);
   EXPECT_EQ(ResultJson(*problem_, *report_, *tape_, *verification_)["solver"]["final_hessian_perturbation"], 0.0);
+  // And the paper's optimum is a minimum, not a saddle: no direction of negative curvature
+  // (the reduced Hessian's smallest eigenvalue is 2.2e-5, BENCHMARKS).
+  ASSERT_TRUE(report_->second_order.has_value()) << report_->second_order_error;
+  EXPECT_EQ(report_->second_order->NegativeCurvature(), 0);
+  EXPECT_EQ(ResultJson(*problem_, *report_, *tape_, *verification_)["solver"]["second_order"]["negative_curvature_directions"], 0);
 }
 
 TEST_F(RobustCycleSlowTest, CostToGoTapeAgreesWithAnIndependentSweep) {

@@ -29,6 +29,7 @@ SolveReport GoodReport() {
   r.largest_violation.relative = 3.6e-8;
   r.largest_violation.description = "Riccati defect";
   r.smallest_cost_to_go_eigenvalue = -1e-15;
+  r.second_order = SecondOrderCheck{1035, 1266, 1266, 0, 0.0};  // a minimum
   return r;
 }
 
@@ -51,7 +52,7 @@ TEST(VerdictTest, SolvedWhenConvergedAndEveryCheckPasses) {
   EXPECT_EQ(verdict.status, "solved");
   EXPECT_EQ(verdict.convergence, "solve_succeeded");
   EXPECT_TRUE(Failed(verdict).empty());
-  EXPECT_EQ(verdict.checks.size(), 7u);
+  EXPECT_EQ(verdict.checks.size(), 8u);
   EXPECT_EQ(verdict.Explanation(), "");
   const nlohmann::json j = VerdictJson(verdict);
   EXPECT_EQ(j.at("status"), "solved");
@@ -82,6 +83,8 @@ TEST(VerdictTest, EachCheckFailsOnItsOwn) {
       // A tape the re-integration could follow only with 5 % of the torque range of feedback.
       {"feedback_correction", [](SolveReport*, Verification* v) { v->feedback_correction = 0.05; }},
       {"clearance_at_activation", [](SolveReport*, Verification* v) { v->guards_at_activation[1] = -2e-4; }},
+      // A saddle: three directions of negative curvature, the most negative -2e-3.
+      {"second_order", [](SolveReport* r, Verification*) { r->second_order = SecondOrderCheck{1035, 1266, 1269, 0, -2e-3}; }},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.check);
@@ -107,7 +110,21 @@ TEST(VerdictTest, JustInsideEachToleranceStillPasses) {
   v.guards_at_activation[0] = -0.9e-4;   // a 2-degree sample grazing (measured: -1.9e-6 at N = 18)
   r.objective = 1.0;
   v.integrated_objective = 1.009;
+  // Negative curvature whose descent over a unit step lowers the objective by 0.9 % of it.
+  r.second_order = SecondOrderCheck{1035, 1266, 1267, 0, -0.018};
   EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
+  r.second_order->most_negative_curvature = -0.021;  // 1.05 %
+  EXPECT_EQ(Failed(JudgeSolve(r, &v, "")), std::vector<std::string>{"second_order"});
+}
+
+TEST(VerdictTest, ASecondOrderCheckThatCouldNotBeComputedFails) {
+  SolveReport r = GoodReport();
+  r.second_order.reset();
+  r.second_order_error = "MUMPS could not factorise the KKT matrix (INFOG(1) -10)";
+  const Verification v = GoodVerification();
+  const Verdict verdict = JudgeSolve(r, &v, "");
+  EXPECT_EQ(Failed(verdict), std::vector<std::string>{"second_order"});
+  EXPECT_NE(verdict.Explanation().find("INFOG(1) -10"), std::string::npos) << verdict.Explanation();
 }
 
 // The closure is judged per state over its scale: 1.07e-3 rad/s on a rate of 27.6 rad/s (the
