@@ -20,6 +20,9 @@ group_build=(
   # Ipopt and what its pkg-config flags link (-ldmumps_seq -llapack -lblas -lgfortran; -lquadmath
   # comes with gcc): only the -dev packages ship the unversioned libraries the linker looks for.
   coinor-libipopt-dev libmumps-seq-dev liblapack-dev libblas-dev libgfortran-12-dev
+  # dmumps_c.h: rlc factorises the KKT matrix at a solution itself, with Ipopt's MUMPS
+  # (solver/second_order.cc; linked through Ipopt's -ldmumps_seq)
+  libmumps-headers-dev
   # The libblas.so.3 that Ipopt's MUMPS calls at run time (Debian's alternative; it outranks the
   # reference BLAS of libblas3): a faster factorisation, and the same BLAS on a fresh machine as on
   # the machines the results were measured on, since Ipopt's path on the hard problems turns on its
