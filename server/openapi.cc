@@ -206,7 +206,7 @@ Schema ResultSchema() {
                                                     {"negative_eigenvalues", Type("integer")},
                                                     {"constraint_rows", Type("integer")},
                                                     {"variables", Type("integer")}},
-                                                   {}, "The KKT matrix's inertia at the solution, factorised on its own: 0 directions of negative curvature (or a most negative curvature above -1e-6, flat directions) at a local minimum, more at a saddle. Null where the solve did not converge or the factorisation failed.");
+                                                   {}, "The KKT matrix's inertia at the solution, factorised apart from Ipopt: negative_curvature_directions (negative eigenvalues and null pivots beyond the constraint rows) is 0 at a strict local minimum; most_negative_curvature (scaled program, to 9 %) says how far a saddle curves down. Null where Ipopt did not converge or the factorisation failed (verdict check second_order).");
                              check["nullable"] = true;
                              return check;
                            }()},

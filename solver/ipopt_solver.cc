@@ -169,7 +169,7 @@ class NlpAdapter : public Ipopt::TNLP {
 
  private:
   static double ScaledBound(double bound, double scale) {
-    return std::fabs(bound) >= 1e19 ? bound : bound / scale;  // no bound stays none
+    return IsBound(bound) ? bound / scale : bound;  // no bound stays none
   }
   void Unscale(Index n, const Number* x) {
     unscaled_.resize(n);

@@ -21,6 +21,7 @@
 namespace rlc {
 
 constexpr double kInfinity = 2e19;  // Ipopt treats |bound| >= 1e19 as none
+inline bool IsBound(double bound) { return bound < 1e19 && bound > -1e19; }
 
 // A contiguous run of variables with one meaning (the state at knot 3): what blocks are given.
 struct VariableGroup {

@@ -318,8 +318,9 @@ double SmallestRelativeEigenvalue(const std::vector<Eigen::MatrixXd>& S, int* kn
 namespace {
 
 // One mesh of the solve: the program built from `initial` on `layout` and solved.
+// The KKT matrix's inertia is checked on the problem's own mesh (`last_mesh`) only.
 SolveReport SolveOnMesh(const Problem& problem, CycleLayout layout, CycleIterate initial, const Multipliers& warm,
-                        bool start_near_solution, const ProgressCallback& progress) {
+                        bool start_near_solution, bool last_mesh, const ProgressCallback& progress) {
   SolveReport report;
   report.layout = std::move(layout);
   report.initial = std::move(initial);
@@ -353,9 +354,13 @@ SolveReport SolveOnMesh(const Problem& problem, CycleLayout layout, CycleIterate
   report.smallest_cost_to_go_eigenvalue =
       SmallestRelativeEigenvalue(report.solution.S, &report.smallest_cost_to_go_eigenvalue_knot);
   report.cost_to_go_definite = report.smallest_cost_to_go_eigenvalue >= -kIndefiniteCostToGo;
-  if (report.ipopt.converged) {
+  if (report.ipopt.converged && last_mesh) {
+    // Ipopt's bounds as it relaxed them (options.extra may set bound_relax_factor, constr_viol_tol).
+    BoundRelaxation relaxation;
+    relaxation.factor = options.extra.value("bound_relax_factor", relaxation.factor);
+    relaxation.cap = options.extra.value("constr_viol_tol", options.tolerance);
     try {
-      report.second_order = CheckSecondOrder(nlp, report.ipopt.x, report.ipopt.multipliers);
+      report.second_order = CheckSecondOrder(nlp, report.ipopt.x, report.ipopt.multipliers, relaxation);
     } catch (const std::runtime_error& e) {
       report.second_order_error = e.what();
     }
@@ -435,7 +440,8 @@ SolveReport SolveRobustCycle(const Problem& problem, const ProgressCallback& pro
     // A result, or a coarser mesh's solution: SolveNlp takes the near-solution settings where it
     // cannot take multipliers of the program's size.
     const bool near_solution = solved || on_mesh.initial_guess.type == InitialGuessType::kResult;
-    SolveReport report = SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, continued);
+    SolveReport report =
+        SolveOnMesh(on_mesh, std::move(layout), std::move(initial), warm, near_solution, m + 1 == meshes.size(), continued);
     // Stopped by the caller, or out of time: no further mesh.
     const bool out_of_time = report.ipopt.status_name == "maximum_cpu_time_exceeded";
     if (m + 1 == meshes.size() || stopped || out_of_time) {

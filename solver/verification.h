@@ -67,9 +67,9 @@ struct VerdictTolerances {
   // program's, SecondOrderCheck) >= -2 x (this x |objective| + 1e-9 x |initial|): a saddle counts
   // where following its descent one unit of the scaled variables (their typical size) would lower
   // the objective by more than this fraction of it (|c| / 2), as objective_gap judges the
-  // objective. Below that the directions are flat: the five-link biped's 17-57 at -3e-8 to -1.2e-7
+  // objective. Below that the directions are flat: the five-link biped's 17-57 at -1.7e-8 to -8.8e-8
   // (its largest curvature 0.06, objective 1.4e-4), a scanned compass gait's 8 at -4.8e-7, near the
-  // rounding of KKT entries of 3e9 (BENCHMARKS, "Minimum or saddle").
+  // rounding of a KKT matrix whose eigenvalues reach 3.7e9 (BENCHMARKS, "Minimum or saddle").
   double negative_curvature = 1e-2;
 };
 

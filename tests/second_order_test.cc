@@ -1,6 +1,7 @@
 // CheckSecondOrder: a local minimum against a saddle, on programs small enough to work out by hand,
 // with the active bounds and inequality rows that decide which directions count.
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -105,8 +106,33 @@ TEST(SecondOrderTest, AStationaryPointThatIsAMaximumAlongTheConstraintIsASaddle)
   const SecondOrderCheck check = CheckSecondOrder(p->nlp, Eigen::Vector2d(5.0 / 3.0, -2.0 / 3.0), at);
   EXPECT_EQ(check.NegativeCurvature(), 1);
   EXPECT_EQ(check.negative_eigenvalues, 2);
-  // -1.5, as the next power of two below.
-  EXPECT_EQ(check.most_negative_curvature, -2.0);
+  // -1.5, to 9 % below.
+  EXPECT_LE(check.most_negative_curvature, -1.5);
+  EXPECT_GE(check.most_negative_curvature, -1.5 * 1.0905);
+}
+
+TEST(SecondOrderTest, TheCurvatureIsTheScaledProgramsAndFixedOrUnboundedVariablesAreHandled) {
+  // The saddle above with variables of scale 2 (Ipopt sees x / 2, so its curvature is 4 times
+  // x's: -6), the row of scale 3 (its multiplier in the scaled program 3 times: -10), no lower
+  // bounds, and a third variable fixed, which Ipopt takes out of the program.
+  NlpProblem nlp;
+  const VariableSet x = nlp.AddVariables("x", 2, Eigen::Vector2d::Constant(-kInfinity), Eigen::Vector2d::Constant(10.0), 2.0);
+  const VariableSet fixed = nlp.AddVariables("fixed", 1, Eigen::VectorXd::Constant(1, 0.5), Eigen::VectorXd::Constant(1, 0.5), 1.0);
+  const std::vector<int> vars{x.offset, x.offset + 1};
+  nlp.AddCost(std::make_unique<Quadratic>(vars, 1.0, -2.5), 1.0);
+  nlp.AddConstraint(std::make_unique<LinearRow>(vars, Eigen::Vector2d(1.0, 1.0), 1.0, 1.0, 3.0));
+  nlp.Finalize();
+  Multipliers at;
+  at.constraints = Eigen::VectorXd::Constant(1, -10.0);
+  at.lower_bounds = Eigen::Vector3d::Zero();
+  at.upper_bounds = Eigen::Vector3d::Constant(1e-12);
+  const SecondOrderCheck check = CheckSecondOrder(nlp, Eigen::Vector3d(5.0 / 3.0, -2.0 / 3.0, 0.5), at);
+  EXPECT_EQ(fixed.size, 1);
+  EXPECT_EQ(check.variables, 2);
+  EXPECT_EQ(check.null_pivots, 0);
+  EXPECT_EQ(check.NegativeCurvature(), 1);
+  EXPECT_LE(check.most_negative_curvature, -6.0);
+  EXPECT_GE(check.most_negative_curvature, -6.0 * 1.0905);
 }
 
 TEST(SecondOrderTest, AnActiveBoundHoldsItsVariable) {
@@ -142,6 +168,23 @@ TEST(SecondOrderTest, AnActiveInequalityRowHoldsItsDirection) {
   const SecondOrderCheck free = CheckSecondOrder(p->nlp, solved.x, inactive);
   EXPECT_EQ(free.constraint_rows, 0);
   EXPECT_EQ(free.NegativeCurvature(), 1);
+}
+
+TEST(SecondOrderTest, AnInactiveInequalityRowLeavesItsDirectionsFree) {
+  // x0^2 + x1^2 with the row 2 x0 in [-2, 1]: the minimum (0, 0) is inside, Ipopt's multiplier of
+  // the row next to zero; the row stays in the matrix, adding one negative eigenvalue of its own.
+  auto p = MakeProgram(1.0, 1.0, Eigen::Vector2d::Constant(-10.0), Eigen::Vector2d::Constant(10.0), 1.0,
+                       [](std::vector<int> vars) {
+                         return std::make_unique<LinearRow>(std::move(vars), Eigen::Vector2d(2.0, 0.0), -2.0, 1.0, 2.0);
+                       });
+  const IpoptOutcome solved = Solve(*p, Eigen::Vector2d(0.1, 0.2));
+  ASSERT_TRUE(solved.converged);
+  ASSERT_LT(std::fabs(solved.multipliers.constraints[0]), 1e-6);
+  ASSERT_NE(solved.multipliers.constraints[0], 0.0);
+  const SecondOrderCheck check = CheckSecondOrder(p->nlp, solved.x, solved.multipliers);
+  EXPECT_EQ(check.constraint_rows, 1);
+  EXPECT_EQ(check.negative_eigenvalues, 1);
+  EXPECT_EQ(check.NegativeCurvature(), 0);
 }
 
 TEST(SecondOrderTest, MismatchedMultipliersAreRefused) {

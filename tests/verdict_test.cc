@@ -18,6 +18,17 @@
 namespace rlc {
 namespace {
 
+// The paper's example's KKT check with `beyond` directions of negative curvature, the most
+// negative `most`.
+SecondOrderCheck Curvature(int beyond, double most) {
+  SecondOrderCheck c;
+  c.variables = 1035;
+  c.constraint_rows = 1266;
+  c.negative_eigenvalues = 1266 + beyond;
+  c.most_negative_curvature = most;
+  return c;
+}
+
 // A report and verification that pass every check (the paper's example's figures).
 SolveReport GoodReport() {
   SolveReport r;
@@ -29,7 +40,7 @@ SolveReport GoodReport() {
   r.largest_violation.relative = 3.6e-8;
   r.largest_violation.description = "Riccati defect";
   r.smallest_cost_to_go_eigenvalue = -1e-15;
-  r.second_order = SecondOrderCheck{1035, 1266, 1266, 0, 0.0};  // a minimum
+  r.second_order = Curvature(0, 0.0);  // a minimum
   return r;
 }
 
@@ -84,7 +95,7 @@ TEST(VerdictTest, EachCheckFailsOnItsOwn) {
       {"feedback_correction", [](SolveReport*, Verification* v) { v->feedback_correction = 0.05; }},
       {"clearance_at_activation", [](SolveReport*, Verification* v) { v->guards_at_activation[1] = -2e-4; }},
       // A saddle: three directions of negative curvature, the most negative -2e-3.
-      {"second_order", [](SolveReport* r, Verification*) { r->second_order = SecondOrderCheck{1035, 1266, 1269, 0, -2e-3}; }},
+      {"second_order", [](SolveReport* r, Verification*) { r->second_order = Curvature(3, -2e-3); }},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.check);
@@ -111,7 +122,7 @@ TEST(VerdictTest, JustInsideEachToleranceStillPasses) {
   r.objective = 1.0;
   v.integrated_objective = 1.009;
   // Negative curvature whose descent over a unit step lowers the objective by 0.9 % of it.
-  r.second_order = SecondOrderCheck{1035, 1266, 1267, 0, -0.018};
+  r.second_order = Curvature(1, -0.018);
   EXPECT_EQ(JudgeSolve(r, &v, "").status, "solved");
   r.second_order->most_negative_curvature = -0.021;  // 1.05 %
   EXPECT_EQ(Failed(JudgeSolve(r, &v, "")), std::vector<std::string>{"second_order"});
